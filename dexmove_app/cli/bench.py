@@ -1,0 +1,41 @@
+"""``dexmove bench ...``: throughput benchmarks (timing targets live here, never in tests)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from ._common import console, print_json, run_cli
+
+app = typer.Typer(help="Benchmarks of the simulator and, later, the networks.", no_args_is_help=True)
+
+
+@app.command("sim")
+@run_cli
+def sim(
+    scene: Annotated[str | None, typer.Argument(help="Builtin scene name or YAML path (default: builtin).")] = None,
+    seconds: Annotated[float, typer.Option(help="Simulated seconds per measurement.")] = 5.0,
+    camera_frames: Annotated[int, typer.Option(help="Frames per camera for the fps figure (0 skips cameras).")] = 5,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Physics steps/s and real-time factors, with and without tactile + tracking at 30 Hz; camera fps apart.
+
+    Goals on a 2-core CPU: physics alone >= 20x real time; with sensors >= 3x.
+
+    Examples:
+      dexmove bench sim --json
+      dexmove bench sim fric_b --seconds 10 --camera-frames 0
+    """
+    from ..benchmarks import bench_sim
+    from ..rig import load_scene_arg
+
+    res = bench_sim(load_scene_arg(scene), seconds=seconds, camera_frames=camera_frames)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"scene {res['scene']}: timestep {res['timestep_ms']:.2f} ms, control {res['control_hz']:.0f} Hz")
+    console.print(f"physics alone: {res['physics_steps_per_s']:.0f} steps/s = {res['realtime_factor']:.1f}x real time")
+    console.print(f"with tactile + tracking at 30 Hz: {res['realtime_factor_with_sensors']:.1f}x real time")
+    for k, v in res["camera_fps"].items():
+        console.print(f"camera {k}: {v:.1f} fps (colour + depth + segmentation)")

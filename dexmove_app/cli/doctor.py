@@ -1,0 +1,124 @@
+"""``dexmove doctor``: report versions, rendering backends, display and optional hardware libraries."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import typer
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+from ..doctor import collect_report
+from ._common import ExitCode, console, print_json, run_cli
+
+__all__ = ["doctor", "render_report"]
+
+_YES = Text("yes", style="green")
+_NO = Text("no", style="red")
+_MISSING = Text("missing", style="yellow")
+
+
+def _cells(*values: str | Text) -> list[Text]:
+    """Table cells as Text, so that brackets (``dexmove[hardware]``) are not read as rich markup."""
+    return [v if isinstance(v, Text) else Text(v) for v in values]
+
+
+def _packages_table(report: dict[str, Any]) -> Table:
+    table = Table(title="Python and required packages", title_justify="left")
+    table.add_column("package")
+    table.add_column("version")
+    table.add_column("imports")
+    table.add_column("note", overflow="fold")
+    python = report["python"]
+    table.add_row(*_cells("python", python["version"], _YES, python["executable"]))
+    for name, status in report["packages"].items():
+        table.add_row(
+            *_cells(
+                name, status["version"] or "-", _YES if status["available"] else _NO, status["error"] or ""
+            )
+        )
+    torch = report["torch"]
+    cuda = (
+        f"CUDA {torch['cuda_version']}: {', '.join(torch['devices'])}"
+        if torch["cuda_available"]
+        else "CPU only"
+    )
+    table.add_row(
+        *_cells("torch CUDA", torch["cuda_version"] or "-", _YES if torch["cuda_available"] else _NO, cuda)
+    )
+    return table
+
+
+def _rendering_table(report: dict[str, Any]) -> Table:
+    rendering = report["rendering"]
+    table = Table(title="MuJoCo rendering", title_justify="left")
+    table.add_column("backend")
+    table.add_column("works")
+    table.add_column("note", overflow="fold")
+    for backend, probe in rendering["backends"].items():
+        note = (probe["renderer"] or "") if probe["ok"] else (probe["error"] or "")
+        table.add_row(*_cells(f"MUJOCO_GL={backend}", _YES if probe["ok"] else _NO, note))
+    selected = rendering["selected"]
+    if selected is None:
+        table.add_row(
+            *_cells(
+                "DexMove uses",
+                _NO,
+                "no offscreen backend works: install libegl1 or libosmesa6 (bash install.sh)",
+            )
+        )
+    else:
+        how = "from $MUJOCO_GL" if rendering["source"] == "MUJOCO_GL" else "first working backend"
+        works = rendering["backends"].get(selected, {}).get("ok", False)
+        table.add_row(*_cells("DexMove uses", Text(selected, style="green" if works else "red"), how))
+    display = report["display"]
+    where = (
+        display["DISPLAY"]
+        or display["WAYLAND_DISPLAY"]
+        or "none: the interactive viewer cannot open a window"
+    )
+    table.add_row(*_cells("display", _YES if display["available"] else _NO, where))
+    return table
+
+
+def _optional_table(report: dict[str, Any]) -> Table:
+    table = Table(title="Optional libraries", title_justify="left")
+    table.add_column("library")
+    table.add_column("for")
+    table.add_column("status")
+    table.add_column("install", overflow="fold")
+    for name, status in report["optional"].items():
+        state = Text(status["version"] or "yes", style="green") if status["available"] else _MISSING
+        table.add_row(*_cells(name, status["purpose"], state, status["install"] or ""))
+    return table
+
+
+def render_report(report: dict[str, Any]) -> Group:
+    """The doctor report as rich tables, with a one-line verdict."""
+    if report["ok"]:
+        verdict = Text("All required packages import.", style="bold green")
+    else:
+        verdict = Text(
+            f"Missing or broken required packages: {', '.join(report['missing_required'])}. "
+            "Run `bash install.sh` to install them.",
+            style="bold red",
+        )
+    return Group(_packages_table(report), _rendering_table(report), _optional_table(report), verdict)
+
+
+@run_cli
+def doctor(
+    json_output: bool = typer.Option(False, "--json", help="Print the report as JSON instead of tables."),
+) -> None:
+    """Check this machine: versions, CUDA, MuJoCo rendering, display, hardware libraries.
+
+    Exits 1 only when a required package is missing; a missing optional library gets an install hint.
+    """
+    report = collect_report()
+    if json_output:
+        print_json(report)
+    else:
+        console.print(render_report(report))
+    if not report["ok"]:
+        raise typer.Exit(int(ExitCode.FAILED))

@@ -1,0 +1,56 @@
+"""The ``dexmove`` command: the root Typer app and the console-script entry point.
+
+Sub-commands live in one module per verb (``sim``, ``bench``, ``doctor``); each parses its arguments
+and calls one library function. :func:`main` runs the app with the exit-code map of
+:mod:`dexmove_app.cli._common`.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+import typer
+
+from .. import __version__
+from . import bench, sim
+from ._common import run_app
+from .doctor import doctor
+
+__all__ = ["app", "main"]
+
+HELP = (
+    "DexMove: tactile, non-prehensile pushing of tabletop objects with an Allegro hand on a Franka arm, "
+    "in MuJoCo simulation (real hardware drivers are planned).\n\n"
+    "Exit codes: 0 done; 1 ran and failed; 2 bad input (invalid scene file, config or option); "
+    "130 interrupted."
+)
+
+app = typer.Typer(name="dexmove", help=HELP, no_args_is_help=True, add_completion=False)
+app.add_typer(sim.app, name="sim")
+app.add_typer(bench.app, name="bench")
+app.command("doctor")(doctor)
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"dexmove {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", help="Print the version and exit.", callback=_print_version, is_eager=True
+    ),
+) -> None:
+    """Root options (the help text is ``HELP``)."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console-script entry point: run ``dexmove`` and return its exit code (``argv`` defaults to sys.argv)."""
+    return run_app(app, argv, prog_name="dexmove")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

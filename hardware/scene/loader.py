@@ -1,0 +1,120 @@
+"""Load scene files (YAML) into validated :class:`~hardware.scene.schema.Scene` objects.
+
+Every failure (missing file, YAML syntax, schema violations, inconsistent scenes, missing meshes)
+raises :class:`~hardware.errors.SceneError`, whose ``problems`` name the file, the YAML line, the
+field and what was expected. Built-in scenes live in ``hardware/scene/data/``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from pydantic import ValidationError
+
+from ..errors import SceneError
+from .diagnostics import duplicate_key_problems, problems_from_validation_error
+from .schema import Scene
+
+__all__ = [
+    "DATA_DIR",
+    "DEFAULT_SCENE",
+    "load_scene",
+    "load_scene_text",
+    "default_scene_path",
+    "load_default_scene",
+    "builtin_scenes",
+    "resolve_scene",
+]
+
+#: Folder of the scene files shipped with the package.
+DATA_DIR = Path(__file__).resolve().parent / "data"
+#: Built-in scene used when none is named.
+DEFAULT_SCENE = "default"
+
+
+def load_scene_text(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scene:
+    """Parse and validate scene YAML ``text``.
+
+    ``source`` names the text in messages; ``base_dir`` is where relative mesh paths start
+    (default: the working directory).
+    """
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{source}:{mark.line + 1}" if mark is not None else source
+        detail = " ".join(str(p) for p in (exc.context, exc.problem) if p)
+        if exc.context_mark is not None and mark is not None and exc.context_mark.line != mark.line:
+            detail += f" (the construct started on line {exc.context_mark.line + 1})"
+        raise SceneError(source, [f"{where}: YAML syntax error: {detail}"]) from None
+    except yaml.YAMLError as exc:
+        raise SceneError(source, [f"{source}: YAML error: {exc}"]) from None
+    if data is None:
+        raise SceneError(source, [f"{source}: the file is empty; expected a mapping with keys "
+                                  f"{', '.join(Scene.model_fields)}"])
+    if not isinstance(data, dict):
+        raise SceneError(source, [f"{source}:1: <top level>: expected a mapping with keys "
+                                  f"{', '.join(Scene.model_fields)}, got a {type(data).__name__}"])
+    problems = duplicate_key_problems(node, data, source)
+    context = {"base_dir": Path(base_dir) if base_dir is not None else Path.cwd()}
+    try:
+        scene = Scene.model_validate(data, context=context)
+    except ValidationError as exc:
+        problems += problems_from_validation_error(exc, Scene, data, node, source)
+        raise SceneError(source, problems) from None
+    if problems:
+        raise SceneError(source, problems)
+    return scene
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Load and validate the scene file at ``path``; mesh paths are relative to its folder."""
+    path = Path(path).expanduser()
+    if not path.is_file():
+        what = "is a directory, not a scene file" if path.is_dir() else "file not found"
+        raise SceneError(str(path), [f"{path}: {what} (looked for {path.resolve()})"])
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(str(path), [f"{path}: cannot read the file: {exc}"]) from None
+    scene = load_scene_text(text, source=str(path), base_dir=path.resolve().parent)
+    scene._source_path = path.resolve()
+    return scene
+
+
+def builtin_scenes() -> dict[str, Path]:
+    """Scene files shipped in ``hardware/scene/data/``: file stem (``"default"``) -> path."""
+    return {p.stem: p for p in sorted(DATA_DIR.glob("*.yaml"))}
+
+
+def default_scene_path() -> Path:
+    """Path of the default scene (``data/default.yaml``)."""
+    return DATA_DIR / f"{DEFAULT_SCENE}.yaml"
+
+
+def load_default_scene() -> Scene:
+    """The paper's desk with its six benchmark objects."""
+    return load_scene(default_scene_path())
+
+
+def resolve_scene(name_or_path: str | Path | None) -> Path:
+    """``None`` -> the default scene; a built-in name (``"fric_b"``) or a file path -> its path.
+
+    Anything else raises SceneError listing the built-in scenes.
+    """
+    if name_or_path is None:
+        return default_scene_path()
+    builtins = builtin_scenes()
+    key = str(name_or_path)
+    if key in builtins:
+        return builtins[key]
+    path = Path(key).expanduser()
+    if path.is_file():
+        return path
+    raise SceneError(
+        key,
+        [f"{key}: no such scene: not a built-in scene name ({', '.join(builtins)}) and no file at "
+         f"{path.resolve()}"],
+    )

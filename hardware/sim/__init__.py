@@ -1,0 +1,45 @@
+"""The MuJoCo tabletop world with the tactile Allegro hand, and simulated devices (dry-run mode).
+
+Importing this package picks a headless rendering backend (``MUJOCO_GL=egl``) unless one is set.
+"""
+
+from .render import ensure_backend
+
+ensure_backend()
+
+from .config import CameraSpec, WorldConfig, default_cameras  # noqa: E402
+from .devices import (  # noqa: E402
+    SimArm,
+    SimClock,
+    SimDepthCamera,
+    SimHand,
+    SimObjectTracker,
+    SimSensorsConfig,
+    SimTactileSensor,
+    TrackerNoiseConfig,
+)
+from .factory import build_sim, make_sim_rig  # noqa: E402
+from .hand import HandModelConfig  # noqa: E402
+from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
+from .world import ContactInfo, SimWorld  # noqa: E402
+
+__all__ = [
+    "CameraSpec",
+    "ContactInfo",
+    "HandModelConfig",
+    "SimArm",
+    "SimClock",
+    "SimDepthCamera",
+    "SimHand",
+    "SimObjectTracker",
+    "SimSensorsConfig",
+    "SimTactileModel",
+    "SimTactileSensor",
+    "SimWorld",
+    "TactileModelConfig",
+    "TrackerNoiseConfig",
+    "WorldConfig",
+    "build_sim",
+    "default_cameras",
+    "make_sim_rig",
+]

@@ -1,0 +1,225 @@
+"""Simulated implementations of every hardware interface (the dry-run mode).
+
+All devices share one :class:`~hardware.sim.world.SimWorld`; time advances only through
+:class:`SimClock` (``rig.clock.sleep(1/30)`` steps the physics), so a control loop written against the
+interfaces runs unchanged, and deterministically, in simulation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from ..geometry import Pose3D, axis_angle_to_quat, quat_mul
+from ..interfaces import Arm, Clock, DepthCamera, Hand, ObjectTracker, TactileSensor
+from ..types import ArmState, CameraIntrinsics, DepthFrame, HandState, TactileFrame, TrackedObject, TrackerFrame
+from .tactile_model import SimTactileModel, TactileModelConfig
+from .world import SimWorld
+
+_MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
+
+
+class SimClock(Clock):
+    """Simulated time: :meth:`sleep` steps the physics."""
+
+    def __init__(self, world: SimWorld):
+        self.world = world
+
+    def now(self) -> float:
+        return self.world.time
+
+    def sleep(self, duration_s: float) -> None:
+        if duration_s < 0:
+            raise ValueError(f"cannot sleep a negative duration ({duration_s} s)")
+        self.world.advance(duration_s)
+
+
+class SimArm(Arm):
+    """The floating wrist: a mocap target, moved at bounded speed, welded to the hand."""
+
+    def __init__(self, world: SimWorld, name: str = "sim_arm"):
+        super().__init__(name, world.config.workspace, world.config.arm_limits)
+        self.world = world
+
+    def _command(self, pose: Pose3D) -> Pose3D:
+        self.world.set_wrist_target(pose)
+        return self.world.wrist_target
+
+    def _halt(self) -> None:
+        self.world.hold_wrist()
+
+    def read_state(self) -> ArmState:
+        self.require_connected()
+        w = self.world
+        lin, ang = w.wrist_velocity()
+        cmd = w.commanded_wrist_pose()
+        tgt = w.wrist_target
+        moving = bool(np.linalg.norm(cmd.position - tgt.position) > 1e-5 or cmd.rotation_angle_to(tgt) > 1e-4)
+        return ArmState(w.time, w.wrist_pose(), tgt, lin, ang, moving)
+
+
+class SimHand(Hand):
+    """MuJoCo position actuators (PD) on the 16 joints, targets rate-limited to the joint speed limit."""
+
+    def __init__(self, world: SimWorld, name: str = "sim_hand"):
+        super().__init__(name, max_speed_rad_s=world.config.max_hand_speed_rad_s)
+        self.world = world
+
+    def _command(self, targets_rad: np.ndarray) -> None:
+        self.world.set_hand_targets(targets_rad)
+
+    def _halt(self) -> None:
+        self.world.hold_hand()
+
+    def read_state(self) -> HandState:
+        self.require_connected()
+        w = self.world
+        return HandState(w.time, w.hand_positions(), w.hand_velocities(), w.hand_targets(), w.hand_efforts(),
+                         w.hand_joint_positions())
+
+
+class SimTactileSensor(TactileSensor):
+    """Four simulated fingertip sensors (see :mod:`hardware.sim.tactile_model`)."""
+
+    def __init__(self, world: SimWorld, config: TactileModelConfig | None = None, name: str = "sim_tactile",
+                 rng: np.random.Generator | None = None):
+        config = config or TactileModelConfig()
+        super().__init__(name, config.scales)
+        self.world = world
+        self.model = SimTactileModel(world, config, rng)
+
+    def read(self) -> TactileFrame:
+        self.require_connected()
+        frame = TactileFrame(self.world.time, self.model.readings())
+        self.check_fresh(frame.stamp_s, self.world.time)
+        return frame
+
+    def reset_reference(self) -> None:
+        self.require_connected()
+        self.model.reset_reference()
+
+
+@dataclass(frozen=True)
+class TrackerNoiseConfig:
+    """Noise of the simulated object tracker (a markerless tracker's behaviour when non-zero)."""
+
+    position_noise_m: float = 0.0
+    yaw_noise_rad: float = 0.0
+    dropout_prob: float = 0.0
+    """Probability per read that an object's pose is not measured (``lost=True``, last pose kept)."""
+    lost_below_z_m: float = -0.05
+    """Objects whose origin falls below this height (off the table) are lost."""
+
+
+class SimObjectTracker(ObjectTracker):
+    """Object poses from the simulator state, with optional noise and dropouts (seeded)."""
+
+    def __init__(self, world: SimWorld, config: TrackerNoiseConfig | None = None, name: str = "sim_tracker",
+                 rng: np.random.Generator | None = None, stale_after_s: float = 0.2):
+        super().__init__(name, stale_after_s)
+        self.world = world
+        self.config = config or TrackerNoiseConfig()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._last: dict[str, TrackedObject] = {}
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        return self.world.object_names
+
+    def _connect(self) -> None:
+        self._last = {}
+
+    def read(self) -> TrackerFrame:
+        self.require_connected()
+        cfg, now = self.config, self.world.time
+        out = {}
+        for name in self.world.object_names:
+            pose = self.world.object_pose(name)
+            dropped = cfg.dropout_prob > 0 and self.rng.random() < cfg.dropout_prob
+            if dropped or pose.position[2] < cfg.lost_below_z_m:
+                prev = self._last.get(name)
+                last_pose, last_seen = (prev.pose, prev.last_seen_s) if prev else (pose, float("nan"))
+                out[name] = TrackedObject(name, last_pose, True, last_seen)
+                continue
+            if cfg.position_noise_m > 0 or cfg.yaw_noise_rad > 0:
+                dp = np.zeros(3)
+                dp[:2] = self.rng.normal(0.0, cfg.position_noise_m, 2) if cfg.position_noise_m > 0 else 0.0
+                dyaw = float(self.rng.normal(0.0, cfg.yaw_noise_rad)) if cfg.yaw_noise_rad > 0 else 0.0
+                pose = Pose3D(pose.position + dp, quat_mul(axis_angle_to_quat([0.0, 0.0, dyaw]), pose.quat))
+            out[name] = TrackedObject(name, pose, False, now)
+        self._last.update({k: v for k, v in out.items() if not v.lost})
+        return TrackerFrame(now, out)
+
+
+class SimDepthCamera(DepthCamera):
+    """Offscreen-rendered RGB-D camera with segmentation (object ids)."""
+
+    def __init__(self, world: SimWorld, camera: str, name: str | None = None, stale_after_s: float = 0.2):
+        super().__init__(name or camera, stale_after_s)
+        self.world = world
+        m = world.model
+        self._cam_id = int(m.camera(camera).id)
+        self.camera = camera
+        self.width, self.height = (int(v) for v in m.cam_resolution[self._cam_id])
+        fovy = math.radians(float(m.cam_fovy[self._cam_id]))
+        f = 0.5 * self.height / math.tan(0.5 * fovy)
+        self._intrinsics = CameraIntrinsics(self.width, self.height, f, f, (self.width - 1) / 2.0,
+                                            (self.height - 1) / 2.0)
+        self._renderer: mujoco.Renderer | None = None
+        self.labels = {k + 1: n for k, n in enumerate(world.object_names)}
+
+    @property
+    def intrinsics(self) -> CameraIntrinsics:
+        return self._intrinsics
+
+    @property
+    def camera_pose(self) -> Pose3D:
+        d = self.world.data
+        R = d.cam_xmat[self._cam_id].reshape(3, 3) @ _MJ_TO_CV
+        return Pose3D.from_rotation(R, d.cam_xpos[self._cam_id].copy())
+
+    @property
+    def has_segmentation(self) -> bool:
+        return True
+
+    def _connect(self) -> None:
+        self._renderer = mujoco.Renderer(self.world.model, self.height, self.width)
+
+    def _close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def capture(self, with_segmentation: bool = True) -> DepthFrame:
+        self.require_connected()
+        r, d = self._renderer, self.world.data
+        r.update_scene(d, self._cam_id)
+        color = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(d, self._cam_id)
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        far = float(self.world.model.vis.map.zfar * self.world.model.stat.extent)
+        depth[(depth <= 0) | (depth >= 0.999 * far)] = 0.0
+        seg = None
+        if with_segmentation:
+            r.enable_segmentation_rendering()
+            r.update_scene(d, self._cam_id)
+            raw = r.render()
+            r.disable_segmentation_rendering()
+            ids, types = raw[..., 0], raw[..., 1]
+            seg = np.zeros(ids.shape, dtype=np.int32)
+            is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
+            seg[is_geom] = self.world.geom_object_index[ids[is_geom]]
+        return DepthFrame(self.world.time, color, depth, self._intrinsics, self.camera_pose, seg, dict(self.labels))
+
+
+@dataclass(frozen=True)
+class SimSensorsConfig:
+    """Noise and seeds of the simulated sensors."""
+
+    tactile: TactileModelConfig = field(default_factory=TactileModelConfig)
+    tracker: TrackerNoiseConfig = field(default_factory=TrackerNoiseConfig)

@@ -1,0 +1,342 @@
+"""The simulated world at run time: MuJoCo model + data, the Cartesian wrist servo, contact queries.
+
+:class:`SimWorld` is the one object every simulated device reads from and writes to; it owns time.
+Everything is deterministic: the same scene, config and seed give the same trajectory.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .. import allegro
+from ..errors import RegistryError
+from ..geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
+from .builder import apply_com_offsets, build_world_spec, object_body_name
+from .config import WorldConfig
+from .hand import DIP_SITES, TIP_GEOMS, TIP_SITES
+
+if TYPE_CHECKING:
+    from ..scene import Scene
+
+
+@dataclass(frozen=True)
+class ContactInfo:
+    """One active contact. ``normal`` points from geom1 to geom2; ``force_world`` is the force geom1
+    exerts on geom2 (N, table frame); ``dist_m`` < 0 is penetration."""
+
+    geom1: int
+    geom2: int
+    pos: np.ndarray
+    normal: np.ndarray
+    dist_m: float
+    force_world: np.ndarray
+
+
+class SimWorld:
+    """MuJoCo tabletop world with the tactile Allegro hand on a floating, speed-limited wrist."""
+
+    def __init__(self, scene: Scene, config: WorldConfig | None = None, seed: int = 0):
+        self.scene = scene
+        self.config = config or WorldConfig()
+        self.spec = build_world_spec(scene, self.config)
+        self.model = self.spec.compile()
+        if apply_com_offsets(self.spec, self.model, scene):
+            self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.object_names: tuple[str, ...] = tuple(o.name for o in scene.objects)
+        self._obj_body = {n: m.body(object_body_name(n)).id for n in self.object_names}
+        self._obj_qadr = {n: int(m.jnt_qposadr[m.joint(object_body_name(n) + "_free").id]) for n in self.object_names}
+        self._obj_dadr = {n: int(m.jnt_dofadr[m.joint(object_body_name(n) + "_free").id]) for n in self.object_names}
+        self.geom_object_index = np.zeros(m.ngeom, dtype=np.int32)
+        """(ngeom,) 0 for non-object geoms, k + 1 for geoms of ``object_names[k]``."""
+        body_to_obj = {b: k + 1 for k, b in enumerate(self._obj_body.values())}
+        for g in range(m.ngeom):
+            self.geom_object_index[g] = body_to_obj.get(int(m.geom_bodyid[g]), 0)
+        self.hand_joint_ids = np.array([m.joint(n).id for n in allegro.JOINT_NAMES])
+        self.hand_qadr = m.jnt_qposadr[self.hand_joint_ids].copy()
+        self.hand_dadr = m.jnt_dofadr[self.hand_joint_ids].copy()
+        self.hand_actuator_ids = np.array([m.actuator(n).id for n in allegro.JOINT_NAMES])
+        self.tip_site_ids = np.array([m.site(n).id for n in TIP_SITES])
+        self.dip_site_ids = np.array([m.site(n).id for n in DIP_SITES])
+        self.tip_geom_ids = np.array([m.geom(n).id for n in TIP_GEOMS])
+        self.hand_root_id = m.body("hand_root").id
+        self._hand_qadr_free = int(m.jnt_qposadr[m.joint("hand_free").id])
+        self._hand_dadr_free = int(m.jnt_dofadr[m.joint("hand_free").id])
+        self._mocap_id = int(m.body_mocapid[m.body("wrist_target").id])
+        hand_bodies = {self.hand_root_id}
+        for b in range(m.nbody):
+            if int(m.body_rootid[b]) == self.hand_root_id:
+                hand_bodies.add(b)
+        self.is_hand_geom = np.array([int(m.geom_bodyid[g]) in hand_bodies for g in range(m.ngeom)])
+        self.surface_geom_ids = np.array(
+            [g for g in range(m.ngeom) if (m.geom(g).name.startswith(("table_", "patch_", "floor")))]
+        )
+        self.camera_names: tuple[str, ...] = tuple(m.camera(i).name for i in range(m.ncam))
+        self.reset(seed)
+
+    # ------------------------------------------------------------------ time
+    @property
+    def timestep_s(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s) since the last reset."""
+        return float(self.data.time)
+
+    @property
+    def control_period_s(self) -> float:
+        return 1.0 / self.config.control_hz
+
+    def reset(self, seed: int | None = None) -> None:
+        """Objects back to their scene poses, hand and wrist home, time zero."""
+        if seed is not None:
+            self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        mujoco.mj_resetData(self.model, self.data)
+        home_q = allegro.clip_to_limits(np.asarray(self.config.home_hand_rad))
+        self.data.qpos[self.hand_qadr] = home_q
+        self.data.ctrl[self.hand_actuator_ids] = home_q
+        self._hand_goal = home_q.copy()
+        self._hand_settled = True
+        self._wrist_settled = True
+        self._wrist_target = self.config.home_wrist_pose
+        self._set_hand_free(self._wrist_target)
+        self.data.mocap_pos[self._mocap_id] = self._wrist_target.position
+        self.data.mocap_quat[self._mocap_id] = self._wrist_target.quat
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps, moving the commanded wrist towards its target within the limits."""
+        dt = self.timestep_s
+        while n > 0:
+            if self._wrist_settled and self._hand_settled:
+                mujoco.mj_step(self.model, self.data, nstep=n)
+                return
+            if not self._wrist_settled:
+                self._advance_mocap(dt)
+            if not self._hand_settled:
+                self._advance_hand_targets(dt)
+            mujoco.mj_step(self.model, self.data)
+            n -= 1
+
+    def advance(self, duration_s: float) -> None:
+        """Advance simulated time by ``duration_s`` (rounded to whole physics steps)."""
+        self.step(max(0, int(round(duration_s / self.timestep_s))))
+
+    def step_control(self) -> None:
+        """One control period (1/30 s by default)."""
+        self.step(self.config.substeps)
+
+    # ------------------------------------------------------------------ wrist
+    def _set_hand_free(self, pose: Pose3D) -> None:
+        a = self._hand_qadr_free
+        self.data.qpos[a:a + 3] = pose.position
+        self.data.qpos[a + 3:a + 7] = pose.quat
+        self.data.qvel[self._hand_dadr_free:self._hand_dadr_free + 6] = 0.0
+
+    def _advance_mocap(self, dt: float) -> None:
+        lim = self.config.arm_limits
+        p = self.data.mocap_pos[self._mocap_id]
+        q = self.data.mocap_quat[self._mocap_id]
+        dp = self._wrist_target.position - p
+        dist = float(np.linalg.norm(dp))
+        max_step = lim.max_linear_speed_m_s * dt
+        if dist > max_step:
+            dp *= max_step / dist
+        p += dp
+        settled = dist <= max_step
+        dq = quat_mul(self._wrist_target.quat, quat_conj(q))
+        rotvec = quat_to_axis_angle(dq)
+        ang = float(np.linalg.norm(rotvec))
+        max_rot = lim.max_angular_speed_rad_s * dt
+        if ang > max_rot:
+            rotvec *= max_rot / ang
+            settled = False
+        if ang > 0:
+            qn = quat_mul(axis_angle_to_quat(rotvec), q)
+            q[:] = qn / np.linalg.norm(qn)
+        self._wrist_settled = settled
+
+    @property
+    def wrist_target(self) -> Pose3D:
+        """The final target the wrist servo drives to."""
+        return self._wrist_target
+
+    def set_wrist_target(self, pose: Pose3D) -> None:
+        """Set the wrist target (no validation here: :class:`~hardware.sim.devices.SimArm` validates)."""
+        self._wrist_target = Pose3D(np.array(pose.position, float), np.array(pose.quat, float))
+        self._wrist_settled = False
+
+    def hold_wrist(self) -> None:
+        """Stop the wrist where the commanded (mocap) pose is now."""
+        self._wrist_target = self.commanded_wrist_pose()
+        self._wrist_settled = True
+
+    def commanded_wrist_pose(self) -> Pose3D:
+        """Where the speed-limited servo currently commands the wrist (the mocap body)."""
+        return Pose3D(self.data.mocap_pos[self._mocap_id].copy(), self.data.mocap_quat[self._mocap_id].copy())
+
+    def teleport_wrist(self, pose: Pose3D) -> None:
+        """Place wrist, target and hand at ``pose`` at once (reset-time use only: ignores speed limits)."""
+        self._wrist_target = pose
+        self._wrist_settled = True
+        self.data.mocap_pos[self._mocap_id] = pose.position
+        self.data.mocap_quat[self._mocap_id] = pose.quat
+        self._set_hand_free(pose)
+        mujoco.mj_forward(self.model, self.data)
+
+    def wrist_pose(self) -> Pose3D:
+        """Measured wrist (hand_root) pose in the table frame."""
+        return Pose3D(self.data.xpos[self.hand_root_id].copy(), self.data.xquat[self.hand_root_id].copy())
+
+    def wrist_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """(linear m/s (3,), angular rad/s (3,)) of the wrist in the table frame."""
+        a = self._hand_dadr_free
+        v = self.data.qvel[a:a + 6]
+        R = self.data.xmat[self.hand_root_id].reshape(3, 3)
+        return v[:3].copy(), R @ v[3:6]
+
+    # ------------------------------------------------------------------ hand
+    def _advance_hand_targets(self, dt: float) -> None:
+        ctrl = self.data.ctrl[self.hand_actuator_ids]
+        step = self.config.max_hand_speed_rad_s * dt
+        err = self._hand_goal - ctrl
+        self.data.ctrl[self.hand_actuator_ids] = ctrl + np.clip(err, -step, step)
+        self._hand_settled = bool(np.all(np.abs(err) <= step))
+
+    def set_hand_targets(self, q_rad: np.ndarray) -> None:
+        """Joint goals (16,) rad; the position-actuator setpoints move to them at <= the joint speed limit."""
+        self._hand_goal = np.asarray(q_rad, dtype=float).copy()
+        self._hand_settled = False
+
+    def hold_hand(self) -> None:
+        """Stop the fingers where they are now."""
+        q = self.hand_positions()
+        self._hand_goal = q
+        self.data.ctrl[self.hand_actuator_ids] = q
+        self._hand_settled = True
+
+    def hand_targets(self) -> np.ndarray:
+        """The joint goals being tracked (16,) rad."""
+        return self._hand_goal.copy()
+
+    def hand_positions(self) -> np.ndarray:
+        """A_hand (16,) rad."""
+        return self.data.qpos[self.hand_qadr].copy()
+
+    def hand_velocities(self) -> np.ndarray:
+        return self.data.qvel[self.hand_dadr].copy()
+
+    def hand_efforts(self) -> np.ndarray:
+        """Actuator torques (16,) N m."""
+        return self.data.actuator_force[self.hand_actuator_ids].copy()
+
+    def hand_joint_positions(self) -> np.ndarray:
+        """P_hand (16, 3): joint anchor positions (m, table frame)."""
+        return self.data.xanchor[self.hand_joint_ids].copy()
+
+    def tip_positions(self) -> np.ndarray:
+        """P_TIP (4, 3): fingertip cap centres (m)."""
+        return self.data.site_xpos[self.tip_site_ids].copy()
+
+    def dip_positions(self) -> np.ndarray:
+        """P_DIP (4, 3): distal joint positions (m)."""
+        return self.data.site_xpos[self.dip_site_ids].copy()
+
+    def tip_frames(self) -> np.ndarray:
+        """(4, 3, 3) fingertip sensor frame rotations (columns are the frame axes in the table frame)."""
+        return self.data.site_xmat[self.tip_site_ids].reshape(4, 3, 3).copy()
+
+    # ------------------------------------------------------------------ objects
+    def _require_object(self, name: str) -> None:
+        if name not in self._obj_body:
+            raise RegistryError(f"unknown object {name!r}; objects in scene {self.scene.name!r}: {list(self.object_names)}")
+
+    def object_pose(self, name: str) -> Pose3D:
+        """Full pose of an object's frame (table frame)."""
+        self._require_object(name)
+        b = self._obj_body[name]
+        return Pose3D(self.data.xpos[b].copy(), self.data.xquat[b].copy())
+
+    def object_poses(self) -> dict[str, Pose3D]:
+        return {n: self.object_pose(n) for n in self.object_names}
+
+    def object_velocity(self, name: str) -> np.ndarray:
+        """(6,) linear (m/s, table frame) and angular (rad/s, body frame) velocity."""
+        self._require_object(name)
+        a = self._obj_dadr[name]
+        return self.data.qvel[a:a + 6].copy()
+
+    def set_object_pose(self, name: str, pose: Pose2D | Pose3D) -> None:
+        """Place an object (a Pose2D rests it on the table) and zero its velocity."""
+        self._require_object(name)
+        if isinstance(pose, Pose2D):
+            obj = self.scene.object(name)
+            pose = Pose3D(np.array([pose.x, pose.y, obj.rest_height()]),
+                          np.array([math.cos(pose.yaw / 2), 0, 0, math.sin(pose.yaw / 2)]))
+        a = self._obj_qadr[name]
+        self.data.qpos[a:a + 3] = pose.position
+        self.data.qpos[a + 3:a + 7] = pose.quat
+        d = self._obj_dadr[name]
+        self.data.qvel[d:d + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def set_object_velocity(self, name: str, linear_m_s: np.ndarray, angular_rad_s: np.ndarray | None = None) -> None:
+        """Give an object a velocity (linear in the table frame, angular in its body frame)."""
+        self._require_object(name)
+        d = self._obj_dadr[name]
+        self.data.qvel[d:d + 3] = np.asarray(linear_m_s, dtype=float)
+        self.data.qvel[d + 3:d + 6] = 0.0 if angular_rad_s is None else np.asarray(angular_rad_s, dtype=float)
+
+    def object_geom_ids(self, name: str) -> np.ndarray:
+        self._require_object(name)
+        return np.flatnonzero(self.geom_object_index == self.object_names.index(name) + 1)
+
+    # ------------------------------------------------------------------ contacts
+    def contacts(self) -> list[ContactInfo]:
+        """All active contacts with their forces."""
+        m, d = self.model, self.data
+        out = []
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.efc_address < 0:  # excluded / inactive
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            frame = c.frame.reshape(3, 3)
+            out.append(ContactInfo(int(c.geom1), int(c.geom2), c.pos.copy(), frame[0].copy(), float(c.dist),
+                                   frame.T @ f6[:3]))
+        return out
+
+    def self_collisions(self, min_penetration_m: float = 0.0) -> list[tuple[str, str, float]]:
+        """Hand-hand contacts as (geom1 name, geom2 name, penetration m)."""
+        m = self.model
+        out = []
+        for c in self.contacts():
+            if self.is_hand_geom[c.geom1] and self.is_hand_geom[c.geom2] and -c.dist_m >= min_penetration_m:
+                out.append((m.geom(c.geom1).name, m.geom(c.geom2).name, -c.dist_m))
+        return out
+
+    def max_penetration(self) -> tuple[float, str]:
+        """Deepest contact penetration (m, >= 0) and a description of the pair."""
+        worst, desc = 0.0, ""
+        for c in self.contacts():
+            if -c.dist_m > worst:
+                worst = -c.dist_m
+                desc = f"{self.model.geom(c.geom1).name} / {self.model.geom(c.geom2).name}"
+        return worst, desc
+
+    def has_nan(self) -> bool:
+        d = self.data
+        return not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)) and np.all(np.isfinite(d.qacc)))
+
+    def geom_name(self, g: int) -> str:
+        return self.model.geom(g).name

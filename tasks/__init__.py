@@ -1,0 +1,1 @@
+"""DexMove tasks: language goal parsing and compositions of skills (sorting, handover, tidying)."""

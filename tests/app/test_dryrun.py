@@ -1,0 +1,48 @@
+import numpy as np
+import pytest
+
+from dexmove_app.dryrun import (
+    FINGERS_DOWN_QUAT,
+    PUSH_POSTURE_RAD,
+    TIP_FORWARD_M,
+    WRIST_TO_TIP_M,
+    DryRunConfig,
+    run_dryrun,
+)
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import ConfigError
+from hardware.geometry import Pose3D
+from hardware.scene import load_default_scene
+from hardware.sim import SimWorld, WorldConfig
+
+
+def test_push_posture_offsets_match_the_hand_model():
+    w = SimWorld(load_default_scene(), WorldConfig(home_hand_rad=tuple(PUSH_POSTURE_RAD)))
+    w.teleport_wrist(Pose3D(np.array([0.0, 0.0, 0.5]), FINGERS_DOWN_QUAT))
+    w.advance(0.5)
+    rel = w.tip_positions()[:3] - w.wrist_pose().position
+    assert np.allclose(rel[:, 0], TIP_FORWARD_M, atol=0.003)
+    assert np.allclose(-rel[:, 2], WRIST_TO_TIP_M, atol=0.003)
+
+
+def test_dryrun_pushes_the_book_about_the_commanded_distance():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    phases = []
+    with rig:
+        res = run_dryrun(rig, world.scene, DryRunConfig(push_m=0.10), lambda p, i: phases.append(p))
+    assert phases == ["approach", "descend", "push", "retreat", "done"]
+    assert res.moved
+    assert 0.07 < res.displacement_m < 0.13, res
+    end, start = np.array(res.end_xy_yaw), np.array(res.start_xy_yaw)
+    assert end[0] - start[0] > 0.07 and abs(end[1] - start[1]) < 0.02  # pushed along +x
+    assert min(res.contact_fraction_per_finger[:3]) > 0.3  # index, middle, ring touched it
+    assert max(res.max_depth_mm_per_finger[:3]) > 0.2
+
+
+def test_dryrun_rejects_unknown_object_without_moving():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    before = world.commanded_wrist_pose().position.copy()
+    with rig, pytest.raises(ConfigError, match="unknown object 'teapot'.*book"):
+        run_dryrun(rig, world.scene, DryRunConfig(object="teapot"))
+    assert np.allclose(world.commanded_wrist_pose().position, before)
+    assert world.time == 0.0

@@ -1,0 +1,49 @@
+"""Session-wide test setup.
+
+* ``MUJOCO_GL`` defaults to ``egl`` before anything imports mujoco (MuJoCo reads it once, at import).
+* Tests marked ``render`` are skipped when the configured offscreen backend does not work here; the
+  backend is probed once per test process, in a subprocess, only if such a test was collected.
+* Tests marked ``hardware`` are skipped unless ``DEXMOVE_HARDWARE_CONFIG`` names a rig config.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import pytest  # noqa: E402
+
+
+@functools.cache
+def _render_skip_reason() -> str | None:
+    """None if offscreen rendering works with the configured MUJOCO_GL, else why not (probed once)."""
+    from dexmove_app.doctor import RENDER_BACKENDS, probe_render_backend
+
+    backend = os.environ["MUJOCO_GL"]
+    probe = probe_render_backend(backend)
+    if probe["ok"]:
+        return None
+    working = [b for b in RENDER_BACKENDS if b != backend and probe_render_backend(b)["ok"]]
+    hint = (
+        f"; MUJOCO_GL={working[0]} works here"
+        if working
+        else "; run `bash install.sh` for libegl1/libosmesa6"
+    )
+    return f"offscreen rendering with MUJOCO_GL={backend} does not work: {probe['error']}{hint}"
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    hardware_config = os.environ.get("DEXMOVE_HARDWARE_CONFIG")
+    skip_hardware = pytest.mark.skip(
+        reason="real hardware: set DEXMOVE_HARDWARE_CONFIG to a rig config to run"
+    )
+    for item in items:
+        # markers, not item.keywords: keywords also hold path names such as the tests/hardware/ folder
+        if item.get_closest_marker("hardware") is not None and not hardware_config:
+            item.add_marker(skip_hardware)
+        if item.get_closest_marker("render") is not None:
+            reason = _render_skip_reason()
+            if reason is not None:
+                item.add_marker(pytest.mark.skip(reason=reason))

@@ -1,0 +1,113 @@
+import numpy as np
+
+from hardware.geometry import Pose3D
+from hardware.sim.tactile_model import SimTactileModel, TactileModelConfig
+from hardware.tactile_layout import NUM_MARKERS, marker_layout
+
+from .conftest import FINGERS_DOWN, place_above, straight_fingers_world
+
+MIDDLE = 1
+
+
+def test_zero_without_contact(small_scene):
+    world = straight_fingers_world(small_scene)
+    world.advance(0.2)
+    readings = SimTactileModel(world).readings()
+    assert len(readings) == 4
+    for r in readings:
+        assert r.field.shape == (NUM_MARKERS, 4)
+        assert np.all(r.field == 0.0)
+        assert r.depth_m == 0.0 and not r.in_contact
+        assert np.all(np.isnan(r.contact_point))
+
+
+def _press(world, x, y, wrist_z0, press_m):
+    world.set_wrist_target(Pose3D(np.array([x, y, wrist_z0 - press_m]), FINGERS_DOWN))
+    world.advance(0.4)
+
+
+def test_normal_grows_with_press_depth(heavy_scene):
+    world = straight_fingers_world(heavy_scene)
+    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)  # block top is at 5 cm
+    wx, wy = world.wrist_pose().position[:2]
+    model = SimTactileModel(world)
+    depths, normals = [], []
+    for press in (0.001, 0.003, 0.005, 0.008):
+        _press(world, wx, wy, z0, 0.002 + press)
+        r = model.readings()[MIDDLE]
+        depths.append(r.depth_m)
+        normals.append(r.field[:, 3].sum())
+        assert r.in_contact
+        # eq. 4: the indentation is r - distance(P_TIP, surface)
+        tip_z = world.tip_positions()[MIDDLE, 2]
+        assert abs(r.depth_m - (0.012 - (tip_z - 0.05))) < 2e-4
+    assert all(b > a for a, b in zip(depths, depths[1:], strict=False)), depths
+    assert all(b > a for a, b in zip(normals, normals[1:], strict=False)), normals
+    assert depths[-1] > 1e-3
+
+
+def _shear_world_vector(world, reading, finger):
+    """Sum over markers of the shear encoded in V, mapped back to the table frame."""
+    lay = marker_layout()
+    R = world.tip_frames()[finger]
+    V = reading.field
+    local = (V[:, 0:1] * lay.e1 + V[:, 1:2] * lay.e2) * V[:, 2:3]
+    return R @ local.sum(axis=0)
+
+
+def _tangential_force_on_tip(world, finger):
+    tip_geom = world.tip_geom_ids[finger]
+    total = np.zeros(3)
+    for c in world.contacts():
+        if tip_geom in (c.geom1, c.geom2):
+            f = c.force_world if c.geom2 == tip_geom else -c.force_world
+            total += f - (f @ c.normal) * c.normal
+    return total
+
+
+def test_shear_direction_follows_tangential_force(heavy_scene):
+    world = straight_fingers_world(heavy_scene)
+    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)
+    wx, wy = world.wrist_pose().position[:2]
+    model = SimTactileModel(world)
+    _press(world, wx, wy, z0, 0.006)
+    for direction in (np.array([1.0, 0.0]), np.array([-1.0, 0.0]), np.array([0.0, 1.0])):
+        x, y = world.wrist_pose().position[:2] + 0.01 * direction
+        world.set_wrist_target(Pose3D(np.array([x, y, z0 - 0.006]), FINGERS_DOWN))
+        world.advance(0.1)  # mid-drag: friction opposes the motion
+        r = model.readings()[MIDDLE]
+        s = _shear_world_vector(world, r, MIDDLE)
+        f_t = _tangential_force_on_tip(world, MIDDLE)
+        assert np.linalg.norm(f_t) > 0.05
+        cos = s @ f_t / (np.linalg.norm(s) * np.linalg.norm(f_t))
+        assert cos > 0.9, (direction, s, f_t)
+        # the pad is dragged against the direction the finger moves
+        assert s[:2] @ direction < 0
+
+
+def test_noise_and_dropout_are_seeded(heavy_scene):
+    world = straight_fingers_world(heavy_scene)
+    cfg = TactileModelConfig(noise_std=0.1, marker_dropout_prob=0.2)
+    a = SimTactileModel(world, cfg, np.random.default_rng(3)).readings()
+    b = SimTactileModel(world, cfg, np.random.default_rng(3)).readings()
+    for ra, rb in zip(a, b, strict=True):
+        assert np.array_equal(ra.field, rb.field)
+        assert np.array_equal(ra.marker_valid, rb.marker_valid)
+    fields = np.stack([r.field for r in a])
+    assert fields.min() >= -1.0 and fields.max() <= 1.0
+    assert np.any(fields != 0.0)
+    invalid = ~np.stack([r.marker_valid for r in a])
+    assert invalid.any() and np.all(fields[invalid] == 0.0)
+
+
+def test_reset_reference_zeroes_a_steady_press(heavy_scene):
+    world = straight_fingers_world(heavy_scene)
+    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)
+    wx, wy = world.wrist_pose().position[:2]
+    model = SimTactileModel(world)
+    _press(world, wx, wy, z0, 0.005)
+    assert model.readings()[MIDDLE].depth_m > 5e-4
+    model.reset_reference()
+    r = model.readings()[MIDDLE]
+    assert r.depth_m < 1e-4
+    assert np.abs(r.field[:, 3]).max() < 0.05

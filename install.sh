@@ -9,7 +9,7 @@
 #   4. DexMove itself, editable, with the dev tools: pip install -e '.[dev]'.
 #
 # Environment: PYTHON (default python3), DEXMOVE_TORCH_SPEC (pip arguments, e.g.
-# "torch==2.13.0 --index-url https://download.pytorch.org/whl/cu126" for a CUDA build).
+# "torch==2.13.0 --index-url <a PyTorch wheel index>" for a CUDA build).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")"

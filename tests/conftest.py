@@ -3,6 +3,7 @@
 * ``MUJOCO_GL`` defaults to ``egl`` before anything imports mujoco (MuJoCo reads it once, at import).
 * Tests marked ``render`` are skipped when the configured offscreen backend does not work here; the
   backend is probed once per test process, in a subprocess, only if such a test was collected.
+  With ``DEXMOVE_REQUIRE_RENDER=1`` (set by CI) a broken backend is an error instead of a skip.
 * Tests marked ``hardware`` are skipped unless ``DEXMOVE_HARDWARE_CONFIG`` names a rig config.
 """
 
@@ -45,5 +46,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(skip_hardware)
         if item.get_closest_marker("render") is not None:
             reason = _render_skip_reason()
+            if reason is not None and os.environ.get("DEXMOVE_REQUIRE_RENDER"):
+                raise pytest.UsageError(f"DEXMOVE_REQUIRE_RENDER is set but {reason}")
             if reason is not None:
                 item.add_marker(pytest.mark.skip(reason=reason))

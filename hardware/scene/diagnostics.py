@@ -121,7 +121,7 @@ def _label(data: Any, loc: Loc) -> str:
             out += f"[{part}]"
             if isinstance(data, list) and part < len(data):
                 data = data[part]
-                if isinstance(data, dict) and isinstance(data.get("name"), str):
+                if isinstance(data, dict) and isinstance(data.get("name"), str) and data["name"].strip():
                     out += f" ({data['name']})"
             else:
                 data = None
@@ -158,13 +158,14 @@ def _message(err: dict[str, Any], resolved: _Resolved) -> str:
         if isinstance(last, int) and typing.get_origin(_strip(resolved.container)) is tuple:
             n = len(typing.get_args(_strip(resolved.container)))
             count = len(value) if isinstance(value, list | tuple) else last
-            return f"expected {n} values, got {count}: {_short(value)}{_describe(*_field_of(resolved))}"
+            return f"expected {n} values, got {count}: {_short(value)}{described}"
         return f"missing required key {str(last)!r}{described}"
     if kind in ("too_short", "too_long") and ctx.get("field_type") == "Tuple":
         n = ctx.get("min_length", ctx.get("max_length"))
         return f"expected {n} values, got {ctx['actual_length']}: {_short(value)}{described}"
     if kind == "too_short":
-        return f"needs at least {ctx['min_length']} entr{'y' if ctx['min_length'] == 1 else 'ies'}, got none"
+        n, actual = ctx["min_length"], ctx["actual_length"]
+        return f"needs at least {n} entr{'y' if n == 1 else 'ies'}, got {actual or 'none'}"
     if kind == "union_tag_invalid":
         return f"unknown shape {ctx.get('tag')!r}; allowed shapes: {', '.join(SHAPES)}"
     if kind == "union_tag_not_found":
@@ -183,8 +184,10 @@ def _message(err: dict[str, Any], resolved: _Resolved) -> str:
         return f"expected a mapping of keys to values{got}"
     if kind == "string_type":
         return f"expected text{got}"
+    if kind == "string_too_short":
+        return f"must not be empty{got}{described}"
     if kind == "value_error":
-        return str(ctx.get("error", err["msg"])) if ctx.get("error") else err["msg"].removeprefix("Value error, ")
+        return err["msg"].removeprefix("Value error, ")
     return f"{err['msg']}{got}"
 
 

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Literal, Self
 
 import numpy as np
-import trimesh
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..errors import SceneError
@@ -137,6 +136,8 @@ def _random_compound(rng: np.random.Generator, name: str, cfg: ProceduralConfig)
 
 def _random_mesh(rng: np.random.Generator, name: str, cfg: ProceduralConfig, mesh_dir: Path) -> MeshObject:
     """A convex polyhedron (hull of random points) or a prism over a random convex polygon."""
+    import trimesh  # imported here: importing hardware.scene stays fast
+
     extent = np.array([_uniform(rng, cfg.mesh_side_range_m), _uniform(rng, cfg.mesh_side_range_m),
                        _uniform(rng, cfg.mesh_height_range_m)])
     n = int(rng.integers(cfg.mesh_vertex_range[0], cfg.mesh_vertex_range[1] + 1))

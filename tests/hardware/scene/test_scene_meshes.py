@@ -9,8 +9,7 @@ import pytest
 import trimesh
 
 from hardware.errors import SceneError
-from hardware.scene import MeshObject, load_default_scene
-from hardware.scene import make_meshes, meshes
+from hardware.scene import MeshObject, load_default_scene, make_meshes, meshes
 
 from .conftest import MUG
 

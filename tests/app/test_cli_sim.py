@@ -1,0 +1,85 @@
+"""``dexmove sim ...`` and ``dexmove bench sim`` through Typer's CliRunner."""
+
+import json
+
+import numpy as np
+
+import pytest
+from typer.testing import CliRunner
+
+from dexmove_app.cli.main import app
+
+runner = CliRunner()
+
+
+def test_sim_check_default_scene_is_sound():
+    res = runner.invoke(app, ["sim", "check", "--json"])
+    assert res.exit_code == 0, res.output
+    report = json.loads(res.stdout)
+    assert report["sound"] and not report["nan_detected"]
+    assert report["max_penetration_m"] < 0.002
+    assert report["contact_summary"].get("book / table", 0) >= 3
+
+
+def test_sim_check_example_scene_with_meshes(tmp_path):
+    res = runner.invoke(app, ["sim", "check", "examples/scenes/demo_desk.yaml"])
+    assert res.exit_code == 0, res.output
+    assert "sound" in res.stdout
+
+
+def test_bad_scene_file_exits_2_without_traceback(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\ntable: {size: [1, 0.8]}\nobjects:\n  - {name: a, shape: sphere, size: [1], mass: 1, pose: [0, 0, 0]}\n")
+    res = runner.invoke(app, ["sim", "check", str(bad)])
+    assert res.exit_code == 2
+    assert "bad.yaml" in res.output and "shape" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_missing_scene_file_exits_2(tmp_path):
+    res = runner.invoke(app, ["sim", "dryrun", str(tmp_path / "nope.yaml")])
+    assert res.exit_code == 2
+    assert "nope.yaml" in res.output
+
+
+def test_dryrun_json_reports_the_push():
+    res = runner.invoke(app, ["sim", "dryrun", "--json", "--push-cm", "8"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["moved"] and out["object"] == "book"
+    assert 0.05 < out["displacement_m"] < 0.11
+
+
+def test_dryrun_unknown_object_exits_2():
+    res = runner.invoke(app, ["sim", "dryrun", "--object", "teapot"])
+    assert res.exit_code == 2
+    assert "teapot" in res.output and "book" in res.output
+
+
+def test_bench_sim_json_keys():
+    res = runner.invoke(app, ["bench", "sim", "--json", "--seconds", "0.3", "--camera-frames", "0"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    for key in ("physics_steps_per_s", "realtime_factor", "realtime_factor_with_sensors", "camera_fps"):
+        assert key in out
+    assert out["physics_steps_per_s"] > 0 and out["realtime_factor"] > 0
+
+
+@pytest.mark.render
+def test_sim_view_snapshot_writes_png(tmp_path):
+    out = tmp_path / "view.png"
+    res = runner.invoke(app, ["sim", "view", "--snapshot", str(out)])
+    assert res.exit_code == 0, res.output
+    from PIL import Image
+
+    img = Image.open(out)
+    assert img.size == (3 * 640, 3 * 480)
+    assert len(np.unique(np.asarray(img.convert("L")))) > 20  # not a blank image
+
+
+@pytest.mark.render
+def test_dryrun_snapshots(tmp_path):
+    res = runner.invoke(app, ["sim", "dryrun", "--snapshot-dir", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "dryrun_book_panel.png").exists()
+    assert (tmp_path / "dryrun_book_elbow.png").exists()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal, Self
 
@@ -20,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from ..errors import SceneError
 from ..geometry import Pose2D
 from .meshes import write_obj
-from .polygon import polygon_distance
+from .polygon import convex_hull_2d, polygon_distance
 from .schema import (
     BoxObject,
     CompoundObject,
@@ -35,6 +36,9 @@ __all__ = ["Family", "ProceduralConfig", "random_object", "random_scene"]
 
 Family = Literal["box", "cylinder", "compound", "mesh"]
 Range = tuple[float, float]
+
+#: Draws per object until its centre of mass lies over its support polygon.
+MAX_STABILITY_TRIES = 50
 
 CATEGORY: dict[Family, str] = {"box": "box", "cylinder": "can", "compound": "lego", "mesh": "rock"}
 
@@ -134,31 +138,75 @@ def _random_compound(rng: np.random.Generator, name: str, cfg: ProceduralConfig)
     return CompoundObject(parts=parts, **common)
 
 
+def _spread_angles(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` angles (rad) around the circle with no gap wider than 2 x 360/n degrees."""
+    return (np.arange(n) + rng.uniform(0.1, 0.9, size=n)) * (2.0 * np.pi / n)
+
+
 def _random_mesh(rng: np.random.Generator, name: str, cfg: ProceduralConfig, mesh_dir: Path) -> MeshObject:
-    """A convex polyhedron (hull of random points) or a prism over a random convex polygon."""
+    """A convex polyhedron (a flat base polygon under random points) or a prism over a convex polygon.
+
+    Both stand on a flat face around their centre, so they rest without tipping.
+    """
     import trimesh  # imported here: importing hardware.scene stays fast
 
     extent = np.array([_uniform(rng, cfg.mesh_side_range_m), _uniform(rng, cfg.mesh_side_range_m),
                        _uniform(rng, cfg.mesh_height_range_m)])
-    n = int(rng.integers(cfg.mesh_vertex_range[0], cfg.mesh_vertex_range[1] + 1))
-    if rng.random() < 0.5:
-        points = rng.uniform(-0.5, 0.5, size=(n, 3))
-    else:
-        angles = np.sort(rng.uniform(0.0, 2.0 * np.pi, size=n))
-        radii = rng.uniform(0.6, 1.0, size=n) * 0.5
-        ring = np.stack([np.cos(angles) * radii, np.sin(angles) * radii], axis=1)
-        points = np.concatenate([np.c_[ring, np.full(n, -0.5)], np.c_[ring, np.full(n, 0.5)]])
-    hull = trimesh.Trimesh(points).convex_hull
+    n = int(rng.integers(max(cfg.mesh_vertex_range[0], 4), max(cfg.mesh_vertex_range[1], 4) + 1))
+    angles = _spread_angles(rng, n)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1) * rng.uniform(0.35, 0.5, size=(n, 1))
+    base = np.c_[ring, np.full(n, -0.5)]
+    if rng.random() < 0.5:  # polyhedron: random points above the base, one of them at the top
+        top = rng.uniform([-0.5, -0.5, -0.3], [0.5, 0.5, 0.5], size=(n, 3))
+        top[0, 2] = 0.5
+    else:  # prism
+        top = np.c_[ring, np.full(n, 0.5)]
+    hull = trimesh.Trimesh(np.concatenate([base, top])).convex_hull
     lo, hi = hull.bounds
-    vertices = (hull.vertices - (lo + hi) / 2.0) / (hi - lo) * extent  # exact extents, centred
-    mesh = trimesh.Trimesh(vertices, hull.faces)
+    vertices = np.round((hull.vertices - (lo + hi) / 2.0) / (hi - lo) * extent, 6)  # exact extents, centred
+    mesh = trimesh.Trimesh(vertices).convex_hull  # hull of the rounded points: what the OBJ holds
     slug = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_") or "object"
-    digest = hashlib.sha1(np.round(vertices, 6).tobytes() + mesh.faces.tobytes()).hexdigest()[:10]
+    digest = hashlib.sha1(mesh.vertices.tobytes() + mesh.faces.tobytes()).hexdigest()[:10]
     path = Path(mesh_dir).resolve() / f"{slug}_{digest}.obj"
     if not path.is_file():
         write_obj(mesh.vertices, mesh.faces, path)
     common = _common(rng, name, "mesh", cfg, float(mesh.volume), extent / 2.0)
     return MeshObject.model_validate({**common, "shape": "mesh", "mesh": str(path)})
+
+
+def _support(obj: SceneObject) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Support polygon (K, 2) of ``obj`` on the table and the centres of mass (2,) that must lie over it.
+
+    Both in the object frame: the centre of mass as given (``center_of_mass()``) and, for meshes and
+    compounds, the volume centroid a simulator computes when no offset is applied.
+    """
+    lo, _ = obj.local_bounds()
+    points = [obj.center_of_mass()[:2]]
+    if isinstance(obj, CompoundObject):
+        low = [p for p in obj.parts if abs(p.pos[2] - p.size[2] / 2.0 - lo[2]) < 1e-9]
+        support = convex_hull_2d(np.concatenate([p.corners()[:, :2] for p in low]))
+        volumes = np.array([np.prod(p.size) for p in obj.parts])
+        points.append((np.array([p.pos for p in obj.parts]) * volumes[:, None]).sum(0)[:2] / volumes.sum())
+    elif isinstance(obj, MeshObject):
+        import trimesh
+
+        vertices, faces = obj.mesh_arrays()
+        support = convex_hull_2d(vertices[vertices[:, 2] < lo[2] + 1e-6][:, :2])
+        points.append(np.asarray(trimesh.Trimesh(vertices, faces).center_mass)[:2])
+    else:
+        support = obj.local_footprint()
+    return support, points
+
+
+def _is_stable(obj: SceneObject, margin_fraction: float = 0.1) -> bool:
+    """Whether every centre of mass of ``obj`` lies over its support polygon, by a margin."""
+    support, points = _support(obj)
+    if len(support) < 3:
+        return False
+    margin = margin_fraction * float(np.min(np.ptp(support, axis=0))) / 2.0
+    edges = np.roll(support, -1, axis=0) - support
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    return all(float(((p - support) * normals).sum(1).max()) <= -margin for p in points)  # outward normals
 
 
 def _allowed(cfg: ProceduralConfig, mesh_dir: Path | None) -> list[Family]:
@@ -176,21 +224,23 @@ def random_object(
     mesh_dir: Path | None = None,
     family: Family | None = None,
 ) -> SceneObject:
-    """One random object named ``name`` at pose (0, 0, 0); ``family`` picks one, else drawn at random."""
+    """One random object named ``name`` at pose (0, 0, 0); ``family`` picks one, else drawn at random.
+
+    Objects whose centre of mass would not lie over their base (overhanging brick stacks) are redrawn.
+    """
     cfg = config or ProceduralConfig()
     families = _allowed(cfg, mesh_dir)
     if family is None:
         family = families[int(rng.integers(len(families)))]
     elif family == "mesh" and mesh_dir is None:
         raise SceneError("<procedural>", ["family 'mesh' needs a mesh_dir to write the OBJ file into"])
-    if family == "box":
-        return _random_box(rng, name, cfg)
-    if family == "cylinder":
-        return _random_cylinder(rng, name, cfg)
-    if family == "compound":
-        return _random_compound(rng, name, cfg)
-    assert mesh_dir is not None
-    return _random_mesh(rng, name, cfg, mesh_dir)
+    make = {"box": _random_box, "cylinder": _random_cylinder, "compound": _random_compound}.get(family)
+    for _ in range(MAX_STABILITY_TRIES):
+        obj = make(rng, name, cfg) if make else _random_mesh(rng, name, cfg, mesh_dir)  # type: ignore[arg-type]
+        if _is_stable(obj):
+            return obj
+    raise SceneError("<procedural>", [f"no stable {family} object in {MAX_STABILITY_TRIES} draws; widen the "
+                                      "ProceduralConfig ranges or lower com_offset_fraction"])
 
 
 def random_scene(
@@ -202,14 +252,16 @@ def random_scene(
     *,
     min_gap_m: float = 0.01,
     edge_margin_m: float = 0.01,
+    keep_out: Sequence[np.ndarray] = (),
     max_tries: int = 400,
 ) -> Scene:
     """A scene ``procedural_<seed>`` with ``n_objects`` random objects placed apart on the table.
 
     The first objects cover every allowed family once (in a random order); the rest are drawn at
     random. Poses come from rejection sampling: inside the table by ``edge_margin_m`` and at least
-    ``min_gap_m`` from every object placed before; SceneError if an object finds no place in
-    ``max_tries`` draws.
+    ``min_gap_m`` from every object placed before and from each ``keep_out`` polygon ((K, 2) convex,
+    CCW, table frame, m; e.g. the area under the hand's home pose); SceneError if an object finds no
+    place in ``max_tries`` draws.
     """
     if n_objects < 1:
         raise SceneError(f"<random_scene seed={seed}>", [f"n_objects must be >= 1, got {n_objects}"])
@@ -219,6 +271,7 @@ def random_scene(
     order = [families[i] for i in rng.permutation(len(families))]
     hx, hy = table_size[0] / 2.0 - edge_margin_m, table_size[1] / 2.0 - edge_margin_m
     placed: list[SceneObject] = []
+    blocked = [convex_hull_2d(np.asarray(k, dtype=float)) for k in keep_out]
     footprints: list[np.ndarray] = []
     for i in range(n_objects):
         family = order[i] if i < len(order) else families[int(rng.integers(len(families)))]
@@ -229,7 +282,7 @@ def random_scene(
             fp = pose.transform_points(local)
             if np.any(np.abs(fp) > [hx, hy]):
                 continue
-            if all(polygon_distance(fp, other) >= min_gap_m for other in footprints):
+            if all(polygon_distance(fp, other) >= min_gap_m for other in footprints + blocked):
                 break
         else:
             raise SceneError(

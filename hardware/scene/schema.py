@@ -46,6 +46,7 @@ __all__ = [
     "FrictionPatch",
     "Table",
     "BoxPart",
+    "ObjectBase",
     "BoxObject",
     "CylinderObject",
     "CompoundObject",
@@ -180,8 +181,11 @@ class BoxPart(_Model):
         return (signs * half) @ rot.T + np.asarray(self.pos)
 
 
-class _ObjectBase(_Model):
-    """Fields and geometry shared by every object shape. See the module docstring for frames."""
+class ObjectBase(_Model):
+    """Fields and geometry shared by every object shape (use for type hints and isinstance checks).
+
+    See the module docstring for the object frames.
+    """
 
     name: Name = Field(description="unique name; what language refers to")
     mass: Positive = Field(description="mass in kg, > 0")
@@ -256,11 +260,10 @@ class _ObjectBase(_Model):
 
     def with_pose(self, x: float, y: float, yaw_deg: float) -> Self:
         """A copy at another pose (file units: m, m, degrees); resolved paths are kept."""
-        copy = self.model_copy(update={"pose": (float(x), float(y), float(yaw_deg))})
-        return copy
+        return self.model_copy(update={"pose": (float(x), float(y), float(yaw_deg))})
 
 
-class BoxObject(_ObjectBase):
+class BoxObject(ObjectBase):
     """A box; ``size`` is its full extents (x, y, z) in metres. Origin at its centre."""
 
     shape: Literal["box"] = "box"
@@ -276,7 +279,7 @@ class BoxObject(_ObjectBase):
         return rectangle((0.0, 0.0), self.size[:2])
 
 
-class CylinderObject(_ObjectBase):
+class CylinderObject(ObjectBase):
     """An upright cylinder; ``size`` is ``[radius, height]`` in metres. Origin at its centre, axis z."""
 
     shape: Literal["cylinder"] = "cylinder"
@@ -300,7 +303,7 @@ class CylinderObject(_ObjectBase):
         return circle_polygon((0.0, 0.0), self.radius)
 
 
-class CompoundObject(_ObjectBase):
+class CompoundObject(ObjectBase):
     """A rigid union of boxes (e.g. stacked LEGO bricks) given in the object frame."""
 
     shape: Literal["compound"] = "compound"
@@ -319,7 +322,7 @@ class CompoundObject(_ObjectBase):
         return self._corners()[:, :2]
 
 
-class MeshObject(_ObjectBase):
+class MeshObject(ObjectBase):
     """A triangle mesh from a file (OBJ, STL, ... anything trimesh reads), in the file's own frame.
 
     ``mesh`` is relative to the scene file (the loader passes the scene's folder as the validation

@@ -13,10 +13,9 @@ default (the larger coefficient).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -181,7 +180,7 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
     sx, sy = scene.table.size
     for k, (lx, ly) in enumerate([(1, 1), (1, -1), (-1, 1), (-1, -1)]):
         leg_h = -config.floor_z_m - th
-        wb.add_geom(name=f"table_leg_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, leg_h / 2],
+        wb.add_geom(name=f"leg_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, leg_h / 2],
                     pos=[lx * (sx / 2 - 0.04), ly * (sy / 2 - 0.04), -th - leg_h / 2], rgba=list(TABLE_RGBA),
                     contype=0, conaffinity=0)
 

@@ -15,7 +15,15 @@ import numpy as np
 
 from ..geometry import Pose3D, axis_angle_to_quat, quat_mul
 from ..interfaces import Arm, Clock, DepthCamera, Hand, ObjectTracker, TactileSensor
-from ..types import ArmState, CameraIntrinsics, DepthFrame, HandState, TactileFrame, TrackedObject, TrackerFrame
+from ..types import (
+    ArmState,
+    CameraIntrinsics,
+    DepthFrame,
+    HandState,
+    TactileFrame,
+    TrackedObject,
+    TrackerFrame,
+)
 from .tactile_model import SimTactileModel, TactileModelConfig
 from .world import SimWorld
 

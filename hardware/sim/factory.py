@@ -8,7 +8,15 @@ import numpy as np
 
 from ..rig import Rig
 from .config import WorldConfig
-from .devices import SimArm, SimClock, SimDepthCamera, SimHand, SimObjectTracker, SimSensorsConfig, SimTactileSensor
+from .devices import (
+    SimArm,
+    SimClock,
+    SimDepthCamera,
+    SimHand,
+    SimObjectTracker,
+    SimSensorsConfig,
+    SimTactileSensor,
+)
 from .world import SimWorld
 
 if TYPE_CHECKING:

@@ -6,10 +6,9 @@ Everything is deterministic: the same scene, config and seed give the same traje
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import trimesh
 from pydantic import ValidationError
 
 from hardware.errors import SceneError
 from hardware.scene import MeshObject, ProceduralConfig, random_object, random_scene
-from hardware.scene.polygon import polygon_distance
+from hardware.scene.polygon import circle_polygon, convex_hull_2d, overlap_depth, polygon_distance, rectangle
 
 
 def test_same_seed_same_scene(tmp_path):
@@ -31,6 +32,34 @@ def test_objects_are_apart_and_on_the_table(seed, tmp_path):
     for i in range(len(prints)):
         for j in range(i + 1, len(prints)):
             assert polygon_distance(prints[i], prints[j]) >= 0.01 - 1e-6
+
+
+def test_keep_out_areas_stay_free():
+    hand_area = rectangle((-0.35, 0.0), (0.3, 0.4))
+    scene = random_scene(2, 10, keep_out=[hand_area])
+    assert all(polygon_distance(o.footprint(), hand_area) >= 0.01 - 1e-6 for o in scene.objects)
+
+
+def _inside(point: np.ndarray, polygon: np.ndarray) -> bool:
+    return overlap_depth(polygon, circle_polygon(tuple(point), 1e-4)) > 1e-4  # the tiny circle fits inside
+
+
+def test_objects_rest_with_their_centre_of_mass_over_their_base(tmp_path):
+    rng = np.random.default_rng(5)
+    for family in ("compound", "mesh"):
+        for k in range(15):
+            obj = random_object(rng, f"{family} {k}", mesh_dir=tmp_path, family=family)
+            if family == "compound":
+                bottom = min(p.pos[2] - p.size[2] / 2 for p in obj.parts)
+                base = [p for p in obj.parts if abs(p.pos[2] - p.size[2] / 2 - bottom) < 1e-9]
+                support = convex_hull_2d(np.concatenate([p.corners()[:, :2] for p in base]))
+                centres = [obj.center_of_mass()[:2]]
+            else:
+                mesh = trimesh.load(obj.resolved_mesh_path, force="mesh")
+                v = mesh.vertices
+                support = convex_hull_2d(v[v[:, 2] < v[:, 2].min() + 1e-6][:, :2])
+                centres = [obj.center_of_mass()[:2], mesh.center_mass[:2]]
+            assert all(_inside(c, support) for c in centres), obj.name
 
 
 def test_every_family_is_produced_and_sane(tmp_path):

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import doctest
 import math
 
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
+import hardware.scene
 from hardware.errors import RegistryError
 from hardware.geometry import Pose2D
 from hardware.scene import (
@@ -221,3 +223,10 @@ def test_models_are_frozen_and_compare_by_value():
     obj.footprint()
     assert obj == box()
     assert load_default_scene() == load_default_scene()
+
+
+def test_package_exports_and_docstring_example():
+    assert all(hasattr(hardware.scene, name) for name in hardware.scene.__all__)
+    assert {"load_scene", "Scene", "SceneObject", "random_scene"} <= set(hardware.scene.__all__)
+    result = doctest.testmod(hardware.scene)
+    assert result.attempted > 0 and result.failed == 0

@@ -94,6 +94,9 @@ def dryrun(
     push_cm: Annotated[float, typer.Option(help="Push distance along +x (cm).")] = 10.0,
     seed: Annotated[int, typer.Option(help="Simulation seed.")] = 0,
     snapshot_dir: Annotated[Path | None, typer.Option(help="Save camera PNGs here at the end.")] = None,
+    video: Annotated[Path | None, typer.Option(help="Record a camera to this .mp4/.avi file.")] = None,
+    video_camera: Annotated[str, typer.Option(help="Camera to record (elbow, left, right).")] = "elbow",
+    video_fps: Annotated[float, typer.Option(help="Video frame rate (frames per simulated second).")] = 15.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:
     """Simulated dry run on the built-in scene: a scripted push through every simulated device.
@@ -104,19 +107,38 @@ def dryrun(
     Examples:
       dexmove sim dryrun
       dexmove sim dryrun --object "large can" --push-cm 8 --snapshot-dir out/
+      dexmove sim dryrun --video out/dryrun.mp4
     """
+    from hardware.errors import ConfigError
+
     from ..dryrun import DryRunConfig, run_dryrun
     from ..rig import SimRigSettings, build_sim_rig
 
-    world, rig = build_sim_rig(SimRigSettings(scene=scene, seed=seed, cameras=snapshot_dir is not None))
+    world, rig = build_sim_rig(SimRigSettings(scene=scene, seed=seed,
+                                              cameras=snapshot_dir is not None or video is not None))
+    recorder = None
+    if video is not None:
+        from ..video import RecordingClock, VideoRecorder
+
+        if video_camera not in rig.cameras:
+            raise ConfigError(f"--video-camera {video_camera!r}: no such camera; cameras: {sorted(rig.cameras)}")
+        if video_fps <= 0:
+            raise ConfigError(f"--video-fps must be > 0, got {video_fps}")
+        cam = rig.cameras[video_camera]
+        recorder = VideoRecorder(video, video_fps, (cam.intrinsics.width, cam.intrinsics.height))
+        rig.clock = RecordingClock(rig.clock, cam, recorder, video_fps)
 
     def on_event(phase: str, info: dict) -> None:
         if not json_out and phase != "done":
             err_console.print(f"[cyan]{phase}[/] t={world.time:.2f}s")
 
-    with rig:
-        result = run_dryrun(rig, world.scene, DryRunConfig(object=obj, push_m=push_cm / 100.0), on_event,
-                            snapshot_dir)
+    try:
+        with rig:
+            result = run_dryrun(rig, world.scene, DryRunConfig(object=obj, push_m=push_cm / 100.0), on_event,
+                                snapshot_dir)
+    finally:
+        if recorder is not None:
+            recorder.close()
     if json_out:
         print_json(result.to_dict())
     else:
@@ -128,6 +150,8 @@ def dryrun(
         console.print("max indentation G (mm): " + ", ".join(f"{d:.2f}" for d in result.max_depth_mm_per_finger))
         for s in result.snapshots:
             console.print(f"wrote {s}")
+        if recorder is not None:
+            console.print(f"wrote {video} ({recorder.frames} frames)")
         console.print("[green]dry run OK[/]" if result.moved else "[red]the object did not move as commanded[/]")
     if not result.moved:
         raise typer.Exit(1)

@@ -40,7 +40,7 @@ class Clock(abc.ABC):
             self.sleep(dt)
 
 
-class Device(abc.ABC):
+class Device:
     """Base of every device: a name, a lifecycle and a context manager."""
 
     def __init__(self, name: str):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import abc
 
+import numpy as np
+
 from ..geometry import Pose3D
 from ..types import CameraIntrinsics, DepthFrame
 from .base import Sensor
@@ -28,3 +30,7 @@ class DepthCamera(Sensor):
     @abc.abstractmethod
     def capture(self) -> DepthFrame:
         """One aligned colour + depth (+ segmentation) frame."""
+
+    def capture_color(self) -> np.ndarray:
+        """Colour only, (H, W, 3) uint8 RGB; devices override it when that is cheaper than :meth:`capture`."""
+        return self.capture().color

@@ -45,6 +45,28 @@ class SimClock(Clock):
         self.world.advance(duration_s)
 
 
+class _Stallable:
+    """Fault injection for simulated sensors: :meth:`stall` freezes the output for a while, so the
+    stale-data watchdog (``Sensor.check_fresh``) trips exactly as it would on a hung USB camera."""
+
+    world: SimWorld
+    _stall_until_s = -1.0
+    _last_frame = None
+
+    def stall(self, duration_s: float) -> None:
+        """Keep returning the last frame (with its old time stamp) for ``duration_s`` of simulated time."""
+        self._stall_until_s = self.world.time + float(duration_s)
+
+    def _deliver(self, make):
+        if self.world.time < self._stall_until_s and self._last_frame is not None:
+            frame = self._last_frame
+        else:
+            frame = make()
+            self._last_frame = frame
+        self.check_fresh(frame.stamp_s, self.world.time)
+        return frame
+
+
 class SimArm(Arm):
     """The floating wrist: a mocap target, moved at bounded speed, welded to the hand."""
 
@@ -89,7 +111,7 @@ class SimHand(Hand):
                          w.hand_joint_positions())
 
 
-class SimTactileSensor(TactileSensor):
+class SimTactileSensor(_Stallable, TactileSensor):
     """Four simulated fingertip sensors (see :mod:`hardware.sim.tactile_model`)."""
 
     def __init__(self, world: SimWorld, config: TactileModelConfig | None = None, name: str = "sim_tactile",
@@ -101,9 +123,7 @@ class SimTactileSensor(TactileSensor):
 
     def read(self) -> TactileFrame:
         self.require_connected()
-        frame = TactileFrame(self.world.time, self.model.readings())
-        self.check_fresh(frame.stamp_s, self.world.time)
-        return frame
+        return self._deliver(lambda: TactileFrame(self.world.time, self.model.readings()))
 
     def reset_reference(self) -> None:
         self.require_connected()
@@ -122,7 +142,7 @@ class TrackerNoiseConfig:
     """Objects whose origin falls below this height (off the table) are lost."""
 
 
-class SimObjectTracker(ObjectTracker):
+class SimObjectTracker(_Stallable, ObjectTracker):
     """Object poses from the simulator state, with optional noise and dropouts (seeded)."""
 
     def __init__(self, world: SimWorld, config: TrackerNoiseConfig | None = None, name: str = "sim_tracker",
@@ -142,6 +162,9 @@ class SimObjectTracker(ObjectTracker):
 
     def read(self) -> TrackerFrame:
         self.require_connected()
+        return self._deliver(self._measure)
+
+    def _measure(self) -> TrackerFrame:
         cfg, now = self.config, self.world.time
         out = {}
         for name in self.world.object_names:
@@ -162,7 +185,7 @@ class SimObjectTracker(ObjectTracker):
         return TrackerFrame(now, out)
 
 
-class SimDepthCamera(DepthCamera):
+class SimDepthCamera(_Stallable, DepthCamera):
     """Offscreen-rendered RGB-D camera with segmentation (object ids)."""
 
     def __init__(self, world: SimWorld, camera: str, name: str | None = None, stale_after_s: float = 0.2):
@@ -203,6 +226,14 @@ class SimDepthCamera(DepthCamera):
 
     def capture(self, with_segmentation: bool = True) -> DepthFrame:
         self.require_connected()
+        return self._deliver(lambda: self._render(with_segmentation))
+
+    def capture_color(self) -> np.ndarray:
+        self.require_connected()
+        self._renderer.update_scene(self.world.data, self._cam_id)
+        return self._renderer.render().copy()
+
+    def _render(self, with_segmentation: bool) -> DepthFrame:
         r, d = self._renderer, self.world.data
         r.update_scene(d, self._cam_id)
         color = r.render().copy()

@@ -82,3 +82,25 @@ def test_dryrun_snapshots(tmp_path):
     assert res.exit_code == 0, res.output
     assert (tmp_path / "dryrun_book_panel.png").exists()
     assert (tmp_path / "dryrun_book_elbow.png").exists()
+
+
+@pytest.mark.render
+def test_dryrun_video_is_written_and_does_not_change_the_run(tmp_path):
+    plain = json.loads(runner.invoke(app, ["sim", "dryrun", "--json"]).stdout)
+    video = tmp_path / "run.mp4"
+    res = runner.invoke(app, ["sim", "dryrun", "--json", "--video", str(video), "--video-fps", "10"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["end_xy_yaw"] == plain["end_xy_yaw"]
+    import cv2
+
+    cap = cv2.VideoCapture(str(video))
+    frames = 0
+    while cap.read()[0]:
+        frames += 1
+    assert abs(frames - 10 * plain["duration_s"]) <= 2
+
+
+def test_dryrun_video_bad_extension_exits_2(tmp_path):
+    res = runner.invoke(app, ["sim", "dryrun", "--video", str(tmp_path / "run.gif")])
+    assert res.exit_code == 2
+    assert ".gif" in res.output

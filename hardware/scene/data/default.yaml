@@ -64,7 +64,7 @@ objects:
     friction: 0.3
     color: green
     aliases: [little can]
-    pose: [0.04, -0.21, 0]
+    pose: [0.20, 0.20, 0]
 regions:
   - {name: region 1, center: [0.38, 0.28], size: [0.15, 0.15]}
   - {name: region 2, center: [0.38, -0.28], size: [0.15, 0.15]}

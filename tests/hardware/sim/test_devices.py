@@ -173,3 +173,21 @@ def test_cameras_implement_interface(small_scene):
             assert f.color.shape == (k.height, k.width, 3) and f.color.dtype == np.uint8
             assert f.depth_m.shape == (k.height, k.width) and np.all(np.isfinite(f.depth_m))
             assert f.segmentation.shape == (k.height, k.width)
+
+
+def test_stalled_sensor_trips_the_watchdog_then_recovers(rig):
+    world, r = rig
+    r.tactile.read()
+    r.tracker.read()
+    r.tactile.stall(0.5)
+    r.tracker.stall(0.5)
+    r.clock.sleep(0.05)
+    r.tactile.read()  # 50 ms old: within the 100 ms watchdog
+    r.clock.sleep(0.2)
+    with pytest.raises(StaleSensorError, match="sim_tactile"):
+        r.tactile.read()
+    with pytest.raises(StaleSensorError, match="sim_tracker"):
+        r.tracker.read()
+    r.clock.sleep(0.4)
+    assert r.tactile.read().stamp_s == pytest.approx(world.time)
+    assert r.tracker.read().stamp_s == pytest.approx(world.time)

@@ -37,6 +37,21 @@ class ContactInfo:
     force_world: np.ndarray
 
 
+_STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION) | int(mujoco.mjtState.mjSTATE_WARMSTART)
+"""Everything that determines the next step, including the solver warm start (bit-exact replay)."""
+
+
+@dataclass(frozen=True)
+class SimState:
+    """Opaque snapshot of a :class:`SimWorld` (see :meth:`SimWorld.get_state`)."""
+
+    physics: np.ndarray
+    wrist_target: Pose3D
+    hand_goal: np.ndarray
+    wrist_settled: bool
+    hand_settled: bool
+
+
 class SimWorld:
     """MuJoCo tabletop world with the tactile Allegro hand on a floating, speed-limited wrist."""
 
@@ -111,6 +126,21 @@ class SimWorld:
         self.data.mocap_pos[self._mocap_id] = self._wrist_target.position
         self.data.mocap_quat[self._mocap_id] = self._wrist_target.quat
         mujoco.mj_forward(self.model, self.data)
+
+    def get_state(self) -> SimState:
+        """A full copy of the simulation state (physics, mocap, servo targets) for :meth:`set_state`."""
+        buf = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, buf, _STATE_SPEC)
+        return SimState(buf, self._wrist_target, self._hand_goal.copy(), self._wrist_settled, self._hand_settled)
+
+    def set_state(self, state: SimState) -> None:
+        """Restore a state from :meth:`get_state`: stepping on reproduces the same trajectory."""
+        mujoco.mj_setState(self.model, self.data, state.physics, _STATE_SPEC)
+        self._wrist_target = state.wrist_target
+        self._hand_goal = state.hand_goal.copy()
+        self._wrist_settled, self._hand_settled = state.wrist_settled, state.hand_settled
+        mujoco.mj_forward(self.model, self.data)  # derived quantities (poses, contacts) for readers
+        mujoco.mj_setState(self.model, self.data, state.physics, _STATE_SPEC)  # mj_forward moved the warm start
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` physics steps, moving the commanded wrist towards its target within the limits."""

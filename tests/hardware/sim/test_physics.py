@@ -50,9 +50,9 @@ def test_high_friction_patch_shortens_slide():
     assert taped < 0.6 * bare, (bare, taped)
 
 
-def _random_motion(world: SimWorld, seed: int, seconds: float) -> np.ndarray:
+def _random_motion(world: SimWorld, seed: int, seconds: float, center: np.ndarray | None = None) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    center = world.wrist_pose().position.copy()
+    center = world.wrist_pose().position.copy() if center is None else center
     states = []
     for k in range(int(seconds * world.config.control_hz)):
         if k % 3 == 0:
@@ -108,3 +108,14 @@ def test_scene_rest_poses_are_stable(small_scene):
         assert np.linalg.norm(p.position - before[n]) < 1e-3, n
     pen, _ = world.max_penetration()
     assert pen < 1e-3
+
+
+def test_state_save_and_restore_reproduces_the_trajectory(small_scene):
+    world = SimWorld(small_scene)
+    _random_motion(world, 1, 0.5)
+    saved = world.get_state()
+    center = world.config.home_wrist_pose.position
+    a = _random_motion(world, 2, 0.5, center)
+    world.set_state(saved)
+    b = _random_motion(world, 2, 0.5, center)
+    assert np.array_equal(a, b)

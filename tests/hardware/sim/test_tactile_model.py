@@ -21,16 +21,21 @@ def test_zero_without_contact(small_scene):
         assert np.all(np.isnan(r.contact_point))
 
 
+def _hand_over_block(scene):
+    """Straight fingers 2 mm above the heavy block's top (z = 5 cm); returns world, model, wrist x, y, z."""
+    world = straight_fingers_world(scene)
+    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)
+    wx, wy = world.wrist_pose().position[:2]
+    return world, SimTactileModel(world), wx, wy, z0
+
+
 def _press(world, x, y, wrist_z0, press_m):
     world.set_wrist_target(Pose3D(np.array([x, y, wrist_z0 - press_m]), FINGERS_DOWN))
     world.advance(0.4)
 
 
 def test_normal_grows_with_press_depth(heavy_scene):
-    world = straight_fingers_world(heavy_scene)
-    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)  # block top is at 5 cm
-    wx, wy = world.wrist_pose().position[:2]
-    model = SimTactileModel(world)
+    world, model, wx, wy, z0 = _hand_over_block(heavy_scene)
     depths, normals = [], []
     for press in (0.001, 0.003, 0.005, 0.008):
         _press(world, wx, wy, z0, 0.002 + press)
@@ -66,10 +71,7 @@ def _tangential_force_on_tip(world, finger):
 
 
 def test_shear_direction_follows_tangential_force(heavy_scene):
-    world = straight_fingers_world(heavy_scene)
-    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)
-    wx, wy = world.wrist_pose().position[:2]
-    model = SimTactileModel(world)
+    world, model, wx, wy, z0 = _hand_over_block(heavy_scene)
     _press(world, wx, wy, z0, 0.006)
     for direction in (np.array([1.0, 0.0]), np.array([-1.0, 0.0]), np.array([0.0, 1.0])):
         x, y = world.wrist_pose().position[:2] + 0.01 * direction
@@ -101,10 +103,7 @@ def test_noise_and_dropout_are_seeded(heavy_scene):
 
 
 def test_reset_reference_zeroes_a_steady_press(heavy_scene):
-    world = straight_fingers_world(heavy_scene)
-    z0 = place_above(world, 0.0, 0.0, clearance_m=0.05 + 0.002)
-    wx, wy = world.wrist_pose().position[:2]
-    model = SimTactileModel(world)
+    world, model, wx, wy, z0 = _hand_over_block(heavy_scene)
     _press(world, wx, wy, z0, 0.005)
     assert model.readings()[MIDDLE].depth_m > 5e-4
     model.reset_reference()

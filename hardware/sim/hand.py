@@ -74,9 +74,11 @@ class HandModelConfig:
     tip_friction: float = 1.2
     """Sliding friction of the elastomer fingertips."""
     link_friction: float = 0.5
-    tip_solref: tuple[float, float] = (0.01, 1.0)
-    tip_solimp: tuple[float, float, float, float, float] = (0.2, 0.95, 0.004, 0.5, 2.0)
-    """Soft elastomer: impedance ramps over 4 mm of penetration, so indentation is mm-scale (eq. 4)."""
+    tip_solref: tuple[float, float] = (0.004, 1.0)
+    tip_solimp: tuple[float, float, float, float, float] = (0.25, 0.95, 0.006, 0.5, 1.0)
+    """Soft elastomer contact of the fingertips, calibrated so that the penetration (the indentation G of
+    eq. 4) grows with the normal force like a silicone pad: about 1 mm at 1.2 N, 2 mm at 5 N, 2.7 mm at
+    12 N (``tests/hardware/sim/test_tactile_model.py`` pins the curve)."""
     self_collision: bool = True
     rgba_link: tuple[float, float, float, float] = (0.15, 0.15, 0.17, 1.0)
     rgba_tip: tuple[float, float, float, float] = (0.9, 0.9, 0.85, 1.0)

@@ -110,3 +110,18 @@ def test_reset_reference_zeroes_a_steady_press(heavy_scene):
     r = model.readings()[MIDDLE]
     assert r.depth_m < 1e-4
     assert np.abs(r.field[:, 3]).max() < 0.05
+
+
+def test_elastomer_force_indentation_curve_is_calibrated(heavy_scene):
+    """The fingertip contact is calibrated like a silicone pad: ~1 mm at ~1 N, ~2 mm at ~5 N, ~2.7 mm at ~12 N."""
+    world, model, wx, wy, z0 = _hand_over_block(heavy_scene)
+    curve = []
+    for press in (0.003, 0.004, 0.005):  # 1, 2 and 3 mm past first touch (2 mm clearance)
+        _press(world, wx, wy, z0, press)
+        r = model.readings()[MIDDLE]
+        curve.append((r.depth_m, r.normal_force_n))
+    (d1, f1), (d2, f2), (d3, f3) = curve
+    assert 0.7e-3 < d1 < 1.2e-3 and 0.5 < f1 < 2.5, curve
+    assert 1.6e-3 < d2 < 2.2e-3 and 2.5 < f2 < 10.0, curve
+    assert 2.3e-3 < d3 < 3.1e-3 and 7.0 < f3 < 25.0, curve
+    assert d1 < d2 < d3 and f1 < f2 < f3

@@ -9,10 +9,15 @@ import numpy as np
 from hardware.scene.schema import Scene
 
 
+REPEATS = 3
+"""Physics is timed in this many equal chunks; the median rate is reported."""
+
+
 def bench_sim(scene: Scene, seconds: float = 5.0, camera_frames: int = 5, seed: int = 0) -> dict:
     """Measure physics alone, physics + tactile + object tracking at the control rate, and camera fps.
 
-    Returns ``physics_steps_per_s``, ``realtime_factor`` (physics alone, hand still),
+    Returns ``physics_steps_per_s`` (median of :data:`REPEATS` chunks), ``realtime_factor`` (physics alone,
+    hand still),
     ``realtime_factor_with_sensors`` (tactile and tracker read every 1/30 s, hand moving),
     ``camera_fps`` (per camera: colour + depth + segmentation), and the setup.
     """
@@ -20,11 +25,14 @@ def bench_sim(scene: Scene, seconds: float = 5.0, camera_frames: int = 5, seed: 
 
     world, rig = build_sim(scene, seed=seed, cameras=camera_frames > 0)
     world.advance(0.2)  # settle
-    n = int(round(seconds / world.timestep_s))
-    t0 = time.perf_counter()
-    world.step(n)
-    wall = time.perf_counter() - t0
-    physics_sps = n / wall
+    n = max(3, int(round(seconds / world.timestep_s)))
+    chunk = n // REPEATS
+    rates = []
+    for _ in range(REPEATS):  # the median of a few runs is robust to a noisy (shared, virtual) machine
+        t0 = time.perf_counter()
+        world.step(chunk)
+        rates.append(chunk / (time.perf_counter() - t0))
+    physics_sps = float(np.median(rates))
 
     world.reset(seed)
     rng = np.random.default_rng(seed)

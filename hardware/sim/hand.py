@@ -43,14 +43,14 @@ FINGER_BASE_POS = {
 LINK_HALF_XY = (0.0098, 0.01375)
 FINGER_LINK_HALF_Z = {"base": 0.0082, "proximal": 0.027, "medial": 0.0192, "distal": 0.008}
 FINGER_CHILD_OFFSET_Z = {"proximal": 0.0164, "medial": 0.054, "distal": 0.0384}
-FINGER_TIP_CAPSULE = (0.012, 0.01, 0.019)  # radius, half-length, centre z on the distal link
+FINGER_TIP_CAPSULE = (allegro.FINGERTIP_RADIUS_M, 0.01, 0.019)  # radius, half-length, centre z on distal
 
 THUMB_BASE = ((-0.0182, 0.019333, -0.045987), (0.477714, -0.521334, -0.521334, -0.477714))
 THUMB_BASE_BOX = ((0.0179, 0.017, 0.02275), (-0.0179, 0.009, 0.0145))
 THUMB_PROXIMAL_POS = (-0.027, 0.005, 0.0399)
 THUMB_LINK_HALF_Z = {"proximal": 0.00885, "medial": 0.0257, "distal": 0.0157}
 THUMB_CHILD_OFFSET_Z = {"medial": 0.0177, "distal": 0.0514}
-THUMB_TIP_CAPSULE = (0.012, 0.008, 0.035)
+THUMB_TIP_CAPSULE = (allegro.FINGERTIP_RADIUS_M, 0.008, 0.035)
 
 LINK_DENSITY = 800.0
 """Link density (kg/m^3) from the kinematic facts."""

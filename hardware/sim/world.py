@@ -110,10 +110,10 @@ class SimWorld:
         return 1.0 / self.config.control_hz
 
     def reset(self, seed: int | None = None) -> None:
-        """Objects back to their scene poses, hand and wrist home, time zero."""
+        """Objects back to their scene poses, hand and wrist home, time zero. ``seed`` (kept in
+        ``self.seed``) seeds the sensor noise streams of rigs built on this world afterwards."""
         if seed is not None:
             self.seed = int(seed)
-        self.rng = np.random.default_rng(self.seed)
         mujoco.mj_resetData(self.model, self.data)
         home_q = allegro.clip_to_limits(np.asarray(self.config.home_hand_rad))
         self.data.qpos[self.hand_qadr] = home_q

@@ -8,7 +8,6 @@ import numpy as np
 
 from hardware.scene.schema import Scene
 
-
 REPEATS = 3
 """Physics is timed in this many equal chunks; the median rate is reported."""
 

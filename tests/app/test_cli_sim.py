@@ -1,6 +1,7 @@
 """``dexmove sim ...`` and ``dexmove bench sim`` through Typer's CliRunner."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ from typer.testing import CliRunner
 from dexmove_app.cli.main import app
 
 runner = CliRunner()
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "scenes"
 
 
 def test_sim_check_default_scene_is_sound():
@@ -21,7 +23,7 @@ def test_sim_check_default_scene_is_sound():
 
 
 def test_sim_check_example_scene_with_meshes(tmp_path):
-    res = runner.invoke(app, ["sim", "check", "examples/scenes/demo_desk.yaml"])
+    res = runner.invoke(app, ["sim", "check", str(EXAMPLES / "demo_desk.yaml")])
     assert res.exit_code == 0, res.output
     assert "sound" in res.stdout
 

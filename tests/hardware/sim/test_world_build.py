@@ -1,5 +1,7 @@
 """The world builder: every shipped scene and random procedural scenes build and rest soundly."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -8,6 +10,8 @@ from hardware.scene import builtin_scenes, combine_friction, load_scene, load_sc
 from hardware.scene.polygon import rectangle
 from hardware.sim import SimWorld
 from hardware.sim.builder import object_body_name, tile_table
+
+EXAMPLES = Path(__file__).resolve().parents[3] / "examples" / "scenes"
 
 PATCHED = """
 name: patched
@@ -32,7 +36,7 @@ def test_builtin_scenes_are_sound(name):
 
 
 def test_example_scene_with_mesh_and_compound_is_sound():
-    report = check_world(load_scene("examples/scenes/demo_desk.yaml"), seconds=0.5)
+    report = check_world(load_scene(EXAMPLES / "demo_desk.yaml"), seconds=0.5)
     assert report.sound, report.problems
 
 
@@ -81,3 +85,13 @@ def test_patches_are_flush_with_the_table_top():
             continue
         top = d.geom_xpos[g][2] + m.geom_size[g][2]
         assert abs(top) < 1e-9, name
+
+
+def test_convex_decomposed_mesh_builds_and_rests(tmp_path):
+    text = ((EXAMPLES / "demo_desk.yaml").read_text()
+            .replace("mesh: meshes/mug.obj", "mesh: meshes/mug.obj\n    collision: decompose"))
+    scene = load_scene_text(text, source="demo_desk_decomposed.yaml", base_dir=EXAMPLES)
+    world = SimWorld(scene)
+    assert len(world.object_geom_ids("mug")) > 1  # several convex pieces
+    report = check_world(scene, seconds=0.5)
+    assert report.sound, report.problems

@@ -8,11 +8,13 @@ interfaces runs unchanged, and deterministically, in simulation.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
+from ..errors import DeviceError
 from ..geometry import Pose3D, axis_angle_to_quat, quat_mul
 from ..interfaces import Arm, Clock, DepthCamera, Hand, ObjectTracker, TactileSensor
 from ..types import (
@@ -217,7 +219,14 @@ class SimDepthCamera(_Stallable, DepthCamera):
         return True
 
     def _connect(self) -> None:
-        self._renderer = mujoco.Renderer(self.world.model, self.height, self.width)
+        try:
+            self._renderer = mujoco.Renderer(self.world.model, self.height, self.width)
+        except Exception as e:  # noqa: BLE001 - MuJoCo raises FatalError/RuntimeError/AttributeError here
+            raise DeviceError(
+                f"camera {self.name!r}: offscreen rendering failed ({type(e).__name__}: {e}). "
+                f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')}; set MUJOCO_GL=egl (or osmesa) before "
+                "mujoco is first imported, install libegl1 / libosmesa6, and see `dexmove doctor`"
+            ) from e
 
     def _close(self) -> None:
         if self._renderer is not None:

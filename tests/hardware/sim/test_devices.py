@@ -191,3 +191,21 @@ def test_stalled_sensor_trips_the_watchdog_then_recovers(rig):
     r.clock.sleep(0.4)
     assert r.tactile.read().stamp_s == pytest.approx(world.time)
     assert r.tracker.read().stamp_s == pytest.approx(world.time)
+
+
+def test_broken_render_backend_gives_a_hint():
+    """A camera on a backend that cannot render says how to fix it (run apart: MUJOCO_GL is per process)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("from hardware.scene import load_default_scene\n"
+            "from hardware.sim import build_sim\n"
+            "from hardware.errors import DeviceError\n"
+            "w, rig = build_sim(load_default_scene())\n"
+            "try:\n    rig.connect()\nexcept DeviceError as e:\n    print('HINT', e)\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MUJOCO_GL"] = "glfw"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert "HINT camera 'elbow'" in out.stdout, out.stdout + out.stderr
+    assert "MUJOCO_GL=egl" in out.stdout

@@ -70,9 +70,11 @@ class WorldConfig:
     """Height of the floor plane that catches objects pushed off the table (m)."""
     wrist_weld_solref: tuple[float, float] = (0.01, 1.0)
     """Stiffness of the weld between the commanded wrist (mocap) and the hand (timeconst s, dampratio)."""
-    object_condim: int = 4
-    """Contact dimensionality object-surface: 3 = sliding friction, 4 adds torsional friction."""
+    object_condim: int = 3
+    """Contact dimensionality object-surface: 3 = sliding friction (resting objects have several contact
+    points, which resist spinning already); 4 adds torsional friction per point (about 15% slower)."""
     torsional_friction_m: float = 0.005
+    """Torsional friction coefficient (m) used when ``object_condim`` >= 4."""
     solver_iterations: int = 30
 
     @property

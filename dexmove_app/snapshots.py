@@ -13,13 +13,16 @@ _PALETTE = np.array([[40, 40, 40], [230, 25, 75], [60, 180, 75], [255, 225, 25],
 
 
 def _depth_rgb(depth: np.ndarray) -> np.ndarray:
+    """Depth (m) as a colour image: near is warm, far is cool (range: the nearer 60% of valid pixels,
+    so the table and objects use the colours and the distant floor saturates); invalid pixels black."""
+    import cv2
+
     valid = depth > 0
     out = np.zeros((*depth.shape, 3), dtype=np.uint8)
     if valid.any():
-        lo, hi = np.percentile(depth[valid], [1, 99])
+        lo, hi = np.percentile(depth[valid], [1, 60])
         g = np.clip((depth - lo) / max(hi - lo, 1e-6), 0, 1)
-        out[..., 0] = (255 * (1 - g)).astype(np.uint8)
-        out[..., 2] = (255 * g).astype(np.uint8)
+        out = cv2.applyColorMap((255 * (1 - g)).astype(np.uint8), cv2.COLORMAP_TURBO)[..., ::-1].copy()
         out[~valid] = 0
     return out
 

@@ -165,7 +165,7 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
                  castshadow=False)
 
     # Floor: catches objects that leave the table.
-    wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1], pos=[0, 0, config.floor_z_m],
+    wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[8, 8, 0.1], pos=[0, 0, config.floor_z_m],
                 rgba=[0.35, 0.35, 0.38, 1], contype=COLLIDE_SURFACE, conaffinity=COLLIDE_OBJECT | COLLIDE_HAND)
 
     # Table top: tiles flush at z = 0. Surfaces collide with objects only through explicit pairs.

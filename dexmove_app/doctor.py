@@ -46,6 +46,8 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
+from hardware.optional import install_hint
+
 from . import __version__
 
 __all__ = [
@@ -63,8 +65,8 @@ RENDER_BACKENDS: tuple[str, ...] = ("egl", "osmesa")
 PROBE_TIMEOUT_S = 30.0
 """Longest a rendering probe may take before the backend counts as not working."""
 
-HARDWARE_HINT = "pip install 'dexmove[hardware]'"
-SCALE_HINT = "pip install 'dexmove[scale]'"
+HARDWARE_HINT = install_hint("pyrealsense2")
+SCALE_HINT = install_hint("ray")
 
 
 @dataclass(frozen=True)

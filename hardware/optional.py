@@ -24,13 +24,19 @@ class MissingDependencyError(DeviceError, ImportError):
     """An optional library needed by a driver is not installed."""
 
 
+def install_hint(module: str) -> str:
+    """The pip command that installs ``module``: its dexmove extra where it has one."""
+    top = module.split(".")[0]
+    extra = EXTRAS.get(top)
+    return f"pip install 'dexmove[{extra}]'" if extra else f"pip install {top}"
+
+
 def require(module: str, purpose: str) -> ModuleType:
     """Import ``module`` or raise :class:`MissingDependencyError` naming the extra that provides it."""
     try:
         return importlib.import_module(module)
     except ImportError as e:
-        extra = EXTRAS.get(module.split(".")[0])
-        hint = f"pip install 'dexmove[{extra}]'" if extra else f"pip install {module.split('.')[0]}"
+        hint = install_hint(module)
         raise MissingDependencyError(f"{purpose} needs the Python package {module!r}, which is not installed "
                                      f"({e}); install it with: {hint}") from e
 

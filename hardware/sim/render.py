@@ -16,7 +16,8 @@ DEFAULT_BACKEND = "egl"
 
 
 def ensure_backend() -> str:
-    """Set ``MUJOCO_GL`` to :data:`DEFAULT_BACKEND` if unset and mujoco is not imported yet; return it."""
-    if "MUJOCO_GL" not in os.environ and "mujoco" not in sys.modules:
+    """On Linux, set ``MUJOCO_GL`` to :data:`DEFAULT_BACKEND` if unset and mujoco is not imported yet
+    (elsewhere MuJoCo's platform default, e.g. CGL on macOS, already renders offscreen); return it."""
+    if "MUJOCO_GL" not in os.environ and "mujoco" not in sys.modules and sys.platform.startswith("linux"):
         os.environ["MUJOCO_GL"] = DEFAULT_BACKEND
     return os.environ.get("MUJOCO_GL", "")

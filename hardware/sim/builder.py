@@ -151,7 +151,7 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
     opt = spec.option
     opt.timestep = config.timestep_s
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # isotropic friction; also faster here than pyramidal
     opt.iterations = config.solver_iterations
     spec.visual.global_.offwidth = max(config.camera_width, 640)
     spec.visual.global_.offheight = max(config.camera_height, 480)

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from hardware.geometry import Pose3D
 from hardware.sim.tactile_model import SimTactileModel, TactileModelConfig
@@ -70,21 +71,22 @@ def _tangential_force_on_tip(world, finger):
     return total
 
 
-def test_shear_direction_follows_tangential_force(heavy_scene):
+@pytest.mark.parametrize("direction", [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)])
+def test_shear_direction_follows_tangential_force(heavy_scene, direction):
+    direction = np.array(direction)
     world, model, wx, wy, z0 = _hand_over_block(heavy_scene)
     _press(world, wx, wy, z0, 0.006)
-    for direction in (np.array([1.0, 0.0]), np.array([-1.0, 0.0]), np.array([0.0, 1.0])):
-        x, y = world.wrist_pose().position[:2] + 0.01 * direction
-        world.set_wrist_target(Pose3D(np.array([x, y, z0 - 0.006]), FINGERS_DOWN))
-        world.advance(0.1)  # mid-drag: friction opposes the motion
-        r = model.readings()[MIDDLE]
-        s = _shear_world_vector(world, r, MIDDLE)
-        f_t = _tangential_force_on_tip(world, MIDDLE)
-        assert np.linalg.norm(f_t) > 0.05
-        cos = s @ f_t / (np.linalg.norm(s) * np.linalg.norm(f_t))
-        assert cos > 0.9, (direction, s, f_t)
-        # the pad is dragged against the direction the finger moves
-        assert s[:2] @ direction < 0
+    x, y = np.array([wx, wy]) + 0.01 * direction
+    world.set_wrist_target(Pose3D(np.array([x, y, z0 - 0.006]), FINGERS_DOWN))
+    world.advance(0.1)  # mid-drag: friction on the pad opposes the motion
+    r = model.readings()[MIDDLE]
+    s = _shear_world_vector(world, r, MIDDLE)
+    f_t = _tangential_force_on_tip(world, MIDDLE)
+    assert np.linalg.norm(f_t) > 0.2
+    cos = s @ f_t / (np.linalg.norm(s) * np.linalg.norm(f_t))
+    assert cos > 0.9, (direction, s, f_t)
+    # the pad is dragged against the direction the finger moves
+    assert s[:2] @ direction < 0
 
 
 def test_noise_and_dropout_are_seeded(heavy_scene):

@@ -233,16 +233,19 @@ class SimDepthCamera(_Stallable, DepthCamera):
             self._renderer.close()
             self._renderer = None
 
-    def capture(self, with_segmentation: bool = True) -> DepthFrame:
+    def capture(self) -> DepthFrame:
         self.require_connected()
-        return self._deliver(lambda: self._render(with_segmentation))
+        return self._deliver(self._render)
 
     def capture_color(self) -> np.ndarray:
+        """Colour only (one render pass instead of three); a stalled camera stalls here too."""
         self.require_connected()
+        if self.world.time < self._stall_until_s and self._last_frame is not None:
+            return self._deliver(self._render).color  # the old frame, or StaleSensorError
         self._renderer.update_scene(self.world.data, self._cam_id)
         return self._renderer.render().copy()
 
-    def _render(self, with_segmentation: bool) -> DepthFrame:
+    def _render(self) -> DepthFrame:
         r, d = self._renderer, self.world.data
         r.update_scene(d, self._cam_id)
         color = r.render().copy()
@@ -252,16 +255,14 @@ class SimDepthCamera(_Stallable, DepthCamera):
         r.disable_depth_rendering()
         far = float(self.world.model.vis.map.zfar * self.world.model.stat.extent)
         depth[(depth <= 0) | (depth >= 0.999 * far)] = 0.0
-        seg = None
-        if with_segmentation:
-            r.enable_segmentation_rendering()
-            r.update_scene(d, self._cam_id)
-            raw = r.render()
-            r.disable_segmentation_rendering()
-            ids, types = raw[..., 0], raw[..., 1]
-            seg = np.zeros(ids.shape, dtype=np.int32)
-            is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
-            seg[is_geom] = self.world.geom_object_index[ids[is_geom]]
+        r.enable_segmentation_rendering()
+        r.update_scene(d, self._cam_id)
+        raw = r.render()
+        r.disable_segmentation_rendering()
+        ids, types = raw[..., 0], raw[..., 1]
+        seg = np.zeros(ids.shape, dtype=np.int32)
+        is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
+        seg[is_geom] = self.world.geom_object_index[ids[is_geom]]
         return DepthFrame(self.world.time, color, depth, self._intrinsics, self.camera_pose, seg, dict(self.labels))
 
 

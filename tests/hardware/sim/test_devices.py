@@ -209,3 +209,19 @@ def test_broken_render_backend_gives_a_hint():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert "HINT camera 'elbow'" in out.stdout, out.stdout + out.stderr
     assert "MUJOCO_GL=egl" in out.stdout
+
+
+@pytest.mark.render
+def test_stalled_camera_stalls_colour_too(small_scene):
+    world, r = build_sim(small_scene)
+    with r:
+        cam = r.cameras["elbow"]
+        cam.capture()
+        cam.stall(1.0)
+        r.clock.sleep(0.3)
+        with pytest.raises(StaleSensorError, match="elbow"):
+            cam.capture()
+        with pytest.raises(StaleSensorError, match="elbow"):
+            cam.capture_color()
+        r.clock.sleep(1.0)
+        assert cam.capture_color().shape == (cam.intrinsics.height, cam.intrinsics.width, 3)

@@ -15,9 +15,8 @@ REPEATS = 3
 def bench_sim(scene: Scene, seconds: float = 5.0, camera_frames: int = 5, seed: int = 0) -> dict:
     """Measure physics alone, physics + tactile + object tracking at the control rate, and camera fps.
 
-    Returns ``physics_steps_per_s`` (median of :data:`REPEATS` chunks), ``realtime_factor`` (physics alone,
-    hand still),
-    ``realtime_factor_with_sensors`` (tactile and tracker read every 1/30 s, hand moving),
+    Returns ``physics_steps_per_s`` (median of :data:`REPEATS` chunks), ``realtime_factor`` (physics
+    alone, hand still), ``realtime_factor_with_sensors`` (tactile and tracker read every 1/30 s, hand moving),
     ``camera_fps`` (per camera: colour + depth + segmentation), and the setup.
     """
     from hardware.sim import build_sim

@@ -1,8 +1,9 @@
 """Record a camera to a video file while a simulated run advances time.
 
 :class:`RecordingClock` wraps the rig's clock: each time the run lets time pass, the frames due at the
-video's rate are captured (at the end of that sleep, so frame times jitter by up to one sleep) from one :class:`~hardware.interfaces.DepthCamera` and written with OpenCV
-(``mp4v`` for ``.mp4``, ``MJPG`` for ``.avi``). Any code written against the clock - the dry run,
+video's rate are captured from one :class:`~hardware.interfaces.DepthCamera` (at the end of that
+sleep, so frame times jitter by up to one sleep) and written with OpenCV (``mp4v`` for ``.mp4``,
+``MJPG`` for ``.avi``). Any code written against the clock - the dry run,
 later the skills - is recorded without knowing it.
 """
 
@@ -25,6 +26,7 @@ class VideoRecorder:
         import cv2
 
         self.path = Path(path)
+        self.fps = float(fps)
         suffix = self.path.suffix.lower()
         if suffix not in FOURCC:
             raise ConfigError(f"video file {self.path}: unsupported extension {suffix!r}; use one of {sorted(FOURCC)}")
@@ -45,11 +47,11 @@ class VideoRecorder:
 
 
 class RecordingClock(Clock):
-    """A clock that records ``camera`` at ``fps`` (of clock time) into ``recorder`` while time passes."""
+    """A clock that records ``camera`` into ``recorder`` at the recorder's fps (of clock time)."""
 
-    def __init__(self, clock: Clock, camera: DepthCamera, recorder: VideoRecorder, fps: float):
+    def __init__(self, clock: Clock, camera: DepthCamera, recorder: VideoRecorder):
         self.clock, self.camera, self.recorder = clock, camera, recorder
-        self.period_s = 1.0 / fps
+        self.period_s = 1.0 / recorder.fps
         self._next_s = clock.now()
 
     def now(self) -> float:

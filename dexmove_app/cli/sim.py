@@ -126,7 +126,7 @@ def dryrun(
             raise ConfigError(f"--video-fps must be > 0, got {video_fps}")
         cam = rig.cameras[video_camera]
         recorder = VideoRecorder(video, video_fps, (cam.intrinsics.width, cam.intrinsics.height))
-        rig.clock = RecordingClock(rig.clock, cam, recorder, video_fps)
+        rig.clock = RecordingClock(rig.clock, cam, recorder)
 
     def on_event(phase: str, info: dict) -> None:
         if not json_out and phase != "done":

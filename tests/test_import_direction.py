@@ -21,9 +21,11 @@ SHELL = ("dexmove_app.cli", "dexmove_app.tui")
 """The application shell: may import anything."""
 RIG_BUILDERS = ("dexmove_app.rig", "dexmove_app.config")
 """Modules (prefixes: ``rig*``, ``config*``) that build concrete devices from a config."""
-SIM_TOOLS = ("dexmove_app.diagnostics", "dexmove_app.benchmarks")
-"""Application-layer simulator tools behind ``dexmove sim check`` and ``dexmove bench sim``: they exist
-to exercise the simulator, so they may import it. Add a module here only if the same holds for it."""
+SIM_TOOLS = ("dexmove_app.diagnostics", "dexmove_app.benchmarks", "dexmove_app.synthesis", "dexmove_app.recording",
+             "dexmove_app.simtools")
+"""Application-layer simulator tools behind ``dexmove sim check`` and ``dexmove bench sim``, trajectory synthesis (paper Sec. 3.1
+is MuJoCo-based by design) and the simulated demonstration recorder: they exist to exercise or
+harvest the simulator, so they may import it. Add a module here only if the same holds for it."""
 CONCRETE_DEVICES = ("hardware.sim", "hardware.drivers")
 """Concrete device implementations; only hardware itself, the shell, the rig builders and the simulator
 tools import them."""

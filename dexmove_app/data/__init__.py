@@ -1,0 +1,19 @@
+"""The DexMove dataset: schema (every array, shape, unit, frame), the zarr episode store and the
+mini-batch window reader the networks train from."""
+
+from .schema import (
+    ALL_ARRAYS,
+    EPISODE_ARRAYS,
+    FRAME_HZ,
+    NUM_FINGERS,
+    NUM_JOINTS,
+    POINT_CLOUD_SIZE,
+    STEP_ARRAYS,
+    ArraySpec,
+)
+from .store import Episode, EpisodeStore, config_hash
+
+__all__ = [
+    "ALL_ARRAYS", "ArraySpec", "EPISODE_ARRAYS", "Episode", "EpisodeStore", "FRAME_HZ", "NUM_FINGERS",
+    "NUM_JOINTS", "POINT_CLOUD_SIZE", "STEP_ARRAYS", "config_hash",
+]

@@ -7,9 +7,12 @@ tasks receive a :class:`Rig` and see only the interfaces.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Self
+from typing import TYPE_CHECKING, Literal, Self
 
 from .interfaces import Arm, Clock, DepthCamera, Device, Hand, ObjectTracker, TactileSensor
+
+if TYPE_CHECKING:
+    from .scene import Scene
 
 
 @dataclass
@@ -21,6 +24,9 @@ class Rig:
     clock: Clock
     cameras: dict[str, DepthCamera] = field(default_factory=dict)
     mode: Literal["sim", "hardware"] = "sim"
+    scene: Scene | None = None
+    """The table, objects, regions and people this rig works on (the scene file); skills use it to
+    check goals (on the table, known object) before anything moves."""
 
     @property
     def devices(self) -> list[Device]:

@@ -1,4 +1,26 @@
 """DexMove skills: task-level primitives (e.g. "move object to pose") built on the hardware interfaces.
 
-Skills see only :mod:`hardware.interfaces` and the DexMove stack, never a concrete driver.
+Skills see only :mod:`hardware.interfaces` (through a :class:`hardware.rig.Rig`) and the DexMove stack,
+never a concrete driver. :mod:`skills.base` holds the contract and the registry; one module per skill.
 """
+
+from .base import (
+    Cancelled,
+    CancelToken,
+    EventSink,
+    Skill,
+    SkillContext,
+    SkillEvent,
+    SkillGoal,
+    SkillResult,
+    available_skills,
+    get_skill,
+    register_skill,
+)
+from .move_goal import MoveGoal, check_move_goal, is_success, pose_errors, tolerance
+
+__all__ = [
+    "CancelToken", "Cancelled", "EventSink", "MoveGoal", "Skill", "SkillContext", "SkillEvent", "SkillGoal",
+    "SkillResult", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
+    "register_skill", "tolerance",
+]

@@ -35,6 +35,7 @@ def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, camer
         clock=SimClock(world),
         cameras={c: SimDepthCamera(world, c) for c in world.camera_names} if cameras else {},
         mode="sim",
+        scene=world.scene,
     )
 
 

@@ -1,0 +1,221 @@
+"""The skill contract: validated goals, ``run(rig, goal, events) -> SkillResult``, cancellation, progress
+events and a registry.
+
+A skill is a task-level primitive executed on a :class:`hardware.rig.Rig` (simulated or real: the skill
+cannot tell). Writing a new one takes a few lines::
+
+    from skills import Skill, SkillResult, register_skill
+
+    @register_skill("nudge")
+    class Nudge(Skill[MoveGoal]):
+        goal_type = MoveGoal
+
+        def execute(self, rig, goal, ctx):
+            ctx.phase("push")
+            ...
+            return SkillResult(success=True, message="nudged")
+
+:meth:`Skill.run` is the one entry point; it validates the goal against the rig *before anything
+moves* (:meth:`Skill.check_goal`), emits the ``start``/``done`` events, turns a cancellation into a
+clean ``cancelled`` result with the robot stopped, and reports expected failures (devices, safety,
+stale sensors) as a failed result instead of an exception. Bugs still raise.
+"""
+
+from __future__ import annotations
+
+import abc
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Generic, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from hardware.errors import ConfigError, DeviceError, RegistryError
+from hardware.rig import Rig
+
+__all__ = [
+    "CancelToken",
+    "Cancelled",
+    "EventSink",
+    "Skill",
+    "SkillContext",
+    "SkillEvent",
+    "SkillGoal",
+    "SkillResult",
+    "available_skills",
+    "get_skill",
+    "register_skill",
+]
+
+
+class SkillGoal(BaseModel):
+    """Base of every skill's goal: a frozen pydantic model, validated at construction."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+G = TypeVar("G", bound=SkillGoal)
+
+
+@dataclass(frozen=True)
+class SkillEvent:
+    """A progress event for user interfaces.
+
+    ``kind`` is one of ``start``, ``phase`` (``data["phase"]`` names the new phase, e.g. perceive,
+    contact, push, verify), ``step`` (per-control-step telemetry), ``info``, ``warning`` and ``done``
+    (``data`` holds the result)."""
+
+    skill: str
+    kind: str
+    time_s: float
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+EventSink = Callable[[SkillEvent], None]
+
+
+class Cancelled(Exception):
+    """Raised inside a skill by :meth:`SkillContext.check` once cancellation was requested."""
+
+
+class CancelToken:
+    """Thread-safe cancellation flag: a UI thread calls :meth:`cancel`; the skill polls it every step."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.reason = ""
+
+    def cancel(self, reason: str = "cancelled by user") -> None:
+        self.reason = reason
+        self._event.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._event.is_set()
+
+
+@dataclass
+class SkillResult:
+    """The outcome of one skill run. ``metrics`` holds skill-specific figures (errors, times)."""
+
+    success: bool
+    message: str = ""
+    status: str = ""
+    """``succeeded``, ``failed``, ``cancelled`` or ``rejected`` (set by :meth:`Skill.run`)."""
+    metrics: dict[str, Any] = field(default_factory=dict)
+    duration_s: float = 0.0
+    """Clock time of the run (simulated time in sim)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"success": self.success, "status": self.status, "message": self.message,
+                "duration_s": self.duration_s, **self.metrics}
+
+
+class SkillContext:
+    """What a running skill uses besides the rig: events, cancellation, its clock."""
+
+    def __init__(self, skill: str, rig: Rig, events: EventSink | None, cancel: CancelToken | None):
+        self.skill = skill
+        self.rig = rig
+        self._events = events
+        self.cancel_token = cancel or CancelToken()
+        self.current_phase = ""
+
+    def emit(self, kind: str, **data: Any) -> None:
+        if self._events is not None:
+            self._events(SkillEvent(self.skill, kind, self.rig.clock.now(), data))
+
+    def phase(self, name: str, **data: Any) -> None:
+        """Enter a new phase (``perceive``, ``contact``, ``push``, ``verify``...)."""
+        self.current_phase = name
+        self.emit("phase", phase=name, **data)
+
+    def step(self, **telemetry: Any) -> None:
+        """Per-control-step telemetry; also the cancellation point."""
+        self.check()
+        self.emit("step", phase=self.current_phase, **telemetry)
+
+    def check(self) -> None:
+        """Raise :class:`Cancelled` if cancellation was requested."""
+        if self.cancel_token.cancelled:
+            raise Cancelled(self.cancel_token.reason)
+
+
+class Skill(abc.ABC, Generic[G]):
+    """A task-level primitive. Subclasses set ``goal_type`` and implement :meth:`execute`; they may
+    override :meth:`check_goal` to reject goals that this rig cannot do (unknown object, out of reach)."""
+
+    name: ClassVar[str] = ""
+    goal_type: ClassVar[type[SkillGoal]] = SkillGoal
+
+    def parse_goal(self, goal: G | dict[str, Any]) -> G:
+        """A goal instance from a goal or a plain mapping; ConfigError naming the bad field otherwise."""
+        if isinstance(goal, self.goal_type):
+            return goal  # type: ignore[return-value]
+        if isinstance(goal, BaseModel):
+            goal = goal.model_dump()
+        try:
+            return self.goal_type.model_validate(goal)  # type: ignore[return-value]
+        except ValidationError as e:
+            problems = "; ".join(f"{'.'.join(map(str, err['loc'])) or 'goal'}: {err['msg']}" for err in e.errors())
+            raise ConfigError(f"skill {self.name!r}: invalid goal ({problems})") from None
+
+    def check_goal(self, rig: Rig, goal: G) -> None:
+        """Raise ConfigError if ``goal`` cannot be attempted on ``rig``. Called before any motion."""
+
+    @abc.abstractmethod
+    def execute(self, rig: Rig, goal: G, ctx: SkillContext) -> SkillResult:
+        """Do the work. Call ``ctx.step(...)`` every control step (it raises :class:`Cancelled`)."""
+
+    def run(self, rig: Rig, goal: G | dict[str, Any], events: EventSink | None = None,
+            cancel: CancelToken | None = None) -> SkillResult:
+        """Validate, execute and report. Bad goals raise ConfigError before anything moves; device and
+        safety failures and cancellation return a failed result with the robot stopped."""
+        g = self.parse_goal(goal)
+        self.check_goal(rig, g)
+        ctx = SkillContext(self.name, rig, events, cancel)
+        t0 = rig.clock.now()
+        wall0 = time.perf_counter()
+        ctx.emit("start", goal=g.model_dump())
+        try:
+            result = self.execute(rig, g, ctx)
+            result.status = result.status or ("succeeded" if result.success else "failed")
+        except Cancelled as e:
+            rig.stop(f"skill {self.name!r} cancelled: {e}")
+            result = SkillResult(False, f"cancelled: {e}", status="cancelled")
+        except DeviceError as e:  # safety, stale sensors, device faults
+            rig.stop(f"skill {self.name!r} failed: {e}")
+            result = SkillResult(False, f"{type(e).__name__}: {e}", status="failed")
+        result.duration_s = rig.clock.now() - t0
+        result.metrics.setdefault("wall_s", time.perf_counter() - wall0)
+        ctx.emit("done", result=result.to_dict())
+        return result
+
+
+_REGISTRY: dict[str, type[Skill]] = {}
+
+
+def register_skill(name: str) -> Callable[[type[Skill]], type[Skill]]:
+    """Class decorator: register a skill under ``name`` (unique)."""
+
+    def deco(cls: type[Skill]) -> type[Skill]:
+        if name in _REGISTRY and _REGISTRY[name] is not cls:
+            raise RegistryError(f"a skill named {name!r} is already registered ({_REGISTRY[name].__qualname__})")
+        cls.name = name
+        _REGISTRY[name] = cls
+        return cls
+
+    return deco
+
+
+def get_skill(name: str, **options: Any) -> Skill:
+    """An instance of the registered skill ``name``; RegistryError listing the known skills otherwise."""
+    if name not in _REGISTRY:
+        raise RegistryError(f"unknown skill {name!r}; registered skills: {sorted(_REGISTRY)}")
+    return _REGISTRY[name](**options)
+
+
+def available_skills() -> list[str]:
+    return sorted(_REGISTRY)

@@ -1,0 +1,134 @@
+"""The skill contract: goal validation before motion, events, cancellation, failures, registry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import ConfigError, RegistryError, SafetyError
+from hardware.geometry import Pose2D, Pose3D
+from skills import (
+    CancelToken,
+    MoveGoal,
+    Skill,
+    SkillResult,
+    available_skills,
+    check_move_goal,
+    get_skill,
+    is_success,
+    register_skill,
+    tolerance,
+)
+
+
+@register_skill("test_lift_wrist")
+class LiftWrist(Skill[MoveGoal]):
+    """Raise the wrist by 1 cm per step for ``steps`` steps (uses the goal's object only for the check)."""
+
+    goal_type = MoveGoal
+
+    def __init__(self, steps: int = 5, bad_at: int | None = None):
+        self.steps = steps
+        self.bad_at = bad_at
+
+    def check_goal(self, rig, goal):
+        check_move_goal(rig, goal)
+
+    def execute(self, rig, goal, ctx):
+        ctx.phase("push")
+        pose = rig.arm.read_state().wrist_pose
+        for i in range(self.steps):
+            z = pose.position[2] + 0.01 * (i + 1)
+            if self.bad_at == i:
+                z = float("nan")
+            rig.arm.command_wrist_pose(Pose3D(np.array([pose.position[0], pose.position[1], z]), pose.quat))
+            rig.clock.sleep(1 / 30)
+            ctx.step(z=z)
+        return SkillResult(True, "lifted", metrics={"z": z})
+
+
+@pytest.fixture(scope="module")
+def rig():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        yield world, rig
+
+
+def test_run_emits_events_and_returns_result(rig):
+    world, r = rig
+    events = []
+    res = get_skill("test_lift_wrist", steps=3).run(r, {"object": "book", "x": 0.0, "y": 0.0, "yaw": 0.0}, events.append)
+    assert res.success and res.status == "succeeded"
+    kinds = [e.kind for e in events]
+    assert kinds[0] == "start" and kinds[-1] == "done" and kinds.count("step") == 3
+    assert events[1].data["phase"] == "push"
+    assert res.duration_s == pytest.approx(3 / 30, abs=1e-6)
+
+
+@pytest.mark.parametrize("goal, message", [
+    ({"object": "piano", "x": 0.0, "y": 0.0}, "unknown object 'piano'; objects on this rig"),
+    ({"object": "book", "x": 2.0, "y": 0.0}, "off the table"),
+    ({"object": "book", "x": float("nan"), "y": 0.0}, "x: Input should be a finite number"),
+    ({"object": "book", "x": 0.0}, "y: Field required"),
+])
+def test_bad_goals_are_rejected_before_motion(rig, goal, message):
+    world, r = rig
+    t0 = world.time
+    wrist = world.wrist_pose().position.copy()
+    with pytest.raises(ConfigError, match=message):
+        get_skill("test_lift_wrist").run(r, goal)
+    np.testing.assert_array_equal(world.wrist_pose().position, wrist)
+    assert world.time == t0
+
+
+def test_cancellation_stops_cleanly(rig):
+    world, r = rig
+    token = CancelToken()
+    seen = []
+
+    def on_event(e):
+        seen.append(e.kind)
+        if e.kind == "step":
+            token.cancel("operator pressed stop")
+
+    res = get_skill("test_lift_wrist", steps=10).run(r, MoveGoal(object="book", x=0.0, y=0.0), on_event, token)
+    assert res.status == "cancelled" and not res.success and "operator pressed stop" in res.message
+    assert seen.count("step") == 1 and seen[-1] == "done"
+    assert r.arm.stopped
+    r.clear_stop()
+
+
+def test_device_failure_becomes_failed_result(rig):
+    world, r = rig
+    res = get_skill("test_lift_wrist", steps=3, bad_at=1).run(r, MoveGoal(object="book", x=0.0, y=0.0))
+    assert res.status == "failed" and "SafetyError" in res.message
+    assert r.arm.stopped
+    r.clear_stop()
+    with pytest.raises(SafetyError):  # SafetyError is what the arm raised; the skill turned it into a result
+        r.arm.command_wrist_pose(Pose3D(np.array([0.0, 0.0, float("nan")]), np.array([0.0, 1.0, 0.0, 0.0])))
+
+
+def test_registry_lists_known_skills():
+    assert "test_lift_wrist" in available_skills()
+    with pytest.raises(RegistryError, match="unknown skill 'nope'; registered skills: .*test_lift_wrist"):
+        get_skill("nope")
+    with pytest.raises(RegistryError, match="already registered"):
+        register_skill("test_lift_wrist")(type("Other", (LiftWrist,), {}))
+
+
+def test_goal_yaw_wraps_and_success_rule():
+    assert MoveGoal(object="a", x=0, y=0, yaw=3 * math.pi / 2).yaw == pytest.approx(-math.pi / 2)
+    start, target = Pose2D(0, 0, 0), Pose2D(0.3, 0.0, math.radians(60))
+    tol = tolerance(start, target)
+    assert tol.pos_m == pytest.approx(0.03) and tol.yaw_rad == pytest.approx(math.radians(6))
+    assert tolerance(Pose2D(0, 0, 0), Pose2D(0.05, 0, 0)).pos_m == pytest.approx(0.01)  # 1 cm floor
+    assert tolerance(Pose2D(0, 0, 0), Pose2D(0.05, 0, 0)).yaw_rad == pytest.approx(math.radians(3))
+    assert is_success(start, target, Pose2D(0.28, 0.01, math.radians(56)))
+    assert not is_success(start, target, Pose2D(0.26, 0.0, math.radians(60)))
+    assert not is_success(start, target, Pose2D(0.3, 0.0, math.radians(60)), self_collision=True)
+    assert is_success(start, target, Pose2D(0.26, 0.0, math.radians(58)), rule="corn")
+    with pytest.raises(ConfigError, match="unknown success rule"):
+        tolerance(start, target, rule="strict")

@@ -208,8 +208,8 @@ def _check(name: str, source: str, is_package: bool = False) -> list[str]:
         ("tasks.tidy", "import dexmove_app.cli.sim"),
         ("tasks.tidy", "from hardware.drivers.franka import FrankaArm"),
         ("dexmove_app.synthesis.sampler", "from ..cli import sim"),  # relative: dexmove_app.cli.sim
-        ("dexmove_app.synthesis", "from hardware.sim.world import SimWorld"),
-        ("dexmove_app.networks.tafo", "from skills import base"),
+        ("dexmove_app.nets.tafonet", "from hardware.sim.world import SimWorld"),
+        ("dexmove_app.nets.tafonet", "from skills import base"),
         ("hardware.geometry", "from tests.helpers import fake"),
     ],
 )

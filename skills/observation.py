@@ -1,0 +1,141 @@
+"""One 30 Hz observation of the rig in the dataset's vocabulary, and the rolling history the policies read.
+
+:class:`Observer` reads the arm, hand, tactile sensors and object tracker once per control step and
+returns a :class:`Observation` whose fields carry the names of the dataset's step-arrays
+(:mod:`dexmove_app.data.schema`): ``a_hand`` (16,), ``p_hand`` (16, 3), ``wrist_pos`` (3,), ``wrist_rot6d``
+(6,), ``obj_pose`` (3,) = (x, y, yaw) with yaw unwrapped over the run, ``contact_pos`` (4, 3) in fingertip
+frames (zeros without contact), ``in_contact`` (4,), ``force`` (4,) indentation depth in metres and
+``tactile`` (4, 33, 4). Every read goes through the sensors' stale-data watchdog, and NaN data from a
+sensor raises :class:`~hardware.errors.StaleSensorError`-style failures (:class:`SensorDataError`), so a
+skill stops instead of acting on garbage.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from hardware.errors import DeviceError
+from hardware.geometry import Pose2D, mat_to_rot6d
+from hardware.rig import Rig
+
+STEP_FIELDS = ("a_hand", "p_hand", "wrist_pos", "wrist_rot6d", "obj_pose", "contact_pos", "in_contact", "force",
+               "tactile")
+
+
+class SensorDataError(DeviceError):
+    """A sensor delivered unusable data (NaN, lost object); the skill stops."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    stamp_s: float
+    a_hand: np.ndarray
+    p_hand: np.ndarray
+    wrist_pos: np.ndarray
+    wrist_rot6d: np.ndarray
+    wrist_quat: np.ndarray
+    obj_pose: np.ndarray
+    obj_tilt_rad: float
+    contact_pos: np.ndarray
+    in_contact: np.ndarray
+    force: np.ndarray
+    tactile: np.ndarray
+    object_lost: bool
+
+    @property
+    def obj_pose2d(self) -> Pose2D:
+        return Pose2D(float(self.obj_pose[0]), float(self.obj_pose[1]), float(self.obj_pose[2]))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k) for k in STEP_FIELDS}
+
+
+class Observer:
+    """Reads one observation per call; unwraps the object's yaw across calls."""
+
+    def __init__(self, rig: Rig, object_name: str):
+        self.rig = rig
+        self.object_name = object_name
+        self._last_yaw: float | None = None
+
+    def reset(self) -> None:
+        self._last_yaw = None
+
+    def read(self) -> Observation:
+        rig = self.rig
+        now = rig.clock.now()
+        arm = rig.arm.read_state()
+        hand = rig.hand.read_state()
+        tactile = rig.tactile.read()
+        rig.tactile.check_fresh(tactile.stamp_s, now)
+        tracked = rig.tracker.read()
+        rig.tracker.check_fresh(tracked.stamp_s, now)
+        obj = tracked[self.object_name]
+        pose2d = obj.pose2d
+        yaw = pose2d.yaw
+        if self._last_yaw is not None:
+            yaw = self._last_yaw + math.atan2(math.sin(yaw - self._last_yaw), math.cos(yaw - self._last_yaw))
+        z_axis = obj.pose.rotation[:, 2]
+        tilt = float(math.acos(np.clip(z_axis[2], -1.0, 1.0)))
+        field = tactile.field
+        if not np.all(np.isfinite(field)) or not np.all(np.isfinite(tactile.depth_m)):
+            raise SensorDataError("tactile sensors returned NaN data; stopping")
+        if not (np.isfinite(pose2d.x) and np.isfinite(pose2d.y) and np.isfinite(yaw)):
+            raise SensorDataError(f"tracker returned a non-finite pose for {self.object_name!r}; stopping")
+        if not np.all(np.isfinite(hand.positions_rad)):
+            raise SensorDataError("hand returned NaN joint angles; stopping")
+        self._last_yaw = yaw
+        contact = np.nan_to_num(tactile.contact_points, nan=0.0)
+        p_hand = hand.joint_positions_m if hand.joint_positions_m is not None else np.zeros((16, 3))
+        return Observation(
+            stamp_s=now,
+            a_hand=hand.positions_rad.astype(np.float32),
+            p_hand=np.asarray(p_hand, dtype=np.float32),
+            wrist_pos=arm.wrist_pose.position.astype(np.float32),
+            wrist_rot6d=mat_to_rot6d(arm.wrist_pose.rotation).astype(np.float32),
+            wrist_quat=arm.wrist_pose.quat.copy(),
+            obj_pose=np.array([pose2d.x, pose2d.y, yaw], dtype=np.float32),
+            obj_tilt_rad=tilt,
+            contact_pos=contact.astype(np.float32),
+            in_contact=tactile.in_contact.astype(bool),
+            force=tactile.depth_m.astype(np.float32),
+            tactile=field.astype(np.float32),
+            object_lost=bool(obj.lost),
+        )
+
+
+class History:
+    """The last ``length`` observations (T_p), padded at the start by repeating the first."""
+
+    def __init__(self, length: int = 5):
+        if length < 1:
+            raise ValueError(f"history length must be >= 1, got {length}")
+        self.length = length
+        self._frames: deque[Observation] = deque(maxlen=length)
+
+    def push(self, obs: Observation) -> None:
+        self._frames.append(obs)
+
+    def clear(self) -> None:
+        self._frames.clear()
+
+    def __len__(self) -> int:
+        return len(self._frames)
+
+    @property
+    def latest(self) -> Observation:
+        if not self._frames:
+            raise IndexError("history is empty")
+        return self._frames[-1]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Each step field stacked over the history, oldest first: (T_p, ...)."""
+        if not self._frames:
+            raise IndexError("history is empty")
+        frames = list(self._frames)
+        frames = [frames[0]] * (self.length - len(frames)) + frames
+        return {k: np.stack([getattr(f, k) for f in frames]) for k in STEP_FIELDS}

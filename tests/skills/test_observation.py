@@ -1,0 +1,66 @@
+"""Observer and History: dataset-named fields, yaw unwrapping, stale and NaN sensors stop the skill."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dexmove_app.data.schema import ALL_ARRAYS
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import StaleSensorError
+from hardware.geometry import Pose2D
+from skills.observation import STEP_FIELDS, History, Observer
+
+
+@pytest.fixture()
+def sim():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        yield world, rig
+
+
+def test_fields_match_the_dataset_schema(sim):
+    world, rig = sim
+    obs = Observer(rig, "book").read()
+    for name, value in obs.arrays().items():
+        spec = ALL_ARRAYS[name]
+        assert value.shape == spec.shape, name
+        assert np.all(np.isfinite(value.astype(float))), name
+    book = world.object_pose("book")
+    np.testing.assert_allclose(obs.obj_pose[:2], book.position[:2], atol=0.01)
+
+
+def test_yaw_is_unwrapped_across_reads(sim):
+    world, rig = sim
+    observer = Observer(rig, "book")
+    yaws = []
+    for deg in (170, 179, -179, -170):  # crossing +-180 deg must not jump by 2 pi
+        x, y = world.object_pose("book").position[:2]
+        world.set_object_pose("book", Pose2D(float(x), float(y), math.radians(deg)))
+        rig.clock.sleep(1 / 30)
+        yaws.append(observer.read().obj_pose[2])
+    assert np.all(np.diff(yaws) > 0) and yaws[-1] == pytest.approx(math.radians(190), abs=0.03)
+
+
+def test_history_pads_with_the_first_frame(sim):
+    world, rig = sim
+    observer, hist = Observer(rig, "book"), History(5)
+    for _ in range(2):
+        hist.push(observer.read())
+        rig.clock.sleep(1 / 30)
+    arrays = hist.arrays()
+    assert set(arrays) == set(STEP_FIELDS)
+    assert arrays["tactile"].shape == (5, 4, 33, 4)
+    np.testing.assert_array_equal(arrays["obj_pose"][0], arrays["obj_pose"][2])
+
+
+def test_stale_tracker_raises(sim):
+    world, rig = sim
+    observer = Observer(rig, "book")
+    observer.read()
+    rig.tracker.stall(1.0)
+    rig.clock.sleep(0.5)
+    with pytest.raises(StaleSensorError, match="ms old"):
+        observer.read()

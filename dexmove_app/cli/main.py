@@ -14,6 +14,7 @@ import typer
 
 from .. import __version__
 from . import bench, sim
+from . import train as train_cli
 from ._common import run_app
 from .doctor import doctor
 
@@ -29,6 +30,7 @@ HELP = (
 app = typer.Typer(name="dexmove", help=HELP, no_args_is_help=True, add_completion=False)
 app.add_typer(sim.app, name="sim")
 app.add_typer(bench.app, name="bench")
+app.add_typer(train_cli.app, name="train")
 app.command("doctor")(doctor)
 
 

@@ -1,0 +1,110 @@
+"""``dexmove train {contact,tafonet,policy}``: train a network on episode stores into a checkpoint."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import console, print_json, run_cli
+
+app = typer.Typer(help="Train the contact policy, TaFo-Net or DexMove-Policy (paper Sec. 4).",
+                  no_args_is_help=True)
+
+
+class Preset(StrEnum):
+    small = "small"
+    paper = "paper"
+
+
+class Variant(StrEnum):
+    full = "full"
+    no_cross_finger = "no-cross-finger"
+    no_shear = "no-shear"
+
+
+DataOpt = Annotated[list[Path], typer.Option("--data", help="Episode store directory (repeat for several).")]
+OutOpt = Annotated[Path, typer.Option("--out", help="Checkpoint directory to write (or resume).")]
+ConfigOpt = Annotated[Preset, typer.Option("--config", help="Size preset: small (this CPU) or paper.")]
+StepsOpt = Annotated[int | None, typer.Option("--steps", help="Main optimisation steps (default: the preset's).")]
+ResumeOpt = Annotated[bool, typer.Option("--resume", help="Continue the checkpoint in --out.")]
+BatchOpt = Annotated[int | None, typer.Option("--batch-size", help="Per-process batch size.")]
+SeedOpt = Annotated[int | None, typer.Option("--seed", help="Seed of weights, data order and noise.")]
+ThreadsOpt = Annotated[int | None, typer.Option("--threads", help="torch CPU threads per process.")]
+DeviceOpt = Annotated[str, typer.Option("--device", help="cpu, cuda or cuda:N (torchrun picks LOCAL_RANK).")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")]
+
+
+def _run(network: str, data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
+         reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full) -> None:
+    from ..training import train
+
+    overrides = {"batch_size": batch_size, "seed": seed, "val_every": val_every, "ckpt_every": ckpt_every}
+
+    def log(rec):
+        if not json_out:
+            extra = f", sample mse {rec['val_sample_mse']:.4f}" if "val_sample_mse" in rec else ""
+            console.print(f"step {rec['step']}: train {rec['train_loss']:.4f}, val {rec['val_loss']:.4f}{extra} "
+                          f"({rec['elapsed_s']:.0f} s)")
+
+    res = train(network, data, out, config.value, steps=steps, reflow_steps=reflow_steps, resume=resume,
+                overrides=overrides, device=device, threads=threads, log=log,
+                variant={"no-cross-finger": {"cross_finger": False}, "no-shear": {"use_shear": False}}
+                .get(variant.value))
+    if json_out:
+        print_json({k: v for k, v in res.items() if k != "history"})
+    else:
+        f = res["final"]
+        console.print(f"{network}: {res['steps']} steps in {res['seconds']:.0f} s, final val loss "
+                      f"{f.get('val_loss', float('nan')):.4f}; checkpoint in {res['out']}")
+
+
+@app.command("contact")
+@run_cli
+def contact(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: StepsOpt = None,
+            resume: ResumeOpt = False, batch_size: BatchOpt = None, seed: SeedOpt = None,
+            threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
+            reflow_steps: Annotated[int | None, typer.Option(help="ReFlow steps after --steps.")] = None,
+            val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
+            ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
+    """The flow-matching contact policy on 'synthesis' episodes (point cloud, target -> contact hand pose).
+
+    Example: dexmove train contact --data /work/datasets/synth_v1 --out runs/contact --steps 2000
+    """
+    _run("contact", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
+         reflow_steps, val_every, ckpt_every)
+
+
+@app.command("policy")
+@run_cli
+def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: StepsOpt = None,
+           resume: ResumeOpt = False, batch_size: BatchOpt = None, seed: SeedOpt = None,
+           threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
+           reflow_steps: Annotated[int | None, typer.Option(help="ReFlow steps after --steps.")] = None,
+           val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
+           ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
+    """DexMove-Policy on 'synthesis' / 'sim_demo' windows. The wrist-only ablation is this command on a
+    wrist-only dataset.
+
+    Example: dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000
+    """
+    _run("policy", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
+         reflow_steps, val_every, ckpt_every)
+
+
+@app.command("tafonet")
+@run_cli
+def tafonet(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: StepsOpt = None,
+            resume: ResumeOpt = False, batch_size: BatchOpt = None, seed: SeedOpt = None,
+            threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
+            variant: Annotated[Variant, typer.Option(help="Ablation: no-cross-finger or no-shear.")] = Variant.full,
+            val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
+            ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
+    """TaFo-Net on tactile windows of any episode kind.
+
+    Example: dexmove train tafonet --data /work/datasets/demos_v1 --out runs/tafonet --variant no-shear
+    """
+    _run("tafonet", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
+         None, val_every, ckpt_every, variant)

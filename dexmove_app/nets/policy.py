@@ -1,0 +1,148 @@
+"""DexMove-Policy (paper Sec. 4.2, Appx. A.3.3): a goal-conditioned flow-matching Transformer over the
+next T_f hand states.
+
+**Encoder (once per action chunk).** The T_p history frames (eq. 9, canonical, :mod:`.features`) become
+T_p past tokens (a linear projection, a learnable position embedding and a padded-frame flag), the global
+target (relative to the object) one target token; a Transformer encoder fuses them. **Memory** ``M``
+((T_p + 2) x d) is these T_p + 1 encoded tokens plus the *time token* (Fourier features of t + MLP).
+The time token is appended after the encoder's self-attention instead of passing through it, so the
+T_p + 1 encoded tokens - and the decoder's cross-attention keys and values of them - are computed once
+and reused by every ODE step; only the one time token is projected per step.
+
+**Decoder (every ODE step).** Queries: ``X_t`` (T_f x 73) and the planned forces ``G_{1:T_f}`` (T_f x F)
+are linearly projected to d and fused by FiLM (G modulates X_t), plus a learnable position embedding and
+a time embedding; a Transformer decoder (self-attention, cross-attention to M) outputs the velocity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from .configs import PolicyConfig
+from .features import (
+    POLICY_ARRAYS,
+    POLICY_HAND_ARRAYS,
+    POLICY_HIST_DIM,
+    POLICY_OUT_DIM,
+    F,
+    current_frame,
+    policy_decode_future,
+    policy_fields,
+)
+from .flow import FlowNet
+from .layers import DecoderBlock, EncoderBlock, FiLM, FourierTime
+from .normalize import Normalizer
+
+
+class DexMovePolicy(FlowNet):
+    """``encode(cond)`` -> memory cache; ``velocity(x_t (B, T_f, 73), t (B,), ctx)`` -> (B, T_f, 73)."""
+
+    def __init__(self, cfg: PolicyConfig):
+        super().__init__()
+        self.cfg = cfg
+        d = cfg.d_model
+        self.sample_shape = (cfg.t_f, POLICY_OUT_DIM)
+        self.norm = Normalizer({"hist": (POLICY_HIST_DIM,), "target": (3,), "force_plan": (F,),
+                                "x1": (cfg.t_f, POLICY_OUT_DIM)})
+        self.hist_proj = nn.Linear(POLICY_HIST_DIM + 1, d)
+        self.hist_pos = nn.Parameter(torch.randn(cfg.t_p, d) * 0.02)
+        self.target_proj = nn.Linear(3, d)
+        self.type_emb = nn.Parameter(torch.randn(3, d) * 0.02)  # past, target, time
+        self.encoder = nn.ModuleList(EncoderBlock(d, cfg.heads, cfg.ff_mult, cfg.dropout)
+                                     for _ in range(cfg.enc_layers))
+        self.enc_norm = nn.LayerNorm(d)
+        self.time = FourierTime(d)
+        self.time_token = nn.Linear(d, d)
+        self.time_add = nn.Linear(d, d)
+        self.x_proj = nn.Linear(POLICY_OUT_DIM, d)
+        self.g_proj = nn.Sequential(nn.Linear(F, d), nn.SiLU())
+        self.film = FiLM(d, d)
+        self.query_pos = nn.Parameter(torch.randn(cfg.t_f, d) * 0.02)
+        self.decoder = nn.ModuleList(DecoderBlock(d, cfg.heads, cfg.ff_mult, cfg.dropout)
+                                     for _ in range(cfg.dec_layers))
+        self.out_norm = nn.LayerNorm(d)
+        self.out = nn.Linear(d, POLICY_OUT_DIM)
+
+    # ------------------------------------------------------------------ flow contract
+    def encode(self, cond: dict[str, torch.Tensor]):
+        """``cond``: normalised ``hist`` (B, T_p, 96), ``hist_mask`` (B, T_p), ``target`` (B, 3), ``force_plan``
+        (B, T_f, F). Returns the per-layer cross-attention keys/values of the encoded tokens and the
+        G embedding."""
+        hist = torch.cat([cond["hist"], cond["hist_mask"].unsqueeze(-1)], dim=-1)
+        past = self.hist_proj(hist) + self.hist_pos + self.type_emb[0]
+        tgt = (self.target_proj(cond["target"]) + self.type_emb[1]).unsqueeze(1)
+        x = torch.cat([past, tgt], dim=1)
+        for block in self.encoder:
+            x = block(x)
+        mem = self.enc_norm(x)
+        kv = [blk.memory_kv(mem) for blk in self.decoder]
+        return kv, self.g_proj(cond["force_plan"])
+
+    def velocity(self, x_t, t, ctx):
+        kv, g = ctx
+        te = self.time(t)  # (B, d)
+        tok = self.enc_norm(self.time_token(te) + self.type_emb[2]).unsqueeze(1)  # (B, 1, d): M's last row
+        q = self.film(self.x_proj(x_t), g) + self.query_pos + self.time_add(te).unsqueeze(1)
+        for blk, (k, v) in zip(self.decoder, kv, strict=True):
+            kt, vt = blk.memory_kv(tok)
+            q = blk(q, (torch.cat([k, kt], dim=2), torch.cat([v, vt], dim=2)))
+        return self.out(self.out_norm(q))
+
+    # ------------------------------------------------------------------ data
+    def prepare(self, batch: dict[str, torch.Tensor]) -> tuple[dict[str, torch.Tensor], torch.Tensor | None]:
+        """A window batch -> (normalised condition, normalised X_1)."""
+        f = policy_fields(batch)
+        cond = {"hist": self.norm.norm("hist", f["hist"]), "hist_mask": f["hist_mask"],
+                "target": self.norm.norm("target", f["target"]),
+                "force_plan": self.norm.norm("force_plan", f["force_plan"])}
+        return cond, self.norm.norm("x1", f["x1"])
+
+    def loss(self, batch, generator=None):
+        cond, x1 = self.prepare(batch)
+        return self.flow_loss(x1, cond, generator=generator)
+
+    # ------------------------------------------------------------------ inference
+    def condition(self, history: dict, target, force_plan, hist_mask=None) -> tuple[dict, dict, tuple]:
+        """Table-frame inputs -> (normalised condition, current hand state, canonical frame)."""
+        h = {n: _t(history[n]) for n in POLICY_ARRAYS}
+        if h["a_hand"].dim() == 2:
+            h = {n: v.unsqueeze(0) for n, v in h.items()}
+        b, tp = h["a_hand"].shape[:2]
+        if tp != self.cfg.t_p:
+            raise ValueError(f"history has {tp} frames, the policy was built for T_p = {self.cfg.t_p}")
+        g = _t(force_plan).reshape(b, self.cfg.t_f, F)
+        mask = torch.ones(b, tp, dtype=torch.bool) if hist_mask is None else _t(hist_mask).reshape(b, tp).bool()
+        tgt = _t(target).reshape(-1, 3).expand(b, 3)
+        batch = {**{f"hist.{n}": v for n, v in h.items()}, "hist_mask": mask, "ep.target": tgt,
+                 "fut.force": g, **{f"fut.{n}": h[n][:, -1:].expand(b, self.cfg.t_f, *h[n].shape[2:])
+                                    for n in POLICY_HAND_ARRAYS}}
+        cond, _ = self.prepare(batch)
+        cur = {n: h[n][:, -1] for n in POLICY_HAND_ARRAYS}
+        return cond, cur, current_frame(h["obj_pose"][:, -1])
+
+    @torch.inference_mode()
+    def predict(self, history: dict, target, force_plan, hist_mask=None, steps: int | None = None,
+                seed: int | None = None) -> dict[str, np.ndarray]:
+        """The next T_f hand states in the table frame.
+
+        ``history``: the T_p most recent frames of ``p_hand`` (T_p, 16, 3), ``a_hand`` (T_p, 16),
+        ``wrist_rot6d`` (T_p, 6), ``wrist_pos`` (T_p, 3), ``obj_pose`` (T_p, 3), ``contact_pos`` (T_p, 4, 3),
+        ``force`` (T_p, 4) m and ``in_contact`` (T_p, 4), oldest first, each optionally with a leading
+        batch axis; ``target`` (3,) goal (x, y, yaw); ``force_plan`` (T_f, 4) planned indentation G (m,
+        from TaFo-Net or the heuristic planner). Returns ``p_hand`` (B, T_f, 16, 3), ``a_hand`` (B, T_f, 16),
+        ``wrist_rot6d`` (B, T_f, 6), ``wrist_pos`` (B, T_f, 3). The encoder runs once; ``steps`` Euler
+        steps (default ``cfg.sample_steps``) reuse its memory."""
+        cond, cur, (origin, yaw) = self.condition(history, target, force_plan, hist_mask)
+        gen = torch.Generator().manual_seed(seed) if seed is not None else None
+        x = self.sample(cond, steps or self.cfg.sample_steps, generator=gen)
+        out = policy_decode_future(self.norm.denorm("x1", x), cur, origin, yaw)
+        return {k: v.numpy() for k, v in out.items()}
+
+
+def _t(x) -> torch.Tensor:
+    if isinstance(x, torch.Tensor):
+        return x.float() if x.dtype != torch.bool else x
+    a = np.asarray(x)
+    return torch.from_numpy(a) if a.dtype == bool else torch.as_tensor(a, dtype=torch.float32)

@@ -1,0 +1,197 @@
+"""TaFo-Net (paper Sec. 4.3): predicts the next T_f tactile vector fields ``V_{1:T_f}`` (T_f, F, 33, 4) from
+the last T_p fields, the past object poses and the target, and extracts the planned forces G from them.
+
+Three stages:
+
+1. **Per-finger spatial encoding.** Each finger's field at each frame, V_{t,f} (33, C), is a set of 33
+   marker tokens: a projection of the marker's channels plus a learnable embedding per marker and a
+   *geometry-informed* one (a projection of the marker's position, normal, polar and azimuth angles on
+   the fingertip, ``hardware.tactile_layout.marker_layout``). A light Transformer mixes them; their mean
+   is the finger token U_{t,f}.
+2. **Cross-finger attention.** At each frame the F finger tokens plus finger-type embeddings g_f go
+   through multi-head self-attention across fingers (``cross_finger=False`` removes it: ablation).
+3. **Finger-wise causal temporal attention.** The tokens of the T_p history frames, merged with an
+   embedding of the past object pose (canonical) and the target, and T_f x F query tokens for the future
+   frames form one sequence; a query at time i attends only to tokens at times <= i, across all fingers.
+   Each future token is decoded to that finger's field, as a residual to the last observed field.
+
+In training, history frames, finger tokens and markers are dropped at random (replaced by learned mask
+tokens; the current frame is never dropped). Padded history frames (episode start) always get the frame
+mask token. ``use_shear=False`` keeps only the normal channel (ablation "w/o Shear Force").
+
+**G from V.** ``force_from_field``: the normal channel is local indentation / ``depth_scale_m`` (3 mm),
+and the deepest marker sits where the indenter presses, so ``G = depth_scale_m * max_k V[k, 3]`` (metres,
+the schema's ``force`` = indentation depth D_sensor, eq. 4). It under-reads by at most
+``r (1 - cos(half the marker spacing))`` ~ 0.2 mm when the contact falls between markers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from hardware.tactile_layout import NUM_CHANNELS, NUM_MARKERS, TactileScales, marker_layout
+
+from .configs import TafoConfig
+from .features import F, current_frame, pose2d_to_canon, tafo_fields
+from .layers import EncoderBlock
+from .normalize import Normalizer
+
+NORMAL_CHANNEL = 3
+
+
+def marker_geometry() -> torch.Tensor:
+    """(33, 9) geometric features of the markers: position / r (3), normal (3), polar angle (rad),
+    cos and sin of the azimuth."""
+    lay = marker_layout()
+    feats = np.concatenate([lay.positions_m / lay.radius_m, lay.normals, lay.polar_rad[:, None],
+                            np.cos(lay.azimuth_rad)[:, None], np.sin(lay.azimuth_rad)[:, None]], axis=1)
+    return torch.as_tensor(feats, dtype=torch.float32)
+
+
+DEFAULT_SCALES = TactileScales()
+
+
+def force_from_field(v: torch.Tensor, scales: TactileScales = DEFAULT_SCALES) -> torch.Tensor:
+    """Per-finger indentation G (m) from fields ``v`` (..., 33, 4): ``depth_scale_m * max_k clip(V[k, 3])``."""
+    return scales.depth_scale_m * v[..., NORMAL_CHANNEL].clamp(0.0, 1.0).amax(dim=-1)
+
+
+def temporal_causal_mask(t_p: int, t_f: int, fingers: int) -> torch.Tensor:
+    """(L, L) bool, L = (t_p + t_f) * fingers, tokens ordered time-major: True where the query's time
+    index >= the key's (a query sees every finger at its own and earlier times)."""
+    times = torch.arange(t_p + t_f).repeat_interleave(fingers)
+    return times[:, None] >= times[None, :]
+
+
+class TaFoNet(nn.Module):
+    """``forward(cond)`` -> predicted fields (B, T_f, F, 33, C_out) and all temporal tokens (B, L, d)."""
+
+    def __init__(self, cfg: TafoConfig):
+        super().__init__()
+        self.cfg = cfg
+        d = cfg.d_model
+        self.c_in = NUM_CHANNELS if cfg.use_shear else 1
+        self.norm = Normalizer({"obj": (3,), "target": (3,)})
+        self.register_buffer("geom", marker_geometry(), persistent=False)
+        self.marker_in = nn.Linear(self.c_in, d)
+        self.marker_emb = nn.Parameter(torch.randn(NUM_MARKERS, d) * 0.02)
+        self.geom_proj = nn.Linear(self.geom.shape[1], d)
+        self.marker_mask = nn.Parameter(torch.zeros(d))
+        self.marker_blocks = nn.ModuleList(EncoderBlock(d, cfg.heads, cfg.ff_mult) for _ in range(cfg.marker_layers))
+        self.finger_out = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, d))
+        self.finger_emb = nn.Parameter(torch.randn(F, d) * 0.02)
+        self.finger_mask = nn.Parameter(torch.zeros(d))
+        self.frame_mask = nn.Parameter(torch.zeros(d))
+        self.cross_blocks = nn.ModuleList(EncoderBlock(d, cfg.heads, cfg.ff_mult)
+                                          for _ in range(cfg.cross_layers if cfg.cross_finger else 0))
+        self.state_proj = nn.Linear(6, d)
+        self.time_emb = nn.Parameter(torch.randn(cfg.t_p + cfg.t_f, d) * 0.02)
+        self.query = nn.Parameter(torch.randn(cfg.t_f, d) * 0.02)
+        self.temporal_blocks = nn.ModuleList(EncoderBlock(d, cfg.heads, cfg.ff_mult)
+                                             for _ in range(cfg.temporal_layers))
+        self.register_buffer("causal", temporal_causal_mask(cfg.t_p, cfg.t_f, F), persistent=False)
+        self.head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, NUM_MARKERS * self.c_in))
+
+    def _channels(self, v: torch.Tensor) -> torch.Tensor:
+        return v if self.cfg.use_shear else v[..., NORMAL_CHANNEL:NORMAL_CHANNEL + 1]
+
+    def forward(self, cond: dict[str, torch.Tensor], generator: torch.Generator | None = None):
+        """``cond``: ``tactile`` (B, T_p, F, 33, 4), normalised canonical ``obj`` (B, T_p, 3) and ``target``
+        (B, 3), ``hist_mask`` (B, T_p) bool. Dropout draws from ``generator`` (training only)."""
+        cfg, d = self.cfg, self.cfg.d_model
+        v = self._channels(cond["tactile"])
+        b, tp = v.shape[:2]
+        drop = self.training
+
+        def bern(shape, p):
+            if not drop or p <= 0:
+                return None
+            return torch.rand(shape, generator=generator, device=v.device) < p
+
+        # (i) per-finger spatial encoding over markers
+        tok = self.marker_in(v) + self.marker_emb + self.geom_proj(self.geom)  # (B, T_p, F, 33, d)
+        m = bern((b, tp, F, NUM_MARKERS), cfg.drop_marker)
+        if m is not None:
+            tok = torch.where(m.unsqueeze(-1), self.marker_mask, tok)
+        x = tok.reshape(b * tp * F, NUM_MARKERS, d)
+        for blk in self.marker_blocks:
+            x = blk(x)
+        u = self.finger_out(x.mean(dim=1)).reshape(b, tp, F, d)
+        fm = bern((b, tp, F), cfg.drop_finger)
+        if fm is not None:
+            u = torch.where(fm.unsqueeze(-1), self.finger_mask, u)
+        # (ii) cross-finger attention with finger-type embeddings
+        u = u + self.finger_emb
+        x = u.reshape(b * tp, F, d)
+        for blk in self.cross_blocks:
+            x = blk(x)
+        u = x.reshape(b, tp, F, d)
+        # frame dropout (never the current frame) and padded frames
+        gone = ~cond["hist_mask"].bool()
+        tm = bern((b, tp), cfg.drop_time)
+        if tm is not None:
+            tm[:, -1] = False
+            gone = gone | tm
+        u = torch.where(gone[..., None, None], self.frame_mask + self.finger_emb, u)
+        # (iii) merge with the object states and target, finger-wise causal temporal attention
+        tgt = cond["target"]
+        state = self.state_proj(torch.cat([cond["obj"], tgt[:, None].expand(b, tp, 3)], dim=-1))  # (B, T_p, d)
+        hist = u + state[:, :, None]
+        fut_state = self.state_proj(torch.cat([cond["obj"][:, -1], tgt], dim=-1))  # (B, d)
+        fut = (self.query[:, None] + self.finger_emb)[None] + fut_state[:, None, None]  # (B, T_f, F, d)
+        seq = torch.cat([hist, fut.expand(b, -1, -1, -1)], dim=1) + self.time_emb[None, :, None]
+        x = seq.reshape(b, (tp + cfg.t_f) * F, d)
+        for blk in self.temporal_blocks:
+            x = blk(x, self.causal)
+        out = self.head(x[:, tp * F:]).reshape(b, cfg.t_f, F, NUM_MARKERS, self.c_in)
+        return v[:, -1:] + out, x
+
+    # ------------------------------------------------------------------ data
+    def prepare(self, batch: dict[str, torch.Tensor]) -> tuple[dict[str, torch.Tensor], torch.Tensor | None]:
+        f = tafo_fields(batch)
+        cond = {"tactile": f["tactile"], "hist_mask": f["hist_mask"], "obj": self.norm.norm("obj", f["obj"]),
+                "target": self.norm.norm("target", f["target"])}
+        target = self._channels(f["v_future"]) if "v_future" in f else None
+        return cond, target
+
+    def loss(self, batch, generator=None) -> torch.Tensor:
+        """Eq. (11), averaged over the T_f x F terms and the batch: mean_b (1/(T_f F)) sum_{t,f} ||V^ - V||^2."""
+        cond, target = self.prepare(batch)
+        pred, _ = self(cond, generator)
+        return ((pred - target) ** 2).sum(dim=(-1, -2)).mean()
+
+    # ------------------------------------------------------------------ inference
+    @torch.inference_mode()
+    def predict(self, tactile, obj_pose, target, hist_mask=None) -> dict[str, np.ndarray]:
+        """Planned fields and forces.
+
+        ``tactile`` (T_p, F, 33, 4) normalised V, ``obj_pose`` (T_p, 3) table-frame (x, y, yaw), oldest
+        first, ``target`` (3,), each optionally with a leading batch axis. Returns ``tactile``
+        (B, T_f, F, 33, 4) (shear channels zero without shear) clipped to the channel ranges, and
+        ``force`` (B, T_f, F) = G in metres (:func:`force_from_field`)."""
+        cond = self.condition(tactile, obj_pose, target, hist_mask)
+        pred, _ = self(cond)
+        return {k: t.numpy() for k, t in self.decode(pred).items()}
+
+    def condition(self, tactile, obj_pose, target, hist_mask=None) -> dict[str, torch.Tensor]:
+        v = torch.as_tensor(np.asarray(tactile, dtype=np.float32))
+        if v.dim() == 4:
+            v = v.unsqueeze(0)
+        b, tp = v.shape[:2]
+        obj = torch.as_tensor(np.asarray(obj_pose, dtype=np.float32)).reshape(b, tp, 3)
+        tgt = torch.as_tensor(np.asarray(target, dtype=np.float32)).reshape(-1, 3).expand(b, 3)
+        origin, yaw = current_frame(obj[:, -1])
+        mask = torch.ones(b, tp, dtype=torch.bool) if hist_mask is None else \
+            torch.as_tensor(np.asarray(hist_mask)).reshape(b, tp).bool()
+        return {"tactile": v, "hist_mask": mask, "obj": self.norm.norm("obj", pose2d_to_canon(obj, origin, yaw)),
+                "target": self.norm.norm("target", pose2d_to_canon(tgt, origin, yaw))}
+
+    def decode(self, pred: torch.Tensor) -> dict[str, torch.Tensor]:
+        if self.cfg.use_shear:
+            full = torch.cat([pred[..., :2].clamp(-1, 1), pred[..., 2:].clamp(0, 1)], dim=-1)
+        else:
+            full = torch.zeros(*pred.shape[:-1], NUM_CHANNELS)
+            full[..., NORMAL_CHANNEL] = pred[..., 0].clamp(0, 1)
+        return {"tactile": full, "force": force_from_field(full)}

@@ -244,6 +244,11 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
     cams = config.cameras or default_cameras(scene.table.size, config.camera_width, config.camera_height)
     for cam in cams:
         _add_camera(spec, cam)
+    markers = getattr(config, "markers", None)  # a MarkedWorldConfig: ArUco plates on the objects
+    if markers is not None:
+        from .markers import add_marker_plates
+
+        add_marker_plates(spec, markers)
     return spec
 
 

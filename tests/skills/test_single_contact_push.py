@@ -1,0 +1,138 @@
+"""The single-contact pushing baseline: geometry helpers, pushes in sim, and its failure paths."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import ConfigError
+from hardware.geometry import Pose3D
+from hardware.scene import load_default_scene
+from hardware.scene.polygon import rectangle
+from hardware.sim import SimWorld, WorldConfig
+from skills import MoveGoal, get_skill
+from skills.single_contact_push import (
+    FINGERS_DOWN_QUAT,
+    INDEX_TIP_IN_WRIST_M,
+    POKE_POSTURE_RAD,
+    SingleContactPush,
+    SingleContactPushConfig,
+    footprint_contacts,
+    polygon_centroid,
+    ray_exit_distance,
+)
+
+
+def test_index_tip_offset_matches_the_hand_model():
+    w = SimWorld(load_default_scene(), WorldConfig(home_hand_rad=tuple(POKE_POSTURE_RAD)))
+    w.teleport_wrist(Pose3D(np.array([0.0, 0.0, 0.5]), FINGERS_DOWN_QUAT))
+    w.advance(0.5)
+    wrist = w.wrist_pose()
+    tip_in_wrist = wrist.rotation.T @ (w.tip_positions()[0] - wrist.position)
+    assert np.allclose(tip_in_wrist, INDEX_TIP_IN_WRIST_M, atol=0.002)
+    others = w.tip_positions()[1:, 2]
+    assert np.all(others > w.tip_positions()[0, 2] + 0.12)  # the other fingertips are curled well above
+
+
+def test_footprint_geometry_on_a_rectangle():
+    box = rectangle((0.0, 0.0), (0.2, 0.1))
+    assert ray_exit_distance(box, np.zeros(2), np.array([1.0, 0.0])) == pytest.approx(0.1)
+    assert ray_exit_distance(box, np.zeros(2), np.array([0.0, -1.0])) == pytest.approx(0.05)
+    d = np.array([1.0, 1.0]) / math.sqrt(2)
+    assert ray_exit_distance(box, np.zeros(2), d) == pytest.approx(0.05 * math.sqrt(2))
+    assert np.allclose(polygon_centroid(box + [0.3, -0.1]), [0.3, -0.1])
+    pts, normals = footprint_contacts(box)
+    assert len(pts) > 20
+    # every candidate lies on the boundary and its normal is the face's axis-aligned outward normal
+    on_x_face = np.isclose(np.abs(pts[:, 0]), 0.1)
+    on_y_face = np.isclose(np.abs(pts[:, 1]), 0.05)
+    assert np.all(on_x_face | on_y_face)
+    assert np.allclose(normals[on_x_face], np.sign(pts[on_x_face, 0])[:, None] * [1.0, 0.0], atol=1e-6)
+    assert np.allclose(normals[on_y_face], np.sign(pts[on_y_face, 1])[:, None] * [0.0, 1.0], atol=1e-6)
+
+
+def _run(goal_fn, **options):
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    events = []
+    with rig:
+        start = rig.tracker.read()
+        goal = goal_fn(start)
+        res = get_skill("single_contact_push", **options).run(rig, goal, events=events.append)
+    return world, rig, res, events
+
+
+def test_pushes_the_book_to_a_translated_target():
+    world, rig, res, events = _run(lambda f: MoveGoal(object="book", x=f["book"].pose2d.x + 0.12,
+                                                      y=f["book"].pose2d.y + 0.03, yaw=0.0))
+    assert res.success, res
+    assert res.metrics["pos_err_m"] <= 0.012 + 1e-9 and res.metrics["yaw_err_deg"] <= 3.0
+    phases = [e.data["phase"] for e in events if e.kind == "phase"]
+    assert phases[0] == "perceive" and phases[1] == "contact" and "push" in phases and phases[-1] == "verify"
+    steps = [e for e in events if e.kind == "step"]
+    assert steps and all("contact" in e.data for e in steps)
+    assert 0 < res.metrics["contact_time_s"] <= res.metrics["time_s"] < res.duration_s
+    assert res.metrics["self_collision"] is False and res.metrics["retries"] >= 0
+    assert not world.self_collisions()
+
+
+def test_rotates_the_book_towards_its_target_yaw():
+    world, rig, res, _ = _run(lambda f: MoveGoal(object="book", x=f["book"].pose2d.x + 0.10,
+                                                 y=f["book"].pose2d.y + 0.08, yaw=math.radians(35)),
+                              timeout_s=25.0)
+    final_yaw = world.object_pose("book").yaw
+    assert abs(final_yaw - math.radians(35)) < math.radians(10), (math.degrees(final_yaw), res)
+    assert res.metrics["strokes"] >= 2  # a rotation stroke and translation strokes
+
+
+def test_bad_goals_are_rejected_before_motion():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    skill = SingleContactPush()
+    with rig:
+        with pytest.raises(ConfigError, match="unknown object 'teapot'"):
+            skill.run(rig, MoveGoal(object="teapot", x=0.0, y=0.0))
+        with pytest.raises(ConfigError, match="off the table"):
+            skill.run(rig, MoveGoal(object="book", x=0.0, y=0.39))
+    assert world.time == 0.0
+
+
+def test_stale_tracker_stops_the_skill():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+
+    def stall_on_push(e):
+        if e.kind == "phase" and e.data["phase"] == "push":
+            rig.tracker.stall(2.0)
+
+    with rig:
+        p = rig.tracker.read()["book"].pose2d
+        res = SingleContactPush().run(rig, MoveGoal(object="book", x=p.x + 0.2, y=p.y), events=stall_on_push)
+        assert not res.success and res.status == "failed"
+        assert "StaleSensorError" in res.message
+        assert rig.arm.stopped and rig.hand.stopped
+
+
+def test_invisible_object_fails_without_moving():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False, tracker_dropout_prob=1.0))
+    with rig:
+        before = world.commanded_wrist_pose().position.copy()
+        res = SingleContactPush().run(rig, MoveGoal(object="book", x=0.0, y=-0.2))
+    assert not res.success and "cannot see 'book'" in res.message
+    assert np.allclose(world.commanded_wrist_pose().position, before)
+
+
+def test_time_out_returns_a_failed_result():
+    _, _, res, _ = _run(lambda f: MoveGoal(object="book", x=f["book"].pose2d.x + 0.3, y=f["book"].pose2d.y),
+                        timeout_s=2.0)
+    assert not res.success and "timed out after 2 s" in res.message
+    assert res.duration_s < 3.0
+
+
+def test_config_is_validated():
+    with pytest.raises(ConfigError, match="unknown option.*'pushspeed'.*push_speed_m_s"):
+        SingleContactPush(pushspeed=0.1)
+    with pytest.raises(ConfigError, match="push_speed_m_s must be a positive number"):
+        SingleContactPushConfig(push_speed_m_s=-1.0)
+    with pytest.raises(ConfigError, match="tip_height_m"):
+        SingleContactPushConfig(tip_height_m=0.005)

@@ -46,6 +46,7 @@ __all__ = [
     "FrictionPatch",
     "Table",
     "BoxPart",
+    "Landmark",
     "ObjectBase",
     "BoxObject",
     "CylinderObject",
@@ -181,6 +182,21 @@ class BoxPart(_Model):
         return (signs * half) @ rot.T + np.asarray(self.pos)
 
 
+class Landmark(_Model):
+    """A named point on an object (a drill's grip, a mug's handle), in the object frame, seen from above.
+
+    Tasks use it, e.g. a handover brings the ``grip`` to the person."""
+
+    name: Name = Field(description="what language calls this part, e.g. 'grip'")
+    pos: Vec2 = Field(description="(x, y) in the object frame, m")
+    aliases: list[Name] = Field(default_factory=list, description="other names, e.g. 'handle'")
+
+    _clean = field_validator("name")(_clean_name)
+
+    def all_names(self) -> list[str]:
+        return [self.name, *self.aliases]
+
+
 class ObjectBase(_Model):
     """Fields and geometry shared by every object shape (use for type hints and isinstance checks).
 
@@ -197,6 +213,9 @@ class ObjectBase(_Model):
         (0.0, 0.0, 0.0), description="centre of mass minus geometric (bounding-box) centre, object frame, m"
     )
     category: str | None = Field(None, description="free text kind, e.g. 'book', 'can'")
+    landmarks: list[Landmark] = Field(
+        default_factory=list, description="named points on the object (grip, handle), object frame, m"
+    )
 
     DEFAULT_RGBA: ClassVar[RGBA] = (0.6, 0.6, 0.6, 1.0)
 
@@ -206,6 +225,21 @@ class ObjectBase(_Model):
     @classmethod
     def _clean_aliases(cls, value: list[str]) -> list[str]:
         return [_clean_name(a) for a in value]
+
+    @field_validator("landmarks")
+    @classmethod
+    def _unique_landmarks(cls, value: list[Landmark]) -> list[Landmark]:
+        seen: set[str] = set()
+        for lm in value:
+            for n in lm.all_names():
+                if n.lower() in seen:
+                    raise ValueError(f"landmark name {n!r} is given twice; landmark names and aliases must be unique")
+                seen.add(n.lower())
+        return value
+
+    def landmark(self, name: str) -> Landmark:
+        """The landmark with this name or alias (case-insensitive); RegistryError lists the known ones."""
+        return _lookup("landmark", self.name, self.landmarks, name, lambda m: m.all_names())
 
     @field_validator("color")
     @classmethod

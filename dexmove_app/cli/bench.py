@@ -39,3 +39,32 @@ def sim(
     console.print(f"with tactile + tracking at 30 Hz: {res['realtime_factor_with_sensors']:.1f}x real time")
     for k, v in res["camera_fps"].items():
         console.print(f"camera {k}: {v:.1f} fps (colour + depth + segmentation)")
+
+
+@app.command("synth")
+@run_cli
+def synth(
+    units: Annotated[int, typer.Option(help="Work units per measurement.")] = 12,
+    workers: Annotated[int, typer.Option(help="Also measure this many local worker processes (1: skip).")] = 2,
+    seed: Annotated[int, typer.Option(help="Seed of the units.")] = 0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Trajectory-synthesis throughput: validated episodes per core-second, acceptance, seconds per stage.
+
+    Goal on a 2-core CPU: >= 1 validated episode per core-second; 2 workers >= 1.7x one.
+
+    Examples:
+      dexmove bench synth --json
+      dexmove bench synth --units 24 --workers 1
+    """
+    from ..synthesis.bench import bench_synth
+
+    res = bench_synth(units=units, workers=workers, seed=seed)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"1 worker: {res['episodes_per_core_s']:.2f} episodes/core-s, replay acceptance "
+                  f"{res['accept_rate']:.0%}, stage seconds {res['stage_seconds']}")
+    if "multi" in res:
+        m = res["multi"]
+        console.print(f"{m['workers']} workers: {m['episodes_per_core_s']:.2f} episodes/core-s, speed-up {res['speedup']}x")

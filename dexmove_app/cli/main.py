@@ -14,6 +14,8 @@ import typer
 
 from .. import __version__
 from . import bench, sim
+from . import data as data_cli
+from . import synth as synth_cli
 from . import train as train_cli
 from ._common import run_app
 from .doctor import doctor
@@ -30,6 +32,8 @@ HELP = (
 app = typer.Typer(name="dexmove", help=HELP, no_args_is_help=True, add_completion=False)
 app.add_typer(sim.app, name="sim")
 app.add_typer(bench.app, name="bench")
+app.add_typer(synth_cli.app, name="synth")
+app.add_typer(data_cli.app, name="data")
 app.add_typer(train_cli.app, name="train")
 app.command("doctor")(doctor)
 

@@ -1,0 +1,63 @@
+"""``dexmove data ...``: inspect an episode dataset (counts, stage acceptance, histograms; render one)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import console, print_json, run_cli
+
+app = typer.Typer(help="Inspect episode datasets made by `dexmove synth`.", no_args_is_help=True)
+
+
+@app.command("info")
+@run_cli
+def info(
+    path: Annotated[Path, typer.Argument(help="Dataset directory.")],
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Episodes, frames, size, acceptance rate at each stage, histograms of distance, yaw and force.
+
+    Examples:
+      dexmove data info /work/datasets/synth_v1
+      dexmove data info /work/datasets/synth_v1 --json
+    """
+    from ..synthesis.inspect import dataset_info
+
+    res = dataset_info(path)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"[bold]{res['path']}[/]: {res['episodes']} episodes, {res['frames']} frames, {res['units']} units, "
+                  f"{res['size_bytes'] / 1e6:.1f} MB")
+    st = res["stages"]
+    console.print(f"contacts valid {st['contact_valid_rate']}, directions feasible {st['direction_feasible_rate']}, "
+                  f"plans kept {st['plan_ok_rate']}, replays successful {st['replay_success_rate']}")
+    if res.get("objects"):
+        console.print("objects: " + ", ".join(f"{k} {v}" for k, v in res["objects"].items()))
+    for name, h in res.get("histograms", {}).items():
+        edges, counts = h["edges"], h["counts"]
+        top = max(counts) or 1
+        console.print(f"[bold]{name}[/]")
+        for lo, hi, c in zip(edges[:-1], edges[1:], counts, strict=True):
+            console.print(f"  {lo:8.3g} .. {hi:<8.3g} {'#' * int(round(30 * c / top)):<30} {c}")
+
+
+@app.command("show")
+@run_cli
+def show(
+    path: Annotated[Path, typer.Argument(help="Dataset directory.")],
+    episode: Annotated[int, typer.Option(help="Episode index.")] = 0,
+    out: Annotated[Path, typer.Option(help="Output file: .mp4/.avi (video) or .png (frames + top-down plot).")] = Path(
+        "episode.png"),
+) -> None:
+    """Re-simulate one episode from its stored commands and render it.
+
+    Examples:
+      dexmove data show /work/datasets/synth_v1 --episode 3 --out ep3.mp4
+    """
+    from ..synthesis.inspect import render_episode
+
+    console.print(f"wrote {render_episode(path, episode, out)}")

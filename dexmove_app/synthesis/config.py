@@ -92,9 +92,10 @@ class TargetConfig:
     """Target direction = an admissible direction plus uniform jitter within this (rad)."""
     yaw_follows_torque: float = 0.7
     """Probability that the yaw sense follows the torque of the contact about the object centre."""
-    speed_m_s: float = 0.12
-    """Object speed along the interpolated path (m/s); the path is eased in and out."""
-    yaw_rate_rad_s: float = 0.6
+    peak_speed_m_s: float = 0.2
+    """Peak speed of the wrist's path (translation plus rotation about the object centre), m/s; the
+    minimum-jerk path peaks at 1.875x its mean speed. Below the arm's 0.25 m/s limit."""
+    peak_yaw_rate_rad_s: float = 1.0
     settle_frames: int = 8
     """Frames holding the final plan so the object comes to rest."""
     base_depth_m: float = 0.0015

@@ -4,7 +4,7 @@
   of up to ``max_yaw_rad`` whose sense follows the yaw drift the direction test observed (with
   probability ``yaw_follows_torque``), else random.
 * **Object path**: position and yaw eased from the start to the target (minimum-jerk profile), at
-  ``speed_m_s`` / ``yaw_rate_rad_s``, then ``settle_frames`` of hold. The episode is shifted on the
+  ``peak_speed_m_s`` / ``peak_yaw_rate_rad_s``, then ``settle_frames`` of hold. The episode is shifted on the
   table (physics is translation invariant on the uniform table) so start and target fit.
 * **Eq. (3)** no slip: ``P_t^TIP = P_t^obj + R_z(w_t - w_0) (P_0^TIP - P_0^obj)``.
 * **Eq. (5)** force augmentation: each contact finger pressed into the object along its contact normal
@@ -120,9 +120,18 @@ def min_jerk(n: int) -> np.ndarray:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def object_path(inst: ObjectInstance, target: Target, cfg: TargetConfig) -> np.ndarray:
-    """(T, 3) eased path (x, y, yaw) in the table frame, object at the origin (offset not applied)."""
-    move_s = max(target.distance_m / cfg.speed_m_s, abs(target.yaw_change_rad) / cfg.yaw_rate_rad_s, 0.5)
+MIN_JERK_PEAK = 1.875
+"""Peak / mean speed of the minimum-jerk profile."""
+
+
+def object_path(inst: ObjectInstance, target: Target, cfg: TargetConfig, lever_m: float = 0.2) -> np.ndarray:
+    """(T, 3) eased path (x, y, yaw) in the table frame, object at the origin (offset not applied).
+
+    The duration keeps a point ``lever_m`` from the object centre (the wrist) under ``peak_speed_m_s``
+    and the yaw rate under ``peak_yaw_rate_rad_s``."""
+    travel = target.distance_m + abs(target.yaw_change_rad) * lever_m
+    move_s = MIN_JERK_PEAK * max(travel / cfg.peak_speed_m_s, abs(target.yaw_change_rad) / cfg.peak_yaw_rate_rad_s)
+    move_s = max(move_s, 0.5)
     n = int(math.ceil(move_s / FRAME_DT_S)) + 1
     s = np.concatenate([min_jerk(n), np.ones(cfg.settle_frames)])
     u = np.array([math.cos(target.direction), math.sin(target.direction)])
@@ -189,7 +198,8 @@ def within_limits(qpos: np.ndarray, workspace: WorkspaceBounds, limits: ArmLimit
 def plan_episode(rng: np.random.Generator, inst: ObjectInstance, contact: Contact, target: Target,
                  ik: HandIK, tcfg: TargetConfig, icfg: TrajectoryIKConfig, wrist_only: bool) -> Plan:
     """Eq. (3)-(8) for one target and one force draw (unshifted IK, then shifted by the target offset)."""
-    path = object_path(inst, target, tcfg)
+    lever = float(np.linalg.norm(contact.wrist.position[:2])) + 0.05
+    path = object_path(inst, target, tcfg, lever)
     tips = rigid_tips(path, contact.tips, np.zeros(2), inst.yaw_rad)
     normals = rotate_normals(path, contact.normals, inst.yaw_rad)
     depth = draw_depths(rng, contact.touching, path.shape[0], tcfg)

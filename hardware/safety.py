@@ -37,10 +37,10 @@ import numpy as np
 from . import allegro
 from .errors import DexMoveError, SafetyError
 from .geometry import Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
-from .interfaces import Arm, Clock, Hand
+from .interfaces import Arm, Clock, Hand, ObjectTracker, TactileSensor
 from .interfaces.arm import ArmLimits, WorkspaceBounds
 from .rig import Rig
-from .types import ArmState, HandState
+from .types import ArmState, HandState, TactileFrame, TrackerFrame
 
 LimitMode = Literal["clamp", "refuse"]
 EventKind = Literal["clamped", "refused", "stale", "estop", "stopped"]
@@ -200,6 +200,11 @@ class SafeArm(Arm):
         self._last = (now, applied)
         return applied
 
+    @property
+    def last_command_s(self) -> float:
+        """Clock time of the newest accepted command (-inf before the first)."""
+        return self._last[0] if self._last is not None else -math.inf
+
     def _command(self, pose: Pose3D) -> Pose3D:  # command_wrist_pose is overridden whole
         return self.inner.command_wrist_pose(pose)
 
@@ -264,6 +269,10 @@ class SafeHand(Hand):
         self._last = (now, applied)
         return applied
 
+    @property
+    def last_command_s(self) -> float:
+        return self._last[0] if self._last is not None else -math.inf
+
     def _command(self, targets_rad: np.ndarray) -> None:
         self.inner.command_positions(targets_rad)
 
@@ -271,16 +280,78 @@ class SafeHand(Hand):
         return self.inner.read_state()
 
 
+# ---------------------------------------------------------------------- watched sensors
+class _Watched:
+    """Records when the controller last read the sensor and the stamp it got (for passive watching)."""
+
+    last_read_s: float = -math.inf  # monitor clock time of the newest read
+    last_stamp_s: float = -math.inf
+
+    def _record(self, stamp_s: float, now_s: float) -> None:
+        self.last_read_s, self.last_stamp_s = now_s, stamp_s
+
+
+class WatchedTactile(_Watched, TactileSensor):
+    """A tactile sensor whose reads are recorded for the watchdog; everything else is delegated."""
+
+    def __init__(self, inner: TactileSensor, clock: Clock):
+        super().__init__(inner.name, inner.scales, inner.stale_after_s)
+        self.inner, self.clock = inner, clock
+
+    def _connect(self) -> None:
+        self.inner.connect()
+
+    def _close(self) -> None:
+        self.inner.close()
+
+    def read(self) -> TactileFrame:
+        frame = self.inner.read()
+        self._record(frame.stamp_s, self.clock.now())
+        return frame
+
+    def reset_reference(self) -> None:
+        self.inner.reset_reference()
+
+
+class WatchedTracker(_Watched, ObjectTracker):
+    """An object tracker whose reads are recorded for the watchdog; everything else is delegated."""
+
+    def __init__(self, inner: ObjectTracker, clock: Clock):
+        super().__init__(inner.name, inner.stale_after_s)
+        self.inner, self.clock = inner, clock
+
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        return self.inner.object_names
+
+    def _connect(self) -> None:
+        self.inner.connect()
+
+    def _close(self) -> None:
+        self.inner.close()
+
+    def read(self) -> TrackerFrame:
+        frame = self.inner.read()
+        self._record(frame.stamp_s, self.clock.now())
+        return frame
+
+
 # ---------------------------------------------------------------------- watchdog
 class SafetyMonitor:
     """Polls the rig's sensors and the emergency-stop latch; stops arm and hand on stale data.
 
-    ``sources`` maps a name to a callable returning the newest observation's ``stamp_s`` (or raising).
+    ``sources`` maps a name to a callable returning the newest observation's ``stamp_s`` (or raising); each
+    poll calls them. ``passive`` sensors are not read by the monitor (a camera-based read is costly and
+    belongs to the controller): while the arm or hand is being commanded (a command within the last
+    ``stale_after_s``), each one the controller has read during that activity must have data younger than
+    ``stale_after_s``.
     """
 
     def __init__(self, arm: Arm, hand: Hand, sources: dict[str, Callable[[], float]], clock: Clock,
-                 config: SafetyConfig, log: SafetyLog | None = None):
+                 config: SafetyConfig, log: SafetyLog | None = None, passive: dict[str, _Watched] | None = None):
         self.arm, self.hand, self.sources, self.clock, self.config = arm, hand, sources, clock, config
+        self.passive = dict(passive or {})
+        self._active_since = math.inf
         self.log = log or SafetyLog()
         self.enabled = True
         self.stop_reason = ""
@@ -322,6 +393,17 @@ class SafetyMonitor:
                 return False
             if age > self.config.stale_after_s:
                 self._stop("stale", name, f"watchdog: {name} data is {age * 1e3:.0f} ms old (limit "
+                                          f"{self.config.stale_after_s * 1e3:.0f} ms); holding and stopped")
+                return False
+        last_cmd = max(getattr(self.arm, "last_command_s", -math.inf), getattr(self.hand, "last_command_s", -math.inf))
+        if now - last_cmd > self.config.stale_after_s:
+            self._active_since = math.inf
+            return True
+        self._active_since = min(self._active_since, last_cmd)
+        for name, w in self.passive.items():
+            age = now - w.last_stamp_s
+            if w.last_read_s >= self._active_since and age > self.config.stale_after_s:
+                self._stop("stale", name, f"watchdog: {name} data is {age * 1e3:.0f} ms old while moving (limit "
                                           f"{self.config.stale_after_s * 1e3:.0f} ms); holding and stopped")
                 return False
         return True
@@ -381,16 +463,46 @@ def default_sources(rig: Rig) -> dict[str, Callable[[], float]]:
     }
 
 
-def make_safe_rig(rig: Rig, config: SafetyConfig | None = None,
-                  sources: dict[str, Callable[[], float]] | None = None) -> tuple[Rig, SafetyMonitor]:
-    """The rig with :class:`SafeArm`, :class:`SafeHand` and a watchdog clock, and its monitor.
+@dataclass
+class SafeRig(Rig):
+    """A :class:`Rig` whose arm and hand are wrapped and watched; ``monitor`` is its :class:`SafetyMonitor`.
 
-    Sensors are shared with ``rig``. On hardware call ``monitor.start()`` after ``connect()``.
+    With ``realtime`` (hardware), :meth:`connect` starts the monitor's polling thread and :meth:`close`
+    ends it; otherwise the wrapped clock polls while simulated time passes.
+    """
+
+    monitor: SafetyMonitor | None = None
+    realtime: bool = False
+
+    def connect(self) -> None:
+        super().connect()
+        if self.realtime and self.monitor is not None:
+            self.monitor.start()
+
+    def close(self) -> None:
+        if self.monitor is not None:
+            self.monitor.stop_thread()
+        super().close()
+
+
+def make_safe_rig(rig: Rig, config: SafetyConfig | None = None,
+                  sources: dict[str, Callable[[], float]] | None = None, realtime: bool = False) -> SafeRig:
+    """``rig`` with :class:`SafeArm`, :class:`SafeHand`, a watchdog clock and its monitor (``.monitor``).
+
+    Simulation (``realtime`` False): the monitor reads arm, hand, tactile and tracker on every poll
+    (:func:`default_sources`). Hardware (``realtime``): it polls in a thread while connected, reads the
+    arm and hand, and watches tactile and tracker passively (:class:`WatchedTactile`, :class:`WatchedTracker`).
     """
     config = config or SafetyConfig()
     log = SafetyLog()
     arm, hand = SafeArm(rig.arm, config, rig.clock, log), SafeHand(rig.hand, config, rig.clock, log)
-    monitor = SafetyMonitor(arm, hand, sources if sources is not None else default_sources(rig), rig.clock, config, log)
-    safe = Rig(arm=arm, hand=hand, tactile=rig.tactile, tracker=rig.tracker, clock=SafeClock(rig.clock, monitor),
-               cameras=dict(rig.cameras), mode=rig.mode)
-    return safe, monitor
+    tactile, tracker, passive = rig.tactile, rig.tracker, {}
+    if realtime:
+        tactile, tracker = WatchedTactile(rig.tactile, rig.clock), WatchedTracker(rig.tracker, rig.clock)
+        passive = {tactile.name: tactile, tracker.name: tracker}
+        if sources is None:
+            sources = {arm.inner.name: lambda: arm.read_state().stamp_s, hand.inner.name: lambda: hand.read_state().stamp_s}
+    monitor = SafetyMonitor(arm, hand, sources if sources is not None else default_sources(rig), rig.clock, config, log,
+                            passive)
+    return SafeRig(arm=arm, hand=hand, tactile=tactile, tracker=tracker, clock=SafeClock(rig.clock, monitor),
+                   cameras=dict(rig.cameras), mode=rig.mode, monitor=monitor, realtime=realtime)

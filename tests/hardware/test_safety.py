@@ -30,9 +30,9 @@ def scene():
 
 def safe_rig(scene, **cfg):
     world, rig = build_sim(scene, cameras=False)
-    safe, monitor = make_safe_rig(rig, SafetyConfig(**cfg))
+    safe = make_safe_rig(rig, SafetyConfig(**cfg))
     safe.connect()
-    return world, safe, monitor
+    return world, safe, safe.monitor
 
 
 def test_workspace_clamped_and_reported(scene):
@@ -139,14 +139,33 @@ def test_estop_file_and_in_process_estop(scene, tmp_path):
     rig.close()
 
 
-def test_monitor_thread_polls_in_real_time(scene):
-    world, rig, mon = safe_rig(scene)
-    mon.start()
-    try:
-        mon.emergency_stop("x")  # the thread itself must not die or spin
+def test_realtime_rig_runs_the_monitor_thread_while_connected(scene):
+    world, rig = build_sim(scene, cameras=False)
+    safe = make_safe_rig(rig, SafetyConfig(), realtime=True)
+    with safe:
+        assert safe.monitor._thread.is_alive()
+        safe.monitor.emergency_stop("x")  # the thread itself must not die or spin
         time.sleep(0.05)
-        assert mon._thread.is_alive()
-    finally:
-        mon.stop_thread()
-    assert mon._thread is None
-    rig.close()
+        assert safe.monitor._thread.is_alive() and safe.arm.stopped
+    assert safe.monitor._thread is None
+
+
+def test_passive_watch_stops_only_while_commanding(scene):
+    world, rig = build_sim(scene, cameras=False)
+    safe = make_safe_rig(rig, SafetyConfig(), realtime=True)
+    safe.realtime = False  # poll by hand (simulated time), no thread
+    safe.connect()
+    mon = safe.monitor
+    assert set(mon.passive) == {"sim_tactile", "sim_tracker"} and set(mon.sources) == {"sim_arm", "sim_hand"}
+    safe.tactile.read()
+    world.advance(0.3)  # idle: old tactile data does not matter
+    assert mon.poll() and not safe.arm.stopped
+    p = safe.arm.read_state().wrist_pose
+    safe.arm.command_wrist_pose(p)
+    safe.tactile.read()  # read during the motion: fresh
+    assert mon.poll()
+    world.advance(0.06)
+    safe.arm.command_wrist_pose(p)
+    world.advance(0.06)  # tactile now 120 ms old while the arm is commanded
+    assert not mon.poll() and safe.arm.stopped and "sim_tactile" in mon.log("stale")[0].message
+    safe.close()

@@ -54,9 +54,11 @@ def build_rig(mode: str = "sim", settings: SimRigSettings | None = None, hardwar
     """A rig for ``mode`` ``sim`` or ``hardware``."""
     if mode == "sim":
         return build_sim_rig(settings)[1]
-    if mode == "hardware":
-        raise ConfigError(
-            f"hardware mode ({hardware_config}): the real-robot drivers (Allegro CAN, Franka, RealSense, tactile "
-            "cameras, ArUco) are not in this release yet; run the simulated dry-run (mode 'sim') instead"
-        )
+    if mode == "hardware":  # the real rig from a hardware config file, behind the safety layer
+        from hardware.drivers.build import build_hardware_rig
+        from hardware.drivers.config import EXAMPLE_CONFIG, load_hardware_config
+
+        if hardware_config is None:
+            raise ConfigError(f"hardware mode needs a hardware config file (an example: {EXAMPLE_CONFIG})")
+        return build_hardware_rig(load_hardware_config(hardware_config))
     raise ConfigError(f"unknown rig mode {mode!r}; expected 'sim' or 'hardware'")

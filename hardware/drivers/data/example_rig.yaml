@@ -35,7 +35,7 @@ cameras:
 
 tactile:
   type: tactile_usb                # the four fingertip cameras (hardware.drivers.tactile_usb)
-  options: {}                      # passed to that driver (device per finger, ...)
+  options: {config: tactile.yaml}  # passed to that driver: its per-finger device mapping file
 
 tracker:
   type: aruco

@@ -1,0 +1,112 @@
+"""``dexmove hw ...``: the real robot - check a hardware configuration, emergency stop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+from rich.text import Text
+
+from ._common import console, print_json, run_cli
+
+app = typer.Typer(help="The real rig: hardware configuration checks and the emergency stop.", no_args_is_help=True)
+
+ConfigArg = Annotated[Path, typer.Argument(help="Hardware configuration YAML (example: "
+                                                "hardware/drivers/data/example_rig.yaml).")]
+ConfigOpt = Annotated[Path | None, typer.Option("--config", "-c", help="Hardware configuration whose safety.estop_file "
+                                                                       "to use.")]
+LatchOpt = Annotated[Path | None, typer.Option("--estop-file", help="The latch file itself (overrides --config).")]
+
+
+def _latch(config: Path | None, estop_file: Path | None) -> Path:
+    from hardware.drivers.build import safety_config
+    from hardware.drivers.config import DEFAULT_ESTOP_FILE, load_hardware_config
+
+    if estop_file is not None:
+        return estop_file
+    if config is None:
+        return DEFAULT_ESTOP_FILE
+    path = safety_config(load_hardware_config(config)).estop_file
+    if path is None:
+        from hardware.errors import ConfigError
+
+        raise ConfigError(f"{config}: safety.estop_file is null: this rig has no e-stop latch file")
+    return path
+
+
+@app.command("check")
+@run_cli
+def check(
+    config: ConfigArg,
+    connect: Annotated[bool, typer.Option("--connect", help="Open each device, read it once, close it.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON.")] = False,
+) -> None:
+    """Validate a hardware configuration; with --connect, check each device and say what is wrong.
+
+    Exit 0 when every device is fine, 1 when one failed, 2 for an invalid configuration file.
+
+    Examples:
+      dexmove hw check hardware/drivers/data/example_rig.yaml
+      dexmove hw check rig.yaml --connect
+    """
+    from hardware.drivers.check import check_hardware
+    from hardware.drivers.config import load_hardware_config
+
+    results = check_hardware(load_hardware_config(config), connect=connect)
+    if json_out:
+        print_json(results)
+    else:
+        table = Table(title=f"hardware config {config}", title_justify="left")
+        for col in ("role", "name", "driver", "ok", "detail"):
+            table.add_column(col, overflow="fold")
+        for r in results:
+            table.add_row(Text(r.role), Text(r.name), Text(r.type_name),
+                          Text("yes", style="green") if r.ok else Text("no", style="red"), Text(r.detail))
+        console.print(table)
+    if not all(r.ok for r in results):
+        raise typer.Exit(1)
+
+
+@app.command("stop")
+@run_cli
+def stop(
+    config: ConfigOpt = None,
+    estop_file: LatchOpt = None,
+    reason: Annotated[str, typer.Option(help="Why (shown in the stopped rig's safety log).")] = "dexmove hw stop",
+) -> None:
+    """Emergency stop: set the latch every running DexMove rig on this machine watches (within 10 ms).
+
+    The rig holds arm and hand and refuses commands until `dexmove hw clear` and rig.clear_stop().
+    """
+    from hardware.safety import trigger_estop
+
+    path = _latch(config, estop_file)
+    trigger_estop(path, reason)
+    console.print(Text.assemble(("emergency stop set", "bold red"), f": {path} ({reason})"))
+
+
+@app.command("clear")
+@run_cli
+def clear(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
+    """Remove the emergency-stop latch (stopped rigs still need clear_stop() to move again)."""
+    from hardware.safety import clear_estop
+
+    path = _latch(config, estop_file)
+    console.print(f"emergency stop cleared: {path}" if clear_estop(path) else f"no emergency stop was set ({path})")
+
+
+@app.command("status")
+@run_cli
+def status(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
+    """Show whether the emergency-stop latch is set; exit 1 when it is."""
+    from hardware.safety import read_estop
+
+    path = _latch(config, estop_file)
+    latch = read_estop(path)
+    if latch is None:
+        console.print(f"emergency stop: not set ({path})")
+        return
+    console.print(Text.assemble(("emergency stop: SET", "bold red"), f" ({latch.get('reason')}, {path})"))
+    raise typer.Exit(1)

@@ -15,6 +15,7 @@ import typer
 from .. import __version__
 from . import bench, sim
 from . import data as data_cli
+from . import hw as hw_cli
 from . import synth as synth_cli
 from . import train as train_cli
 from ._common import run_app
@@ -35,6 +36,7 @@ app.add_typer(bench.app, name="bench")
 app.add_typer(synth_cli.app, name="synth")
 app.add_typer(data_cli.app, name="data")
 app.add_typer(train_cli.app, name="train")
+app.add_typer(hw_cli.app, name="hw")
 app.command("doctor")(doctor)
 
 

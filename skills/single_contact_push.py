@@ -380,6 +380,11 @@ class SingleContactPush(Skill[MoveGoal]):
                         message = "reached the target pose"
                         break
                     stroke = self._plan(obj, pose, target, tol.pos_m, tol.yaw_rad)
+                    pos_err, yaw_err = pose_errors(pose, target)
+                    if stroke is None and pos_err <= tol.pos_m and not self._can_rotate(obj):
+                        message = (f"position reached, yaw off by {math.degrees(yaw_err):.0f} deg: one contact cannot "
+                                   f"turn {name!r} (no lever on its round footprint)")
+                        break
                     if stroke is None:  # within the planner's band but not the success rule: tighten
                         stroke = _Stroke("translate", _angle(target.xy - pose.xy), sign=float(self._can_rotate(obj)))
                 if strokes >= cfg.max_strokes:

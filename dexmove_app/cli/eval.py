@@ -1,0 +1,130 @@
+"""``dexmove eval``: success rate and time of a method on seeded trials in the simulator (paper Sec. 5.1).
+
+The command parses its options and calls :func:`dexmove_app.evaluation.run_eval` with
+:class:`SkillsBackend`, which supplies the skill layer (the evaluation core sits below it).
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from ._common import console, print_json, run_cli
+
+__all__ = ["SkillsBackend", "app"]
+
+app = typer.Typer(help="Evaluate a method on seeded trials in the simulator.", invoke_without_command=True)
+
+
+class SkillsBackend:
+    """The skill layer for the evaluation runner: registered skills and ``skills.move_goal.is_success``.
+
+    Module-level and stateless, so it pickles into ``spawn`` worker processes."""
+
+    def make_skill(self, method: Any, options: dict[str, Any]) -> Any:
+        importlib.import_module(method.module)  # registers the method's skill
+        from skills import get_skill
+
+        return get_skill(method.skill, **options)
+
+    def is_success(self, start, target, final, self_collision: bool, rule: str, yaw_symmetry: int) -> bool:
+        from skills.move_goal import is_success
+
+        return is_success(start, target, final, self_collision, rule, yaw_symmetry)
+
+
+def _objects(value: str | None) -> tuple[str, ...] | None:
+    if not value:
+        return None
+    return tuple(v.strip() for v in value.split(",") if v.strip())
+
+
+@app.callback()
+@run_cli
+def eval_cmd(
+    ctx: typer.Context,
+    method: Annotated[str, typer.Option(help="Method to evaluate (see `dexmove eval methods`).")] = "single_contact_push",
+    scene: Annotated[str | None, typer.Option(help="Builtin scene name or YAML path (instead of --friction).")] = None,
+    friction: Annotated[str, typer.Option(help="A: bare table (builtin 'default'); B: tape strips ('fric_b').")] = "A",
+    trials: Annotated[int, typer.Option(help="Trials per object.")] = 3,
+    seed: Annotated[int, typer.Option(help="Seed of the trials (initial and target poses).")] = 0,
+    objects: Annotated[str | None, typer.Option(help="Comma-separated objects (default: all in the scene).")] = None,
+    workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
+    clutter: Annotated[bool, typer.Option(help="Keep the scene's other objects on the table.")] = False,
+    rule: Annotated[str, typer.Option(help="Success rule: paper (10 %, floors 1 cm / 3 deg) or corn.")] = "paper",
+    timeout_s: Annotated[float | None, typer.Option(help="Override the skill's time-out (s).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Resumable results file (JSON Lines, one trial a line).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the full report as JSON.")] = False,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar on stderr.")] = True,
+) -> None:
+    """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
+
+    Trials depend only on (seed, object, trial index): every method faces the same ones. Success is the
+    paper's rule on the true final pose (position within 10 % of the distance, yaw within 10 % of the
+    rotation, floors 1 cm and 3 deg, no self-collision); time is from first contact to the end.
+
+    Examples:
+      dexmove eval --trials 3 --friction B --json
+      dexmove eval --method single_contact_push --objects book,mouse --workers 2 --out results.jsonl
+    """
+    if ctx.invoked_subcommand is not None:
+        return
+    from hardware.errors import ConfigError
+
+    from ..evaluation import EvalConfig, TrialConfig, run_eval
+
+    if scene is not None and friction != "A":
+        raise ConfigError("--scene and --friction both given: a scene file carries its own friction patches; "
+                          "pass one of them")
+    if friction not in ("A", "B"):
+        raise ConfigError(f"--friction must be A or B, got {friction!r}")
+    cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,  # type: ignore[arg-type]
+                     objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,  # type: ignore[arg-type]
+                     method_options={} if timeout_s is None else {"timeout_s": timeout_s})
+    report = run_eval(cfg, SkillsBackend(), workers=workers, out=out, progress=progress)
+    if json_out:
+        print_json(report)
+        return
+    _print_report(report)
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.1f}%"
+
+
+def _print_report(report: dict[str, Any]) -> None:
+    from rich.table import Table
+
+    where = f"friction {report['friction']}" if report["friction"] else f"scene {report['scene']}"
+    table = Table(title=f"{report['method']} on {where}, seed {report['seed']}, {report['trials_per_object']} "
+                        f"trials per object ({report['success_rule']} rule)")
+    for col in ("object", "success", "95% CI", "mean time (s)"):
+        table.add_column(col)
+    for name, cell in report["per_object"].items():
+        lo, hi = cell["success_ci95"]
+        table.add_row(name, f"{_pct(cell['success_rate'])} ({cell['successes']}/{cell['n']})",
+                      f"{_pct(lo)}-{_pct(hi)}", "-" if cell["mean_time_s"] is None else f"{cell['mean_time_s']:.1f}")
+    lo, hi = report["success_ci95"]
+    table.add_row("all", f"{_pct(report['success_rate'])} ({report['successes']}/{report['n']})",
+                  f"{_pct(lo)}-{_pct(hi)}", "-" if report["mean_time_s"] is None else f"{report['mean_time_s']:.1f}",
+                  style="bold")
+    console.print(table)
+    if report["resumed_trials"]:
+        console.print(f"{report['resumed_trials']} trial(s) read back from the results file")
+
+
+@app.command("methods")
+@run_cli
+def methods_cmd(json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False) -> None:
+    """List the registered evaluation methods."""
+    from ..evaluation import available_methods, get_method
+
+    specs = [get_method(m).to_dict() for m in available_methods()]
+    if json_out:
+        print_json(specs)
+        return
+    for s in specs:
+        console.print(f"[bold]{s['name']}[/bold]: skill {s['skill']!r} {s['options'] or ''} - {s['description']}")

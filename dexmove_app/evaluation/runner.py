@@ -1,0 +1,244 @@
+"""Run an evaluation: every trial on a fresh simulated rig, the skill of a method, success by the paper's rule.
+
+``run_eval(EvalConfig(method="single_contact_push", friction="B", trials=3), backend)`` draws the trials
+(:mod:`.trials`), runs each on its own rig built by :func:`dexmove_app.rig.build_sim_rig` - friction
+A is the builtin ``default`` scene, B the builtin ``fric_b`` scene (tape strips) - and aggregates
+(:mod:`.stats`)::
+
+    {"success_rate", "success_ci95", "mean_time_s", "per_object": {name: {"success_rate", "mean_time_s", ...}},
+     "trials": [...], ...}
+
+**Success** is judged here, not by the skill: the object's true final pose (the simulator's, after the
+skill returns) against the target with the paper's rule (Sec. 5.1; ``success_rule="corn"`` for CORN's
+thresholds), and a self-collision of the hand at any control step fails the trial. ``time_s`` is the
+skill's ``time_s`` metric (first contact to the end, as in the paper), else its duration.
+
+**The skill layer is injected.** The DexMove stack sits below the skills (``tests/test_import_direction.py``),
+so the runner does not import them: the caller passes a :class:`SkillBackend` that makes the skill of a
+:class:`~.methods.MethodSpec` and applies ``skills.move_goal.is_success``. ``dexmove eval`` passes
+:class:`dexmove_app.cli.eval.SkillsBackend`.
+
+**Workers.** With ``workers > 1`` the trials run in a ``spawn`` process pool; each trial depends only
+on its spec (a fresh rig seeded by the trial), so the results are the same for any number of workers
+(``wall_s`` aside). **Resume.** With ``out``, each finished trial is appended to a JSONL file
+(:mod:`.results`); re-running with the same file skips the finished ones.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+from hardware.errors import ConfigError
+from hardware.geometry import Pose2D
+from hardware.scene import CylinderObject, Scene
+
+from ..rig import SimRigSettings, build_sim_rig, load_scene_arg
+from .methods import MethodSpec, get_method
+from .results import ResultsFile
+from .stats import summarize
+from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
+
+__all__ = ["FRICTION_SCENES", "EvalConfig", "SkillBackend", "run_eval", "run_trial"]
+
+Friction = Literal["A", "B"]
+FRICTION_SCENES: dict[str, str] = {"A": "default", "B": "fric_b"}
+"""Paper Sec. 5.1: Fric. A is the bare table, Fric. B the table crossed by tape strips of four frictions."""
+CYLINDER_YAW_SYMMETRY = 360
+"""``yaw_symmetry`` passed to the success rule for cylinders when ``yaw_symmetric_cylinders`` is on."""
+
+
+class SkillBackend(Protocol):
+    """What the runner needs from the skill layer. Must be picklable (module-level) for ``workers > 1``."""
+
+    def make_skill(self, method: MethodSpec, options: dict[str, Any]) -> Any:
+        """An object with ``run(rig, goal: dict, events=callback) -> SkillResult`` (``skills.Skill``)."""
+
+    def is_success(self, start: Pose2D, target: Pose2D, final: Pose2D, self_collision: bool, rule: str,
+                   yaw_symmetry: int) -> bool:
+        """``skills.move_goal.is_success``."""
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation: a method on a scene (or a friction condition), ``trials`` per object."""
+
+    method: str = "single_contact_push"
+    friction: Friction = "A"
+    scene: str | None = None
+    """A builtin scene name or a YAML path; None: the builtin scene of ``friction``."""
+    trials: int = 3
+    seed: int = 0
+    objects: tuple[str, ...] | None = None
+    """Objects to evaluate (names or aliases); None: every object of the scene."""
+    trial: TrialConfig = field(default_factory=TrialConfig)
+    success_rule: Literal["paper", "corn"] = "paper"
+    yaw_symmetric_cylinders: bool = False
+    """False (the paper's benchmark: cans carry markers and their yaw counts); True: only a cylinder's position."""
+    method_options: dict[str, Any] = field(default_factory=dict)
+    """Extra skill options on top of the method's own (e.g. ``{"timeout_s": 30}``)."""
+    tracker_position_noise_m: float = 0.0
+    tracker_yaw_noise_rad: float = 0.0
+    tracker_dropout_prob: float = 0.0
+    tactile_noise_std: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.friction not in FRICTION_SCENES:
+            raise ConfigError(f"friction must be one of {sorted(FRICTION_SCENES)}, got {self.friction!r}")
+        if self.trials < 1:
+            raise ConfigError(f"trials must be >= 1, got {self.trials}")
+        if self.success_rule not in ("paper", "corn"):
+            raise ConfigError(f"success_rule must be 'paper' or 'corn', got {self.success_rule!r}")
+
+    @property
+    def scene_arg(self) -> str:
+        return self.scene if self.scene is not None else FRICTION_SCENES[self.friction]
+
+    def identity(self) -> dict[str, Any]:
+        """What a results file must match to be resumed (JSON-ready)."""
+        d = asdict(self)
+        d["scene"] = self.scene_arg
+        d["objects"] = list(self.objects) if self.objects else None
+        return d
+
+
+def _yaw_symmetry(scene: Scene, name: str, cfg: EvalConfig) -> int:
+    return CYLINDER_YAW_SYMMETRY if cfg.yaw_symmetric_cylinders and isinstance(scene.object(name), CylinderObject) else 1
+
+
+def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend, scene: Scene | None = None) -> dict[str, Any]:
+    """Run one trial on a fresh simulated rig; the JSON-ready record of its outcome."""
+    scene = scene or load_scene_arg(cfg.scene_arg)
+    method = get_method(cfg.method)
+    settings = SimRigSettings(seed=trial.sim_seed, cameras=False, tactile_noise_std=cfg.tactile_noise_std,
+                              tracker_position_noise_m=cfg.tracker_position_noise_m,
+                              tracker_yaw_noise_rad=cfg.tracker_yaw_noise_rad,
+                              tracker_dropout_prob=cfg.tracker_dropout_prob)
+    world, rig = build_sim_rig(settings, scene=trial_scene(scene, trial, cfg.trial.clutter))
+    collided: list[str] = []
+    steps = [0]
+
+    def watch(event: Any) -> None:
+        if event.kind == "step":
+            steps[0] += 1
+            if not collided:
+                hits = world.self_collisions(min_penetration_m=5e-4)
+                collided.extend(f"{a}/{b}" for a, b, _ in hits)
+
+    goal = {"object": trial.object, "x": trial.target.x, "y": trial.target.y, "yaw": trial.target.yaw}
+    wall0 = time.perf_counter()
+    with rig:
+        skill = backend.make_skill(method, {**method.options, **cfg.method_options})
+        try:
+            res = skill.run(rig, goal, events=watch)
+            status, message, metrics, duration = res.status, res.message, dict(res.metrics), res.duration_s
+        except ConfigError as e:  # the method refused the goal before moving
+            status, message, metrics, duration = "rejected", str(e), {}, 0.0
+        final = world.object_pose(trial.object).to_pose2d()
+    self_collision = bool(collided) or bool(metrics.get("self_collision"))
+    success = bool(backend.is_success(trial.start, trial.target, final, self_collision, cfg.success_rule,
+                                      _yaw_symmetry(scene, trial.object, cfg)))
+    pos_err = final.distance_to(trial.target)
+    yaw_err = abs(final.yaw_error_to(trial.target))
+    time_s = metrics.get("time_s")
+    if time_s is None or not math.isfinite(float(time_s)):
+        time_s = duration if status != "rejected" else None
+    return {
+        "key": trial.key, **trial.to_dict(), "method": cfg.method, "success": success, "status": status,
+        "skill_success": status == "succeeded", "message": message,
+        "final": [round(v, 6) for v in final.as_array().tolist()], "pos_err_m": round(pos_err, 5),
+        "yaw_err_deg": round(math.degrees(yaw_err), 3), "time_s": None if time_s is None else round(float(time_s), 4),
+        "self_collision": self_collision, "self_collision_pairs": collided[:4], "sim_time_s": round(duration, 3),
+        "control_steps": steps[0], "wall_s": round(time.perf_counter() - wall0, 3),
+        "metrics": {k: v for k, v in metrics.items() if isinstance(v, bool | int | float | str) or v is None},
+    }
+
+
+_WORKER_SCENE: dict[str, Scene] = {}
+
+
+def _work(job: tuple[TrialSpec, EvalConfig, SkillBackend]) -> dict[str, Any]:
+    trial, cfg, backend = job
+    if cfg.scene_arg not in _WORKER_SCENE:
+        _WORKER_SCENE[cfg.scene_arg] = load_scene_arg(cfg.scene_arg)
+    return run_trial(trial, cfg, backend, _WORKER_SCENE[cfg.scene_arg])
+
+
+def run_eval(cfg: EvalConfig, backend: SkillBackend, workers: int = 1, out: str | Path | None = None,
+             progress: bool = False, on_trial: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Run (or resume, with ``out``) the evaluation ``cfg``; the aggregated report (JSON-ready)."""
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
+    method = get_method(cfg.method)  # unknown methods fail before any work
+    scene = load_scene_arg(cfg.scene_arg)
+    trials = generate_trials(scene, list(cfg.objects) if cfg.objects else None, cfg.trials, cfg.seed, cfg.trial)
+    store = ResultsFile.open(out, cfg.identity()) if out is not None else None
+    done: dict[str, dict[str, Any]] = dict(store.done) if store else {}
+    todo = [t for t in trials if t.key not in done]
+
+    def finished(rec: dict[str, Any]) -> None:
+        done[rec["key"]] = rec
+        if store:
+            store.append(rec)
+        if on_trial:
+            on_trial(rec)
+
+    bar = _progress(progress, len(trials), len(trials) - len(todo), cfg)
+    with bar as advance:
+        if workers == 1 or len(todo) <= 1:
+            for t in todo:
+                finished(run_trial(t, cfg, backend, scene))
+                advance(done[t.key])
+        else:
+            ctx = mp.get_context("spawn")
+            with ctx.Pool(min(workers, len(todo))) as pool:
+                for rec in pool.imap_unordered(_work, [(t, cfg, backend) for t in todo]):
+                    finished(rec)
+                    advance(rec)
+    records = [done[t.key] for t in trials]
+    report: dict[str, Any] = {
+        "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None
+        else None, "seed": cfg.seed, "trials_per_object": cfg.trials, "success_rule": cfg.success_rule,
+        "clutter": cfg.trial.clutter, "resumed_trials": len(trials) - len(todo),
+    }
+    report.update(summarize(records))
+    report["trials"] = records
+    return report
+
+
+class _progress:
+    """A rich progress bar on stderr (or nothing); ``with _progress(...) as advance: advance(record)``."""
+
+    def __init__(self, enabled: bool, total: int, completed: int, cfg: EvalConfig):
+        self.enabled, self.total, self.completed, self.cfg = enabled, total, completed, cfg
+        self.ok = 0
+
+    def __enter__(self) -> Callable[[dict[str, Any]], None]:
+        if not self.enabled:
+            return lambda rec: None
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self._bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                             TextColumn("{task.fields[status]}"), TimeRemainingColumn(),
+                             console=Console(stderr=True))
+        self._bar.__enter__()
+        self._task = self._bar.add_task(f"eval {self.cfg.method} ({self.cfg.scene_arg})", total=self.total,
+                                        completed=self.completed, status="")
+
+        def advance(rec: dict[str, Any]) -> None:
+            self.ok += bool(rec["success"])
+            self._bar.update(self._task, advance=1, status=f"{rec['key']}: {'ok' if rec['success'] else 'fail'} "
+                             f"({self.ok} ok)")
+
+        return advance
+
+    def __exit__(self, *exc: object) -> None:
+        if self.enabled:
+            self._bar.__exit__(*exc)
+

@@ -15,6 +15,7 @@ import typer
 from .. import __version__
 from . import bench, sim
 from . import data as data_cli
+from . import eval as eval_cli
 from . import hw as hw_cli
 from . import synth as synth_cli
 from . import train as train_cli
@@ -37,6 +38,7 @@ app.add_typer(synth_cli.app, name="synth")
 app.add_typer(data_cli.app, name="data")
 app.add_typer(train_cli.app, name="train")
 app.add_typer(hw_cli.app, name="hw")
+app.add_typer(eval_cli.app, name="eval")
 app.command("doctor")(doctor)
 
 

@@ -91,7 +91,10 @@ class TargetConfig:
     direction_jitter_rad: float = 0.2
     """Target direction = an admissible direction plus uniform jitter within this (rad)."""
     yaw_follows_torque: float = 0.7
-    """Probability that the yaw sense follows the torque of the contact about the object centre."""
+    """Probability that the yaw sense follows the yaw drift the direction test observed."""
+    yaw_from_drift: float = 0.5
+    """Probability that the yaw change is the drift the direction test observed over the target
+    distance (x U(0.8, 1.2), clipped to ``max_yaw_rad``) rather than uniform in [0, max_yaw_rad]."""
     peak_speed_m_s: float = 0.2
     """Peak speed of the wrist's path (translation plus rotation about the object centre), m/s; the
     minimum-jerk path peaks at 1.875x its mean speed. Below the arm's 0.25 m/s limit."""
@@ -112,7 +115,7 @@ class TrajectoryIKConfig:
     """Wrist + finger IK recovery, eq. (7)-(8)."""
 
     first_iterations: int = 20
-    iterations: int = 2
+    iterations: int = 1
     """Gauss-Newton steps per frame, warm-started from the previous frame."""
     extra_iterations: int = 4
     """Further steps for a frame whose error is still above ``tol_m``."""
@@ -136,6 +139,9 @@ class ReplayConfig:
     yaw_tol_min_rad: float = math.radians(3.0)
     max_tilt_rad: float = 0.35
     """The object may not tip over by more than this (rad)."""
+    abort_factor: float = 3.0
+    """Stop a replay early (it fails anyway) once the object is off its planned path by more than this
+    many times the final tolerance plus 2 cm / 10 deg; only when rejected replays are not kept."""
 
 
 @dataclass(frozen=True)

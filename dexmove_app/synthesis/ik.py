@@ -119,7 +119,7 @@ class HandIK:
                 self._step(tasks, constraints, cfg.damping)
             e = float(np.max(np.linalg.norm(self.hand.tips(self.config.q) - tip_plan[t], axis=1)))
             k = 0
-            while e > cfg.tol_m and k < cfg.extra_iterations:
+            while e > 0.5 * cfg.tol_m and k < cfg.extra_iterations:
                 self._step(tasks, constraints, cfg.damping)
                 e = float(np.max(np.linalg.norm(self.hand.tips(self.config.q) - tip_plan[t], axis=1)))
                 k += 1

@@ -108,9 +108,12 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
                     counts["plans_workspace"] += 1
                     continue
                 t0 = time.perf_counter()
-                rep = replay(uw, plan, goal, config.replay)
+                rep = replay(uw, plan, goal, config.replay, allow_abort=not config.keep_rejected)
                 secs["replay"] += time.perf_counter() - t0
                 counts["replayed"] += 1
+                if rep is None:
+                    counts["replay_aborted"] += 1
+                    continue
                 counts[f"replay_{rep.reason}"] += 1
                 if not (rep.success or config.keep_rejected):
                     continue

@@ -37,8 +37,9 @@ class Replay:
     """``ok``, ``position``, ``yaw``, ``self_collision`` or ``toppled``."""
 
 
-def replay(uw: UnitWorld, plan: Plan, target: Pose2D, cfg: ReplayConfig) -> Replay:
-    """Run ``plan`` and judge it against ``target`` (table frame)."""
+def replay(uw: UnitWorld, plan: Plan, target: Pose2D, cfg: ReplayConfig, allow_abort: bool = False) -> Replay | None:
+    """Run ``plan`` and judge it against ``target`` (table frame). With ``allow_abort``, None when the
+    object left its planned path so far that the replay cannot succeed (saves the rest of it)."""
     w = uw.world
     T = plan.num_frames
     start = Pose2D(*plan.obj_path[0])
@@ -55,6 +56,12 @@ def replay(uw: UnitWorld, plan: Plan, target: Pose2D, cfg: ReplayConfig) -> Repl
     self_hit = False
     toppled = False
     a_plan = plan.a_hand()
+    commanded = float(np.hypot(target.x - start.x, target.y - start.y))
+    rotation = abs(target.yaw - start.yaw)
+    pos_tol = max(cfg.pos_tol_fraction * commanded, cfg.pos_tol_min_m)
+    yaw_tol = max(cfg.yaw_tol_fraction * rotation, cfg.yaw_tol_min_rad)
+    abort_pos = cfg.abort_factor * pos_tol + 0.02
+    abort_yaw = cfg.abort_factor * yaw_tol + math.radians(10.0)
     for t in range(T):
         if t > 0:
             w.set_wrist_target(plan.wrist_pose(t))
@@ -76,13 +83,16 @@ def replay(uw: UnitWorld, plan: Plan, target: Pose2D, cfg: ReplayConfig) -> Repl
                 rec["contact_pos"][t, f] = r.contact_point
         self_hit = self_hit or uw.self_collision()
         toppled = toppled or tilt > cfg.max_tilt_rad
+        if allow_abort and t % 5 == 4:
+            off_pos = float(np.hypot(pos[0] - plan.obj_path[t, 0], pos[1] - plan.obj_path[t, 1]))
+            off_yaw = abs(yaw_unwrapped - float(plan.obj_path[t, 2]))
+            if self_hit or toppled or off_pos > abort_pos or off_yaw > abort_yaw:
+                return None
     final = rec["obj_pose"][-1].astype(float)
     pos_err = float(np.hypot(final[0] - target.x, final[1] - target.y))
     yaw_err = abs(float(final[2] - target.yaw))
-    commanded = float(np.hypot(target.x - start.x, target.y - start.y))
-    rotation = abs(target.yaw - start.yaw)
-    pos_ok = pos_err <= max(cfg.pos_tol_fraction * commanded, cfg.pos_tol_min_m)
-    yaw_ok = yaw_err <= max(cfg.yaw_tol_fraction * rotation, cfg.yaw_tol_min_rad)
+    pos_ok = pos_err <= pos_tol
+    yaw_ok = yaw_err <= yaw_tol
     reason = ("self_collision" if self_hit else "toppled" if toppled else "position" if not pos_ok
               else "yaw" if not yaw_ok else "ok")
     return Replay(rec, np.array([pos_err, yaw_err], np.float32), reason == "ok", reason)

@@ -104,6 +104,9 @@ def sample_target(rng: np.random.Generator, inst: ObjectInstance, directions: li
         sign = math.copysign(1.0, d.yaw_rate)
     else:
         sign = 1.0 if rng.random() < 0.5 else -1.0
+    if rng.random() < cfg.yaw_from_drift:
+        drift = d.yaw_rate * dist * float(rng.uniform(0.8, 1.2))
+        mag, sign = min(abs(drift), cfg.max_yaw_rad), math.copysign(1.0, drift)
     u = np.array([math.cos(angle), math.sin(angle)])
     room = np.asarray(TABLE_SIZE_M) / 2 - _footprint_radius(inst) - cfg.table_margin_m
     mid = -dist * u / 2

@@ -1,0 +1,23 @@
+"""Image processing of the vision-based tactile fingertips (paper Appx. A.1-A.2).
+
+The core that a real sensor driver needs (:mod:`hardware.drivers.tactile_usb`), kept in ``hardware`` so
+that drivers never import the application: the sensor model, frame checks, marker segmentation,
+marker tracking (sparse Lucas-Kanade and Farneback), depth from the calibrated lookup table, the field
+V and the per-finger :class:`TactileProcessor`. ``dexmove_app.tactile`` re-exports it and adds the
+synthetic renderer, the calibration routine, the viewer and the benchmark.
+"""
+
+from .depth import DepthConfig, DepthEstimator, DepthLUT, inpaint_normalized
+from .field import assemble_field, image_to_tangent_shear
+from .frames import BadFrameError, check_frame
+from .processor import ProcessedFrame, ProcessorConfig, TactileProcessor
+from .segmentation import Blobs, SegmentationConfig, match_to_layout, segment_markers
+from .sensor_model import SensorModel, SensorModelConfig
+from .tracking import FarnebackConfig, FarnebackTracker, LKConfig, SparseLKTracker
+
+__all__ = [
+    "BadFrameError", "Blobs", "DepthConfig", "DepthEstimator", "DepthLUT", "FarnebackConfig", "FarnebackTracker",
+    "LKConfig", "ProcessedFrame", "ProcessorConfig", "SegmentationConfig", "SensorModel", "SensorModelConfig",
+    "SparseLKTracker", "TactileProcessor", "assemble_field", "check_frame", "image_to_tangent_shear",
+    "inpaint_normalized", "match_to_layout", "segment_markers",
+]

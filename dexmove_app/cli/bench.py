@@ -68,3 +68,31 @@ def synth(
     if "multi" in res:
         m = res["multi"]
         console.print(f"{m['workers']} workers: {m['episodes_per_core_s']:.2f} episodes/core-s, speed-up {res['speedup']}x")
+
+
+@app.command("tactile")
+@run_cli
+def tactile(
+    frames: Annotated[int, typer.Option(help="Synthetic presses with ground truth.")] = 60,
+    seconds: Annotated[float, typer.Option(help="Timed seconds of the sparse-LK pipeline (Farneback: half).")] = 2.0,
+    seed: Annotated[int, typer.Option(help="Renderer seed.")] = 0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Tactile image pipeline on synthetic 640x480 frames: frames/s on one thread, marker and depth errors,
+    for the sparse Lucas-Kanade tracker and for Farneback flow.
+
+    Goals on a 2-core CPU: >= 600 frames/s (sparse LK), marker error <= 0.2 px, depth error <= 0.05 mm RMS.
+
+    Examples:
+      dexmove bench tactile --json
+    """
+    from ..tactile.bench import bench_tactile
+
+    res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"sparse LK: {res['frames_per_s']:.0f} frames/s ({res['frames_per_cpu_s']:.0f} per CPU-s), marker "
+                  f"error {res['marker_err_px']:.3f} px RMS, depth error {res['depth_err_mm']:.3f} mm RMS")
+    console.print(f"Farneback: {res['farneback_frames_per_s']:.0f} frames/s, marker error "
+                  f"{res['farneback_marker_err_px']:.3f} px RMS (load average {res['load_avg_1min']})")

@@ -17,7 +17,9 @@ from . import bench, sim
 from . import data as data_cli
 from . import eval as eval_cli
 from . import hw as hw_cli
+from . import record as record_cli
 from . import synth as synth_cli
+from . import tactile as tactile_cli
 from . import train as train_cli
 from ._common import run_app
 from .doctor import doctor
@@ -34,6 +36,8 @@ HELP = (
 app = typer.Typer(name="dexmove", help=HELP, no_args_is_help=True, add_completion=False)
 app.add_typer(sim.app, name="sim")
 app.add_typer(bench.app, name="bench")
+app.add_typer(tactile_cli.app, name="tactile")
+app.add_typer(record_cli.app, name="record")
 app.add_typer(synth_cli.app, name="synth")
 app.add_typer(data_cli.app, name="data")
 app.add_typer(train_cli.app, name="train")

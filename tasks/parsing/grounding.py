@@ -128,6 +128,7 @@ def ground_objects(phrase: str, state: SceneState, plural_ok: bool = False,
     rest = [w for i, w in enumerate(words) if i not in used]
     colors = {_color_key(o.color) for o in all_objs if o.color}
     want_color = {_color_key(COLOR_SYNONYMS.get(w, w)) for w in rest} & colors
+    exact_color = {COLOR_SYNONYMS.get(w, w) for w in rest} & {(o.color or "").lower() for o in all_objs}
     want_big = any(w in BIG for w in rest)
     want_small = any(w in SMALL for w in rest)
     want_shapes = {s for s, ws in SHAPE_WORDS.items() if set(rest) & ws}
@@ -165,7 +166,8 @@ def ground_objects(phrase: str, state: SceneState, plural_ok: bool = False,
         if unknown:
             return [_fuzzy(" ".join(words), state, cfg, cands)]
         if want_color:
-            cands = [o for o in cands if _color_key(o.color) in want_color]
+            exact = [o for o in cands if (o.color or "").lower() in exact_color]
+            cands = exact or [o for o in cands if _color_key(o.color) in want_color]
         if want_shapes:
             cands = [o for o in cands if _shape_of(o) in want_shapes]
         if not cands:

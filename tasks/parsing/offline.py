@@ -94,7 +94,8 @@ RE_PUT_BACK = re.compile(r"\bback(?:\s+(?:where|to where|to its|in its|in place|
 RE_SORT_BY = re.compile(r"\bby\s+(?P<rule>color|category|kind|type|size)\b")
 TARGET_START = re.compile(
     rf"\s(?:to|into|onto|in|on|towards?|at|by|next to|beside|near|between|behind|beyond|in front of|back|"
-    rf"so|clockwise|counterclockwise|counter-clockwise|anticlockwise|anti-clockwise|around|"
+    rf"so|clockwise|counterclockwise|counter-clockwise|anticlockwise|anti-clockwise|around|a\s+quarter|"
+    rf"a\s+half|half\s+a|quarter|"
     rf"{DIR})\b|\s(?:{NUM})\s*(?:{UNIT}|degrees?|deg)\b")
 
 
@@ -184,10 +185,13 @@ class OfflineParser(GoalParser):
             obj_phrase, target = obj_phrase[:-5], "back " + target
         part, obj = self._object(obj_phrase, target, state)
         bypart = RE_PART_BY.search(target)
+        unknown_part = None
         if bypart and part is None:
             cand = bypart.group("part") or bypart.group("part2")
             if cand and any(cand in lm.all_names() for lm in obj.landmarks):
                 part = cand
+            elif cand:
+                unknown_part = cand
         cur = state.pose(obj.name)
 
         if verb in RETURN_VERBS or RE_PUT_BACK.search(target) or (verb in MOVE_VERBS and target == "back"):
@@ -200,6 +204,10 @@ class OfflineParser(GoalParser):
         if verb in HAND_VERBS or (person_words is not None and not RE_FACE.search(target)
                                   and verb not in ROTATE_VERBS):
             person = spatial.find_person(state, person_words or target or "person")
+            if unknown_part is not None and part is None:
+                names = [n for lm in obj.landmarks for n in lm.all_names()]
+                raise ClarificationError(f"{obj.name!r} has no part {unknown_part!r}; its parts: "
+                                         f"{', '.join(names) or 'none annotated'}", unknown_part, names)
             return [handover_goal(state, obj, person, part, cfg.handover, reserved)]
 
         face = RE_FACE.search(target)

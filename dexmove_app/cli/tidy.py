@@ -1,0 +1,65 @@
+"""``dexmove tidy LAYOUT``: relocate every object of a layout file to its place (simulation by default)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import console, print_json, run_cli
+from .run import (
+    AttemptsOpt,
+    HardwareOpt,
+    JsonOpt,
+    SeedOpt,
+    SimOpt,
+    SkillOpt,
+    VideoOpt,
+    build_task_rig,
+    print_event,
+    report_and_exit,
+)
+
+__all__ = ["tidy"]
+
+
+def tidy(
+    layout: Annotated[Path, typer.Argument(help="Layout YAML: scene + targets (see docs/tasks.md).")],
+    sim: SimOpt = True,
+    hardware: HardwareOpt = None,
+    skill: SkillOpt = None,
+    max_attempts: AttemptsOpt = 3,
+    seed: SeedOpt = 0,
+    plan_only: Annotated[bool, typer.Option("--plan-only", help="Print the ordered moves; move nothing.")] = False,
+    video: VideoOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Tidy the desk to a layout: order the moves (free occupied targets first, park on a cycle),
+    push, verify, re-plan after drift, retry. Exit 0 when every object is placed, 1 when the tidy
+    ran and failed, 2 for a bad layout file (unknown object, off the table, two on one spot).
+
+    Examples:
+      dexmove tidy tasks/data/desk_tidy.yaml --json
+      dexmove tidy tasks/data/desk_tidy.yaml --plan-only
+    """
+    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, json_out)
+
+
+@run_cli
+def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, json_out) -> None:
+    from tasks import ExecutorConfig, SceneState, load_layout, plan_all
+    from tasks import tidy as run_tidy
+
+    lay = load_layout(layout)
+    if plan_only:
+        moves = plan_all(lay.scene, SceneState(lay.scene).poses, lay.targets)
+        if json_out:
+            print_json({"goals": [g.to_dict() for g in lay.goals()], "moves": [m.to_dict() for m in moves]})
+        else:
+            for i, m in enumerate(moves):
+                console.print(f"{i + 1}. {m.kind} {m.object} -> ({m.target.x:+.3f}, {m.target.y:+.3f}) m - {m.reason}")
+        return
+    with build_task_rig(lay.scene, sim, hardware, video, seed) as rig:
+        report = run_tidy(rig, lay, ExecutorConfig(skill=skill, max_attempts=max_attempts), print_event)
+    report_and_exit(lay.goals(), report, json_out)

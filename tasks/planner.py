@@ -1,0 +1,171 @@
+"""Order the moves of a multi-object task so that no object is pushed through another.
+
+Given the current poses and a target per object, :func:`next_move` picks what to do next:
+
+1. a **direct** move of a pending object whose *swept corridor* (the convex hull of its outline at the
+   start, at the target and at intermediate poses, grown by ``clearance_m``) touches no other object
+   where it is now; among those, the first in the targets' order. Occupied targets are thereby freed first:
+   an object whose target is covered by another waits until that one has left.
+2. otherwise a **park** move: an object goes to a temporary spot - free, on the table, off every other
+   pending object's target and path, reachable by a clear corridor - preferring objects that sit on someone
+   else's target (this breaks cycles such as a swap) and spots from which their own target is reachable
+   past the objects that stay (a detour around a fixed obstacle).
+3. if neither exists, :class:`PlanningError` names each pending object and what is in its way.
+
+The executor calls :func:`next_move` again after every move with the tracked poses, so an object that
+drifted is planned from where it really is (re-planning). :func:`plan_all` simulates the whole sequence
+(assuming every move lands exactly) to show and validate a plan before anything moves.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from hardware.errors import ConfigError
+from hardware.geometry import Pose2D
+from hardware.scene import Scene
+from hardware.scene.polygon import convex_hull_2d
+from hardware.scene.schema import CylinderObject
+from skills.move_goal import wrap_angle as wrap
+
+from .placement import PlacementConfig, _offsets, blockers, on_table
+
+__all__ = ["Move", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all"]
+
+
+class PlanningError(ConfigError):
+    """No order of moves reaches the targets without pushing objects through each other."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    clearance_m: float = 0.01
+    """Gap kept between a moving object's corridor and the others, m."""
+    done_pos_m: float = 0.01
+    """An object within this distance (m) and ``done_yaw_rad`` of its target needs no move."""
+    done_yaw_rad: float = math.radians(3.0)
+    park_step_m: float = 0.04
+    """Grid step of the parking-spot search, m."""
+    park_max_radius_m: float = 0.45
+    placement: PlacementConfig = field(default_factory=lambda: PlacementConfig(gap_m=0.02))
+
+
+@dataclass(frozen=True)
+class Move:
+    """One step of a plan: ``object`` to ``target`` (m, rad); ``kind`` ``place`` (its final target) or
+    ``park`` (a temporary spot), and why."""
+
+    object: str
+    target: Pose2D
+    kind: Literal["place", "park"]
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"object": self.object, "x": round(self.target.x, 4), "y": round(self.target.y, 4),
+                "yaw_deg": round(math.degrees(self.target.yaw), 2), "kind": self.kind, "reason": self.reason}
+
+
+def yaw_symmetric(scene: Scene, name: str) -> bool:
+    """Whether the object's yaw does not matter (an upright cylinder)."""
+    return isinstance(scene.object(name), CylinderObject)
+
+
+def is_done(scene: Scene, name: str, pose: Pose2D, target: Pose2D, cfg: PlannerConfig) -> bool:
+    yaw_ok = yaw_symmetric(scene, name) or abs(wrap(pose.yaw - target.yaw)) <= cfg.done_yaw_rad
+    return pose.distance_to(target) <= cfg.done_pos_m and yaw_ok
+
+
+def corridor(scene: Scene, name: str, start: Pose2D, target: Pose2D, samples: int = 5) -> np.ndarray:
+    """Convex outline (K, 2) swept by ``name`` moving straight from ``start`` to ``target`` while turning."""
+    local = scene.object(name).local_footprint()
+    dyaw = 0.0 if yaw_symmetric(scene, name) else wrap(target.yaw - start.yaw)
+    pts = []
+    for t in np.linspace(0.0, 1.0, samples):
+        p = Pose2D(start.x + t * (target.x - start.x), start.y + t * (target.y - start.y), start.yaw + t * dyaw)
+        pts.append(p.transform_points(local))
+    return convex_hull_2d(np.concatenate(pts))
+
+
+def _outlines(scene: Scene, poses: Mapping[str, Pose2D], skip: str) -> dict[str, np.ndarray]:
+    return {n: scene.object(n).footprint(p) for n, p in poses.items() if n != skip}
+
+
+def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
+              cfg: PlannerConfig | None = None) -> Move | None:
+    """The next move towards ``targets`` from ``poses`` (every object's current pose), or None when done."""
+    cfg = cfg or PlannerConfig()
+    pending = [n for n, t in targets.items() if not is_done(scene, n, poses[n], t, cfg)]
+    if not pending:
+        return None
+    blocked: dict[str, list[str]] = {}
+    for name in pending:
+        hit = blockers(corridor(scene, name, poses[name], targets[name]), _outlines(scene, poses, name),
+                       cfg.clearance_m)
+        if not hit:
+            return Move(name, targets[name], "place", "path clear")
+        blocked[name] = hit
+    target_outlines = {n: scene.object(n).footprint(targets[n]) for n in pending}
+
+    def sits_on_a_target(name: str) -> bool:
+        own = scene.object(name).footprint(poses[name])
+        return bool(blockers(own, {k: v for k, v in target_outlines.items() if k != name}, 0.0))
+
+    order = sorted(pending, key=lambda n: (not sits_on_a_target(n), pending.index(n)))
+    for name in order:
+        spot = _parking_spot(scene, name, poses, targets, pending, target_outlines, cfg)
+        if spot is not None:
+            why = ", ".join(blocked[name])
+            return Move(name, spot, "park", f"its way to its target is blocked by {why}; parking it")
+    detail = "; ".join(f"{n} blocked by {', '.join(b)}" for n, b in blocked.items())
+    raise PlanningError(f"no collision-free order of moves found: {detail}")
+
+
+def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
+                  pending: list[str], target_outlines: dict[str, np.ndarray], cfg: PlannerConfig) -> Pose2D | None:
+    obj = scene.object(name)
+    start = poses[name]
+    others_now = _outlines(scene, poses, name)
+    others_targets = {f"target of {k}": v for k, v in target_outlines.items() if k != name}
+    fixed = {n: o for n, o in others_now.items() if n not in pending}
+    others_paths = {f"path of {k}": corridor(scene, k, poses[k], targets[k]) for k in pending if k != name}
+    best: tuple[float, Pose2D] | None = None
+    for dx, dy in _offsets(cfg.park_step_m, cfg.park_max_radius_m):
+        spot = Pose2D(start.x + dx, start.y + dy, start.yaw)
+        if math.hypot(dx, dy) < cfg.park_step_m:
+            continue
+        outline = obj.footprint(spot)
+        if not on_table(scene, outline, cfg.placement.table_margin_m):
+            continue
+        if blockers(outline, others_now, cfg.placement.gap_m / 2) or blockers(outline, others_targets, 0.0):
+            continue
+        if blockers(outline, others_paths, cfg.clearance_m):
+            continue
+        if blockers(corridor(scene, name, start, spot), others_now, cfg.clearance_m):
+            continue
+        onward_clear = not blockers(corridor(scene, name, spot, targets[name]), fixed, cfg.clearance_m)
+        score = math.hypot(dx, dy) + spot.distance_to(targets[name]) + (0.0 if onward_clear else 10.0)
+        if best is None or score < best[0] - 1e-9:
+            best = (score, spot)
+    return None if best is None else best[1]
+
+
+def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
+             cfg: PlannerConfig | None = None, max_moves: int | None = None) -> list[Move]:
+    """The whole sequence of moves, simulated assuming each lands exactly; PlanningError if it does not end."""
+    cfg = cfg or PlannerConfig()
+    current = dict(poses)
+    limit = max_moves if max_moves is not None else 3 * len(targets) + 2
+    moves: list[Move] = []
+    while True:
+        move = next_move(scene, current, targets, cfg)
+        if move is None:
+            return moves
+        if len(moves) >= limit:
+            raise PlanningError(f"the plan did not finish within {limit} moves: {[m.object for m in moves]}")
+        moves.append(move)
+        current[move.object] = move.target

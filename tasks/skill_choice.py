@@ -1,0 +1,45 @@
+"""Which skill moves the objects: one constant, with a fallback while the DexMove skill is not usable.
+
+``DEFAULT_SKILL`` is the learned DexMove skill. :func:`make_skill` with no name tries the names in
+``SKILL_PREFERENCE`` in order and returns the first that is registered and can be built (its module
+imports, its checkpoints load), so nothing needs editing when the DexMove skill lands.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import Any
+
+from hardware.errors import DexMoveError, RegistryError
+from skills import Skill, available_skills, get_skill
+
+__all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "make_skill"]
+
+DEFAULT_SKILL = "move_object_to_pose"
+"""The skill tasks use unless told otherwise (the paper's DexMove policy)."""
+SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "single_contact_push")
+"""Tried in order when no skill is named."""
+
+
+def _load(name: str) -> None:
+    if name in available_skills():
+        return
+    module = f"skills.{name}"
+    if importlib.util.find_spec(module) is not None:
+        importlib.import_module(module)
+
+
+def make_skill(name: str | None = None, **options: Any) -> Skill:
+    """The skill ``name`` (importing ``skills.<name>`` if needed), or the first usable of SKILL_PREFERENCE."""
+    if name:
+        _load(name)
+        return get_skill(name, **options)
+    problems = []
+    for cand in SKILL_PREFERENCE:
+        try:
+            _load(cand)
+            return get_skill(cand, **options)
+        except (DexMoveError, ImportError, OSError) as exc:
+            problems.append(f"{cand}: {exc}")
+    raise RegistryError(f"no move skill is usable ({'; '.join(problems)}); registered skills: {available_skills()}")

@@ -23,6 +23,9 @@ from . import tactile as tactile_cli
 from . import train as train_cli
 from ._common import run_app
 from .doctor import doctor
+from .parse import parse as parse_cmd
+from .run import run as run_cmd
+from .tidy import tidy as tidy_cmd
 
 __all__ = ["app", "main"]
 
@@ -44,6 +47,9 @@ app.add_typer(train_cli.app, name="train")
 app.add_typer(hw_cli.app, name="hw")
 app.add_typer(eval_cli.app, name="eval")
 app.command("doctor")(doctor)
+app.command("parse")(parse_cmd)
+app.command("run")(run_cmd)
+app.command("tidy")(tidy_cmd)
 
 
 def _print_version(value: bool) -> None:

@@ -96,3 +96,34 @@ def tactile(
                   f"error {res['marker_err_px']:.3f} px RMS, depth error {res['depth_err_mm']:.3f} mm RMS")
     console.print(f"Farneback: {res['farneback_frames_per_s']:.0f} frames/s, marker error "
                   f"{res['farneback_marker_err_px']:.3f} px RMS (load average {res['load_avg_1min']})")
+
+
+@app.command("parse")
+@run_cli
+def parse(
+    commands: Annotated[str | None, typer.Option(help="Command set YAML (default: tasks/data/commands.yaml).")] = None,
+    parser: Annotated[str, typer.Option(help="Goal parser backend: offline or llm.")] = "offline",
+    model: Annotated[str | None, typer.Option(help="llm parser: local model folder or cached model name.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Parse accuracy on the repository's command set: right objects and targets within 2 cm and 5 deg.
+
+    Goal for the offline parser: >= 95 %.
+
+    Examples:
+      dexmove bench parse --json
+      dexmove bench parse --parser llm --model ./models/qwen
+    """
+    from tasks.parse_bench import COMMANDS_FILE, run_parse_bench
+
+    options = {"model": model} if parser == "llm" and model else {}
+    res = run_parse_bench(commands or COMMANDS_FILE, parser, **options)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"parse accuracy ({parser}): {res['accuracy'] * 100:.1f}% of {res['n']} commands on scenes "
+                  f"{', '.join(res['scenes'])} ({res['ms_per_command']:.0f} ms per command)")
+    for kind, acc in res["by_kind"].items():
+        console.print(f"  {kind}: {acc * 100:.0f}%")
+    for f in res["failures"]:
+        console.print(f"[red]wrong[/] {f['scene']}: {f['text']!r}: {f['why']}")

@@ -12,8 +12,8 @@ brightness at that pixel), and maps it to indentation depth (m). The table is ca
 
 ``relative_difference`` strictly increasing, ``depth_mm`` non-decreasing, both the same length >= 2.
 
-The depth pipeline runs at ``1 / scale`` of the camera resolution: markers are masked (the reference
-markers and the markers' current tracked positions) and inpainted by normalised convolution (the
+The depth pipeline runs at ``1 / scale`` of the camera resolution: markers are masked (in the
+reference at their reference positions, in the current frame at their tracked positions) and inpainted by normalised convolution (the
 mean of the unmasked neighbours in a small box), in both the reference and the current image; the
 relative difference is smoothed and looked up. The indentation G is found at the peak of the smoothed
 difference and refined by a least-squares quadratic fit of the *unsmoothed* depths of the unmasked
@@ -245,8 +245,15 @@ class DepthEstimator:
         qu, qv = self.image_to_map(marker_px)
         moved = (qu != self._ref_mask_q[:, 0]) | (qv != self._ref_mask_q[:, 1])
         if moved.any():
-            mask = self.marker_mask(marker_px, self._ref_mask, only=moved)
-            bg = inpaint_normalized(img, mask, self.config.inpaint_sigma_px)
+            # each image is inpainted under its own markers: the moved ones leave their reference spot
+            cur = self._ref_mask.astype(np.uint8)
+            for k in np.flatnonzero(moved):
+                cv2.circle(cur, (int(self._ref_mask_q[k, 0]), int(self._ref_mask_q[k, 1])), int(self._marker_r[k]), 0, -1)
+            for k in np.flatnonzero(moved):
+                cv2.circle(cur, (int(qu[k]), int(qv[k])), int(self._marker_r[k]), 1, -1)
+            cur_mask = cur.astype(bool)
+            bg = inpaint_normalized(img, cur_mask, self.config.inpaint_sigma_px)
+            mask = cur_mask | self._ref_mask  # pixels interpolated in either image
         else:
             mask = self._ref_mask
             bg = inpaint_normalized(img, mask, self.config.inpaint_sigma_px, self._ref_weights)

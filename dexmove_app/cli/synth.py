@@ -44,18 +44,20 @@ def synth(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from ..synthesis import preset, synthesize
+    from hardware.errors import ConfigError
+
+    from ..synthesis import PRESETS, synthesize
     from ..synthesis.config import ObjectSourceConfig
 
-    cfg = preset(preset_name)
+    if preset_name not in PRESETS:
+        raise ConfigError(f"--preset {preset_name!r} is unknown; known: {sorted(PRESETS)}")
+    cfg = PRESETS[preset_name]
     objects = cfg.objects
     if scene is not None:
         objects = ObjectSourceConfig(scene=scene, procedural_fraction=0.0 if random_objects is None else 0.4,
                                      procedural_pool=random_objects or 0)
     elif random_objects is not None:
         if random_objects < 0:
-            from hardware.errors import ConfigError
-
             raise ConfigError(f"--random-objects must be >= 0, got {random_objects}")
         objects = ObjectSourceConfig(scene=None, procedural_fraction=1.0, procedural_pool=random_objects)
     cfg = cfg.with_overrides(objects=objects, wrist_only=wrist_only, keep_rejected=keep_rejected)

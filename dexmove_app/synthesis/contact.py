@@ -157,6 +157,22 @@ def sample_candidate(rng: np.random.Generator, inst: ObjectInstance, ik: HandIK,
     return Candidate(Pose3D(pos, q), a, pre, heading)
 
 
+SELF_COLLISION_M = 1e-4
+"""Any hand-hand penetration deeper than this (m) is a self-collision."""
+
+
+def classify_placement(uw: UnitWorld, obj_pose: Pose2D, wrist: Pose3D, a_hand: np.ndarray, cfg: ContactConfig) -> str:
+    """``ok``, ``self_collision`` or ``penetration`` for the hand placed at ``wrist`` / ``a_hand`` with
+    the object at ``obj_pose``, from the physics world's contacts."""
+    uw.place(obj_pose, wrist, a_hand)
+    env_pen, self_pen = uw.hand_penetration()
+    if self_pen > SELF_COLLISION_M:
+        return "self_collision"
+    if env_pen > cfg.max_penetration_m:
+        return "penetration"
+    return "ok"
+
+
 def establish_contacts(rng: np.random.Generator, inst: ObjectInstance, uw: UnitWorld, ik: HandIK,
                        cfg: ContactConfig) -> tuple[list[Contact], ContactStats]:
     """Sample ``cfg.candidates`` candidates, keep the valid ones, best first (most fingers, then IK error)."""
@@ -188,13 +204,9 @@ def establish_contacts(rng: np.random.Generator, inst: ObjectInstance, uw: UnitW
             stats.ik_miss += 1
             continue
         _, a_hand = ik.hand.split(res.qpos)
-        uw.place(obj0, cand.wrist, a_hand)
-        env_pen, self_pen = uw.hand_penetration()
-        if self_pen > 1e-4:
-            stats.self_collision += 1
-            continue
-        if env_pen > cfg.max_penetration_m:
-            stats.penetration += 1
+        verdict = classify_placement(uw, obj0, cand.wrist, a_hand, cfg)
+        if verdict != "ok":
+            setattr(stats, verdict, getattr(stats, verdict) + 1)
             continue
         tips = ik.hand.tips(res.qpos)
         surf = nearest_surface(inst, tips)

@@ -11,8 +11,9 @@ Backends (:data:`BACKENDS`) keep a bounded window of units in flight (``2 x work
 
 * ``serial``: in this process.
 * ``local``: ``concurrent.futures.ProcessPoolExecutor`` with ``workers`` processes.
-* ``ray``: ``ray.remote`` tasks on a Ray cluster (``ray_address`` ``auto`` or ``host:port``, or a local
-  one started here); Ray schedules them, this loop only consumes results in order.
+* ``ray``: ``ray.remote`` tasks on a Ray cluster (``ray_address`` ``auto`` or ``host:port``; without
+  one, a local single-node cluster with ``workers`` CPUs is started here and shut down at the end);
+  Ray schedules them, this loop only consumes results in order. (Ray 2.61 dropped ``local_mode``.)
 """
 
 from __future__ import annotations
@@ -91,8 +92,8 @@ def _run_local(seed: int, config: SynthConfig, ids: Iterator[int], workers: int)
                 f.future.cancel()
 
 
-def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int, address: str | None = None,
-             local_mode: bool = False) -> Iterator[UnitResult]:
+def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int,
+             address: str | None = None) -> Iterator[UnitResult]:
     import ray
 
     started = False
@@ -103,8 +104,6 @@ def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int, a
             kwargs["address"] = address
         else:
             kwargs["num_cpus"] = workers
-        if local_mode:
-            kwargs["local_mode"] = True
         ray.init(**kwargs)
         started = True
     try:
@@ -118,7 +117,7 @@ def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int, a
 
 
 def iter_units(seed: int, config: SynthConfig, done: set[int], backend: str = "serial", workers: int = 1,
-               ray_address: str | None = None, ray_local_mode: bool = False) -> Iterator[UnitResult]:
+               ray_address: str | None = None) -> Iterator[UnitResult]:
     """Results of the units not in ``done``, in unit order, from the chosen backend."""
     if backend not in BACKENDS:
         raise RegistryError(f"unknown synthesis backend {backend!r}; known: {list(BACKENDS)}")
@@ -129,12 +128,11 @@ def iter_units(seed: int, config: SynthConfig, done: set[int], backend: str = "s
         return _run_serial(seed, config, ids, workers)
     if backend == "local":
         return _run_local(seed, config, ids, workers)
-    return _run_ray(seed, config, ids, workers, ray_address, ray_local_mode)
+    return _run_ray(seed, config, ids, workers, ray_address)
 
 
 def synthesize(out: str | Path, config: SynthConfig, episodes: int, seed: int = 0, backend: str = "serial",
-               workers: int = 1, resume: bool = False, ray_address: str | None = None,
-               ray_local_mode: bool = False, on_progress: Callable[[Progress], None] | None = None,
+               workers: int = 1, resume: bool = False, ray_address: str | None = None, on_progress: Callable[[Progress], None] | None = None,
                max_units: int | None = None) -> Progress:
     """Fill the store at ``out`` until it holds ``episodes`` episodes (accepted, plus rejected ones when
     ``config.keep_rejected``). ``max_units`` bounds the units run in this call (benchmarks, tests)."""
@@ -146,7 +144,7 @@ def synthesize(out: str | Path, config: SynthConfig, episodes: int, seed: int = 
     try:
         if store.num_episodes >= episodes:
             return prog
-        results = iter_units(seed, config, store.done_units(), backend, workers, ray_address, ray_local_mode)
+        results = iter_units(seed, config, store.done_units(), backend, workers, ray_address)
         try:
             for res in results:
                 need = episodes - store.num_episodes

@@ -38,8 +38,10 @@ class FirmwareSimConfig:
     serial: str = "SAH040S1"
     hand_type: int = 0
     temperature_c: int = 35
-    inertia_kg_m2: float = 1.0e-3
-    """Effective (reflected) inertia of each joint; with Kp 4000 counts/rad the PD loop rings at ~9 Hz."""
+    inertia_kg_m2: float = 5.0e-3
+    """Effective (reflected) inertia of each joint. With the stock gains (Kp 4000 counts/rad = 3.3 N m/rad,
+    Kd 150-300 counts s/rad) the loop has a natural frequency of ~4 Hz and damping ratio 0.5-1, and
+    tolerates tens of ms of scheduling delay on a loaded test machine."""
     damping_nm_s_rad: float = 0.02
     initial_positions_rad: tuple[float, ...] = tuple(allegro.HOME_POSE_RAD)
     seed: int = 0

@@ -84,7 +84,7 @@ def test_measure_zero_offsets_on_the_firmware_sim(tmp_path):
     channel = f"zero-{uuid.uuid4().hex[:8]}"
     bias = np.radians(np.linspace(-3, 3, 16))
     start = allegro.ZERO_POSE_RAD + bias
-    with AllegroFirmwareSim(channel, FirmwareSimConfig(initial_positions_rad=tuple(start))):
+    with AllegroFirmwareSim(channel, FirmwareSimConfig(initial_positions_rad=tuple(start))) as sim:
         with AllegroCanHand(AllegroCanConfig(interface="virtual", channel=channel)) as hand:
             offsets = measure_zero_offsets(hand, duration_s=0.15)
         assert np.allclose(offsets, bias, atol=0.003)
@@ -93,4 +93,6 @@ def test_measure_zero_offsets_on_the_firmware_sim(tmp_path):
         cfg = AllegroCanConfig(interface="virtual", channel=channel, zero_offsets_rad=tuple(loaded))
         with AllegroCanHand(cfg) as hand:
             time.sleep(0.02)
-            assert np.allclose(hand.read_state().positions_rad, allegro.ZERO_POSE_RAD, atol=0.003)
+            q, raw = hand.read_state().positions_rad, sim.positions_rad
+            assert np.allclose(q, raw - loaded, atol=0.002)  # angle = reading - offset
+            assert np.allclose(q, allegro.ZERO_POSE_RAD, atol=0.01)  # the hand held still (loose: PD jitter)

@@ -94,12 +94,12 @@ def test_a_frozen_camera_goes_stale(sensor_dir, renderer, tmp_path):
         write_video(tmp_path / f"{f}.avi", [img] * 12)
     (tmp_path / "lut.json").write_bytes((sensor_dir / "lut.json").read_bytes())
     cfg = TactileUSBConfig(lut="lut.json", fingers={f: {"device": f"{f}.avi"} for f in FINGERS},
-                           reference_frames=2, max_identical_frames=1, stale_after_s=0.1)
+                           reference_frames=1, max_identical_frames=2, stale_after_s=0.1)
     clock = FakeClock()
     with USBTactileSensor(cfg, base_dir=tmp_path, clock=clock) as sensor:
         clock.t += 0.05
-        sensor.read()  # identical frames are not new, but the reference frames are still fresh enough
-        clock.t += 0.2
+        assert sensor.read().stamp_s == clock.t  # one repeat is tolerated
+        clock.t += 0.2  # from now on the repeats count as a frozen camera: nothing new arrives
         with pytest.raises(StaleSensorError, match="ms old"):
             sensor.read()
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,10 @@ class AllegroFirmwareSim:
         self.short_frames = False
         self.torque_frames = 0
         self.pose_frames_sent = 0
+        self.latencies_s: deque[float] = deque(maxlen=100_000)
+        """Per control cycle: time from sending the last FINGER_POSE frame of a set to receiving the
+        last finger's SET_TORQUE frame (the driver's reaction time, measured on this side of the bus)."""
+        self._pose_set_sent_s = None
         self.received: list[int] = []
         """Command ids received, in order (for checking the init sequence)."""
         self._rng = np.random.default_rng(self.config.seed)
@@ -160,6 +165,9 @@ class AllegroFirmwareSim:
         elif Cmd.SET_TORQUE <= cmd < Cmd.SET_TORQUE + 4 and len(msg.data) == 8:
             f = cmd - Cmd.SET_TORQUE
             self.torque_frames += 1
+            if f == 3 and self._pose_set_sent_s is not None:
+                self.latencies_s.append(time.monotonic() - self._pose_set_sent_s)
+                self._pose_set_sent_s = None
             if self.servo_on:
                 with self._lock:
                     self.pwm[4 * f:4 * f + 4] = proto.clamp_pwm(proto.decode_torque(msg.data),
@@ -185,6 +193,7 @@ class AllegroFirmwareSim:
             if f == self.drop_finger or (self.drop_prob > 0 and self._rng.random() < self.drop_prob):
                 continue
             self._send_pose(f)
+        self._pose_set_sent_s = time.monotonic()
 
     def _send_pose(self, f: int) -> None:
         with self._lock:

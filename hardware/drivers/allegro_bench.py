@@ -1,0 +1,51 @@
+"""Benchmark of the Allegro driver against the firmware simulator (``dexmove bench allegro``).
+
+Streams a 1 Hz, 0.3 rad sine on every joint at 30 Hz for ``seconds`` and reports the joint-state rate
+(goal: the hand's 333 Hz), dropped sets, the driver's reaction time from the last pose frame of a set to
+its last torque frame (goal: p95 below the 3 ms period), and the tracking error.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import uuid
+
+import numpy as np
+
+from .. import allegro
+from .allegro_can import AllegroCanConfig, AllegroCanHand
+from .allegro_firmware_sim import AllegroFirmwareSim
+
+
+def bench_allegro(seconds: float = 3.0) -> dict:
+    channel = f"bench-{uuid.uuid4().hex[:8]}"
+    centre = allegro.clip_to_limits(allegro.HOME_POSE_RAD)
+    amp = np.minimum(0.3, 0.45 * (allegro.JOINT_UPPER_RAD - allegro.JOINT_LOWER_RAD))
+    errors = []
+    with AllegroFirmwareSim(channel) as sim, AllegroCanHand(AllegroCanConfig(interface="virtual", channel=channel)) as hand:
+        c0, t0 = hand.stats.cycles, time.monotonic()
+        k = 0
+        while (t := time.monotonic() - t0) < seconds:
+            target = allegro.clip_to_limits(centre + amp * math.sin(2 * math.pi * t))
+            hand.command_positions(target)
+            if t > 1.0:  # after the first second (transient)
+                errors.append(hand.read_state().positions_rad - target)
+            k += 1
+            time.sleep(max(0.0, t0 + k / 30.0 - time.monotonic()))
+        elapsed = time.monotonic() - t0
+        cycles = hand.stats.cycles - c0
+        lat = np.array(sim.latencies_s) * 1e3
+        stats = hand.stats
+    err = np.abs(np.array(errors)) if errors else np.zeros((1, 16))
+    return {
+        "seconds": elapsed,
+        "state_rate_hz": cycles / elapsed,
+        "dropped_cycles": stats.dropped_cycles,
+        "faults": list(stats.faults),
+        "reaction_ms_median": float(np.median(lat)) if lat.size else float("nan"),
+        "reaction_ms_p95": float(np.percentile(lat, 95)) if lat.size else float("nan"),
+        "reaction_ms_max": float(lat.max()) if lat.size else float("nan"),
+        "tracking_error_rad_rms": float(np.sqrt(np.mean(err ** 2))),
+        "tracking_error_rad_max": float(err.max()),
+    }

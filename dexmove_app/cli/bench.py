@@ -127,3 +127,31 @@ def parse(
         console.print(f"  {kind}: {acc * 100:.0f}%")
     for f in res["failures"]:
         console.print(f"[red]wrong[/] {f['scene']}: {f['text']!r}: {f['why']}")
+
+
+@app.command("allegro")
+@run_cli
+def allegro(
+    seconds: Annotated[float, typer.Option(help="Streaming time (s).")] = 3.0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """The Allegro CAN driver against its firmware simulator (python-can virtual bus, 30 Hz sine targets).
+
+    Goals on a 2-core CPU: joint state at the hand's 333 Hz, no dropped sets, reaction (last pose frame to
+    last torque frame) p95 < 3 ms.
+
+    Examples:
+      dexmove bench allegro --json
+    """
+    from hardware.drivers.allegro_bench import bench_allegro
+
+    res = bench_allegro(seconds)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"joint state {res['state_rate_hz']:.0f} Hz, dropped sets {res['dropped_cycles']}, faults "
+                  f"{res['faults'] or 'none'}")
+    console.print(f"reaction: median {res['reaction_ms_median']:.2f} ms, p95 {res['reaction_ms_p95']:.2f} ms, "
+                  f"max {res['reaction_ms_max']:.2f} ms")
+    console.print(f"tracking error (1 Hz sine, simulated joints): rms {res['tracking_error_rad_rms']:.3f} rad, "
+                  f"max {res['tracking_error_rad_max']:.3f} rad")

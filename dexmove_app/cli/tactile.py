@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from hardware.errors import ConfigError
+from hardware.errors import ConfigError, DeviceError
 
 from ._common import console, err_console, print_json, run_cli
 
@@ -83,7 +83,7 @@ def view(
         while out is None or n < frames:
             try:
                 frame = cam.read()
-            except Exception:
+            except DeviceError:
                 if last is None:
                     raise
                 break  # end of the video

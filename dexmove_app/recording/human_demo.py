@@ -18,14 +18,17 @@ FRAME_DT_S = 1.0 / 30.0
 
 
 def record_human_demo(store: EpisodeStore, tactile: TactileSensor, tracker: ObjectTracker, clock: Clock,
-                      object_name: str, target: Pose2D, seconds: float, unit_id: int | None = None) -> int:
-    """Record ``seconds`` of a demonstration at 30 FPS (the sensors must be connected, unloaded at the
-    start: the tactile reference is reset first). Returns the stored episode's index."""
+                      object_name: str, target: Pose2D, seconds: float, unit_id: int | None = None,
+                      reset_reference: bool = True) -> int:
+    """Record ``seconds`` of a demonstration at 30 FPS (the sensors connected; with ``reset_reference``
+    the fingertips must be unloaded at the start, their state becomes the tactile zero). Returns the
+    stored episode's index."""
     if not 0 < seconds <= 600:
         raise ConfigError(f"record demo: --seconds must be in (0, 600], got {seconds}")
     unit = unit_id if unit_id is not None else max(store.done_units(), default=-1) + 1
     rec = DemoRecorder(store, "human_demo", tactile, tracker)
-    tactile.reset_reference()
+    if reset_reference:
+        tactile.reset_reference()
     rec.start(object_name)
     t_next = clock.now()
     for _ in range(max(1, int(round(seconds / FRAME_DT_S)))):

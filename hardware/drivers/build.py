@@ -66,9 +66,11 @@ def _hand(cfg: HardwareConfig):
         offsets = read_zero_offsets(cfg.resolve(h.zero_offsets_file))
     else:
         offsets = np.radians(h.zero_offsets_deg) if h.zero_offsets_deg is not None else np.zeros(16)
+    gains = {k: tuple(float(x) for x in getattr(h, k)) for k in ("kp_pwm_per_rad", "kd_pwm_s_per_rad")
+             if getattr(h, k) is not None}
     c = AllegroCanConfig(interface=h.interface, channel=h.channel, bitrate=h.bitrate, device_id=h.device_id,
                          period_ms=h.period_ms, zero_offsets_rad=tuple(float(v) for v in offsets),
-                         max_temperature_c=h.max_temperature_c)
+                         max_temperature_c=h.max_temperature_c, **gains)
     return resolve_driver("hand", h.type)(c, name="allegro")
 
 

@@ -115,9 +115,16 @@ class AllegroSection(_Model):
     zero_offsets_deg: tuple[float, ...] | None = Field(None, description="16 encoder offsets (deg)")
     zero_offsets_file: Path | None = Field(None, description="YAML written by `hardware.calibration.hand_zero`")
     max_temperature_c: Annotated[float, Field(gt=0, le=100)] = 65.0
+    kp_pwm_per_rad: tuple[float, ...] | None = Field(None, description="16 PD gains (PWM counts/rad); default 4000")
+    kd_pwm_s_per_rad: tuple[float, ...] | None = Field(None, description="16 PD gains (PWM counts s/rad); "
+                                                                         "default the stock 150-300")
 
     @model_validator(mode="after")
     def _offsets(self) -> AllegroSection:
+        for name in ("kp_pwm_per_rad", "kd_pwm_s_per_rad"):
+            v = getattr(self, name)
+            if v is not None and (len(v) != allegro.NUM_JOINTS or min(v) < 0):
+                raise_problems([((name,), f"expected {allegro.NUM_JOINTS} values >= 0, got {len(v)}: {list(v)}")])
         if self.zero_offsets_deg is not None and len(self.zero_offsets_deg) != allegro.NUM_JOINTS:
             raise_problems([(("zero_offsets_deg",), f"expected {allegro.NUM_JOINTS} values, got "
                                                     f"{len(self.zero_offsets_deg)}")])

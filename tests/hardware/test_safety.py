@@ -9,7 +9,7 @@ import pytest
 
 from hardware import allegro
 from hardware.errors import SafetyError
-from hardware.geometry import Pose3D
+from hardware.geometry import Pose3D, axis_angle_to_quat, quat_mul
 from hardware.safety import SafetyConfig, clear_estop, make_safe_rig, read_estop, trigger_estop
 from hardware.scene import load_scene_text
 from hardware.sim import build_sim
@@ -45,6 +45,16 @@ def test_workspace_clamped_and_reported(scene):
     assert "outside the workspace (z=" in mon.events[0].message
     # the step is limited to max speed x one command period
     assert np.linalg.norm(applied.position - start) == pytest.approx(0.25 / 30, rel=1e-6)
+    rig.close()
+
+
+def test_rotation_steps_are_clamped_to_the_angular_speed(scene):
+    world, rig, mon = safe_rig(scene)
+    start = rig.arm.read_state().wrist_pose
+    turned = Pose3D(start.position, quat_mul(axis_angle_to_quat([0.0, 0.0, 1.0]), start.quat))
+    applied = rig.arm.command_wrist_pose(turned)
+    assert applied.rotation_angle_to(start) == pytest.approx(1.5 / 30, rel=1e-3)
+    assert "deg" in mon.log("clamped")[0].message
     rig.close()
 
 

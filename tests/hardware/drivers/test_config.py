@@ -100,12 +100,35 @@ def test_registry_lists_what_exists():
     with pytest.raises(RegistryError, match="roles: arm, hand, camera, tactile, tracker"):
         resolve_driver("gripper", "x")
     assert resolve_driver("hand", "allegro_v4_can").__name__ == "AllegroCanHand"
+    # the tactile driver is wired by module path; its class is discovered
+    assert resolve_driver("tactile", "tactile_usb").__name__ == "USBTactileSensor"
     # every type the config schema accepts is registered
     from hardware.drivers.config import HardwareConfig
     for role, field in (("arm", "arm"), ("hand", "hand"), ("tactile", "tactile"), ("tracker", "tracker")):
         section = HardwareConfig.model_fields[field].annotation
         (type_name,) = section.model_fields["type"].annotation.__args__
         assert (role, type_name) in registry.DRIVERS
+
+
+def test_registry_entry_whose_module_is_missing(monkeypatch):
+    monkeypatch.setitem(registry.DRIVERS, ("arm", "ur5"), DriverEntry("arm", "ur5", "hardware.drivers.ur5:UR5", "x"))
+    with pytest.raises(RegistryError, match="its module hardware.drivers.ur5 is not part of this installation"):
+        resolve_driver("arm", "ur5")
+
+
+def test_hand_gains_and_offsets_reach_the_driver(tmp_path):
+    from hardware.calibration import write_zero_offsets
+    from hardware.drivers.build import _hand
+
+    write_zero_offsets(tmp_path / "zero.yaml", np.radians(np.arange(16.0)))
+    text = MINIMAL.replace("channel: CHANNEL}", "channel: x, zero_offsets_file: zero.yaml, kp_pwm_per_rad: "
+                           + str([3000.0] * 16) + "}")
+    cfg = load_hardware_config_text(text, "rig.yaml", base_dir=tmp_path)
+    hand = _hand(cfg)
+    assert hand.config.kp_pwm_per_rad == (3000.0,) * 16
+    assert np.allclose(hand.config.zero_offsets_rad, np.radians(np.arange(16.0)))
+    lines = problems(MINIMAL.replace("channel: CHANNEL}", "channel: x, kd_pwm_s_per_rad: [1, 2]}"))
+    assert any("hand.kd_pwm_s_per_rad: expected 16 values" in p for p in lines)
 
 
 class BenchTactile(TactileSensor):

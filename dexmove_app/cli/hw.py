@@ -58,15 +58,20 @@ def check(
     if json_out:
         print_json(results)
     else:
-        table = Table(title=f"hardware config {config}", title_justify="left")
-        for col in ("role", "name", "driver", "ok", "detail"):
-            table.add_column(col, overflow="fold")
-        for r in results:
-            table.add_row(Text(r.role), Text(r.name), Text(r.type_name),
-                          Text("yes", style="green") if r.ok else Text("no", style="red"), Text(r.detail))
-        console.print(table)
+        console.print(checks_table(results, f"hardware config {config}"))
     if not all(r.ok for r in results):
         raise typer.Exit(1)
+
+
+def checks_table(results, title: str) -> Table:
+    """The per-device results of ``hardware.drivers.check.check_hardware`` as a rich table (also for doctor)."""
+    table = Table(title=title, title_justify="left")
+    for col in ("role", "name", "driver", "ok", "detail"):
+        table.add_column(col, overflow="fold")
+    for r in results:
+        table.add_row(Text(r.role), Text(r.name), Text(r.type_name),
+                      Text("yes", style="green") if r.ok else Text("no", style="red"), Text(r.detail))
+    return table
 
 
 @app.command("stop")

@@ -352,6 +352,7 @@ class SafetyMonitor:
         self.arm, self.hand, self.sources, self.clock, self.config = arm, hand, sources, clock, config
         self.passive = dict(passive or {})
         self._active_since = math.inf
+        self._stop_lock = threading.Lock()
         self.log = log or SafetyLog()
         self.enabled = True
         self.stop_reason = ""
@@ -363,8 +364,12 @@ class SafetyMonitor:
         return self.log()
 
     def _stop(self, kind: EventKind, device: str, reason: str) -> None:
-        if self.arm.stopped and self.hand.stopped:
-            return
+        with self._stop_lock:  # the polling thread and a caller's clock may both get here
+            if self.arm.stopped and self.hand.stopped:
+                return
+            self._stop_locked(kind, device, reason)
+
+    def _stop_locked(self, kind: EventKind, device: str, reason: str) -> None:
         self.stop_reason = reason
         self.log.add(SafetyEvent(self.clock.now(), device, kind, reason))
         for actuator in (self.arm, self.hand):

@@ -108,3 +108,48 @@ def test_configuration_errors():
         get_dictionary("DICT_9X9")
     with pytest.raises(ConfigError, match="at least one camera"):
         ArucoTracker([], ArucoTrackerConfig({}))
+
+
+@pytest.mark.render
+def test_tracker_from_a_hardware_config_through_the_realsense_driver(marked, monkeypatch):
+    """The configured path end to end: YAML -> RealSense driver (stand-in serving the render) -> ArUco."""
+    import numpy as np
+
+    from hardware.drivers import registry
+    from hardware.drivers.build import _cameras, _tracker
+    from hardware.drivers.clock import WallClock
+    from hardware.drivers.config import load_hardware_config_text
+    from hardware.drivers.standins.realsense import make_pyrealsense2
+
+    scene, layout, world, cams = marked
+    top = cams["top"]
+    k, pose = top.intrinsics, top.camera_pose
+    image = top.capture_color()
+    rs = make_pyrealsense2({"42": lambda: (image, np.zeros(image.shape[:2], np.uint16))},
+                           intrinsics={"42": (k.fx, k.fy, k.cx, k.cy)})
+    markers = "\n".join(
+        f"        - {{id: {p.marker_id}, size_m: {p.size_m}, pose_in_object: {{position_m: {p.pose_in_object.position.tolist()}, "
+        f"quat_wxyz: {p.pose_in_object.quat.tolist()}}}}}" for p in layout.for_object("crate"))
+    text = f"""\
+name: render
+arm: {{type: franka_fr3, address: x}}
+hand: {{type: allegro_v4_can}}
+cameras:
+  - {{name: top, type: realsense, serial: "42", extrinsics: {{position_m: {pose.position.tolist()}, quat_wxyz: {pose.quat.tolist()}}}}}
+tactile: {{type: tactile_usb}}
+tracker:
+  type: aruco
+  cameras: [top]
+  objects:
+    - name: crate
+      rest_height_m: {scene.objects[1].rest_height()}
+      markers:
+{markers}
+"""
+    cfg = load_hardware_config_text(text, "render.yaml")
+    assert registry.DRIVERS[("camera", "realsense")]
+    cameras = _cameras(cfg, {"pyrealsense2": rs})
+    with _tracker(cfg, cameras, WallClock()) as tracker:
+        crate = tracker.read()["crate"]
+    d, yaw = errors(world, crate)
+    assert not crate.lost and d <= POS_TOL_M and yaw <= YAW_TOL_RAD

@@ -137,20 +137,21 @@ def _box(sigma_px: float) -> tuple[int, int]:
 
 
 def inpaint_weights(mask: np.ndarray, sigma_px: float) -> tuple[np.ndarray, np.ndarray]:
-    """(valid (H, W) float32, 1 / box-mean of valid) for :func:`inpaint_normalized` (cacheable per mask)."""
+    """(valid, fill weight) (H, W) float32 for :func:`inpaint_normalized`, cacheable per mask: ``valid``
+    is 0 on the mask, the fill weight is ``mask / box-mean(valid)``."""
     valid = (~mask).astype(np.float32)
     k = _box(sigma_px)
-    return valid, 1.0 / np.maximum(cv2.blur(valid, k), 1.0 / (k[0] * k[1]))
+    inv_den = 1.0 / np.maximum(cv2.blur(valid, k), 1.0 / (k[0] * k[1]))
+    return valid, (inv_den * (1.0 - valid)).astype(np.float32)
 
 
 def inpaint_normalized(image: np.ndarray, mask: np.ndarray, sigma_px: float,
                        weights: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Fill ``mask`` (H, W) bool of a float32 ``image`` with the mean of the unmasked pixels in a box of
     side ``2 ceil(2 sigma) + 1`` around each (normalised convolution with a box kernel: O(1) per pixel)."""
-    valid, inv_den = weights if weights is not None else inpaint_weights(mask, sigma_px)
+    valid, fill_w = weights if weights is not None else inpaint_weights(mask, sigma_px)
     kept = image * valid
-    fill = cv2.blur(kept, _box(sigma_px)) * inv_den
-    return kept + fill * (1.0 - valid)
+    return kept + cv2.blur(kept, _box(sigma_px)) * fill_w
 
 
 class DepthEstimator:

@@ -24,3 +24,6 @@ __all__ = [
     "SkillResult", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
     "register_skill", "tolerance",
 ]
+
+# The built-in skills register themselves on import.
+from . import move_object_to_pose, single_contact_push  # noqa: E402, F401

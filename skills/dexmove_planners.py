@@ -1,0 +1,135 @@
+"""The DexMove networks as the skill's planners, and the methods (``--method``) built from them.
+
+=================  ===================================================================================
+method             planners
+=================  ===================================================================================
+dexmove            contact policy + TaFo-Net + DexMove-Policy (paper Sec. 4)
+heuristic_force    TaFo-Net replaced by the slip rule "raise the force by a fixed increment" (Sec. 5.2)
+no_cross_finger    TaFo-Net trained without cross-finger attention
+no_shear           TaFo-Net trained on the normal channel only
+wrist_only         DexMove-Policy trained on wrist-only data; the fingers hold their contact posture
+=================  ===================================================================================
+
+Checkpoints are read from a directory holding one sub-directory per network (``contact``, ``tafonet``,
+``policy``, and the ablations' ``tafonet_no_cross_finger``, ``tafonet_no_shear``, ``policy_wrist_only``),
+each as written by ``dexmove train`` (safetensors + JSON, never pickle). The default directory is the
+checkpoints shipped in the package (``dexmove_app/checkpoints``), overridable with ``$DEXMOVE_CHECKPOINTS``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hardware.errors import ConfigError, RegistryError
+
+from .planners import HandPlan
+
+POLICY_STEPS = 10
+"""Euler steps of DexMove-Policy's sampler at run time (ReFlow-distilled)."""
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    contact: str
+    force: str
+    policy: str
+    doc: str
+
+
+METHODS: dict[str, MethodSpec] = {
+    "dexmove": MethodSpec("contact", "tafonet", "policy", "contact policy + TaFo-Net + DexMove-Policy"),
+    "heuristic_force": MethodSpec("contact", "heuristic", "policy", "slip rule instead of TaFo-Net"),
+    "no_cross_finger": MethodSpec("contact", "tafonet_no_cross_finger", "policy",
+                                  "TaFo-Net without cross-finger attention"),
+    "no_shear": MethodSpec("contact", "tafonet_no_shear", "policy", "TaFo-Net on the normal channel only"),
+    "wrist_only": MethodSpec("contact", "tafonet", "policy_wrist_only", "wrist-only policy, fingers locked"),
+}
+
+
+def default_checkpoint_dir() -> Path:
+    env = os.environ.get("DEXMOVE_CHECKPOINTS")
+    if env:
+        return Path(env)
+    import dexmove_app
+
+    return Path(dexmove_app.__file__).resolve().parent / "checkpoints"
+
+
+def _load(root: Path, name: str, network: str):
+    from dexmove_app.nets import load_checkpoint
+
+    path = root / name
+    if not path.exists():
+        have = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.exists() else []
+        raise ConfigError(f"checkpoint {name!r} not found in {root} (have: {have}); train it with "
+                          f"`dexmove train {network} --out {path}` or set DEXMOVE_CHECKPOINTS")
+    model, _meta = load_checkpoint(path, network)
+    return model.eval()
+
+
+class NetContactPlanner:
+    """The flow-matching contact policy (Sec. 4.1)."""
+
+    def __init__(self, net):
+        self.net = net
+
+    def propose(self, cloud_m, obj_pose, target, k, seed):
+        out = self.net.predict(np.asarray(cloud_m, np.float32), np.asarray(obj_pose, np.float32),
+                               np.asarray(target, np.float32), num_samples=int(k), seed=int(seed))
+        return np.asarray(out)[0]
+
+
+class NetForcePlanner:
+    """TaFo-Net (or the heuristic rule) planning G_{1:T_f} from the history."""
+
+    def __init__(self, planner):
+        self.planner = planner
+
+    def reset(self) -> None:
+        pass
+
+    def plan(self, history, target):
+        g = self.planner.plan(history["tactile"], history["obj_pose"], np.asarray(target, np.float32),
+                              history["force"], history["in_contact"])
+        return np.asarray(g, dtype=np.float32).reshape(-1, 4) if np.asarray(g).ndim == 2 else np.asarray(g)[0]
+
+
+class NetMotionPolicy:
+    """DexMove-Policy (Sec. 4.2) with the ReFlow-distilled 10-step sampler."""
+
+    def __init__(self, net, lock_fingers: bool = False, steps: int = POLICY_STEPS):
+        self.net = net
+        self.lock_fingers = lock_fingers
+        self.steps = steps
+
+    def predict(self, history, target, forces, seed):
+        out = self.net.predict(history, np.asarray(target, np.float32), np.asarray(forces, np.float32),
+                               steps=self.steps, seed=int(seed))
+        a_hand = np.asarray(out["a_hand"])[0]
+        if self.lock_fingers:
+            a_hand = np.repeat(np.asarray(history["a_hand"])[-1:], a_hand.shape[0], axis=0)
+        return HandPlan(a_hand=a_hand.astype(float), wrist_pos=np.asarray(out["wrist_pos"])[0].astype(float),
+                        wrist_rot6d=np.asarray(out["wrist_rot6d"])[0].astype(float))
+
+
+def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = None):
+    """(contact, force, policy) planners of ``method``; RegistryError listing the methods otherwise."""
+    if method not in METHODS:
+        raise RegistryError(f"unknown method {method!r}; known methods: {sorted(METHODS)}")
+    spec = METHODS[method]
+    root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
+    contact = NetContactPlanner(_load(root, spec.contact, "contact"))
+    if spec.force == "heuristic":
+        from dexmove_app.nets import HeuristicForcePlanner
+
+        force = NetForcePlanner(HeuristicForcePlanner())
+    else:
+        from dexmove_app.nets import TafoForcePlanner
+
+        force = NetForcePlanner(TafoForcePlanner(_load(root, spec.force, "tafonet")))
+    policy = NetMotionPolicy(_load(root, spec.policy, "policy"), lock_fingers=method == "wrist_only")
+    return contact, force, policy

@@ -1,0 +1,275 @@
+"""``move_object_to_pose``: the DexMove skill - perceive, establish contact, push in closed loop, verify.
+
+Phases (paper Sec. 4 and Appx. A.3):
+
+1. **perceive** - the object point cloud from the depth cameras (or, with no cameras on the rig, from
+   the scene geometry at the tracked pose) and the tracked start pose.
+2. **contact** - K candidate contact hand poses from the contact policy; the first feasible one
+   (wrist inside the workspace, fingertips above the table) is reached through a waypoint above it,
+   then the wrist descends (Appx. A.3.2).
+3. **push** - at 30 Hz: observe (hand, wrist, object, tactile); every ``execute_steps`` steps the force
+   planner gives ``G_{1:T_f}`` and the motion policy T_f future hand states from the last T_p frames,
+   which are executed one per step. Stops on success, time-out or failure: object lost or toppled,
+   contact lost for too long (then a bounded recovery: lift, re-perceive, re-establish contact), stale
+   or NaN sensor data (the robot stops).
+4. **verify** - release, settle and measure the final pose against the success rule.
+
+The learned components are passed in as :class:`~skills.planners.ContactPlanner`,
+:class:`~skills.planners.ForcePlanner` and :class:`~skills.planners.MotionPolicy`; by default they are
+the shipped DexMove checkpoints (:mod:`skills.dexmove_planners`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from hardware.errors import ConfigError
+from hardware.geometry import Pose2D, Pose3D, mat_to_quat, rot6d_to_mat
+from hardware.rig import Rig
+
+from .base import Skill, SkillContext, SkillResult, register_skill
+from .motion import CONTROL_DT_S, lift_wrist, move_wrist, settle
+from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance
+from .observation import History, Observation, Observer, SensorDataError
+from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
+
+WRIST_TO_TIP_M = 0.24
+"""Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above
+the table, with the fingers pointing down, would drive the fingertips into it."""
+
+
+@dataclass(frozen=True)
+class MoveConfig:
+    """Settings of the DexMove closed loop (times in seconds of the rig's clock)."""
+
+    history: int = 5
+    """T_p: frames of history fed to the networks."""
+    execute_steps: int = 5
+    """Steps of each predicted chunk executed before re-planning (<= T_f)."""
+    max_time_s: float = 30.0
+    """Time-out of the push phase."""
+    contact_candidates: int = 16
+    """K: contact poses sampled from the contact policy."""
+    approach_clearance_m: float = 0.08
+    """Height of the waypoint above the contact wrist pose."""
+    min_tip_height_m: float = 0.004
+    lost_contact_s: float = 1.0
+    """No finger in contact for this long ends the push (and triggers a recovery)."""
+    topple_tilt_deg: float = 25.0
+    max_recoveries: int = 2
+    settle_s: float = 0.4
+    success_rule: SuccessRule = "paper"
+    seed: int = 0
+
+
+@dataclass
+class _Run:
+    start: Pose2D
+    target: Pose2D
+    t0: float
+    first_contact_s: float | None = None
+    success_s: float | None = None
+    recoveries: int = 0
+    steps: int = 0
+    chunks: int = 0
+    reason: str = ""
+    contact_frames: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    trace: list[list[float]] = field(default_factory=list)
+
+
+@register_skill("move_object_to_pose")
+class MoveObjectToPose(Skill[MoveGoal]):
+    """Move a named object to ``(x, y, yaw)`` with the DexMove policies (or the given planners)."""
+
+    goal_type = MoveGoal
+
+    def __init__(self, method: str = "dexmove", config: MoveConfig | None = None,
+                 contact: ContactPlanner | None = None, force: ForcePlanner | None = None,
+                 policy: MotionPolicy | None = None, checkpoint_dir: str | None = None, **config_overrides):
+        self.config = replace(config or MoveConfig(), **config_overrides)
+        if self.config.execute_steps < 1:
+            raise ConfigError(f"execute_steps must be >= 1, got {self.config.execute_steps}")
+        self.method = method
+        if contact is None or force is None or policy is None:
+            from .dexmove_planners import load_planners
+
+            c, f, p = load_planners(method, checkpoint_dir)
+            contact, force, policy = contact or c, force or f, policy or p
+        self.contact, self.force, self.policy = contact, force, policy
+
+    def check_goal(self, rig: Rig, goal: MoveGoal) -> None:
+        check_move_goal(rig, goal)
+
+    # ------------------------------------------------------------------ main loop
+    def execute(self, rig: Rig, goal: MoveGoal, ctx: SkillContext) -> SkillResult:
+        cfg = self.config
+        name = check_move_goal(rig, goal)
+        target = goal.pose
+        observer = Observer(rig, name)
+        self.force.reset()
+        ctx.phase("perceive")
+        obs = observer.read()
+        run = _Run(start=obs.obj_pose2d, target=target, t0=rig.clock.now())
+        if obs.object_lost:
+            raise SensorDataError(f"the tracker cannot see {name!r}")
+        tol = tolerance(run.start, target, cfg.success_rule)
+        ctx.emit("info", start=[run.start.x, run.start.y, run.start.yaw], target=[target.x, target.y, target.yaw],
+                 tolerance_m=tol.pos_m, tolerance_rad=tol.yaw_rad)
+        t_deadline = rig.clock.now() + cfg.max_time_s
+        success = False
+        while True:
+            if not self._establish_contact(rig, ctx, name, observer, goal, run):
+                run.reason = run.reason or "no feasible contact pose"
+                break
+            if run.first_contact_s is None:
+                run.first_contact_s = rig.clock.now()
+                t_deadline = rig.clock.now() + cfg.max_time_s
+            outcome = self._push(rig, ctx, observer, goal, run, t_deadline)
+            if outcome == "success":
+                success = True
+                break
+            if outcome in ("lost_contact", "stalled") and run.recoveries < cfg.max_recoveries:
+                run.recoveries += 1
+                ctx.emit("warning", message=f"{outcome}: recovering ({run.recoveries}/{cfg.max_recoveries})")
+                lift_wrist(rig, ctx, cfg.approach_clearance_m)
+                continue
+            run.reason = outcome
+            break
+        ctx.phase("verify")
+        lift_wrist(rig, ctx, cfg.approach_clearance_m, timeout_s=2.0)
+        settle(rig, ctx, cfg.settle_s)
+        final = observer.read()
+        pos_err, yaw_err = pose_errors(final.obj_pose2d, target)
+        ok = is_success(run.start, target, final.obj_pose2d, rule=cfg.success_rule)
+        t_contact = run.first_contact_s if run.first_contact_s is not None else rig.clock.now()
+        t_end = run.success_s if (ok and run.success_s is not None) else rig.clock.now()
+        metrics = {
+            "object": name, "method": self.method, "pos_err_m": pos_err, "yaw_err_rad": yaw_err,
+            "yaw_err_deg": math.degrees(yaw_err), "time_s": t_end - t_contact,
+            "contact_time_s": t_contact - run.t0,
+            "retries": run.recoveries, "chunks": run.chunks, "steps": run.steps, "self_collision": False,
+            "final": [final.obj_pose2d.x, final.obj_pose2d.y, final.obj_pose2d.yaw],
+            "start": [run.start.x, run.start.y, run.start.yaw], "target": [target.x, target.y, target.yaw],
+            "contact_fraction": (run.contact_frames / max(1, run.steps)).round(3).tolist(),
+            "reason": "" if ok else (run.reason or "outside tolerance"),
+        }
+        msg = (f"{name}: {'reached' if ok else 'missed'} target, error {pos_err * 100:.1f} cm / "
+               f"{math.degrees(yaw_err):.1f} deg" + ("" if ok else f" ({metrics['reason']})"))
+        if ok and not success:
+            metrics["reason"] = "settled within tolerance after the push"
+        return SkillResult(ok, msg, metrics=metrics)
+
+    # ------------------------------------------------------------------ contact
+    def _establish_contact(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal,
+                           run: _Run) -> bool:
+        from .perception_source import object_cloud
+
+        cfg = self.config
+        ctx.phase("perceive")
+        obs = observer.read()
+        cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
+        target = np.array([goal.x, goal.y, goal.yaw], dtype=np.float32)
+        target[2] = obs.obj_pose[2] + _wrap(goal.yaw - float(obs.obj_pose[2]))
+        ctx.phase("contact")
+        cands = self.contact.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
+                                     seed=cfg.seed + 101 * run.recoveries)
+        choice = self._pick_feasible(rig, cands)
+        if choice is None:
+            run.reason = "no feasible contact pose among the contact policy's candidates"
+            return False
+        a_hand, pose = choice
+        above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
+        move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
+        rig.tactile.reset_reference()  # nothing touches the sensors above the object
+        move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004)
+        return True
+
+    def _pick_feasible(self, rig: Rig, cands: np.ndarray) -> tuple[np.ndarray, Pose3D] | None:
+        ws = rig.arm.workspace
+        feasible = []
+        for c in np.asarray(cands, dtype=float):
+            if not np.all(np.isfinite(c)):
+                continue
+            pos = c[22:25]
+            if not ws.contains(pos):
+                continue
+            R = rot6d_to_mat(c[16:22])
+            # the fingers extend along the wrist's +z axis; bent fingers reach less far than this bound
+            lowest_tip_z = pos[2] - WRIST_TO_TIP_M * max(0.0, -float(R[2, 2]))
+            if lowest_tip_z < self.config.min_tip_height_m - 0.06:
+                continue
+            feasible.append(c)
+        if not feasible:
+            return None
+        arr = np.stack(feasible)
+        # the candidate closest to the feasible set's median: a mode of the policy's distribution
+        med = np.median(arr, axis=0)
+        best = arr[int(np.argmin(np.linalg.norm(arr - med, axis=1)))]
+        return best[:16].astype(float), Pose3D(best[22:25].copy(), mat_to_quat(rot6d_to_mat(best[16:22])))
+
+    # ------------------------------------------------------------------ closed loop
+    def _push(self, rig: Rig, ctx: SkillContext, observer: Observer, goal: MoveGoal, run: _Run,
+              t_deadline: float) -> str:
+        cfg = self.config
+        ctx.phase("push")
+        history = History(cfg.history)
+        target = np.array([goal.x, goal.y, goal.yaw], dtype=np.float32)
+        plan: HandPlan | None = None
+        k = 0
+        no_contact_s = 0.0
+        best_err = math.inf
+        last_progress_s = rig.clock.now()
+        while rig.clock.now() < t_deadline:
+            obs = observer.read()
+            history.push(obs)
+            target[2] = obs.obj_pose[2] + _wrap(goal.yaw - float(obs.obj_pose[2]))
+            run.steps += 1
+            run.contact_frames += obs.in_contact
+            failure = self._failure(obs)
+            if failure:
+                return failure
+            if is_success(run.start, run.target, obs.obj_pose2d, rule=cfg.success_rule):
+                run.success_s = rig.clock.now()
+                return "success"
+            no_contact_s = 0.0 if obs.in_contact.any() else no_contact_s + CONTROL_DT_S
+            if no_contact_s >= cfg.lost_contact_s:
+                return "lost_contact"
+            err = _goal_distance(obs, run.target)
+            if err < best_err - 0.003:
+                best_err, last_progress_s = err, rig.clock.now()
+            elif rig.clock.now() - last_progress_s > 4.0:
+                return "stalled"
+            if plan is None or k >= min(cfg.execute_steps, plan.horizon):
+                arrays = history.arrays()
+                forces = self.force.plan(arrays, target)
+                plan = self.policy.predict(arrays, target, forces, seed=cfg.seed + run.chunks)
+                run.chunks += 1
+                k = 0
+            rig.hand.command_positions(plan.a_hand[k])
+            quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
+            rig.arm.command_wrist_pose(Pose3D(plan.wrist_pos[k].astype(float), quat))
+            k += 1
+            rig.clock.sleep(CONTROL_DT_S)
+            ctx.step(obj=[float(v) for v in obs.obj_pose], force_mm=(obs.force * 1e3).round(2).tolist(),
+                     in_contact=obs.in_contact.tolist(), error_m=err)
+        return "timeout"
+
+    def _failure(self, obs: Observation) -> str:
+        if obs.object_lost:
+            return "object_lost"
+        if math.degrees(obs.obj_tilt_rad) > self.config.topple_tilt_deg:
+            return "toppled"
+        return ""
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def _goal_distance(obs: Observation, target: Pose2D) -> float:
+    """A progress measure: position error plus yaw error scaled by 10 cm per radian."""
+    pos, yaw = pose_errors(obs.obj_pose2d, target)
+    return pos + 0.1 * yaw

@@ -1,0 +1,139 @@
+"""The DexMove skill's closed loop, exercised with simple scripted planners (the learned ones are tested
+with the shipped checkpoints in test_move_object_to_pose_nets.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dexmove_app.dryrun import PUSH_POSTURE_RAD, TIP_FORWARD_M, WRIST_TO_TIP_M
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import ConfigError
+from hardware.geometry import mat_to_rot6d, quat_to_mat
+from skills import MoveGoal, get_skill
+from skills.planners import HandPlan
+
+DOWN_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
+
+
+class BehindContact:
+    """Fingertips 2 cm behind the object's rear face (-x side), fingers down, palm facing +x."""
+
+    def __init__(self, half_depth_m: float):
+        self.half_depth_m = half_depth_m
+
+    def propose(self, cloud_m, obj_pose, target, k, seed):
+        x = float(np.min(cloud_m[:, 0])) - 0.02 - 0.012 - TIP_FORWARD_M
+        pos = np.array([x, float(obj_pose[1]), 0.015 + WRIST_TO_TIP_M])
+        row = np.concatenate([PUSH_POSTURE_RAD, mat_to_rot6d(quat_to_mat(DOWN_QUAT)), pos])
+        return np.repeat(row[None], k, axis=0)
+
+
+class HoldForce:
+    def reset(self):
+        pass
+
+    def plan(self, history, target):
+        return np.repeat(history["force"][-1:], 5, axis=0)
+
+
+class PushAlongX:
+    """Advance the wrist along +x at 8 cm/s until the object reaches the target's x."""
+
+    def __init__(self, stop_after: int | None = None):
+        self.calls = 0
+        self.stop_after = stop_after
+
+    def predict(self, history, target, forces, seed):
+        self.calls += 1
+        pos = history["wrist_pos"][-1].astype(float)
+        left = float(target[0] - history["obj_pose"][-1][0])
+        step = 0.08 / 30 if left > 0.004 and (self.stop_after is None or self.calls <= self.stop_after) else 0.0
+        wrist = np.stack([pos + np.array([step * (i + 1), 0.0, 0.0]) for i in range(5)])
+        return HandPlan(np.repeat(PUSH_POSTURE_RAD[None], 5, 0), wrist,
+                        np.repeat(history["wrist_rot6d"][-1:].astype(float), 5, 0))
+
+
+@pytest.fixture()
+def sim():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        yield world, rig
+
+
+def skill(**kw):
+    return get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(),
+                     policy=kw.pop("policy", PushAlongX()), max_time_s=kw.pop("max_time_s", 6.0), **kw)
+
+
+def test_closed_loop_pushes_the_book_to_its_target(sim):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    events = []
+    res = skill().run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0), events.append)
+    phases = [e.data["phase"] for e in events if e.kind == "phase"]
+    assert phases[:3] == ["perceive", "perceive", "contact"] and "push" in phases and phases[-1] == "verify"
+    moved = world.object_pose("book").position[0] - x0
+    assert moved > 0.05, f"book moved only {moved:.3f} m"
+    assert res.metrics["chunks"] >= 2
+    assert res.metrics["time_s"] > 0
+    assert any(e.kind == "step" and e.data.get("in_contact") and any(e.data["in_contact"]) for e in events)
+
+
+def test_a_stalled_push_recovers_then_reports_failure(sim):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    res = skill(policy=PushAlongX(stop_after=2), max_time_s=8.0, max_recoveries=1).run(
+        rig, MoveGoal(object="book", x=float(x0) + 0.15, y=float(y0), yaw=0.0))
+    assert not res.success and res.status == "failed"
+    assert res.metrics["retries"] == 1
+    assert res.metrics["reason"] in ("stalled", "lost_contact", "timeout")
+
+
+def test_bad_goals_never_move_the_robot(sim):
+    world, rig = sim
+    wrist = world.wrist_pose().position.copy()
+    for goal in ({"object": "nope", "x": 0.0, "y": 0.0}, {"object": "book", "x": 0.0, "y": 9.0},
+                 {"object": "book", "x": math.inf, "y": 0.0}):
+        with pytest.raises(ConfigError):
+            skill().run(rig, goal)
+    np.testing.assert_array_equal(world.wrist_pose().position, wrist)
+
+
+def test_stale_tracker_stops_the_skill(sim):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    policy = PushAlongX()
+    stalled = {"done": False}
+
+    def on_event(e):
+        if e.kind == "phase" and e.data["phase"] == "push" and not stalled["done"]:
+            rig.tracker.stall(2.0)
+            stalled["done"] = True
+
+    res = skill(policy=policy).run(rig, MoveGoal(object="book", x=float(x0) + 0.1, y=float(y0)), on_event)
+    assert res.status == "failed" and "StaleSensorError" in res.message
+    assert rig.arm.stopped and rig.hand.stopped
+    rig.clear_stop()
+
+
+def test_nan_tactile_stops_the_skill(sim, monkeypatch):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    real_read = rig.tactile.read
+    count = {"n": 0}
+
+    def bad_read():
+        frame = real_read()
+        count["n"] += 1
+        if count["n"] > 40:
+            frame.fingers[0].field[0, 0] = np.nan
+        return frame
+
+    monkeypatch.setattr(rig.tactile, "read", bad_read)
+    res = skill().run(rig, MoveGoal(object="book", x=float(x0) + 0.1, y=float(y0)))
+    assert res.status == "failed" and "NaN" in res.message
+    assert rig.arm.stopped
+    rig.clear_stop()

@@ -52,7 +52,9 @@ __all__ = [
     "POKE_POSTURE_RAD",
     "SingleContactPush",
     "SingleContactPushConfig",
+    "clamp_to_face",
     "footprint_contacts",
+    "pick_face",
     "ray_exit_distance",
 ]
 
@@ -95,6 +97,10 @@ class SingleContactPushConfig:
     """Shortest useful lever for a rotation push; shapes without one (cylinders) are only translated."""
     contact_loss_m: float = 0.03
     """End the stroke when the fingertip is this far from the object's outline (it slid off)."""
+    min_face_m: float = 0.03
+    """Footprint edges at least this long are faces a translation pushes flat-on; shorter ones are curve."""
+    push_cone_rad: float = 0.35
+    """Translation pushes stay within this angle of the pushed face's inward normal (see clamp_to_face)."""
     yaw_steer_m_per_rad: float = 0.15
     """Translation pushes shift the contact sideways by this much per radian of yaw error (steering the yaw)."""
     yaw_steer_max_frac: float = 0.5
@@ -138,6 +144,35 @@ def ray_exit_distance(poly: np.ndarray, origin: np.ndarray, direction: np.ndarra
     nd = n @ direction
     ok = nd > 1e-12
     return float(np.min((b[ok] - n[ok] @ origin) / nd[ok]))
+
+
+def clamp_to_face(poly: np.ndarray, origin: np.ndarray, u: np.ndarray, max_off_rad: float) -> np.ndarray:
+    """Push direction (2,) within ``max_off_rad`` of the inward normal of the face that the ray from ``origin``
+    along ``-u`` leaves the CCW convex polygon (K, 2) through. Pushing a face far off its normal slides the
+    fingertip along it and the object moves along the normal instead, turning; inside this cone (about the
+    fingertip's friction cone) the object goes where it is pushed."""
+    n, b = _edge_normals(poly)
+    nd = n @ (-u)
+    ok = np.flatnonzero(nd > 1e-12)
+    face = ok[int(np.argmin((b[ok] - n[ok] @ origin) / nd[ok]))]
+    inward = -n[face]
+    off = math.atan2(inward[0] * u[1] - inward[1] * u[0], float(inward @ u))
+    if abs(off) <= max_off_rad:
+        return u
+    a = math.copysign(max_off_rad, off)
+    return np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a), inward[0] * math.sin(a) + inward[1] * math.cos(a)])
+
+
+def pick_face(poly: np.ndarray, u: np.ndarray, min_face_m: float) -> int | None:
+    """The edge of a CCW convex polygon (K, 2) at least ``min_face_m`` long whose inward normal is closest to
+    the push direction ``u`` (2,): index ``i`` for the edge ``poly[i] -> poly[i + 1]``; None when no edge is
+    that long (round outlines)."""
+    n, _ = _edge_normals(poly)
+    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
+    ok = np.flatnonzero(lengths >= min_face_m)
+    if len(ok) == 0:
+        return None
+    return int(ok[int(np.argmax(-n[ok] @ u))])
 
 
 def polygon_centroid(poly: np.ndarray) -> np.ndarray:
@@ -199,7 +234,9 @@ class _Stroke:
     normal_local: np.ndarray | None = None
     """rotate: its outward normal (2,) in the object frame."""
     sign: float = 0.0
-    """rotate: the wanted turning direction (+1 CCW)."""
+    """rotate: the wanted turning direction (+1 CCW); translate: 1 to steer the yaw, 0 for round objects."""
+    face: int | None = None
+    """translate: the footprint edge pushed (index into ``local_footprint()``), None for round outlines."""
 
 
 class _TrialState:
@@ -315,9 +352,18 @@ class SingleContactPush(Skill[MoveGoal]):
             if stroke is not None:
                 return stroke
         if pos_err > cfg.translate_above_frac * tol_pos:
-            centre = pose.transform_points(polygon_centroid(obj.local_footprint()))[0]
-            return _Stroke("translate", _angle(target.xy - centre), sign=1.0 if self._can_rotate(obj) else 0.0)
+            return self._plan_translation(obj, pose, target)
         return None
+
+    def _plan_translation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D) -> _Stroke:
+        poly = obj.footprint(pose)
+        centre = polygon_centroid(poly)
+        u_des = _unit(target.xy - centre)
+        face = pick_face(poly, u_des, self.config.min_face_m)
+        stroke = _Stroke("translate", 0.0, sign=1.0 if self._can_rotate(obj) else 0.0, face=face)
+        _, u = self._translation_contact(poly, centre, u_des, stroke, 0.0)
+        stroke.heading = _angle(u)
+        return stroke
 
     def _can_rotate(self, obj: ObjectBase) -> bool:
         """Whether some contact on the footprint has a lever of at least ``min_lever_m`` (not a cylinder)."""
@@ -459,7 +505,37 @@ class SingleContactPush(Skill[MoveGoal]):
             return pose.transform_points(stroke.contact_local)[0]
         poly = obj.footprint(pose)
         c = polygon_centroid(poly)
-        return self._steered_contact(poly, c, u, wrap_angle(self._target_yaw - pose.yaw) if stroke.sign else 0.0)
+        contact, _ = self._translation_contact(poly, c, u, stroke, wrap_angle(self._target_yaw - pose.yaw))
+        return contact
+
+    def _translation_contact(self, poly: np.ndarray, c: np.ndarray, u_des: np.ndarray, stroke: _Stroke,
+                             dyaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """Contact (2,) and push direction (2,), table frame, for a translation towards ``u_des``.
+
+        With a face: the direction is kept within ``push_cone_rad`` of the face's inward normal and the
+        contact is where the line of pushing through the centroid ``c`` crosses the face, shifted along it
+        by ``-yaw_steer_m_per_rad * dyaw`` (a push right of the centre turns the object CCW) and kept 1.5 cm
+        from its corners. Round outlines: the centroid ray (see :meth:`_steered_contact`)."""
+        cfg = self.config
+        if stroke.face is None:
+            u = clamp_to_face(poly, c, u_des, cfg.push_cone_rad)
+            return self._steered_contact(poly, c, u, dyaw if stroke.sign else 0.0), u
+        p0, p1 = poly[stroke.face], poly[(stroke.face + 1) % len(poly)]
+        length = float(np.linalg.norm(p1 - p0))
+        e = (p1 - p0) / length
+        inward = np.array([-e[1], e[0]])  # CCW polygon: left of the edge is inside
+        off = math.atan2(inward[0] * u_des[1] - inward[1] * u_des[0], float(inward @ u_des))
+        a = float(np.clip(off, -cfg.push_cone_rad, cfg.push_cone_rad))
+        u = np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a), inward[0] * math.sin(a) + inward[1] * math.cos(a)])
+        # p0 + s e = c + t u  ->  s from the 2x2 system
+        A = np.array([[e[0], -u[0]], [e[1], -u[1]]])
+        s_along, _ = np.linalg.solve(A, c - p0)
+        if stroke.sign:
+            left = np.array([-u[1], u[0]])
+            s_along += -cfg.yaw_steer_m_per_rad * dyaw * math.copysign(1.0, float(left @ e))
+        margin = min(0.015, length / 4)
+        s_along = float(np.clip(s_along, margin, length - margin))
+        return p0 + s_along * e, u
 
     def _steered_contact(self, poly: np.ndarray, c: np.ndarray, u: np.ndarray, dyaw: float) -> np.ndarray:
         """Translation contact (2,), table frame: on the line through the centroid ``c`` along ``u``, shifted
@@ -494,12 +570,11 @@ class SingleContactPush(Skill[MoveGoal]):
             dyaw = wrap_angle(target.yaw - pose.yaw)
             if stroke.mode == "translate":
                 to_target = target.xy - c
-                if np.linalg.norm(to_target) > 0.03:
-                    u = _unit(0.7 * u + 0.3 * _unit(to_target))
+                u_des = _unit(0.7 * u + 0.3 * _unit(to_target)) if np.linalg.norm(to_target) > 0.03 else u
+                contact, u = self._translation_contact(poly, c, u_des, stroke, dyaw)
                 remaining = float(to_target @ u)
                 if pos_err <= cfg.translate_above_frac * tol_pos or remaining < 0.002:
                     return
-                contact = self._steered_contact(poly, c, u, dyaw if stroke.sign else 0.0)
                 depth = min(cfg.press_m, max(0.0, remaining))
             else:
                 if stroke.sign * dyaw <= cfg.rotate_above_frac * 0.5 * tol_yaw:

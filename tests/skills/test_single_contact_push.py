@@ -20,7 +20,9 @@ from skills.single_contact_push import (
     POKE_POSTURE_RAD,
     SingleContactPush,
     SingleContactPushConfig,
+    clamp_to_face,
     footprint_contacts,
+    pick_face,
     polygon_centroid,
     ray_exit_distance,
 )
@@ -52,6 +54,19 @@ def test_footprint_geometry_on_a_rectangle():
     assert np.all(on_x_face | on_y_face)
     assert np.allclose(normals[on_x_face], np.sign(pts[on_x_face, 0])[:, None] * [1.0, 0.0], atol=1e-6)
     assert np.allclose(normals[on_y_face], np.sign(pts[on_y_face, 1])[:, None] * [0.0, 1.0], atol=1e-6)
+
+
+def test_translation_faces_and_push_cone():
+    box = rectangle((0.0, 0.0), (0.44, 0.135))  # a keyboard's outline, CCW from (-x, -y)
+    along = np.array([-math.cos(0.6), -math.sin(0.6)])  # 34 deg off the -x axis
+    face = pick_face(box, along, 0.03)
+    p0, p1 = box[face], box[(face + 1) % 4]
+    assert np.allclose(p0[0], 0.22) and np.allclose(p1[0], 0.22)  # the +x short end, pushed towards -x
+    # the centroid ray leaves through the long side; the push direction is clamped to its normal's cone
+    u = clamp_to_face(box, np.zeros(2), along, 0.35)
+    assert math.degrees(math.acos(float(u @ np.array([0.0, -1.0])))) == pytest.approx(20.05, abs=0.1)
+    assert pick_face(np.array([[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 64, endpoint=False)])
+                     * 0.05, along, 0.03) is None  # a can has no face
 
 
 def _run(goal_fn, **options):

@@ -252,13 +252,12 @@ class TaskExecutor:
                 active.pop(name)
                 continue
             attempts[name] += 1
-            result = self._step(step, move, poses, starts[name], attempts[name])
+            result, expected = self._step(step, move, poses, starts[name], attempts[name])
             report.results.append(result)
             failures[name] += 0 if result.success else 1
             if result.success and move.kind == "place":
-                verified[name] = self.poses()[name]
+                verified[name] = expected[name]
             self.last_object = name
-            expected = self.poses()
             if result.status == "cancelled":
                 report.status, report.message = "cancelled", result.message
                 return False
@@ -268,7 +267,9 @@ class TaskExecutor:
     def _done(self, name: str, pose: Pose2D, target: Pose2D) -> bool:
         return is_done(self.scene, name, pose, target, self.config.planner)
 
-    def _step(self, step: int, move: Move, poses: dict[str, Pose2D], start: Pose2D, attempt: int) -> StepResult:
+    def _step(self, step: int, move: Move, poses: dict[str, Pose2D], start: Pose2D,
+              attempt: int) -> tuple[StepResult, dict[str, Pose2D]]:
+        """Run and verify one move; returns the result and every object's pose at verification."""
         name, target = move.object, move.target
         if yaw_symmetric(self.scene, name):
             target = Pose2D(target.x, target.y, poses[name].yaw)
@@ -283,7 +284,8 @@ class TaskExecutor:
             res: SkillResult = self.skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
-        final = self.poses()[name]
+        after = self.poses()
+        final = after[name]
         pos_err, yaw_err = pose_errors(final, target)
         sym = yaw_symmetric(self.scene, name)
         if sym:
@@ -305,4 +307,4 @@ class TaskExecutor:
                             float(res.metrics.get("time_s", res.duration_s)), attempt,
                             "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed"), msg)
         self.emit("step_done", step, result=result.to_dict())
-        return result
+        return result, after

@@ -111,13 +111,15 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
         blocked[name] = hit
     target_outlines = {n: scene.object(n).footprint(targets[n]) for n in pending}
 
-    def sits_on_a_target(name: str) -> bool:
+    def in_the_way(name: str) -> bool:
+        """Whether ``name`` sits on another pending object's target or path."""
         own = scene.object(name).footprint(poses[name])
-        return bool(blockers(own, {k: v for k, v in target_outlines.items() if k != name}, 0.0))
+        return any(name in hit for k, hit in blocked.items() if k != name) or bool(
+            blockers(own, {k: v for k, v in target_outlines.items() if k != name}, 0.0))
 
-    order = sorted(pending, key=lambda n: (not sits_on_a_target(n), pending.index(n)))
+    order = sorted(pending, key=lambda n: (not in_the_way(n), pending.index(n)))
     for name in order:
-        spot = _parking_spot(scene, name, poses, targets, pending, target_outlines, cfg)
+        spot = _parking_spot(scene, name, poses, targets, pending, target_outlines, cfg, in_the_way(name))
         if spot is not None:
             why = ", ".join(blocked[name])
             return Move(name, spot, "park", f"its way to its target is blocked by {why}; parking it")
@@ -126,7 +128,10 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
 
 
 def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
-                  pending: list[str], target_outlines: dict[str, np.ndarray], cfg: PlannerConfig) -> Pose2D | None:
+                  pending: list[str], target_outlines: dict[str, np.ndarray], cfg: PlannerConfig,
+                  frees_others: bool) -> Pose2D | None:
+    """A temporary spot for ``name``; unless parking it frees someone else, only a spot from which its own
+    target is reachable past the objects that stay (a detour) - a park that helps nobody is no progress."""
     obj = scene.object(name)
     start = poses[name]
     others_now = _outlines(scene, poses, name)
@@ -148,6 +153,8 @@ def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets:
         if blockers(corridor(scene, name, start, spot), others_now, cfg.clearance_m):
             continue
         onward_clear = not blockers(corridor(scene, name, spot, targets[name]), fixed, cfg.clearance_m)
+        if not (onward_clear or frees_others):
+            continue
         score = math.hypot(dx, dy) + spot.distance_to(targets[name]) + (0.0 if onward_clear else 10.0)
         if best is None or score < best[0] - 1e-9:
             best = (score, spot)

@@ -289,6 +289,8 @@ class LLMParser(GoalParser):
                 self.cache.put(key, reply)
             try:
                 return _to_goals(reply, state, text)
+            except ClarificationError:
+                raise
             except (ValueError, ValidationError) as exc:
                 errors.append(str(exc).splitlines()[0][:300])
         raise ConfigError(f"the llm parser got no valid goals for {text!r} after {len(errors)} attempt(s): "

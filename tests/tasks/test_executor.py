@@ -1,0 +1,89 @@
+"""The executor's logic with a test-only skill: events, verification, bounded retries, stop, rejections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import ConfigError, RegistryError
+from hardware.geometry import Pose3D
+from skills import CancelToken, MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from tasks import DEFAULT_SKILL, SKILL_PREFERENCE, ExecutorConfig, Goal, TaskExecutor, make_skill
+
+
+@register_skill("test_tasks_wiggle")
+class Wiggle(Skill[MoveGoal]):
+    """Moves the wrist up and down through the arm interface and claims success without touching the object."""
+
+    goal_type = MoveGoal
+
+    def check_goal(self, rig, goal):
+        check_move_goal(rig, goal)
+
+    def execute(self, rig, goal, ctx):
+        ctx.phase("push")
+        pose = rig.arm.read_state().wrist_pose
+        for i in range(4):
+            z = pose.position[2] + 0.01 * (1 + i % 2)
+            rig.arm.command_wrist_pose(Pose3D(np.array([pose.position[0], pose.position[1], z]), pose.quat))
+            rig.clock.sleep(1 / 30)
+            ctx.step(z=z)
+        return SkillResult(True, "wiggled", metrics={"time_s": 4 / 30})
+
+
+@pytest.fixture(scope="module")
+def rig():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        yield world, rig
+
+
+def test_verification_catches_a_skill_that_claims_success(rig):
+    world, r = rig
+    events = []
+    ex = TaskExecutor(r, ExecutorConfig(skill="test_tasks_wiggle", max_attempts=2), events.append)
+    report = ex.run([Goal(object="book", x=-0.05, y=-0.22)])
+    assert not report.success and report.status == "failed"
+    assert [res.attempt for res in report.results] == [1, 2]  # bounded: two failed tries, then it gives up
+    assert all(not res.success and res.pos_err_m == pytest.approx(0.10, abs=0.005) for res in report.results)
+    kinds = [e.kind for e in events]
+    assert kinds[0] == "plan" and kinds[-1] == "done"
+    assert kinds.count("step_start") == 2 and kinds.count("step_done") == 2
+    skill_events = [e.skill_event.kind for e in events if e.kind == "skill"]
+    assert skill_events.count("start") == 2 and "step" in skill_events  # skill phases reach the UI
+    assert report.to_dict()["results"][0]["object"] == "book"
+
+
+def test_stop_leaves_a_clean_cancelled_report(rig):
+    world, r = rig
+    token = CancelToken()
+
+    def on_event(e):
+        if e.kind == "skill" and e.skill_event.kind == "step":
+            token.cancel("stop key")
+
+    ex = TaskExecutor(r, ExecutorConfig(skill="test_tasks_wiggle"), on_event, token)
+    report = ex.run([Goal(object="book", x=-0.05, y=-0.22), Goal(object="mouse", x=0.05, y=0.2)])
+    assert report.status == "cancelled" and not report.success and "stop key" in report.message
+    assert len(report.results) == 1 and report.results[0].status == "cancelled"
+    assert r.arm.stopped  # the skill stopped the robot
+    r.clear_stop()
+
+
+def test_bad_goals_and_skills_are_rejected_before_motion(rig):
+    world, r = rig
+    t0 = world.time
+    with pytest.raises(ConfigError, match="no goals"):
+        TaskExecutor(r).run([])
+    with pytest.raises(RegistryError, match="unknown skill 'nope'"):
+        TaskExecutor(r, ExecutorConfig(skill="nope")).run([Goal(object="book", x=0.0, y=-0.2)])
+    with pytest.raises(ConfigError, match="max_attempts must be >= 1"):
+        TaskExecutor(r, ExecutorConfig(max_attempts=0))
+    assert world.time == t0
+
+
+def test_default_skill_falls_back_in_order():
+    assert SKILL_PREFERENCE[0] == DEFAULT_SKILL == "move_object_to_pose"
+    skill = make_skill()
+    assert skill.name in SKILL_PREFERENCE

@@ -1,0 +1,94 @@
+"""Plumbing of the LLM parser: loading a local model, prompting, validation, bounded retries, replay cache.
+
+The model here is a tiny *random* GPT-2 built in a temporary folder, so its replies are noise: these tests
+check the plumbing (offline loading, retry and validation paths, the cache), not the quality of any model.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hardware.errors import ConfigError
+from tasks import ClarificationError, get_parser, parse_command
+from tasks.parsing.llm import LLMConfig, LLMParser, build_prompt, extract_json
+
+VALID = '{"goals": [{"object": "big can", "x": 0.3, "y": -0.2, "yaw_deg": 0}], "explanation": "forward"}'
+
+
+@pytest.fixture(scope="module")
+def tiny_gpt2(tmp_path_factory):
+    """A 1-layer random GPT-2 and a byte-level BPE tokenizer saved to a local folder."""
+    import torch
+    from tokenizers import ByteLevelBPETokenizer
+    from transformers import GPT2Config, GPT2LMHeadModel, PreTrainedTokenizerFast
+
+    folder = tmp_path_factory.mktemp("tiny_gpt2")
+    bpe = ByteLevelBPETokenizer()
+    bpe.train_from_iterator(['{"goals": [{"object": "book", "x": 0.1, "y": 0.2}]}', "move the book to region 1"] * 20,
+                            vocab_size=300, min_frequency=1, special_tokens=["<|endoftext|>"])
+    tok = PreTrainedTokenizerFast(tokenizer_object=bpe, eos_token="<|endoftext|>", pad_token="<|endoftext|>")
+    tok.save_pretrained(folder)
+    torch.manual_seed(0)
+    cfg = GPT2Config(vocab_size=len(tok), n_positions=4096, n_embd=16, n_layer=1, n_head=2)
+    GPT2LMHeadModel(cfg).save_pretrained(folder)
+    return folder
+
+
+def test_random_model_is_loaded_locally_and_retries_are_bounded(tiny_gpt2, desk_state, tmp_path):
+    cache = tmp_path / "replies.json"
+    parser = LLMParser(model=str(tiny_gpt2), cache_file=cache, config=LLMConfig(max_retries=1, max_new_tokens=8))
+    with pytest.raises(ConfigError, match=r"no valid goals .* after 2 attempt\(s\)"):
+        parser.parse("move the book to region 1", desk_state)
+    assert parser.calls == 2  # one try + one retry, then it gives up
+    stored = json.loads(cache.read_text())
+    assert len(stored) == 2 and all(isinstance(v, str) for v in stored.values())
+    # replay: the same prompts come from the cache; the model is not called again
+    again = LLMParser(model=str(tiny_gpt2), cache_file=cache, config=LLMConfig(max_retries=1, max_new_tokens=8))
+    with pytest.raises(ConfigError, match="after 2 attempt"):
+        again.parse("move the book to region 1", desk_state)
+    assert again.calls == 0
+
+
+def test_invalid_replies_are_retried_with_the_error(desk_state):
+    replies = iter(["no json here", '{"goals": [{"object": "piano", "x": 0, "y": 0}]}',
+                    '{"goals": [{"object": "book", "x": 2.0, "y": 0}]}', VALID])
+    prompts = []
+
+    def fake(prompt, image):
+        prompts.append(prompt)
+        return next(replies)
+
+    parser = LLMParser(generate=fake, config=LLMConfig(max_retries=3))
+    gs = parser.parse("push the big can 10 cm forward", desk_state)
+    assert [(g.object, g.x, g.y) for g in gs.goals] == [("large can", 0.3, -0.2)]  # alias resolved to the name
+    assert parser.calls == 4
+    assert "unknown object 'piano'" in prompts[2] and "off the table" in prompts[3]
+
+
+def test_clarification_reply_and_replay_only(desk_state, tmp_path):
+    reply = '{"clarify": "which can?", "candidates": ["large can", "small can"]}'
+    cache = tmp_path / "c.json"
+    parser = LLMParser(generate=lambda p, i: reply, cache_file=cache)
+    with pytest.raises(ClarificationError, match="which can\\? candidates: large can, small can") as info:
+        parse_command("move the can", desk_state, parser)
+    assert info.value.candidates == ["large can", "small can"]
+    replay = get_parser("llm", cache_file=cache)  # no model: replay only (the key has no model name)
+    with pytest.raises(ConfigError, match="not cached"):
+        replay.parse("move the book", desk_state)
+
+
+def test_prompt_and_json_extraction(desk_state):
+    prompt = build_prompt("move the book", desk_state)
+    assert "large can; big can; silver; cylinder" in prompt and "region 1" in prompt and '"goals"' in prompt
+    assert extract_json('Sure! {"goals": [{"object": "a", "x": 1, "y": {"n": 2}}]} done')["goals"][0]["x"] == 1
+    with pytest.raises(ValueError, match="no JSON object"):
+        extract_json("{not json")
+
+
+def test_missing_model_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="never downloaded at run time"):
+        LLMParser(model=str(tmp_path / "nope"))._load()
+    with pytest.raises(ConfigError, match="needs a model"):
+        LLMParser()

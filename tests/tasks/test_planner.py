@@ -1,0 +1,70 @@
+"""The tidy planner: occupied targets freed first, a parking spot on a cycle, detours, and honest failure."""
+
+from __future__ import annotations
+
+import pytest
+
+from hardware.geometry import Pose2D
+from hardware.scene import load_scene_text
+from hardware.scene.polygon import overlap_depth
+from tasks import PlanningError, plan_all
+from tasks.planner import PlannerConfig, corridor, next_move
+
+SCENE = """\
+name: plan
+table: {size: [1.0, 0.8]}
+objects:
+  - {name: a, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [-0.2, 0.0, 0]}
+  - {name: b, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [0.0, 0.0, 0]}
+  - {name: c, shape: box, size: [0.06, 0.3, 0.05], mass: 0.3, pose: [0.2, 0.0, 0]}
+"""
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene_text(SCENE)
+
+
+def _poses(scene):
+    return {o.name: o.pose2d for o in scene.objects}
+
+
+def _check_collision_free(scene, poses, moves, clearance):
+    """Replay the plan: no move's corridor may touch another object where it is at that time."""
+    current = dict(poses)
+    for m in moves:
+        path = corridor(scene, m.object, current[m.object], m.target)
+        for other, p in current.items():
+            if other != m.object:
+                assert overlap_depth(path, scene.object(other).footprint(p)) <= 0, (m, other)
+        current[m.object] = m.target
+    return current
+
+
+def test_occupied_target_is_freed_first(scene):
+    targets = {"a": Pose2D(0.0, 0.0, 0.0), "b": Pose2D(0.0, 0.3, 0.0)}  # a goes where b is
+    moves = plan_all(scene, _poses(scene), targets)
+    assert [(m.object, m.kind) for m in moves] == [("b", "place"), ("a", "place")]
+    _check_collision_free(scene, _poses(scene), moves, 0.01)
+
+
+def test_swap_is_broken_with_a_parking_spot(scene):
+    targets = {"a": Pose2D(0.0, 0.0, 0.0), "b": Pose2D(-0.2, 0.0, 0.0)}
+    moves = plan_all(scene, _poses(scene), targets)
+    assert [m.kind for m in moves].count("park") == 1 and len(moves) == 3
+    final = _check_collision_free(scene, _poses(scene), moves, 0.01)
+    assert final["a"] == targets["a"] and final["b"] == targets["b"]
+
+
+def test_detour_around_a_fixed_obstacle(scene):
+    targets = {"b": Pose2D(0.35, 0.0, 0.0)}  # straight through c, which stays
+    moves = plan_all(scene, _poses(scene), targets)
+    assert [m.kind for m in moves] == ["park", "place"]
+    _check_collision_free(scene, _poses(scene), moves, 0.01)
+
+
+def test_done_objects_need_no_move_and_impossible_plans_fail(scene):
+    assert next_move(scene, _poses(scene), {"a": Pose2D(-0.2, 0.005, 0.0)}) is None  # within 1 cm
+    walled = load_scene_text(SCENE.replace("size: [0.06, 0.3, 0.05]", "size: [0.06, 0.79, 0.05]"))
+    with pytest.raises(PlanningError, match="no collision-free order of moves found: b blocked by c"):
+        plan_all(walled, _poses(walled), {"b": Pose2D(0.35, 0.0, 0.0)}, PlannerConfig(park_max_radius_m=0.2))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import typer
@@ -110,15 +111,36 @@ def render_report(report: dict[str, Any]) -> Group:
 @run_cli
 def doctor(
     json_output: bool = typer.Option(False, "--json", help="Print the report as JSON instead of tables."),
+    hardware: Path | None = typer.Option(  # noqa: B008 - Typer's declaration style
+        None, "--hardware", help="Also validate this hardware config and connect to each device (read-only)."
+    ),
 ) -> None:
     """Check this machine: versions, CUDA, MuJoCo rendering, display, hardware libraries.
 
-    Exits 1 only when a required package is missing; a missing optional library gets an install hint.
+    Exits 1 when a required package is missing or, with --hardware, when a device fails its check; a
+    missing optional library gets an install hint. A bad hardware config exits 2.
+
+    Examples:
+      dexmove doctor
+      dexmove doctor --hardware rig.yaml --json
     """
     report = collect_report()
+    devices_ok = True
+    results = None
+    if hardware is not None:
+        from hardware.drivers.check import check_hardware
+        from hardware.drivers.config import load_hardware_config
+
+        results = check_hardware(load_hardware_config(hardware), connect=True)
+        devices_ok = all(r.ok for r in results)
+        report["hardware"] = {"config": str(hardware), "ok": devices_ok, "devices": results}
     if json_output:
         print_json(report)
     else:
         console.print(render_report(report))
-    if not report["ok"]:
+        if results is not None:
+            from .hw import checks_table
+
+            console.print(checks_table(results, f"Hardware ({hardware})"))
+    if not report["ok"] or not devices_ok:
         raise typer.Exit(int(ExitCode.FAILED))

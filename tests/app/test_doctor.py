@@ -173,3 +173,22 @@ def test_import_status_of_a_missing_module() -> None:
     assert status["available"] is False
     assert status["version"] is None
     assert "ModuleNotFoundError" in status["error"]
+
+
+def test_doctor_checks_a_hardware_config(tmp_path) -> None:
+    from pathlib import Path
+
+    import hardware.drivers
+
+    example = Path(hardware.drivers.__file__).parent / "data" / "example_rig.yaml"
+    result = runner.invoke(app, ["doctor", "--json", "--hardware", str(example)])
+    report = json.loads(result.stdout)
+    assert report["hardware"]["config"] == str(example)
+    roles = {d["role"] for d in report["hardware"]["devices"]}
+    assert {"arm", "hand", "tracker"} <= roles
+    # no robot is connected here: some device check fails, and doctor says so with exit 1
+    assert not report["hardware"]["ok"] and result.exit_code == 1
+    bad = tmp_path / "rig.yaml"
+    bad.write_text("arm: [1, 2\n")
+    result = runner.invoke(app, ["doctor", "--hardware", str(bad)])
+    assert result.exit_code == 2 and "rig.yaml" in result.output

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
@@ -85,10 +86,14 @@ def corridor(scene: Scene, name: str, start: Pose2D, target: Pose2D, samples: in
     local = scene.object(name).local_footprint()
     dyaw = 0.0 if yaw_symmetric(scene, name) else wrap(target.yaw - start.yaw)
     pts = []
-    for t in np.linspace(0.0, 1.0, samples):
+    for t in np.linspace(0.0, 1.0, samples if abs(dyaw) > 1e-6 else 2):
         p = Pose2D(start.x + t * (target.x - start.x), start.y + t * (target.y - start.y), start.yaw + t * dyaw)
         pts.append(p.transform_points(local))
-    return convex_hull_2d(np.concatenate(pts))
+    pts = np.concatenate(pts)
+    try:
+        return pts[ConvexHull(pts).vertices]  # counter-clockwise
+    except QhullError:  # degenerate (no motion along a flat outline): the slower exact hull
+        return convex_hull_2d(pts)
 
 
 def _outlines(scene: Scene, poses: Mapping[str, Pose2D], skip: str) -> dict[str, np.ndarray]:

@@ -108,6 +108,7 @@ def view(
 def synth(
     directory: Annotated[Path, typer.Argument(help="Where to write the sample data.")],
     frames: Annotated[int, typer.Option(help="Frames per finger video.")] = 120,
+    presses: Annotated[int, typer.Option(help="Calibration presses (2 mm sphere, 0.15-2 mm deep).")] = 24,
     seed: Annotated[int, typer.Option(help="Renderer noise seed.")] = 0,
 ) -> None:
     """Write synthetic sample data: calibration presses, one video per finger and a sensor config.
@@ -117,5 +118,7 @@ def synth(
     """
     from ..tactile.samples import write_sample_set
 
-    write_sample_set(directory, frames, seed)
+    if frames < 8 or presses < 3:
+        raise ConfigError(f"tactile synth: need --frames >= 8 and --presses >= 3, got {frames} and {presses}")
+    write_sample_set(directory, frames, seed, presses)
     console.print(f"wrote {directory}/calib, {directory}/<finger>.avi and {directory}/tactile.yaml")

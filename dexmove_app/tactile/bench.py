@@ -76,14 +76,14 @@ def _speed(proc: TactileProcessor, images, min_seconds: float) -> tuple[float, f
             return n / dt, n / max(time.process_time() - c0, 1e-9)
 
 
-def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0) -> dict:
+def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, calib_presses: int = 24) -> dict:
     """The benchmark's figures (see the module docstring)."""
     threads = cv2.getNumThreads()
     cv2.setNumThreads(1)
     try:
         model = SensorModel()
         renderer = SensorRenderer(model, seed=seed)
-        lut = calibrated_lut(renderer, seed)
+        lut = calibrated_lut(renderer, seed, calib_presses)
         reference = [renderer.render().image for _ in range(16)]
         frames = synthetic_presses(renderer, num_frames, seed + 1)
         images = [f.image for f, _ in frames]

@@ -54,12 +54,13 @@ def write_video(path: str | Path, images: list[np.ndarray], fps: float = 120.0) 
     return path
 
 
-def write_sample_set(directory: str | Path, num_frames: int = 120, seed: int = 0) -> Path:
-    """Everything listed in the module docstring, into ``directory``."""
+def write_sample_set(directory: str | Path, num_frames: int = 120, seed: int = 0, num_presses: int = 24) -> Path:
+    """Everything listed in the module docstring, into ``directory`` (``num_presses`` calibration presses)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     renderer = SensorRenderer(seed=seed)
-    write_calibration_set(renderer, directory / "calib", np.linspace(0.15e-3, 2.0e-3, 24), seed=seed)
+    write_calibration_set(renderer, directory / "calib", np.linspace(0.15e-3, 2.0e-3, num_presses),
+                          num_reference=4, seed=seed)
     fingers = {}
     for k, f in enumerate(FINGERS):
         frames = press_sequence(renderer, num_frames, depth_m=0.0006 + 0.0003 * k, azimuth_rad=0.8 + k)

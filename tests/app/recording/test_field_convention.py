@@ -62,8 +62,10 @@ def test_processed_and_recorded_fields_agree(processed_store):
 
 
 def test_simulated_recorded_field_has_the_same_convention(tmp_path, processed_store):
-    record_sim_demos(tmp_path / "sim", load_scene_arg(None), SimDemoConfig(episodes=1, seed=1, objects=("book",)))
-    sim_ep = EpisodeStore.open(tmp_path / "sim").episode(0)
+    record_sim_demos(tmp_path / "sim", load_scene_arg(None), SimDemoConfig(episodes=3, seed=1, objects=("book",)))
+    store = EpisodeStore.open(tmp_path / "sim")
+    assert store.num_episodes >= 1
+    sim_ep = store.episode(0)
     proc_ep, _ = processed_store
     assert sim_ep["tactile"].shape[1:] == proc_ep["tactile"].shape[1:]
     assert sim_ep["tactile"].dtype == proc_ep["tactile"].dtype

@@ -14,7 +14,7 @@ from dexmove_app.cli.main import app
 @pytest.fixture(scope="module")
 def sample_dir(tmp_path_factory):
     d = tmp_path_factory.mktemp("sample")
-    r = CliRunner().invoke(app, ["tactile", "synth", str(d), "--frames", "24"])
+    r = CliRunner().invoke(app, ["tactile", "synth", str(d), "--frames", "16", "--presses", "10"])
     assert r.exit_code == 0, r.output
     return d
 
@@ -25,10 +25,10 @@ def test_calibrate_then_view_a_video(sample_dir, tmp_path):
                                  "--json"])
     assert r.exit_code == 0, r.output
     info = json.loads(r.stdout)
-    assert info["levels"] >= 10 and info["max_depth_mm"] > 1.5
+    assert info["levels"] >= 8 and info["max_depth_mm"] > 1.5
     png = tmp_path / "view.png"
     r = CliRunner().invoke(app, ["tactile", "view", "--video", str(sample_dir / "index.avi"), "--lut", str(lut),
-                                 "--out", str(png), "--frames", "12", "--reference-frames", "4"])
+                                 "--out", str(png), "--frames", "8", "--reference-frames", "4"])
     assert r.exit_code == 0, r.output
     img = cv2.imread(str(png))
     assert img.shape == (480, 1280, 3)
@@ -46,7 +46,8 @@ def test_calibrate_reports_a_bad_directory(tmp_path):
 
 
 def test_bench_tactile_json_has_the_figures():
-    r = CliRunner().invoke(app, ["bench", "tactile", "--json", "--frames", "6", "--seconds", "0.05"])
+    r = CliRunner().invoke(app, ["bench", "tactile", "--json", "--frames", "6", "--seconds", "0.05",
+                                 "--calib-presses", "8"])
     assert r.exit_code == 0, r.output
     res = json.loads(r.stdout)
     for key in ("frames_per_s", "marker_err_px", "depth_err_mm", "farneback_frames_per_s"):

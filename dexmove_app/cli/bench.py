@@ -76,6 +76,7 @@ def tactile(
     frames: Annotated[int, typer.Option(help="Synthetic presses with ground truth.")] = 60,
     seconds: Annotated[float, typer.Option(help="Timed seconds of the sparse-LK pipeline (Farneback: half).")] = 2.0,
     seed: Annotated[int, typer.Option(help="Renderer seed.")] = 0,
+    calib_presses: Annotated[int, typer.Option(help="Rendered 2 mm sphere presses for the depth table.")] = 24,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Tactile image pipeline on synthetic 640x480 frames: frames/s on one thread, marker and depth errors,
@@ -88,7 +89,7 @@ def tactile(
     """
     from ..tactile.bench import bench_tactile
 
-    res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed)
+    res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed, calib_presses=calib_presses)
     if json_out:
         print_json(res)
         return

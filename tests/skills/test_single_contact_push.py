@@ -128,6 +128,22 @@ def test_stale_tracker_stops_the_skill():
         assert rig.arm.stopped and rig.hand.stopped
 
 
+def test_object_lost_mid_push_stops_the_skill():
+    from hardware.sim import TrackerNoiseConfig
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+
+    def blind_on_push(e):
+        if e.kind == "phase" and e.data["phase"] == "push":
+            rig.tracker.config = TrackerNoiseConfig(dropout_prob=1.0)
+
+    with rig:
+        p = rig.tracker.read()["book"].pose2d
+        res = SingleContactPush().run(rig, MoveGoal(object="book", x=p.x + 0.2, y=p.y), events=blind_on_push)
+    assert not res.success and "the tracker lost 'book'" in res.message
+    assert res.metrics["time_s"] < 3.0  # it stopped within the lost-object timeout, not at the time-out
+
+
 def test_invisible_object_fails_without_moving():
     world, rig = build_sim_rig(SimRigSettings(cameras=False, tracker_dropout_prob=1.0))
     with rig:

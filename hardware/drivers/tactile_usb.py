@@ -153,6 +153,8 @@ class TactileCamera:
             cap.set(cv2.CAP_PROP_FRAME_WIDTH, self.width)
             cap.set(cv2.CAP_PROP_FRAME_HEIGHT, self.height)
             cap.set(cv2.CAP_PROP_FPS, self.fps)
+            # one driver buffer: a 30 Hz reader of a 120 fps camera gets the newest frame, not a queued one
+            cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
             w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
             if (w, h) != (self.width, self.height):
                 cap.release()

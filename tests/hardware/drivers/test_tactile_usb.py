@@ -155,7 +155,7 @@ def test_fourcc_is_set_before_size_and_fps():
     cam = TactileCamera(3, capture_factory=lambda *a: made.append(RecordingCapture(*a)) or made[-1])
     cam.open()
     assert made[0].calls == [cv2.CAP_PROP_FOURCC, cv2.CAP_PROP_FRAME_WIDTH, cv2.CAP_PROP_FRAME_HEIGHT,
-                             cv2.CAP_PROP_FPS]
+                             cv2.CAP_PROP_FPS, cv2.CAP_PROP_BUFFERSIZE]
 
 
 def test_a_camera_in_another_mode_is_refused():

@@ -2,9 +2,10 @@
 
 Runs the default configuration for a fixed number of work units with 1 worker (serially, in this
 process) and, unless ``workers`` is 1, again with ``workers`` local processes on the *same* units
-(so both measure the same work), into throw-away stores. Reports validated episodes per core-second
-(accepted episodes / (wall seconds x workers)), the replay acceptance rate, the wall seconds per stage
-summed over units, and the speed-up of ``workers`` over one.
+(so both measure the same work). Reports validated episodes per core-second (accepted episodes /
+(wall seconds x workers)) and, because a shared machine's wall clock says little, per CPU-second
+(process plus worker CPU time), the replay acceptance rate, the wall seconds per stage summed over
+units, the speed-up of ``workers`` over one (wall) and the bytes a stored episode takes.
 """
 
 from __future__ import annotations
@@ -18,12 +19,21 @@ from .config import SynthConfig
 from .parallel import iter_units
 
 
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its finished child processes (the local workers)."""
+    import resource
+
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _measure(config: SynthConfig, units: int, seed: int, backend: str, workers: int) -> dict:
     stage: Counter = Counter()
     counts: Counter = Counter()
     accepted = 0
-    it = iter_units(seed, config, set(), backend, workers)
+    cpu0 = _cpu_s()
     t0 = time.perf_counter()
+    it = iter_units(seed, config, set(), backend, workers)
     n = 0
     try:
         for res in it:
@@ -39,8 +49,10 @@ def _measure(config: SynthConfig, units: int, seed: int, backend: str, workers: 
     finally:
         getattr(it, "close", lambda: None)()
     wall = time.perf_counter() - t0
+    cpu = _cpu_s() - cpu0
     return {"workers": workers, "units": n, "accepted": accepted, "wall_s": round(wall, 3),
-            "episodes_per_core_s": round(accepted / (wall * workers), 3),
+            "cpu_s": round(cpu, 3), "episodes_per_core_s": round(accepted / (wall * workers), 3),
+            "episodes_per_cpu_s": round(accepted / cpu, 3) if cpu > 0 else None,
             "accept_rate": round(counts["replay_ok"] / counts["replayed"], 4) if counts["replayed"] else 0.0,
             "stage_seconds": {k: round(v, 3) for k, v in sorted(stage.items())}, "counts": dict(counts)}
 
@@ -49,7 +61,8 @@ def bench_synth(units: int = 12, workers: int = 2, seed: int = 0, config: SynthC
     """Throughput of :func:`run_unit` over ``units`` units, 1 worker and ``workers`` workers."""
     config = config or SynthConfig()
     one = _measure(config, units, seed, "serial", 1)
-    out = {"episodes_per_core_s": one["episodes_per_core_s"], "accept_rate": one["accept_rate"],
+    out = {"episodes_per_core_s": one["episodes_per_core_s"], "episodes_per_cpu_s": one["episodes_per_cpu_s"],
+           "accept_rate": one["accept_rate"],
            "stage_seconds": one["stage_seconds"], "single": one}
     if workers > 1:
         many = _measure(config, units, seed, "local", workers)

@@ -70,6 +70,35 @@ def synth(
         console.print(f"{m['workers']} workers: {m['episodes_per_core_s']:.2f} episodes/core-s, speed-up {res['speedup']}x")
 
 
+@app.command("latency")
+@run_cli
+def latency(
+    repeats: Annotated[int, typer.Option(help="Timed action chunks per config.")] = 200,
+    threads: Annotated[int, typer.Option(help="torch CPU threads.")] = 2,
+    config: Annotated[list[str] | None, typer.Option("--config", help="Preset(s) to time (default: small and paper).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Latency of one action chunk (TaFo-Net + DexMove-Policy, 10-step sampler) and of the contact policy,
+    batch 1, against a plain eager implementation of the same networks.
+
+    Goal for the small config on a 2-core CPU: chunk median <= 10 ms, p99 <= 15 ms.
+
+    Examples:
+      dexmove bench latency --json
+      dexmove bench latency --config small --repeats 500
+    """
+    from ..nets.latency import bench_latency
+
+    res = bench_latency(tuple(config or ("small", "paper")), repeats=repeats, threads=threads)
+    if json_out:
+        print_json(res)
+        return
+    for name, r in res["configs"].items():
+        console.print(f"{name}: chunk median {r['chunk_ms_median']:.2f} ms, p99 {r['chunk_ms_p99']:.2f} ms "
+                      f"(eager {r['eager_chunk_ms_median']:.2f} ms, {r['speedup_vs_eager']:.1f}x); "
+                      f"TaFo-Net {r['tafonet_ms_median']:.2f} ms; contact {r['contact_ms_median']:.1f} ms")
+
+
 @app.command("tactile")
 @run_cli
 def tactile(
@@ -156,3 +185,57 @@ def allegro(
                   f"max {res['reaction_ms_max']:.2f} ms")
     console.print(f"tracking error (1 Hz sine, simulated joints): rms {res['tracking_error_rad_rms']:.3f} rad, "
                   f"max {res['tracking_error_rad_max']:.3f} rad")
+
+
+@app.command("eval")
+@run_cli
+def eval_bench(
+    method: Annotated[str, typer.Option(help="Evaluation method.")] = "single_contact_push",
+    trials: Annotated[int, typer.Option(help="Trials per object.")] = 2,
+    workers: Annotated[str, typer.Option(help="Comma-separated worker counts to compare.")] = "1,2",
+    objects: Annotated[str | None, typer.Option(help="Comma-separated objects (default: all).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Evaluation throughput: seconds per trial and speed-up with worker processes (same trials each run).
+
+    Goal (issue 10): the suite at --trials 3 within 10 minutes with 2 workers on a 2-core machine.
+
+    Examples:
+      dexmove bench eval --json
+      dexmove bench eval --trials 1 --workers 1,2 --objects book,mouse
+    """
+    from ..evaluation.bench import bench_eval
+    from .eval import SkillsBackend
+
+    counts = tuple(int(w) for w in workers.split(",") if w.strip())
+    names = tuple(o.strip() for o in objects.split(",") if o.strip()) if objects else None
+    res = bench_eval(SkillsBackend(), method=method, trials=trials, workers=counts, objects=names)
+    if json_out:
+        print_json(res)
+        return
+    for r in res["runs"]:
+        console.print(f"{r['workers']} worker(s): {r['trials']} trials in {r['wall_s']:.1f} s = {r['s_per_trial']:.2f} s/trial, "
+                      f"{r['sim_s_per_wall_s']:.1f}x real time, speed-up {r['speedup']:.2f}")
+
+
+@app.command("perception")
+@run_cli
+def perception_bench(
+    objects: Annotated[str, typer.Option(help="Comma-separated objects.")] = "book,mouse,large can",
+    repeats: Annotated[int, typer.Option(help="Clouds per object.")] = 3,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Object point-cloud latency on the simulated rig (three 640x480 cameras): capture and pipeline.
+
+    Examples:
+      dexmove bench perception --json
+    """
+    from ..perception.bench import bench_perception
+
+    res = bench_perception([o.strip() for o in objects.split(",") if o.strip()], repeats=repeats)
+    if json_out:
+        print_json(res)
+        return
+    for name, r in res["objects"].items():
+        console.print(f"{name}: capture {r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s ({r['points_before_sampling']} "
+                      "points before sampling)")

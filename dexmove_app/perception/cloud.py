@@ -141,10 +141,13 @@ def farthest_point_sampling(points: np.ndarray, n: int, rng: np.random.Generator
     m = len(points)
     chosen = np.empty(n, dtype=np.int64)
     chosen[0] = int(rng.integers(m))
-    dist = np.linalg.norm(points - points[chosen[0]], axis=1)
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    diff = pts - pts[chosen[0]]
+    dist = np.einsum("ij,ij->i", diff, diff)  # squared distances: same order, no square roots
     for i in range(1, n):
         chosen[i] = int(np.argmax(dist))
-        dist = np.minimum(dist, np.linalg.norm(points - points[chosen[i]], axis=1))
+        np.subtract(pts, pts[chosen[i]], out=diff)
+        np.minimum(dist, np.einsum("ij,ij->i", diff, diff), out=dist)
     return chosen
 
 

@@ -79,3 +79,11 @@ def test_config_errors():
         EvalConfig(friction="C")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="workers must be >= 1"):
         run_eval(_cfg(), SkillsBackend(), workers=0)
+
+
+def test_bench_eval_reports_throughput():
+    from dexmove_app.evaluation.bench import bench_eval
+
+    res = bench_eval(SkillsBackend(), trials=1, workers=(1,), objects=("book",))
+    (run,) = res["runs"]
+    assert run["workers"] == 1 and run["trials"] == 1 and run["s_per_trial"] > 0 and run["sim_s_per_wall_s"] > 0

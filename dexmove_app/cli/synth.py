@@ -27,7 +27,8 @@ def synth(
     workers: Annotated[int, typer.Option(help="Local worker processes (or Ray CPUs for a local Ray).")] = 1,
     ray: Annotated[str | None, typer.Option("--ray", help="Run on Ray: 'auto', 'host:port', or 'local' to "
                                                           "start one here.")] = None,
-    resume: Annotated[bool, typer.Option(help="Continue an existing dataset (same settings and seed).")] = False,
+    resume: Annotated[bool, typer.Option(help="Continue an existing dataset with the settings and seed stored "
+                                               "in it.")] = False,
     seed: Annotated[int, typer.Option(help="Seed; unit u draws from default_rng([seed, u]).")] = 0,
     wrist_only: Annotated[bool, typer.Option("--wrist-only", help="Fingers locked after contact (Appx. "
                                                                  "A.5.3 ablation).")] = False,
@@ -46,7 +47,7 @@ def synth(
 
     from hardware.errors import ConfigError
 
-    from ..synthesis import PRESETS, synthesize
+    from ..synthesis import PRESETS, stored_settings, synthesize
     from ..synthesis.config import ObjectSourceConfig
 
     if preset_name not in PRESETS:
@@ -61,6 +62,12 @@ def synth(
             raise ConfigError(f"--random-objects must be >= 0, got {random_objects}")
         objects = ObjectSourceConfig(scene=None, procedural_fraction=1.0, procedural_pool=random_objects)
     cfg = cfg.with_overrides(objects=objects, wrist_only=wrist_only, keep_rejected=keep_rejected)
+    stored = stored_settings(out) if resume else None
+    if stored is not None:  # continue with the dataset's own settings, whatever today's defaults are
+        if stored != (cfg, seed):
+            err_console.print(f"[yellow]--resume: continuing {out} with the settings and seed it was made with "
+                              f"(seed {stored[1]}); the other synthesis options are ignored[/]")
+        cfg, seed = stored
     backend = "serial" if workers == 1 and ray is None else "local" if ray is None else "ray"
     address = None if ray in (None, "local") else ray
     columns = [TextColumn("[bold]synth[/]"), BarColumn(), TextColumn("{task.completed}/{task.total} episodes"),

@@ -8,10 +8,10 @@ and :data:`PRESETS`; ``dexmove synth`` / ``dexmove data`` / ``dexmove bench synt
 import hardware.sim  # noqa: F401  (first: picks the headless GL backend before mujoco is imported)
 
 from .config import PRESETS, SynthConfig, preset
-from .parallel import BACKENDS, Progress, dataset_config, iter_units, synthesize
+from .parallel import BACKENDS, Progress, dataset_config, iter_units, stored_settings, synthesize
 from .pipeline import STAGES, UnitResult, run_unit
 
 __all__ = [
     "BACKENDS", "PRESETS", "Progress", "STAGES", "SynthConfig", "UnitResult", "dataset_config", "iter_units",
-    "preset", "run_unit", "synthesize",
+    "preset", "run_unit", "stored_settings", "synthesize",
 ]

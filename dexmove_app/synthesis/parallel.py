@@ -50,6 +50,18 @@ def dataset_config(config: SynthConfig, seed: int) -> dict[str, Any]:
     return {"producer": "dexmove synth", "seed": int(seed), "synthesis": config.to_dict()}
 
 
+def stored_settings(out: str | Path) -> tuple[SynthConfig, int] | None:
+    """The (config, seed) a dataset at ``out`` was made with, or None when there is no dataset there.
+    Resuming with these continues the dataset whatever today's defaults are."""
+    if not (Path(out) / "zarr.json").exists():
+        return None
+    attrs = EpisodeStore.open(out).attrs
+    cfg = attrs.get("config") or {}
+    if "synthesis" not in cfg:
+        raise ConfigError(f"{out}: this dataset was not made by `dexmove synth` (no synthesis config stored)")
+    return SynthConfig.from_dict(cfg["synthesis"]), int(cfg.get("seed", 0))
+
+
 def _unit_ids(done: set[int]) -> Iterator[int]:
     return (u for u in itertools.count() if u not in done)
 

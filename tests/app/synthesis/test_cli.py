@@ -55,3 +55,18 @@ def test_data_show_renders_a_png(dataset, tmp_path):
     assert img is not None and img.shape[0] > 300 and img.std() > 5
     res = runner.invoke(app, ["data", "show", str(dataset), "--episode", "1", "--out", str(tmp_path / "x.gif")])
     assert res.exit_code == 2 and ".mp4" in res.output
+
+
+def test_resume_continues_with_the_stored_settings(dataset, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(dataset, copy)
+    # other options than the dataset was made with: resume keeps the stored ones (tiny preset, seed 0)
+    res = runner.invoke(app, ["synth", "--out", str(copy), "--episodes", "3", "--resume", "--seed", "7", "--json"])
+    assert res.exit_code == 0, res.output
+    assert "stored" in res.output or "made with" in res.output
+    from dexmove_app.data.store import EpisodeStore
+
+    st = EpisodeStore.open(copy)
+    assert st.num_episodes == 3 and st.attrs["config"]["seed"] == 0

@@ -58,6 +58,11 @@ class DemoRecorder:
     def num_frames(self) -> int:
         return len(self._f.stamps)
 
+    @property
+    def contact_frames(self) -> int:
+        """Buffered frames in which at least one finger is in contact."""
+        return int(np.sum(np.any(np.asarray(self._f.in_contact, dtype=bool).reshape(-1, 4), axis=1)))
+
     def start(self, object_name: str) -> None:
         """Begin an episode about ``object_name`` (drops anything buffered)."""
         if object_name not in self.tracker.object_names:

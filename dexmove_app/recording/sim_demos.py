@@ -95,7 +95,7 @@ def record_push(world, rig, recorder: DemoRecorder, plan: PushPlan, unit_id: int
     final = rig.tracker.read()[plan.object]
     end = final.pose2d
     moved = p0.distance_to(end)
-    contact_frames = int(np.sum(np.any(np.asarray(recorder._f.in_contact), axis=1)))
+    contact_frames = recorder.contact_frames
     goal = geo["goal"]
     stats = {"object": plan.object, "moved_m": round(moved, 4), "contact_frames": contact_frames,
              "frames": recorder.num_frames}

@@ -65,7 +65,7 @@ def calibrate_lut(reference: Sequence[np.ndarray], presses: Sequence[tuple[np.nd
         if not 0 < depth_m < c.radius_m:
             raise ConfigError(f"calibration: press {i} depth {depth_m * 1e3:.3f} mm is out of range")
         rel = est.relative_difference(img, markers)
-        mask = est._last_mask
+        mask = est.last_mask
         smooth = cv2.GaussianBlur(rel, (0, 0), 1.5)
         peak = float(smooth.max())
         if peak <= 0.02:

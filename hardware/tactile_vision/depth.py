@@ -231,6 +231,20 @@ class DepthEstimator:
         self._inv_ref = (self._cap_f / self._ref_bg).astype(np.float32)
 
     @property
+    def last_mask(self) -> np.ndarray:
+        """Map-sized bool: the pixels inpainted (in the reference or the current image) in the last frame."""
+        if self._last_mask is None:
+            raise RuntimeError("DepthEstimator: no frame processed yet")
+        return self._last_mask
+
+    @property
+    def last_raw(self) -> np.ndarray:
+        """Map-sized float32: the last relative difference before smoothing."""
+        if self._last_raw is None:
+            raise RuntimeError("DepthEstimator: no frame processed yet")
+        return self._last_raw
+
+    @property
     def reference_background(self) -> np.ndarray:
         """Map-sized: the inpainted reference image."""
         if self._ref_bg is None:

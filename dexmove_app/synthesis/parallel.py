@@ -95,13 +95,12 @@ def _run_local(seed: int, config: SynthConfig, ids: Iterator[int], workers: int)
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = mp.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as pool:
-        try:
-            yield from _windowed(lambda u: pool.submit(run_unit, seed, u, config), lambda f: f.result(), ids,
-                                 2 * workers)
-        finally:
-            for f in list(getattr(pool, "_pending_work_items", {}).values()):
-                f.future.cancel()
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+    try:
+        yield from _windowed(lambda u: pool.submit(run_unit, seed, u, config), lambda f: f.result(), ids,
+                             2 * workers)
+    finally:  # units not started yet are dropped; running ones finish (at most `workers`)
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int,

@@ -5,8 +5,8 @@ Steps for each frame (paper Appx. A.2; see the modules for the details):
 1. :func:`~.frames.check_frame` - the frame is (480, 640) uint8 grayscale, or a clear error;
 2. marker displacement against the reference frame - :class:`~.tracking.SparseLKTracker` (default) or
    :class:`~.tracking.FarnebackTracker` (``tracker="farneback"``, the paper's method);
-3. validity - a marker counts only if the tracker kept it *and* it is still a bright spot on the
-   current image (contrast against the inpainted background >= ``min_contrast_ratio`` of its reference
+3. validity - a marker counts only if the tracker kept it, it moved less than ``max_displacement_px``
+   *and* it is still a bright spot on the current image (contrast against the inpainted background >= ``min_contrast_ratio`` of its reference
    contrast); markers missing from the reference segmentation stay invalid until the next reset;
 4. depth - :class:`~.depth.DepthEstimator`: inpaint markers, relative brightness change, lookup table;
    G = the peak indentation, the per-marker indentation for the normal channel;
@@ -54,6 +54,9 @@ class ProcessorConfig:
     depth_deadband_m: float = 3e-5
     """Indentations below this (m) are reported as 0 (image noise)."""
     min_contrast_ratio: float = 0.25
+    max_displacement_px: float = 25.0
+    """A marker tracked farther than this from its reference (px; about twice the shear full scale) is
+    taken as lost (it has locked onto something else), not reported."""
     force_curve: tuple[tuple[float, float], ...] = DEFAULT_FORCE_CURVE
     drift_rate: float = 0.0
     drift_every: int = 30
@@ -144,6 +147,7 @@ class TactileProcessor:
         cfg = self.config
         pts, ok = self.tracker.track(img)
         ok &= self.reference_found
+        ok &= np.sum((pts - self.reference_px) ** 2, axis=1) <= cfg.max_displacement_px ** 2
         track_px = np.where(ok[:, None], pts, self.reference_px)
         rel = self.depth.relative_difference(img, track_px)
         # A tracked marker must still be visible: its contrast against the inpainted background.

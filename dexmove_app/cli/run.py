@@ -24,7 +24,8 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print goals and results a
 
 
 @contextmanager
-def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | None, seed: int):
+def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | None, seed: int,
+                   cameras: bool = False):
     """A connected rig on ``scene`` (a Scene): simulated by default; with ``video`` the elbow camera records."""
     from hardware.errors import ConfigError
 
@@ -35,7 +36,7 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
     elif not sim:
         raise ConfigError("--no-sim needs --hardware CONFIG (the real robot); without it DexMove simulates")
     else:
-        _, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=video is not None), scene=scene)
+        _, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=cameras or video is not None), scene=scene)
     recorder = None
     if video is not None:
         from ..video import RecordingClock, VideoRecorder
@@ -113,14 +114,13 @@ def run(
 
 @run_cli
 def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, json_out) -> None:
-    from tasks import ExecutorConfig, TaskExecutor, parse_command
+    from tasks import ExecutorConfig, TaskExecutor, run_command
 
     from ..rig import load_scene_arg
 
     options = parser_options(parser, model, llm_cache)
     scene_obj = load_scene_arg(scene)
-    with build_task_rig(scene_obj, sim, hardware, video, seed) as rig:
+    with build_task_rig(scene_obj, sim, hardware, video, seed, cameras=parser == "llm") as rig:
         ex = TaskExecutor(rig, ExecutorConfig(skill=skill, max_attempts=max_attempts), print_event)
-        goals = parse_command(text, ex.scene_state(), parser, **options)
-        report = ex.run(goals.goals)
+        goals, report = run_command(rig, text, parser, executor=ex, **options)
     report_and_exit(goals.goals, report, json_out)

@@ -92,3 +92,34 @@ def test_missing_model_is_a_config_error(tmp_path):
         LLMParser(model=str(tmp_path / "nope"))._load()
     with pytest.raises(ConfigError, match="needs a model"):
         LLMParser()
+
+
+def test_run_command_gives_image_models_the_camera_image(desk):
+    """An image-taking parser gets the elbow camera's frame; nothing moves when the reply clarifies."""
+    import numpy as np
+
+    from dexmove_app.rig import SimRigSettings, build_sim_rig
+    from tasks import run_command
+
+    class StillCamera:  # stands in for the elbow camera (no offscreen rendering needed)
+        def capture_color(self):
+            return np.full((4, 6, 3), 7, dtype=np.uint8)
+
+        def close(self):
+            pass
+
+    seen = []
+
+    def fake(prompt, image):
+        seen.append(image)
+        return '{"clarify": "which can?", "candidates": ["large can", "small can"]}'
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        rig.cameras["elbow"] = StillCamera()
+        t0 = world.time
+        with pytest.raises(ClarificationError):
+            run_command(rig, "move the can", LLMParser(generate=fake))
+        del rig.cameras["elbow"]
+        assert world.time == t0
+    assert seen[0].shape == (4, 6, 3) and int(seen[0][0, 0, 0]) == 7

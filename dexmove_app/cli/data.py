@@ -17,6 +17,8 @@ app = typer.Typer(help="Inspect episode datasets made by `dexmove synth`.", no_a
 def info(
     path: Annotated[Path, typer.Argument(help="Dataset directory.")],
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    schema: Annotated[bool, typer.Option("--schema", help="Also print the schema: every array's shape, "
+                                                          "dtype, unit, frame and paper symbol.")] = False,
 ) -> None:
     """Episodes, frames, size, acceptance rate at each stage, histograms of distance, yaw and force.
 
@@ -43,6 +45,10 @@ def info(
         console.print(f"[bold]{name}[/]")
         for lo, hi, c in zip(edges[:-1], edges[1:], counts, strict=True):
             console.print(f"  {lo:8.3g} .. {hi:<8.3g} {'#' * int(round(30 * c / top)):<30} {c}")
+    if schema:
+        from ..data.schema import schema_table_markdown
+
+        console.print(schema_table_markdown(), markup=False)
 
 
 @app.command("show")

@@ -31,8 +31,8 @@ def test_data_info_reports_counts_stages_and_histograms(dataset):
     assert 0 < info["stages"]["contact_valid_rate"] <= 1
     assert info["stages"]["counts"]["replayed"] >= 2
     assert sum(info["histograms"]["distance_m"]["counts"]) == 2
-    text = runner.invoke(app, ["data", "info", str(dataset)])
-    assert text.exit_code == 0 and "episodes" in text.stdout
+    text = runner.invoke(app, ["data", "info", str(dataset), "--schema"])
+    assert text.exit_code == 0 and "episodes" in text.stdout and "`tactile`" in text.stdout
 
 
 def test_synth_refuses_an_existing_dataset_without_resume_and_bad_input(dataset, tmp_path):

@@ -5,7 +5,8 @@ Exit codes (the same for every command, documented in ``dexmove --help``):
 ====  ======================================================================
 0     done
 1     ran and failed (a :class:`~hardware.errors.DexMoveError`: device, safety, ...)
-2     bad input (a :class:`~hardware.errors.ConfigError` such as an invalid scene file, or a usage
+2     bad input (a :class:`~hardware.errors.ConfigError` such as an invalid scene file, an unknown name
+      (:class:`~hardware.errors.RegistryError`), or a usage
       error: unknown option, missing argument)
 130   interrupted (Ctrl-C)
 ====  ======================================================================
@@ -33,7 +34,7 @@ import typer
 from rich.console import Console
 from rich.text import Text
 
-from hardware.errors import ConfigError, DexMoveError
+from hardware.errors import ConfigError, DexMoveError, RegistryError
 
 try:  # Typer >= 0.2x vendors click: its usage errors derive from typer.TyperException
     from typer import TyperException as _UsageError
@@ -72,7 +73,7 @@ def exit_code_for(exc: BaseException) -> ExitCode | None:
     """The exit code an expected error maps to, or None for an unexpected one (a bug)."""
     if isinstance(exc, KeyboardInterrupt):
         return ExitCode.INTERRUPTED
-    if isinstance(exc, ConfigError | _UsageError):
+    if isinstance(exc, ConfigError | RegistryError | _UsageError):  # an unknown name is bad input too
         return ExitCode.BAD_INPUT
     if isinstance(exc, DexMoveError):
         return ExitCode.FAILED

@@ -16,7 +16,7 @@ from dexmove_app import __version__
 from dexmove_app.cli import _common
 from dexmove_app.cli._common import ExitCode, cli_errors, print_json, run_app, run_cli, to_jsonable
 from dexmove_app.cli.main import app, main
-from hardware.errors import ConfigError, DeviceError, SafetyError, SceneError
+from hardware.errors import ConfigError, DeviceError, RegistryError, SafetyError, SceneError
 
 runner = CliRunner()
 
@@ -162,6 +162,7 @@ def test_run_cli_decorator_keeps_signature_and_maps_errors() -> None:
 def test_exit_code_for() -> None:
     assert _common.exit_code_for(SceneError("x.yaml", [])) == ExitCode.BAD_INPUT
     assert _common.exit_code_for(DeviceError("x")) == ExitCode.FAILED
+    assert _common.exit_code_for(RegistryError("unknown method 'x'; known methods: [...]")) == ExitCode.BAD_INPUT
     assert _common.exit_code_for(KeyboardInterrupt()) == ExitCode.INTERRUPTED
     assert _common.exit_code_for(ValueError("a bug")) is None
 

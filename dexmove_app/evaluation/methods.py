@@ -67,3 +67,15 @@ register_method(
     "single_contact_push", skill="single_contact_push", module="skills.single_contact_push",
     description="one fingertip pushing with a stroke planner, closed loop on the tracked pose (stands in for "
                 "the paper's single-contact gripper baselines CORN and DyWA)")
+
+# The DexMove skill and its ablations (paper Sec. 5.1-5.2): one skill, planners chosen by ``method``
+# (skills/dexmove_planners.py holds what each one loads).
+for _name, _desc in (
+    ("dexmove", "contact policy + TaFo-Net + DexMove-Policy in a 30 Hz closed loop (paper Sec. 4)"),
+    ("heuristic_force", "DexMove with TaFo-Net replaced by the slip rule: raise the force by a fixed increment"),
+    ("no_cross_finger", "DexMove with a TaFo-Net trained without cross-finger attention"),
+    ("no_shear", "DexMove with a TaFo-Net trained on the normal channel only"),
+    ("wrist_only", "a policy trained on wrist-only data; finger joints locked after contact"),
+):
+    register_method(_name, skill="move_object_to_pose", module="skills.move_object_to_pose",
+                    options={"method": _name}, description=_desc)

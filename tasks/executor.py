@@ -223,7 +223,7 @@ class TaskExecutor:
         verified: dict[str, Pose2D] = {}
         active = dict(targets)
         expected = dict(starts)
-        limit = (self.config.max_attempts + 2) * len(targets) + 2
+        limit = (self.config.max_attempts + 2) * len(self.scene.object_names) + 2
         for step in range(limit):
             if self.cancel.cancelled:
                 report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
@@ -251,6 +251,10 @@ class TaskExecutor:
                 self.emit("info", step, message=f"{name}: failed {failures[name]} times; giving up on it")
                 active.pop(name)
                 continue
+            if move.home is not None and name not in active:  # a bystander parked out of the way
+                active[name] = move.home
+                attempts[name], failures[name] = 0, 0
+                self.emit("info", step, message=f"{name} is in the way: parking it, it goes back afterwards")
             attempts[name] += 1
             result, expected = self._step(step, move, poses, starts[name], attempts[name])
             report.results.append(result)

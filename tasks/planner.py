@@ -10,7 +10,9 @@ Given the current poses and a target per object, :func:`next_move` picks what to
    pending object's target and path, reachable by a clear corridor - preferring objects that sit on someone
    else's target (this breaks cycles such as a swap) and spots from which their own target is reachable
    past the objects that stay (a detour around a fixed obstacle).
-3. if neither exists, :class:`PlanningError` names each pending object and what is in its way.
+3. otherwise (``move_bystanders``) an object without a target that is in the way is parked and gets its
+   old pose as a target, so it is put back afterwards;
+4. if nothing works, :class:`PlanningError` names each pending object and what is in its way.
 
 The executor calls :func:`next_move` again after every move with the tracked poses, so an object that
 drifted is planned from where it really is (re-planning). :func:`plan_all` simulates the whole sequence
@@ -54,6 +56,8 @@ class PlannerConfig:
     """Grid step of the parking-spot search, m."""
     park_max_radius_m: float = 0.45
     placement: PlacementConfig = field(default_factory=lambda: PlacementConfig(gap_m=0.02))
+    move_bystanders: bool = True
+    """When nothing else works, park an object without a target that is in the way, and put it back after."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +69,8 @@ class Move:
     target: Pose2D
     kind: Literal["place", "park"]
     reason: str = ""
+    home: Pose2D | None = None
+    """For a bystander parked out of the way: where it must go back to (the caller adds it as a target)."""
 
     def to_dict(self) -> dict:
         return {"object": self.object, "x": round(self.target.x, 4), "y": round(self.target.y, 4),
@@ -128,13 +134,23 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
         if spot is not None:
             why = ", ".join(blocked[name])
             return Move(name, spot, "park", f"its way to its target is blocked by {why}; parking it")
+    if cfg.move_bystanders:
+        for name in pending:
+            for other in blocked[name]:
+                if other in targets:
+                    continue
+                with_home = {**targets, other: poses[other]}
+                spot = _parking_spot(scene, other, poses, with_home, pending, target_outlines, cfg, True, True)
+                if spot is not None:
+                    return Move(other, spot, "park", f"it blocks the way of {name}; parking it and putting it "
+                                "back afterwards", home=poses[other])
     detail = "; ".join(f"{n} blocked by {', '.join(b)}" for n, b in blocked.items())
     raise PlanningError(f"no collision-free order of moves found: {detail}")
 
 
 def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
                   pending: list[str], target_outlines: dict[str, np.ndarray], cfg: PlannerConfig,
-                  frees_others: bool) -> Pose2D | None:
+                  frees_others: bool, returning: bool = False) -> Pose2D | None:
     """A temporary spot for ``name``; unless parking it frees someone else, only a spot from which its own
     target is reachable past the objects that stay (a detour) - a park that helps nobody is no progress."""
     obj = scene.object(name)
@@ -157,9 +173,12 @@ def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets:
             continue
         if blockers(corridor(scene, name, start, spot), others_now, cfg.clearance_m):
             continue
-        onward_clear = not blockers(corridor(scene, name, spot, targets[name]), fixed, cfg.clearance_m)
+        onward = corridor(scene, name, spot, targets[name])
+        onward_clear = not blockers(onward, fixed, cfg.clearance_m)
         if not (onward_clear or frees_others):
             continue
+        if returning and (not onward_clear or blockers(onward, others_targets, cfg.clearance_m)):
+            continue  # a bystander must be able to go back past the others' targets
         score = math.hypot(dx, dy) + spot.distance_to(targets[name]) + (0.0 if onward_clear else 10.0)
         if best is None or score < best[0] - 1e-9:
             best = (score, spot)
@@ -181,3 +200,5 @@ def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Po
             raise PlanningError(f"the plan did not finish within {limit} moves: {[m.object for m in moves]}")
         moves.append(move)
         current[move.object] = move.target
+        if move.home is not None:
+            targets = {**targets, move.object: move.home}

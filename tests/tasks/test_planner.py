@@ -68,3 +68,25 @@ def test_done_objects_need_no_move_and_impossible_plans_fail(scene):
     walled = load_scene_text(SCENE.replace("size: [0.06, 0.3, 0.05]", "size: [0.06, 0.79, 0.05]"))
     with pytest.raises(PlanningError, match="no collision-free order of moves found: b blocked by c"):
         plan_all(walled, _poses(walled), {"b": Pose2D(0.35, 0.0, 0.0)}, PlannerConfig(park_max_radius_m=0.2))
+
+
+BYSTANDER = """\
+name: gap
+table: {size: [1.0, 0.8]}
+objects:
+  - {name: a, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [-0.3, 0.0, 0]}
+  - {name: b, shape: cylinder, size: [0.045, 0.1], mass: 0.2, pose: [0.0, 0.0, 0]}
+  - {name: top, shape: box, size: [0.06, 0.3, 0.05], mass: 1.0, pose: [0.0, 0.25, 0]}
+  - {name: bottom, shape: box, size: [0.06, 0.3, 0.05], mass: 1.0, pose: [0.0, -0.25, 0]}
+"""
+
+
+def test_a_bystander_in_a_gap_is_parked_and_put_back():
+    scene = load_scene_text(BYSTANDER)
+    poses = _poses(scene)
+    moves = plan_all(scene, poses, {"a": Pose2D(0.3, 0.0, 0.0)})
+    assert [(m.object, m.kind) for m in moves] == [("b", "park"), ("a", "place"), ("b", "place")]
+    assert moves[0].home == poses["b"] and moves[2].target == poses["b"]
+    _check_collision_free(scene, poses, moves, 0.01)
+    with pytest.raises(PlanningError):
+        plan_all(scene, poses, {"a": Pose2D(0.3, 0.0, 0.0)}, PlannerConfig(move_bystanders=False))

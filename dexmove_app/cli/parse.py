@@ -39,7 +39,9 @@ def parse(
     llm_cache: CacheOpt = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the goals as JSON.")] = False,
 ) -> None:
-    """Parse a language command against a scene into goals (object, x, y, yaw) in the table frame.
+    """Parse a language command into goals (object, x, y, yaw); nothing moves.
+
+    Goals are in the table frame (metres, degrees in the output).
 
     Grounds names, aliases, colours, shapes and sizes ("the big can", "the smaller one"), regions
     ("region 1"), sides ("left of the keyboard", "between A and B"), distances ("10 cm forward"),

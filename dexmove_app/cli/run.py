@@ -99,9 +99,9 @@ def run(
     video: VideoOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Parse a language command and execute it: plan, push, verify, retry, report each step.
+    """Parse a language command and execute it (simulation by default).
 
-    The command is grounded against the tracked poses; an unknown or ambiguous reference exits 2
+    Plans the moves, pushes, verifies, retries and reports each step. The command is grounded against the tracked poses; an unknown or ambiguous reference exits 2
     before anything moves. Exit 0 when every goal was reached, 1 when the task ran and failed.
 
     Examples:

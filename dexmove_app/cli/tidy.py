@@ -35,9 +35,12 @@ def tidy(
     video: VideoOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Tidy the desk to a layout: order the moves (free occupied targets first, park on a cycle),
-    push, verify, re-plan after drift, retry. Exit 0 when every object is placed, 1 when the tidy
-    ran and failed, 2 for a bad layout file (unknown object, off the table, two on one spot).
+    """Tidy the desk to a layout file (all listed objects to their places).
+
+    Orders the moves so nothing is pushed through anything else (occupied targets freed first, a
+    parking spot on a cycle), pushes, verifies, re-plans after drift and retries. Exit 0 when every
+    object is placed, 1 when the tidy ran and failed, 2 for a bad layout file (unknown object, off the
+    table, two on one spot, malformed YAML).
 
     Examples:
       dexmove tidy tasks/data/desk_tidy.yaml --json

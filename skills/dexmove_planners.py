@@ -8,10 +8,12 @@ heuristic_force    TaFo-Net replaced by the slip rule "raise the force by a fixe
 no_cross_finger    TaFo-Net trained without cross-finger attention
 no_shear           TaFo-Net trained on the normal channel only
 wrist_only         DexMove-Policy trained on wrist-only data; the fingers hold their contact posture
+open_loop          replay of the nearest successful library trajectory, no feedback (``skills.open_loop``)
 =================  ===================================================================================
 
 Checkpoints are read from a directory holding one sub-directory per network (``contact``, ``tafonet``,
-``policy``, and the ablations' ``tafonet_no_cross_finger``, ``tafonet_no_shear``, ``policy_wrist_only``),
+``policy``, the ablations' ``tafonet_no_cross_finger``, ``tafonet_no_shear``, ``policy_wrist_only``, and
+the open-loop baseline's trajectory ``library``),
 each as written by ``dexmove train`` (safetensors + JSON, never pickle). The default directory is the
 checkpoints shipped in the package (``dexmove_app/checkpoints``), overridable with ``$DEXMOVE_CHECKPOINTS``.
 """
@@ -114,6 +116,14 @@ class NetMotionPolicy:
             a_hand = np.repeat(np.asarray(history["a_hand"])[-1:], a_hand.shape[0], axis=0)
         return HandPlan(a_hand=a_hand.astype(float), wrist_pos=np.asarray(out["wrist_pos"])[0].astype(float),
                         wrist_rot6d=np.asarray(out["wrist_rot6d"])[0].astype(float))
+
+
+def load_library(checkpoint_dir: str | Path | None = None):
+    """The open-loop baseline's trajectory library (``library`` in the checkpoint directory)."""
+    from dexmove_app.data.library import TrajectoryLibrary
+
+    root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
+    return TrajectoryLibrary.load(root / "library")
 
 
 def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = None):

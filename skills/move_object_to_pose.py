@@ -93,7 +93,16 @@ class MoveObjectToPose(Skill[MoveGoal]):
         if self.config.execute_steps < 1:
             raise ConfigError(f"execute_steps must be >= 1, got {self.config.execute_steps}")
         self.method = method
-        if contact is None or force is None or policy is None:
+        self.checkpoint_dir = checkpoint_dir
+        self._open_loop = None
+        if method == "open_loop":
+            self.config = replace(self.config, max_recoveries=0)
+            from .dexmove_planners import load_library
+            from .open_loop import OpenLoopReplay
+
+            self._open_loop = OpenLoopReplay(load_library(checkpoint_dir))
+            contact = force = policy = self._open_loop
+        elif contact is None or force is None or policy is None:
             from .dexmove_planners import load_planners
 
             c, f, p = load_planners(method, checkpoint_dir)
@@ -108,6 +117,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
         cfg = self.config
         name = check_move_goal(rig, goal)
         target = goal.pose
+        if self._open_loop is not None:
+            self._open_loop.object_name = name
         observer = Observer(rig, name)
         self.force.reset()
         ctx.phase("perceive")
@@ -242,6 +253,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 best_err, last_progress_s = err, rig.clock.now()
             elif rig.clock.now() - last_progress_s > 4.0:
                 return "stalled"
+            if plan is not None and plan.finished and k >= plan.horizon:
+                return "trajectory_end"
             if plan is None or k >= min(cfg.execute_steps, plan.horizon):
                 arrays = history.arrays()
                 forces = self.force.plan(arrays, target)

@@ -30,6 +30,8 @@ class HandPlan:
     a_hand: np.ndarray
     wrist_pos: np.ndarray
     wrist_rot6d: np.ndarray
+    finished: bool = False
+    """The planner has nothing after this chunk (a replayed trajectory ends): the push phase ends."""
 
     def __post_init__(self) -> None:
         t = self.a_hand.shape[0]

@@ -76,6 +76,7 @@ for _name, _desc in (
     ("no_cross_finger", "DexMove with a TaFo-Net trained without cross-finger attention"),
     ("no_shear", "DexMove with a TaFo-Net trained on the normal channel only"),
     ("wrist_only", "a policy trained on wrist-only data; finger joints locked after contact"),
+    ("open_loop", "replays the nearest previously successful trajectory of the library without feedback"),
 ):
     register_method(_name, skill="move_object_to_pose", module="skills.move_object_to_pose",
                     options={"method": _name}, description=_desc)

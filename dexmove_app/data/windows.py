@@ -89,7 +89,11 @@ class WindowReader:
             n_val = 0 if len(sel) < 2 or val_fraction <= 0 else max(1, int(math.ceil(val_fraction * len(sel))))
             chosen = {"train": sel[: len(sel) - n_val], "val": sel[len(sel) - n_val:], "all": sel}[split]
             self.num_episodes += len(chosen)
-            self.blocks += self._cut(si, store, chosen, block_frames)
+            blocks = self._cut(si, store, chosen, block_frames)
+            if world_size > 1 and len(blocks) < 4 * world_size:  # small store: smaller blocks for every rank
+                frames = sum(b.end - b.start for b in blocks)
+                blocks = self._cut(si, store, chosen, max(1, frames // (4 * world_size)))
+            self.blocks += blocks
         self.blocks = self.blocks[rank::world_size]
         if not self.blocks:
             raise ConfigError(f"no {split} episodes of kind {list(spec.kinds)} in "

@@ -103,7 +103,7 @@ class EncoderBlock(nn.Module):
         self.n1, self.n2 = nn.LayerNorm(d), nn.LayerNorm(d)
         self.attn = Attention(d, heads, dropout)
         self.ff = nn.Sequential(nn.Linear(d, ff_mult * d), nn.GELU(), nn.Linear(ff_mult * d, d))
-        self.drop = nn.Dropout(dropout)
+        self.drop = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         h = self.n1(x)
@@ -122,7 +122,7 @@ class DecoderBlock(nn.Module):
         self.self_attn = Attention(d, heads, dropout)
         self.cross_attn = Attention(d, heads, dropout)
         self.ff = nn.Sequential(nn.Linear(d, ff_mult * d), nn.GELU(), nn.Linear(ff_mult * d, d))
-        self.drop = nn.Dropout(dropout)
+        self.drop = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
 
     def memory_kv(self, mem: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Keys/values of the (already normalised) memory (B, S, d)."""

@@ -30,13 +30,16 @@ from .features import (
     current_frame,
     policy_decode_future,
     policy_fields,
+    policy_history,
 )
 from .flow import FlowNet
+from .frames import pose2d_to_canon
 from .layers import DecoderBlock, EncoderBlock, FiLM, FourierTime
 from .normalize import Normalizer
+from .tracing import Traceable
 
 
-class DexMovePolicy(FlowNet):
+class DexMovePolicy(FlowNet, Traceable):
     """``encode(cond)`` -> memory cache; ``velocity(x_t (B, T_f, 73), t (B,), ctx)`` -> (B, T_f, 73)."""
 
     def __init__(self, cfg: PolicyConfig):
@@ -68,8 +71,8 @@ class DexMovePolicy(FlowNet):
     # ------------------------------------------------------------------ flow contract
     def encode(self, cond: dict[str, torch.Tensor]):
         """``cond``: normalised ``hist`` (B, T_p, 96), ``hist_mask`` (B, T_p), ``target`` (B, 3), ``force_plan``
-        (B, T_f, F). Returns the per-layer cross-attention keys/values of the encoded tokens and the
-        G embedding."""
+        (B, T_f, F). Returns the per-layer cross-attention keys/values of the encoded tokens and FiLM's
+        (gamma, beta) from the planned forces G - everything that does not depend on X_t or t."""
         hist = torch.cat([cond["hist"], cond["hist_mask"].unsqueeze(-1)], dim=-1)
         past = self.hist_proj(hist) + self.hist_pos + self.type_emb[0]
         tgt = (self.target_proj(cond["target"]) + self.type_emb[1]).unsqueeze(1)
@@ -78,17 +81,43 @@ class DexMovePolicy(FlowNet):
             x = block(x)
         mem = self.enc_norm(x)
         kv = [blk.memory_kv(mem) for blk in self.decoder]
-        return kv, self.g_proj(cond["force_plan"])
+        gamma, beta = self.film.proj(self.g_proj(cond["force_plan"])).chunk(2, dim=-1)
+        return kv, (1.0 + gamma, beta)
+
+    def time_terms(self, t: torch.Tensor) -> tuple[list, torch.Tensor]:
+        """What depends on t only: per decoder layer the keys/values of the time token (M's last row),
+        and the query time embedding (B, 1, d)."""
+        te = self.time(t)  # (B, d)
+        tok = self.enc_norm(self.time_token(te) + self.type_emb[2]).unsqueeze(1)  # (B, 1, d)
+        return [blk.memory_kv(tok) for blk in self.decoder], self.time_add(te).unsqueeze(1)
 
     def velocity(self, x_t, t, ctx):
-        kv, g = ctx
-        te = self.time(t)  # (B, d)
-        tok = self.enc_norm(self.time_token(te) + self.type_emb[2]).unsqueeze(1)  # (B, 1, d): M's last row
-        q = self.film(self.x_proj(x_t), g) + self.query_pos + self.time_add(te).unsqueeze(1)
-        for blk, (k, v) in zip(self.decoder, kv, strict=True):
-            kt, vt = blk.memory_kv(tok)
+        return self._velocity(x_t, self.time_terms(t), ctx)
+
+    def _velocity(self, x_t, terms, ctx):
+        kv, (scale, shift) = ctx
+        kv_t, t_add = terms
+        q = self.x_proj(x_t) * scale + shift + self.query_pos + t_add
+        for blk, (k, v), (kt, vt) in zip(self.decoder, kv, kv_t, strict=True):
             q = blk(q, (torch.cat([k, kt], dim=2), torch.cat([v, vt], dim=2)))
         return self.out(self.out_norm(q))
+
+    def sample(self, cond, steps, x0=None, generator=None, batch=None):
+        """Euler sampling with the memory and all ``steps`` time terms computed before the first step."""
+        if steps < 1:
+            raise ValueError(f"the sampler needs at least 1 step, got {steps}")
+        ctx = self.encode(cond)
+        b = cond["hist"].shape[0]
+        if x0 is None:
+            x0 = torch.randn((b, *self.sample_shape), generator=generator, dtype=cond["hist"].dtype)
+        times = torch.arange(steps, dtype=x0.dtype).repeat_interleave(b) / steps  # (steps * B,)
+        kv_all, add_all = self.time_terms(times)
+        x, dt = x0, 1.0 / steps
+        for i in range(steps):
+            sl = slice(i * b, (i + 1) * b)
+            terms = ([(k[sl], v[sl]) for k, v in kv_all], add_all[sl])
+            x = x + dt * self._velocity(x, terms, ctx)
+        return x
 
     # ------------------------------------------------------------------ data
     def prepare(self, batch: dict[str, torch.Tensor]) -> tuple[dict[str, torch.Tensor], torch.Tensor | None]:
@@ -124,21 +153,58 @@ class DexMovePolicy(FlowNet):
 
     @torch.inference_mode()
     def predict(self, history: dict, target, force_plan, hist_mask=None, steps: int | None = None,
-                seed: int | None = None) -> dict[str, np.ndarray]:
+                seed: int | None = None, trace: bool = True) -> dict[str, np.ndarray]:
         """The next T_f hand states in the table frame.
 
         ``history``: the T_p most recent frames of ``p_hand`` (T_p, 16, 3), ``a_hand`` (T_p, 16),
         ``wrist_rot6d`` (T_p, 6), ``wrist_pos`` (T_p, 3), ``obj_pose`` (T_p, 3), ``contact_pos`` (T_p, 4, 3),
         ``force`` (T_p, 4) m and ``in_contact`` (T_p, 4), oldest first, each optionally with a leading
         batch axis; ``target`` (3,) goal (x, y, yaw); ``force_plan`` (T_f, 4) planned indentation G (m,
-        from TaFo-Net or the heuristic planner). Returns ``p_hand`` (B, T_f, 16, 3), ``a_hand`` (B, T_f, 16),
-        ``wrist_rot6d`` (B, T_f, 6), ``wrist_pos`` (B, T_f, 3). The encoder runs once; ``steps`` Euler
-        steps (default ``cfg.sample_steps``) reuse its memory."""
-        cond, cur, (origin, yaw) = self.condition(history, target, force_plan, hist_mask)
+        from TaFo-Net or the heuristic planner); ``hist_mask`` (T_p,) False for padded frames. Returns
+        ``p_hand`` (B, T_f, 16, 3), ``a_hand`` (B, T_f, 16), ``wrist_rot6d`` (B, T_f, 6), ``wrist_pos``
+        (B, T_f, 3). The encoder runs once; ``steps`` Euler steps (default ``cfg.sample_steps``) reuse its
+        memory. With ``trace`` the whole chunk runs as a cached TorchScript trace (same numbers)."""
+        steps = steps or self.cfg.sample_steps
+        h = {n: _t(history[n]) for n in POLICY_ARRAYS}
+        if h["a_hand"].dim() == 2:
+            h = {n: v.unsqueeze(0) for n, v in h.items()}
+        b, tp = h["a_hand"].shape[:2]
+        if tp != self.cfg.t_p:
+            raise ValueError(f"history has {tp} frames, the policy was built for T_p = {self.cfg.t_p}")
+        mask = torch.ones(b, tp) if hist_mask is None else _t(hist_mask).reshape(b, tp).float()
+        g = _t(force_plan).reshape(b, self.cfg.t_f, F)
+        tgt = _t(target).reshape(-1, 3).expand(b, 3).contiguous()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
-        x = self.sample(cond, steps or self.cfg.sample_steps, generator=gen)
-        out = policy_decode_future(self.norm.denorm("x1", x), cur, origin, yaw)
-        return {k: v.numpy() for k, v in out.items()}
+        x0 = torch.randn((b, *self.sample_shape), generator=gen)
+        args = (*(h[n].float() for n in POLICY_ARRAYS), mask, tgt, g, x0)
+        if trace and not self.training:
+            fn = self.traces.get(("chunk", b, steps), lambda: _Chunk(self, steps), args)
+        else:
+            fn = _Chunk(self, steps)
+        out = fn(*args)
+        return {n: v.numpy() for n, v in zip(POLICY_HAND_ARRAYS, out, strict=True)}
+
+
+class _Chunk(nn.Module):
+    """Table-frame tensors in, table-frame hand states out: features, normalisation, sampling, decoding."""
+
+    def __init__(self, policy: DexMovePolicy, steps: int):
+        super().__init__()
+        self.policy, self.steps = policy, steps
+
+    def forward(self, p_hand, a_hand, wrist_rot6d, wrist_pos, obj_pose, contact_pos, force, in_contact, mask,
+                target, force_plan, x0):
+        p = self.policy
+        h = dict(zip(POLICY_ARRAYS, (p_hand, a_hand, wrist_rot6d, wrist_pos, obj_pose, contact_pos, force,
+                                     in_contact), strict=True))
+        origin, yaw = current_frame(obj_pose[:, -1])
+        cond = {"hist": p.norm.norm("hist", policy_history(h, origin, yaw)), "hist_mask": mask,
+                "target": p.norm.norm("target", pose2d_to_canon(target, origin, yaw)),
+                "force_plan": p.norm.norm("force_plan", force_plan)}
+        x = p.sample(cond, self.steps, x0=x0)
+        cur = {n: h[n][:, -1] for n in POLICY_HAND_ARRAYS}
+        out = policy_decode_future(p.norm.denorm("x1", x), cur, origin, yaw)
+        return tuple(out[n] for n in POLICY_HAND_ARRAYS)
 
 
 def _t(x) -> torch.Tensor:

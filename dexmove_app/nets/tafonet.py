@@ -20,23 +20,28 @@ tokens; the current frame is never dropped). Padded history frames (episode star
 mask token. ``use_shear=False`` keeps only the normal channel (ablation "w/o Shear Force").
 
 **G from V.** ``force_from_field``: the normal channel is local indentation / ``depth_scale_m`` (3 mm),
-and the deepest marker sits where the indenter presses, so ``G = depth_scale_m * max_k V[k, 3]`` (metres,
-the schema's ``force`` = indentation depth D_sensor, eq. 4). It under-reads by at most
-``r (1 - cos(half the marker spacing))`` ~ 0.2 mm when the contact falls between markers.
+and the deepest marker sits next to where the indenter presses, so
+``G = depth_scale_m * max_k V[k, 3] + mean_marker_gap_m()`` (~0.15 mm, the mean of the deepest marker's
+under-read ``r (1 - cos theta)``) where any marker is indented, else 0; metres, the schema's ``force`` =
+indentation depth D_sensor (eq. 4). Saturates at 3 mm + the gap.
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import numpy as np
 import torch
 from torch import nn
 
-from hardware.tactile_layout import NUM_CHANNELS, NUM_MARKERS, TactileScales, marker_layout
+from hardware.tactile_layout import NUM_CHANNELS, NUM_MARKERS, RING_POLAR_DEG, TactileScales, marker_layout
 
 from .configs import TafoConfig
-from .features import F, current_frame, pose2d_to_canon, tafo_fields
+from .features import F, current_frame, tafo_fields
+from .frames import pose2d_to_canon
 from .layers import EncoderBlock
 from .normalize import Normalizer
+from .tracing import Traceable
 
 NORMAL_CHANNEL = 3
 
@@ -53,9 +58,35 @@ def marker_geometry() -> torch.Tensor:
 DEFAULT_SCALES = TactileScales()
 
 
+@lru_cache(maxsize=4)
+def mean_marker_gap_m(radius_m: float | None = None) -> float:
+    """Mean under-read (m) of the deepest marker: ``r (1 - cos theta)``, theta the angle from a contact
+    point to its nearest marker, averaged over contact points spread evenly (Fibonacci lattice) on the
+    marker-covered cap (polar angle <= the outer ring's). About 0.15 mm for the 12 mm fingertip."""
+    lay = marker_layout() if radius_m is None else marker_layout(radius_m)
+    n = 20000
+    k = np.arange(n) + 0.5
+    z = 1 - k / n * (1 - np.cos(np.deg2rad(RING_POLAR_DEG[-1])))  # even in area over the cap
+    phi = np.pi * (1 + 5 ** 0.5) * k
+    rho = np.sqrt(1 - z ** 2)
+    d_axis = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+    # rotate the lattice from +z onto the sensor axis (a rotation about y by the tilt)
+    a = lay.axis
+    t = np.arctan2(a[0], a[2])
+    R = np.array([[np.cos(t), 0, np.sin(t)], [0, 1, 0], [-np.sin(t), 0, np.cos(t)]])
+    d = d_axis @ R.T
+    return float(np.mean(lay.radius_m * (1 - (d @ lay.normals.T).max(axis=1))))
+
+
 def force_from_field(v: torch.Tensor, scales: TactileScales = DEFAULT_SCALES) -> torch.Tensor:
-    """Per-finger indentation G (m) from fields ``v`` (..., 33, 4): ``depth_scale_m * max_k clip(V[k, 3])``."""
-    return scales.depth_scale_m * v[..., NORMAL_CHANNEL].clamp(0.0, 1.0).amax(dim=-1)
+    """Per-finger indentation G (m) from fields ``v`` (..., 33, 4).
+
+    ``G = depth_scale_m * max_k clip(V[k, 3], 0, 1) + mean_marker_gap_m()`` where any marker is indented,
+    else 0: the deepest marker reads the indentation minus the gap ``r (1 - cos theta)`` to the contact
+    point, whose mean over the cap is added back (on the project's simulated data this removes a
+    -0.13 to -0.16 mm bias)."""
+    peak = v[..., NORMAL_CHANNEL].clamp(0.0, 1.0).amax(dim=-1)
+    return torch.where(peak > 0, scales.depth_scale_m * peak + mean_marker_gap_m(), torch.zeros_like(peak))
 
 
 def temporal_causal_mask(t_p: int, t_f: int, fingers: int) -> torch.Tensor:
@@ -65,7 +96,7 @@ def temporal_causal_mask(t_p: int, t_f: int, fingers: int) -> torch.Tensor:
     return times[:, None] >= times[None, :]
 
 
-class TaFoNet(nn.Module):
+class TaFoNet(Traceable):
     """``forward(cond)`` -> predicted fields (B, T_f, F, 33, C_out) and all temporal tokens (B, L, d)."""
 
     def __init__(self, cfg: TafoConfig):
@@ -164,34 +195,50 @@ class TaFoNet(nn.Module):
 
     # ------------------------------------------------------------------ inference
     @torch.inference_mode()
-    def predict(self, tactile, obj_pose, target, hist_mask=None) -> dict[str, np.ndarray]:
+    def predict(self, tactile, obj_pose, target, hist_mask=None, trace: bool = True) -> dict[str, np.ndarray]:
         """Planned fields and forces.
 
         ``tactile`` (T_p, F, 33, 4) normalised V, ``obj_pose`` (T_p, 3) table-frame (x, y, yaw), oldest
-        first, ``target`` (3,), each optionally with a leading batch axis. Returns ``tactile``
-        (B, T_f, F, 33, 4) (shear channels zero without shear) clipped to the channel ranges, and
-        ``force`` (B, T_f, F) = G in metres (:func:`force_from_field`)."""
-        cond = self.condition(tactile, obj_pose, target, hist_mask)
-        pred, _ = self(cond)
-        return {k: t.numpy() for k, t in self.decode(pred).items()}
-
-    def condition(self, tactile, obj_pose, target, hist_mask=None) -> dict[str, torch.Tensor]:
+        first, ``target`` (3,), each optionally with a leading batch axis; ``hist_mask`` (T_p,) False for
+        padded frames. Returns ``tactile`` (B, T_f, F, 33, 4) (shear channels zero without shear) clipped
+        to the channel ranges, and ``force`` (B, T_f, F) = G in metres (:func:`force_from_field`). With
+        ``trace`` it runs as a cached TorchScript trace (same numbers)."""
         v = torch.as_tensor(np.asarray(tactile, dtype=np.float32))
         if v.dim() == 4:
             v = v.unsqueeze(0)
         b, tp = v.shape[:2]
         obj = torch.as_tensor(np.asarray(obj_pose, dtype=np.float32)).reshape(b, tp, 3)
-        tgt = torch.as_tensor(np.asarray(target, dtype=np.float32)).reshape(-1, 3).expand(b, 3)
-        origin, yaw = current_frame(obj[:, -1])
-        mask = torch.ones(b, tp, dtype=torch.bool) if hist_mask is None else \
-            torch.as_tensor(np.asarray(hist_mask)).reshape(b, tp).bool()
-        return {"tactile": v, "hist_mask": mask, "obj": self.norm.norm("obj", pose2d_to_canon(obj, origin, yaw)),
-                "target": self.norm.norm("target", pose2d_to_canon(tgt, origin, yaw))}
+        tgt = torch.as_tensor(np.asarray(target, dtype=np.float32)).reshape(-1, 3).expand(b, 3).contiguous()
+        mask = torch.ones(b, tp) if hist_mask is None else \
+            torch.as_tensor(np.asarray(hist_mask, dtype=np.float32)).reshape(b, tp)
+        args = (v, obj, tgt, mask)
+        fn = self.traces.get(("chunk", b), lambda: _TafoChunk(self), args) if trace and not self.training \
+            else _TafoChunk(self)
+        field, force = fn(*args)
+        return {"tactile": field.numpy(), "force": force.numpy()}
+
+    def condition(self, tactile, obj_pose, target, hist_mask) -> dict[str, torch.Tensor]:
+        """Table-frame tensors (B, T_p, F, 33, 4), (B, T_p, 3), (B, 3), (B, T_p) -> the normalised condition."""
+        origin, yaw = current_frame(obj_pose[:, -1])
+        return {"tactile": tactile, "hist_mask": hist_mask > 0.5,
+                "obj": self.norm.norm("obj", pose2d_to_canon(obj_pose, origin, yaw)),
+                "target": self.norm.norm("target", pose2d_to_canon(target, origin, yaw))}
 
     def decode(self, pred: torch.Tensor) -> dict[str, torch.Tensor]:
         if self.cfg.use_shear:
             full = torch.cat([pred[..., :2].clamp(-1, 1), pred[..., 2:].clamp(0, 1)], dim=-1)
         else:
-            full = torch.zeros(*pred.shape[:-1], NUM_CHANNELS)
-            full[..., NORMAL_CHANNEL] = pred[..., 0].clamp(0, 1)
+            zeros = torch.zeros_like(pred).expand(*pred.shape[:-1], NORMAL_CHANNEL)
+            full = torch.cat([zeros, pred.clamp(0, 1)], dim=-1)
         return {"tactile": full, "force": force_from_field(full)}
+
+
+class _TafoChunk(nn.Module):
+    def __init__(self, net: TaFoNet):
+        super().__init__()
+        self.net = net
+
+    def forward(self, tactile, obj_pose, target, mask):
+        pred, _ = self.net(self.net.condition(tactile, obj_pose, target, mask))
+        out = self.net.decode(pred)
+        return out["tactile"], out["force"]

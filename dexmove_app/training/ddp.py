@@ -63,6 +63,6 @@ def setup(device: str = "cpu") -> DistContext:
 
 
 def teardown(ctx: DistContext) -> None:
+    """Leave the process group (no barrier: after an error on one rank the others must not wait)."""
     if dist.is_initialized():
-        dist.barrier()
         dist.destroy_process_group()

@@ -113,6 +113,7 @@ def train(network: str, data: list[str | Path], out: str | Path, config: str = "
     (steps, seconds, final validation losses). ``variant`` overrides network fields (the TaFo-Net
     ablations ``{"cross_finger": False}``, ``{"use_shear": False}``). See the module docstring."""
     out = Path(out)
+    torch.set_flush_denormal(True)  # denormal optimiser moments slow CPU arithmetic by orders of magnitude
     if threads:
         torch.set_num_threads(threads)
     ctx = setup(device)
@@ -254,7 +255,9 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
     final = history[-1] if history else {}
     return {"network": network, "out": str(out), "steps": total, "seconds": time.monotonic() - t0,
             "final": final, "history": history, "config": dataclasses.asdict(cfg)["train"],
-            "train_episodes": train_reader.num_episodes, "val_episodes": val_reader.num_episodes}
+            "train_episodes": train_reader.num_episodes, "val_episodes": val_reader.num_episodes,
+            "rank": ctx.rank, "world_size": ctx.world_size,
+            "param_checksum": float(sum(p.detach().double().sum() for p in net.parameters()))}
 
 
 class _progress:

@@ -1,0 +1,108 @@
+"""``dexmove bench latency``: time one action chunk (TaFo-Net + DexMove-Policy with the 10-step sampler)
+and one contact-policy inference, batch 1, for the ``small`` and ``paper`` configs.
+
+The optimised path is the inference API (``predict`` under ``torch.inference_mode``, the encoder memory
+and its cross-attention keys/values computed once per chunk). The reference is a plain eager
+implementation of the same networks and weights: autograd's ``no_grad`` only, and the full network
+(encoder and decoder) evaluated at every ODE step, as ``model(x_t, t, condition)`` would be.
+Untrained (randomly initialised) weights time the same as trained ones.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import torch
+
+from .checkpoint import build_net
+from .configs import preset
+from .features import POLICY_ARRAYS
+from .flow import euler_integrate
+from .policy import DexMovePolicy
+from .tafonet import TaFoNet, force_from_field
+
+
+def _inputs(t_p: int, t_f: int, rng: np.random.Generator) -> dict[str, Any]:
+    hist = {
+        "p_hand": rng.normal(0, 0.05, (t_p, 16, 3)), "a_hand": rng.uniform(0, 1, (t_p, 16)),
+        "wrist_rot6d": np.tile([1.0, 0, 0, 0, 1, 0], (t_p, 1)), "wrist_pos": rng.normal(0, 0.05, (t_p, 3)) + [0, 0, 0.1],
+        "obj_pose": rng.normal(0, 0.05, (t_p, 3)), "contact_pos": rng.normal(0, 0.005, (t_p, 4, 3)),
+        "force": rng.uniform(0, 0.002, (t_p, 4)), "in_contact": np.ones((t_p, 4), bool),
+    }
+    return {"hist": {k: hist[k] for k in POLICY_ARRAYS}, "tactile": rng.uniform(0, 1, (t_p, 4, 33, 4)),
+            "target": np.array([0.1, 0.05, 0.3]), "cloud": rng.normal(0, 0.04, (1024, 3))}
+
+
+def _timed(fn, repeats: int, warmup: int) -> np.ndarray:
+    for _ in range(warmup):
+        fn()
+    out = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        out[i] = (time.perf_counter() - t0) * 1e3
+    return out
+
+
+def chunk_fast(tafo: TaFoNet, policy: DexMovePolicy, x: dict[str, Any], steps: int,
+               trace: bool = True) -> dict[str, np.ndarray]:
+    """One action chunk through the inference API."""
+    g = tafo.predict(x["tactile"], x["hist"]["obj_pose"], x["target"], trace=trace)["force"]
+    return policy.predict(x["hist"], x["target"], g[0], steps=steps, seed=0, trace=trace)
+
+
+def chunk_eager(tafo: TaFoNet, policy: DexMovePolicy, x: dict[str, Any], steps: int) -> torch.Tensor:
+    """The same chunk, plainly: no inference mode, the whole policy network at every ODE step."""
+    with torch.no_grad():
+        v = torch.as_tensor(x["tactile"], dtype=torch.float32)[None]
+        obj = torch.as_tensor(x["hist"]["obj_pose"], dtype=torch.float32)[None]
+        tgt = torch.as_tensor(x["target"], dtype=torch.float32)[None]
+        pred, _ = tafo(tafo.condition(v, obj, tgt, torch.ones(1, v.shape[1])))
+        g = force_from_field(tafo.decode(pred)["tactile"])
+        cond, cur, frame = policy.condition(x["hist"], x["target"], g[0])
+        x0 = torch.randn((1, *policy.sample_shape), generator=torch.Generator().manual_seed(0))
+        return euler_integrate(lambda xt, t: policy(xt, t, cond), x0, steps)
+
+
+def _bench_preset(name: str, repeats: int, warmup: int, seed: int) -> dict[str, Any]:
+    tafo, policy, contact = (build_net(n, preset(n, name)).eval() for n in ("tafonet", "policy", "contact"))
+    steps = policy.cfg.sample_steps
+    x = _inputs(policy.cfg.t_p, policy.cfg.t_f, np.random.default_rng(seed))
+    n_ref = max(20, repeats // 4)
+    fast = _timed(lambda: chunk_fast(tafo, policy, x, steps), repeats, warmup)
+    untraced = _timed(lambda: chunk_fast(tafo, policy, x, steps, trace=False), n_ref, warmup // 2)
+    eager = _timed(lambda: chunk_eager(tafo, policy, x, steps), n_ref, warmup // 2)
+    tafo_ms = _timed(lambda: tafo.predict(x["tactile"], x["hist"]["obj_pose"], x["target"]), repeats // 2, warmup)
+    cont = _timed(lambda: contact.predict(x["cloud"], x["hist"]["obj_pose"][-1], x["target"], seed=0),
+                  max(10, repeats // 10), 3)
+    return {
+        "chunk_ms_median": float(np.median(fast)), "chunk_ms_p99": float(np.percentile(fast, 99)),
+        "tafonet_ms_median": float(np.median(tafo_ms)),
+        "eager_chunk_ms_median": float(np.median(eager)),
+        "untraced_chunk_ms_median": float(np.median(untraced)),
+        "speedup_vs_eager": float(np.median(eager) / np.median(fast)),
+        "contact_ms_median": float(np.median(cont)), "sample_steps": steps,
+        "params": {"tafonet": sum(p.numel() for p in tafo.parameters()),
+                   "policy": sum(p.numel() for p in policy.parameters()),
+                   "contact": sum(p.numel() for p in contact.parameters())},
+    }
+
+
+def bench_latency(presets: tuple[str, ...] = ("small", "paper"), repeats: int = 200, warmup: int = 20,
+                  threads: int = 2, seed: int = 0) -> dict[str, Any]:
+    """Median and p99 chunk latency (ms), contact latency and the speed-up over the eager reference per
+    preset; the ``small`` figures are repeated at the top level."""
+    torch.set_num_threads(threads)
+    torch.manual_seed(seed)
+    res: dict[str, Any] = {"threads": torch.get_num_threads(), "batch": 1, "configs": {}}
+    for name in presets:
+        res["configs"][name] = _bench_preset(name, repeats, warmup, seed)
+    if "small" in res["configs"]:
+        for k in ("chunk_ms_median", "chunk_ms_p99", "contact_ms_median"):
+            res[k] = res["configs"]["small"][k]
+    return res
+
+
+__all__ = ["bench_latency", "chunk_eager", "chunk_fast"]

@@ -247,14 +247,14 @@ class TaskExecutor:
             if move is None:
                 return True
             name = move.object
-            if failures[name] >= self.config.max_attempts:
-                self.emit("info", step, message=f"{name}: failed {failures[name]} times; giving up on it")
-                active.pop(name)
-                continue
             if move.home is not None and name not in active:  # a bystander parked out of the way
                 active[name] = move.home
                 attempts[name], failures[name] = 0, 0
                 self.emit("info", step, message=f"{name} is in the way: parking it, it goes back afterwards")
+            if failures[name] >= self.config.max_attempts:
+                self.emit("info", step, message=f"{name}: failed {failures[name]} times; giving up on it")
+                active.pop(name)
+                continue
             attempts[name] += 1
             result, expected = self._step(step, move, poses, starts[name], attempts[name])
             report.results.append(result)
@@ -294,7 +294,7 @@ class TaskExecutor:
         sym = yaw_symmetric(self.scene, name)
         if sym:
             yaw_err = 0.0
-        if move.kind == "park":
+        if move.kind in ("park", "via"):
             ok = pos_err <= self.config.park_tolerance_m
         else:
             ok = is_success(start, target, final, bool(res.metrics.get("self_collision", False)),
@@ -302,8 +302,8 @@ class TaskExecutor:
         if res.status == "cancelled":
             ok = False
         tol = tolerance(start, target, self.config.success_rule)  # type: ignore[arg-type]
-        if move.kind == "park":
-            msg = res.message if not ok else f"parked within {self.config.park_tolerance_m * 100:.1f} cm"
+        if move.kind in ("park", "via"):
+            msg = res.message if not ok else f"{move.kind} point reached within {self.config.park_tolerance_m * 100:.1f} cm"
         else:
             msg = res.message if not ok else (f"verified within {tol.pos_m * 100:.1f} cm / "
                                               f"{math.degrees(tol.yaw_rad):.1f} deg")

@@ -6,13 +6,15 @@ Given the current poses and a target per object, :func:`next_move` picks what to
    start, at the target and at intermediate poses, grown by ``clearance_m``) touches no other object
    where it is now; among those, the first in the targets' order. Occupied targets are thereby freed first:
    an object whose target is covered by another waits until that one has left.
-2. otherwise a **park** move: an object goes to a temporary spot - free, on the table, off every other
+2. otherwise a **via** move: the first leg of a detour found by a grid search around the objects in the
+   way (:mod:`tasks.routing`), when the target itself is free;
+3. otherwise a **park** move: an object goes to a temporary spot - free, on the table, off every other
    pending object's target and path, reachable by a clear corridor - preferring objects that sit on someone
    else's target (this breaks cycles such as a swap) and spots from which their own target is reachable
    past the objects that stay (a detour around a fixed obstacle).
-3. otherwise (``move_bystanders``) an object without a target that is in the way is parked and gets its
+4. otherwise (``move_bystanders``) an object without a target that is in the way is parked and gets its
    old pose as a target, so it is put back afterwards;
-4. if nothing works, :class:`PlanningError` names each pending object and what is in its way.
+5. if nothing works, :class:`PlanningError` names each pending object and what is in its way.
 
 The executor calls :func:`next_move` again after every move with the tracked poses, so an object that
 drifted is planned from where it really is (re-planning). :func:`plan_all` simulates the whole sequence
@@ -37,6 +39,7 @@ from hardware.scene.schema import CylinderObject
 from skills.move_goal import wrap_angle as wrap
 
 from .placement import PlacementConfig, _offsets, blockers, on_table
+from .routing import route
 
 __all__ = ["Move", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all"]
 
@@ -56,18 +59,20 @@ class PlannerConfig:
     """Grid step of the parking-spot search, m."""
     park_max_radius_m: float = 0.45
     placement: PlacementConfig = field(default_factory=lambda: PlacementConfig(gap_m=0.02))
+    detours: bool = True
+    """Route around objects in the way with a grid search (:mod:`tasks.routing`) before parking anything."""
     move_bystanders: bool = True
     """When nothing else works, park an object without a target that is in the way, and put it back after."""
 
 
 @dataclass(frozen=True)
 class Move:
-    """One step of a plan: ``object`` to ``target`` (m, rad); ``kind`` ``place`` (its final target) or
-    ``park`` (a temporary spot), and why."""
+    """One step of a plan: ``object`` to ``target`` (m, rad); ``kind`` ``place`` (its final target),
+    ``via`` (a waypoint of a detour) or ``park`` (a temporary spot), and why."""
 
     object: str
     target: Pose2D
-    kind: Literal["place", "park"]
+    kind: Literal["place", "via", "park"]
     reason: str = ""
     home: Pose2D | None = None
     """For a bystander parked out of the way: where it must go back to (the caller adds it as a target)."""
@@ -121,6 +126,16 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
             return Move(name, targets[name], "place", "path clear")
         blocked[name] = hit
     target_outlines = {n: scene.object(n).footprint(targets[n]) for n in pending}
+    if cfg.detours:
+        for name in pending:
+            target_free = not blockers(target_outlines[name], _outlines(scene, poses, name), 0.0)
+            if not target_free:
+                continue
+            via = route(scene, name, poses[name], targets[name], _outlines(scene, poses, name),
+                        lambda n, a, b: corridor(scene, n, a, b), cfg.clearance_m, cfg.placement.table_margin_m)
+            if via is not None and len(via) > 1:
+                return Move(name, via[0], "via", f"detour around {', '.join(blocked[name])} "
+                                                 f"({len(via) - 1} more segment(s) to go)")
 
     def in_the_way(name: str) -> bool:
         """Whether ``name`` sits on another pending object's target or path."""

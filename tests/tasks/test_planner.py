@@ -59,8 +59,12 @@ def test_swap_is_broken_with_a_parking_spot(scene):
 def test_detour_around_a_fixed_obstacle(scene):
     targets = {"b": Pose2D(0.35, 0.0, 0.0)}  # straight through c, which stays
     moves = plan_all(scene, _poses(scene), targets)
-    assert [m.kind for m in moves] == ["park", "place"]
+    kinds = [m.kind for m in moves]
+    assert kinds[-1] == "place" and set(kinds[:-1]) == {"via"}  # a grid-search detour, nothing parked
     _check_collision_free(scene, _poses(scene), moves, 0.01)
+    parked = plan_all(scene, _poses(scene), targets, PlannerConfig(detours=False))
+    assert [m.kind for m in parked] == ["park", "place"]  # without detours: a one-waypoint park
+    _check_collision_free(scene, _poses(scene), parked, 0.01)
 
 
 def test_done_objects_need_no_move_and_impossible_plans_fail(scene):

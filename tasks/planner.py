@@ -205,7 +205,7 @@ def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Po
     """The whole sequence of moves, simulated assuming each lands exactly; PlanningError if it does not end."""
     cfg = cfg or PlannerConfig()
     current = dict(poses)
-    limit = max_moves if max_moves is not None else 3 * len(targets) + 2
+    limit = max_moves if max_moves is not None else 8 * len(targets) + 8
     moves: list[Move] = []
     while True:
         move = next_move(scene, current, targets, cfg)

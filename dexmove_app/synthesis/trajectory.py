@@ -131,9 +131,10 @@ def object_path(inst: ObjectInstance, target: Target, cfg: TargetConfig, lever_m
     """(T, 3) eased path (x, y, yaw) in the table frame, object at the origin (offset not applied).
 
     The duration keeps a point ``lever_m`` from the object centre (the wrist) under ``peak_speed_m_s``
-    and the yaw rate under ``peak_yaw_rate_rad_s``."""
-    travel = target.distance_m + abs(target.yaw_change_rad) * lever_m
-    move_s = MIN_JERK_PEAK * max(travel / cfg.peak_speed_m_s, abs(target.yaw_change_rad) / cfg.peak_yaw_rate_rad_s)
+    for the translation plus ``peak_rotation_speed_m_s`` for the turn about the centre, and the yaw
+    rate under ``peak_yaw_rate_rad_s``."""
+    travel_s = target.distance_m / cfg.peak_speed_m_s + abs(target.yaw_change_rad) * lever_m / cfg.peak_rotation_speed_m_s
+    move_s = MIN_JERK_PEAK * max(travel_s, abs(target.yaw_change_rad) / cfg.peak_yaw_rate_rad_s)
     move_s = max(move_s, 0.5)
     n = int(math.ceil(move_s / FRAME_DT_S)) + 1
     s = np.concatenate([min_jerk(n), np.ones(cfg.settle_frames)])

@@ -25,7 +25,9 @@ from ._common import run_app
 from .doctor import doctor
 from .parse import parse as parse_cmd
 from .run import run as run_cmd
+from .report import report as report_cmd
 from .tidy import tidy as tidy_cmd
+from .tui import tui as tui_cmd
 
 __all__ = ["app", "main"]
 
@@ -50,6 +52,8 @@ app.command("doctor")(doctor)
 app.command("parse")(parse_cmd)
 app.command("run")(run_cmd)
 app.command("tidy")(tidy_cmd)
+app.command("tui")(tui_cmd)
+app.command("report")(report_cmd)
 
 
 def _print_version(value: bool) -> None:

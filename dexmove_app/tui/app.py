@@ -1,0 +1,442 @@
+"""``dexmove tui``: the Textual app for language commands with a live view of the execution.
+
+Screen: the table map (left), the execution and tactile panels (right), the log, the command line and
+the status bar (SIM or HARDWARE). Everything that touches the rig runs in Textual thread workers:
+building the rig, parsing (the embedding model may load), executing; they post messages back
+(:mod:`.messages`), so the UI never blocks and the stop key (Esc) acts at once: it cancels the running
+task's token and calls ``rig.stop`` (and the safety monitor's emergency stop on hardware) from the UI
+thread (:meth:`TuiSession.stop`).
+
+A command is parsed first and its goals are shown (panel and target outlines on the map); on hardware,
+and in simulation unless ``confirm_in_sim`` is off, a confirm screen asks before anything moves.
+Meta commands start with a colon: ``:layout PATH``, ``:tidy [PATH]``, ``:clear``, ``:help``, ``:quit``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from rich.text import Text
+from textual import work
+from textual.app import App, ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.widgets import Footer, RichLog
+
+from hardware.errors import DexMoveError
+from hardware.geometry import Pose2D
+
+from .completion import NameCompleter, scene_names
+from .messages import (
+    CommandFailed,
+    GoalsParsed,
+    SessionFailed,
+    SessionReady,
+    TaskEventMessage,
+    TaskFinished,
+    TelemetryMessage,
+)
+from .session import SessionConfig, Telemetry, TuiSession
+from .widgets import CommandInput, ConfirmScreen, ExecutionPanel, MapView, StatusBar, TactilePanel, goals_text
+
+__all__ = ["META_COMMANDS", "DexMoveApp", "run_tui"]
+
+META_COMMANDS = {
+    ":layout": ":layout PATH - load a layout file (YAML) and show its targets",
+    ":tidy": ":tidy [PATH] - tidy the desk to the loaded (or given) layout",
+    ":clear": ":clear - release the stop latch (needed on hardware after a stop)",
+    ":help": ":help - this list",
+    ":quit": ":quit - leave (the robot is stopped and the rig closed)",
+}
+
+
+class DexMoveApp(App[None]):
+    """The DexMove terminal UI. Pass ``session`` to use an existing one (tests), else it is built from ``config``."""
+
+    CSS_PATH = "dexmove.tcss"
+    TITLE = "DexMove"
+    BINDINGS = [
+        Binding("escape", "stop", "Stop motion"),
+        Binding("ctrl+t", "tidy", "Tidy to layout"),
+        Binding("ctrl+l", "clear_log", "Clear log"),
+        Binding("ctrl+q", "quit", "Quit"),
+    ]
+
+    def __init__(self, config: SessionConfig | None = None, session: TuiSession | None = None,
+                 map_hz: float = 4.0):
+        super().__init__()
+        self.config = session.config if session is not None else (config or SessionConfig())
+        self.session: TuiSession | None = session
+        self.map_hz = map_hz
+        self.state = "starting"
+        self.goals: Any = None
+        self.report: Any = None
+        self._parsing = False
+        self._plan_total = 0
+        self._steps_done = 0
+        self._move: tuple[str, Pose2D, Pose2D] | None = None  # object, start, target of the running step
+        self._last_poses: dict[str, Pose2D] = {}
+        self._owns_session = False  # a session this app built is closed when it exits
+
+    # ------------------------------------------------------------------ layout
+    def compose(self) -> ComposeResult:
+        with Horizontal(id="main"):
+            yield MapView(id="map")
+            with Vertical(id="side"):
+                yield ExecutionPanel(id="execution")
+                yield TactilePanel(id="tactile")
+        yield RichLog(id="log", markup=False, wrap=True, max_lines=500)
+        yield CommandInput(NameCompleter([], META_COMMANDS), id="command",
+                           placeholder="a command, e.g. 'move the book to region 1'  (:help for more)")
+        yield StatusBar(id="status")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.query_one("#log", RichLog).border_title = "log"
+        self._status()
+        if self.session is not None:
+            self.post_message(SessionReady(self.session))
+        else:
+            self._build_session()
+        self.set_interval(1.0 / self.map_hz, self._tick)
+
+    def on_unmount(self) -> None:
+        if self.session is not None and self._owns_session:
+            self.session.close()
+
+    # ------------------------------------------------------------------ helpers
+    def log_line(self, text: str | Text, style: str = "") -> None:
+        self.query_one("#log", RichLog).write(Text(text, style) if isinstance(text, str) else text)
+
+    @property
+    def busy(self) -> bool:
+        return self._parsing or (self.session is not None and self.session.running)
+
+    def _status(self, time_s: float | None = None) -> None:
+        s = self.session
+        bar = self.query_one("#status", StatusBar)
+        if s is None:
+            bar.show("hardware" if self.config.hardware else "sim", self.config.scene or "default", "-", self.state)
+            return
+        bar.show(s.mode, s.scene.name, s.skill_name, self.state, time_s)
+
+    def _tick(self) -> None:
+        """Idle refresh of the map and tactile panel from the devices (not while a worker owns the rig)."""
+        if self.session is None or self.busy:
+            return
+        try:
+            snap = self.session.snapshot()
+        except DexMoveError as exc:
+            self.log_line(f"sensor read failed: {exc}", "red")
+            return
+        self._show_snapshot(snap)
+
+    def _show_snapshot(self, snap: Any) -> None:
+        self._last_poses = dict(snap.poses)
+        self.query_one("#map", MapView).show(poses=snap.poses, hand_xy=snap.hand_xy)
+        self.query_one("#tactile", TactilePanel).show(snap.touches)
+        self._status(snap.time_s)
+
+    # ------------------------------------------------------------------ session
+    @work(thread=True, exclusive=True, group="rig")
+    def _build_session(self) -> None:
+        try:
+            session = TuiSession(self.config)
+        except (DexMoveError, OSError) as exc:
+            self.post_message(SessionFailed(exc))
+            return
+        self._owns_session = True
+        self.post_message(SessionReady(session))
+
+    def on_session_ready(self, message: SessionReady) -> None:
+        self.session = s = message.session
+        self.state = "idle"
+        self.query_one("#map", MapView).show(scene=s.scene)
+        self.query_one("#command", CommandInput).set_completer(NameCompleter(scene_names(s.scene), META_COMMANDS))
+        mode = "HARDWARE (the real robot)" if s.mode == "hardware" else "simulation"
+        self.log_line(f"{mode} ready: scene {s.scene.name!r}, objects {', '.join(s.scene.object_names)}", "green")
+        self.log_line("type a command and Enter; Tab completes names; Up/Down history; Esc stops; :help", "dim")
+        if s.layout is not None:
+            self._show_layout(s.layout)
+        self._tick()
+        self._status()
+
+    def on_session_failed(self, message: SessionFailed) -> None:
+        self.state = "error"
+        self.log_line(f"could not start the rig: {message.error}", "bold red")
+        self.query_one("#execution", ExecutionPanel).set_task(Text(f"rig failed: {message.error}", "red"))
+        self._status()
+
+    # ------------------------------------------------------------------ commands
+    def on_input_submitted(self, event: CommandInput.Submitted) -> None:
+        text = event.value.strip()
+        box = self.query_one("#command", CommandInput)
+        box.history.add(text)
+        box.value = ""
+        if not text:
+            return
+        self.log_line(f"> {text}", "bold")
+        if text.startswith(":"):
+            self._meta(text)
+            return
+        if self.session is None:
+            self.log_line("the rig is not ready yet", "yellow")
+            return
+        if self.busy:
+            self.log_line("busy: a task is running (Esc stops it)", "yellow")
+            return
+        self._parsing = True
+        self.state = "parsing"
+        self._status()
+        self._parse(text)
+
+    def _meta(self, text: str) -> None:
+        word, _, arg = text.partition(" ")
+        arg = arg.strip()
+        if word == ":help":
+            for line in META_COMMANDS.values():
+                self.log_line(line)
+            return
+        if word == ":quit":
+            self.exit()
+            return
+        if self.session is None:
+            self.log_line("the rig is not ready yet", "yellow")
+            return
+        if word == ":clear":
+            self.session.clear_stop()
+            self.state = "idle"
+            self.log_line("stop latch released", "green")
+            self._status()
+        elif word == ":layout":
+            if not arg:
+                self.log_line("usage: :layout PATH (e.g. tasks/data/desk_tidy.yaml)", "yellow")
+                return
+            try:
+                self._show_layout(self.session.load_layout(arg))
+            except DexMoveError as exc:
+                self._show_error(text, exc)
+        elif word == ":tidy":
+            try:
+                if arg:
+                    self._show_layout(self.session.load_layout(arg))
+            except DexMoveError as exc:
+                self._show_error(text, exc)
+                return
+            self.action_tidy()
+        else:
+            self.log_line(f"unknown command {word!r}; known: {', '.join(META_COMMANDS)}", "yellow")
+
+    def _show_layout(self, layout: Any) -> None:
+        goals = layout.goals()
+        self.goals = None
+        self.query_one("#execution", ExecutionPanel).set_task(goals_text(goals, f"layout {layout.source}"))
+        self.query_one("#map", MapView).show(targets={g.object: g.pose for g in goals}, active=None)
+        self.log_line(f"layout {layout.source}: {len(goals)} targets; ':tidy' or Ctrl+T runs it", "cyan")
+
+    @work(thread=True, group="parse")
+    def _parse(self, text: str) -> None:
+        assert self.session is not None
+        try:
+            goals = self.session.parse(text)
+        except DexMoveError as exc:
+            self.post_message(CommandFailed(text, exc))
+            return
+        self.post_message(GoalsParsed(text, goals))
+
+    def on_goals_parsed(self, message: GoalsParsed) -> None:
+        self._parsing = False
+        assert self.session is not None
+        goals = message.goals
+        self.goals = goals
+        body = goals_text(goals.goals, f"goals for: {message.text}")
+        self.query_one("#execution", ExecutionPanel).set_task(body)
+        self.query_one("#map", MapView).show(targets={g.object: g.pose for g in goals.goals}, active=None)
+        for g in goals.goals:
+            self.log_line(f"goal: {g.object} -> ({g.x:+.3f}, {g.y:+.3f}) m, {g.yaw_deg:+.0f} deg - {g.explanation}",
+                          "cyan")
+        if self.session.confirm_required:
+            self.state = "confirm"
+            self._status()
+            self.push_screen(ConfirmScreen(f"Run {len(goals.goals)} goal(s)?", body, self.session.mode == "hardware"),
+                             lambda yes: self._confirmed(yes, goals))
+        else:
+            self._start(goals, None)
+
+    def _confirmed(self, yes: bool | None, goals: Any) -> None:
+        if yes:
+            self._start(goals, None)
+        else:
+            self.state = "idle"
+            self.log_line("not run (cancelled at the confirm step)", "yellow")
+            self._status()
+
+    def on_command_failed(self, message: CommandFailed) -> None:
+        self._parsing = False
+        self._show_error(message.text, message.error)
+
+    def _show_error(self, text: str, exc: BaseException) -> None:
+        from tasks import ClarificationError
+
+        if isinstance(exc, ClarificationError):
+            t = Text.assemble(("needs clarification: ", "bold yellow"), str(exc))
+            if exc.candidates:
+                t.append(f"\ncandidates: {', '.join(exc.candidates)}", "yellow")
+            self.log_line(t)
+        else:
+            t = Text.assemble((f"{type(exc).__name__}: ", "bold red"), str(exc))
+            self.log_line(t)
+        self.query_one("#execution", ExecutionPanel).set_task(Text.assemble(f"{text}\n", t))
+        self.state = "stopped" if self.session is not None and self.session.stopped_reason else "idle"
+        self._status()
+
+    # ------------------------------------------------------------------ execution
+    def action_tidy(self) -> None:
+        if self.session is None or self.busy:
+            self.log_line("busy or not ready", "yellow")
+            return
+        layout = self.session.layout
+        if layout is None:
+            self.log_line("no layout loaded: ':layout PATH' first (e.g. tasks/data/desk_tidy.yaml)", "yellow")
+            return
+        if self.session.confirm_required:
+            self.state = "confirm"
+            self._status()
+            self.push_screen(ConfirmScreen(f"Tidy to {layout.source}?", goals_text(layout.goals()),
+                                           self.session.mode == "hardware"),
+                             lambda yes: self._start(None, layout) if yes else self._confirmed(False, None))
+        else:
+            self._start(None, layout)
+
+    def _start(self, goals: Any, layout: Any) -> None:
+        assert self.session is not None
+        panel = self.query_one("#execution", ExecutionPanel)
+        panel.clear_results()
+        panel.set_task_progress(0, 1)
+        panel.set_move_progress(0.0)
+        self._steps_done, self._plan_total, self._move = 0, 0, None
+        self.state = "running"
+        self._status()
+        self._execute(goals, layout)
+
+    @work(thread=True, exclusive=True, group="task")
+    def _execute(self, goals: Any, layout: Any) -> None:
+        assert self.session is not None
+
+        def listen(item: Any) -> None:
+            self.post_message(TelemetryMessage(item) if isinstance(item, Telemetry) else TaskEventMessage(item))
+
+        try:
+            report = self.session.tidy(layout, listen) if layout is not None else self.session.run_goals(goals, listen)
+        except DexMoveError as exc:
+            self.post_message(CommandFailed("task", exc))
+            return
+        self.post_message(TaskFinished(report))
+
+    def on_task_event_message(self, message: TaskEventMessage) -> None:
+        e = message.event
+        panel = self.query_one("#execution", ExecutionPanel)
+        if e.kind == "plan":
+            self._plan_total = len(e.data["moves"])
+            panel.set_task_progress(0, self._plan_total)
+            for i, m in enumerate(e.data["moves"]):
+                self.log_line(f"plan {i + 1}: {m['kind']} {m['object']} -> ({m['x']:+.3f}, {m['y']:+.3f}) m, "
+                              f"{m['yaw_deg']:+.0f} deg", "dim")
+        elif e.kind == "step_start":
+            d = e.data
+            target = Pose2D(d["target"]["x"], d["target"]["y"], math.radians(d["target"]["yaw_deg"]))
+            start = self._last_poses.get(d["object"], target)
+            self._move = (d["object"], start, target)
+            self._plan_total = max(self._plan_total, self._steps_done + 1)
+            panel.set_task_progress(self._steps_done, self._plan_total)
+            panel.set_move_progress(0.0)
+            panel.set_step(Text.assemble((f"step {e.step + 1}/{self._plan_total}: ", "bold"),
+                                         f"{d['move_kind']} {d['object']} (attempt {d['attempt']})  ",
+                                         (d.get("reason", ""), "dim")))
+            mv = self.query_one("#map", MapView)
+            mv.show(targets={**mv.targets, d["object"]: target}, active=d["object"])
+            self.log_line(f"step {e.step + 1}: {d['move_kind']} {d['object']} (attempt {d['attempt']})", "cyan")
+        elif e.kind == "skill" and e.skill_event is not None:
+            se = e.skill_event
+            if se.kind == "phase":
+                panel.set_phase(str(se.data.get("phase", "")))
+            elif se.kind in ("warning", "info") and se.data.get("message"):
+                self.log_line(f"{se.skill}: {se.data['message']}", "yellow" if se.kind == "warning" else "")
+        elif e.kind == "step_done":
+            r = e.data["result"]
+            self._steps_done += 1
+            panel.add_result(e.step if e.step is not None else self._steps_done - 1, r)
+            panel.set_task_progress(self._steps_done, max(self._plan_total, self._steps_done))
+            if r["success"]:
+                panel.set_move_progress(1.0)
+            self.log_line(f"  {'ok' if r['success'] else r['status']} {r['object']}: {r['pos_err_m'] * 100:.1f} cm, "
+                          f"{r['yaw_err_deg']:.1f} deg, {r['time_s']:.1f} s - {r['message']}",
+                          "green" if r["success"] else "red")
+        elif e.kind == "replan":
+            self.log_line(f"drift: {', '.join(e.data['drifted'])} moved; re-planning", "yellow")
+        elif e.kind == "info":
+            self.log_line(str(e.data.get("message", "")), "yellow")
+
+    def on_telemetry_message(self, message: TelemetryMessage) -> None:
+        snap = message.telemetry.snapshot
+        self._show_snapshot(snap)
+        if self._move is not None and message.telemetry.phase:
+            name, start, target = self._move
+            pose = snap.poses.get(name)
+            if pose is not None:
+                self.query_one("#execution", ExecutionPanel).set_move_progress(_move_fraction(start, pose, target))
+
+    def on_task_finished(self, message: TaskFinished) -> None:
+        report = self.report = message.report
+        assert self.session is not None
+        panel = self.query_one("#execution", ExecutionPanel)
+        panel.set_phase("")
+        style = {"succeeded": "bold green", "cancelled": "bold yellow"}.get(report.status, "bold red")
+        summary = Text.assemble((f"{report.status}", style), f": {report.message}")
+        for name, f in report.final.items():
+            summary.append(f"\n  {name}: {'reached' if f['reached'] else 'not reached'}, "
+                           f"{f['pos_err_m'] * 100:.1f} cm, {f['yaw_err_deg']:.1f} deg",
+                           "green" if f["reached"] else "red")
+        if report.status == "cancelled":
+            clear = "type ':clear' when it is safe" if self.session.mode == "hardware" else "the next command clears it"
+            summary.append(f"\nrobot stopped and holding; {clear}", "yellow")
+        panel.set_step(summary)
+        self.log_line(summary)
+        self.state = "stopped" if self.session.stopped_reason else "idle"
+        self._move = None
+        self.query_one("#map", MapView).show(active=None)
+        self._status()
+
+    def action_stop(self) -> None:
+        """The stop key: cancel the task and halt arm and hand now (also when nothing runs)."""
+        if self.session is None:
+            return
+        running = self.session.stop("stop key (Esc)")
+        self.state = "stopped"
+        self.log_line("STOP: " + ("task cancelled, arm and hand halted" if running else "arm and hand halted"),
+                      "bold red")
+        self._status()
+
+    def action_clear_log(self) -> None:
+        self.query_one("#log", RichLog).clear()
+
+
+def _move_fraction(start: Pose2D, pose: Pose2D, target: Pose2D) -> float:
+    """How far a move has come, in [0, 1]: by position, or by yaw for a rotation in place."""
+    d0 = start.distance_to(target)
+    if d0 > 0.005:
+        return 1.0 - min(pose.distance_to(target) / d0, 1.0)
+    y0 = abs(start.yaw_error_to(target))
+    return 1.0 - min(abs(pose.yaw_error_to(target)) / y0, 1.0) if y0 > math.radians(3) else 1.0
+
+
+def run_tui(config: SessionConfig) -> None:
+    """Build the session (bad input raises here, before the screen opens), run the app until the user
+    quits, then stop the robot and close the rig."""
+    session = TuiSession(config)
+    try:
+        DexMoveApp(session=session).run()
+    finally:
+        session.close()
+

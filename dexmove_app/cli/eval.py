@@ -128,3 +128,98 @@ def methods_cmd(json_out: Annotated[bool, typer.Option("--json", help="Print JSO
         return
     for s in specs:
         console.print(f"[bold]{s['name']}[/bold]: skill {s['skill']!r} {s['options'] or ''} - {s['description']}")
+
+
+def _names(value: str | None) -> tuple[str, ...] | None:
+    return _objects(value)
+
+
+@app.command("suite")
+@run_cli
+def suite_cmd(
+    table: Annotated[str, typer.Argument(help="table1, table2, table3, table4, robustness or all.")],
+    trials: Annotated[int, typer.Option(help="Trials per cell (the paper: 30), shared out over its objects.")] = 30,
+    workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
+    methods: Annotated[str | None, typer.Option(help="Comma-separated methods for every table (default: "
+                                                     "each table's own).")] = None,
+    objects: Annotated[str | None, typer.Option(help="Comma-separated objects for every table (default: "
+                                                     "each table's own).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the trials.")] = 0,
+    rule: Annotated[str, typer.Option(help="Success rule: paper or corn.")] = "paper",
+    timeout_s: Annotated[float | None, typer.Option(help="Override every method's time-out (s).")] = None,
+    tafonet: Annotated[Path | None, typer.Option(help="TaFo-Net checkpoint for Table 4's force error.")] = None,
+    dataset: Annotated[list[Path] | None, typer.Option(help="Episode store(s) for Table 4's held-out windows "
+                                                            "(repeat the option for several).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Resumable results directory (default: REPORT/runs with "
+                                                  "--report).")] = None,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write the suite result (raw trials "
+                                                               "included) to this JSON file.")] = None,
+    report: Annotated[Path | None, typer.Option(help="Write report.md, suite.json and plots here.")] = None,
+    skip_unavailable: Annotated[bool, typer.Option(help="Report methods that cannot run (no checkpoint) as "
+                                                        "unavailable instead of failing.")] = False,
+    plan_only: Annotated[bool, typer.Option("--plan", help="Only print how many cells, runs and trials it "
+                                                          "takes.")] = False,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar on stderr.")] = True,
+) -> None:
+    """Reproduce the paper's Tables 1-4 and the robustness study in simulation, with a report.
+
+    Cells share runs where their trials coincide; every method meets the same seeded trials.
+
+    Examples:
+      dexmove eval suite table1 --trials 3 --methods single_contact_push --workers 2 --report runs/t1
+      dexmove eval suite all --skip-unavailable --report runs/suite      # resumable: re-run to continue
+      dexmove eval suite table4 --tafonet ckpt/tafonet --dataset data/synth --report runs/t4
+    """
+    from ..evaluation.suite import SuiteConfig
+    from ..evaluation.suite_tables import plan, run_suite
+
+    cfg = SuiteConfig(trials=trials, seed=seed, methods=_names(methods), objects=_names(objects),
+                      success_rule=rule, timeout_s=timeout_s,  # type: ignore[arg-type]
+                      tafonet=None if tafonet is None else str(tafonet),
+                      datasets=tuple(str(d) for d in dataset or ()))
+    if plan_only:
+        print_json(plan(table, cfg))
+        return
+    if out is None and report is not None:
+        out = report / "runs"
+    result = run_suite(table, cfg, SkillsBackend(), workers=workers, out=out, skip_unavailable=skip_unavailable,
+                       progress=progress)
+    _suite_outputs(result, json_file, report)
+
+
+def _suite_outputs(result: dict[str, Any], json_file: Path | None, report: Path | None) -> None:
+    import json
+
+    from rich.markdown import Markdown
+
+    from ..evaluation.suite_report import render_markdown, write_report
+
+    if json_file is not None:
+        json_file.parent.mkdir(parents=True, exist_ok=True)
+        json_file.write_text(json.dumps(result, indent=1, allow_nan=False))
+    if report is not None:
+        files = write_report(result, report)
+        console.print(f"report: {files['report']} (raw JSON {files['json']})")
+    else:
+        console.print(Markdown(render_markdown(result)))
+
+
+@app.command("suite-report")
+@run_cli
+def suite_report_cmd(
+    suite_json: Annotated[Path, typer.Argument(help="A suite result saved by `dexmove eval suite --json` or "
+                                                    "`--report` (suite.json).")],
+    report: Annotated[Path, typer.Option(help="Directory for report.md, suite.json and the plots.")],
+) -> None:
+    """Render the suite report again from a saved suite result."""
+    import json
+
+    from hardware.errors import ConfigError
+
+    try:
+        result = json.loads(suite_json.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ConfigError(f"{suite_json}: cannot read a suite result: {e}") from None
+    if not isinstance(result, dict) or "cells" not in result or "tables" not in result:
+        raise ConfigError(f"{suite_json}: not a suite result (expected the keys 'cells' and 'tables')")
+    _suite_outputs(result, None, report)

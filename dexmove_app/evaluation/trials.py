@@ -30,7 +30,7 @@ from hardware.interfaces.arm import WorkspaceBounds
 from hardware.scene import Scene
 from hardware.scene.polygon import polygon_distance
 
-__all__ = ["TrialConfig", "TrialSpec", "generate_trials", "trial_for", "trial_scene"]
+__all__ = ["TrialConfig", "TrialSpec", "generate_trials", "split_trials", "trial_for", "trial_scene"]
 
 
 @dataclass(frozen=True)
@@ -143,6 +143,23 @@ def generate_trials(scene: Scene, objects: list[str] | None, trials: int, seed: 
     if len(set(names)) != len(names):
         raise ConfigError(f"objects listed twice: {names}")
     return [trial_for(scene, n, i, seed, config, workspace) for n in names for i in range(trials)]
+
+
+def split_trials(scene: Scene, objects: list[str] | None, total: int, seed: int,
+                 config: TrialConfig | None = None, workspace: WorkspaceBounds | None = None) -> list[TrialSpec]:
+    """``total`` trials shared out over the objects (default: every object of ``scene``), as the paper's
+    tables count them: a cell of 30 trials over six objects is 5 trials each. Object ``k`` of ``n`` gets
+    ``total // n`` trials, one more if ``k < total % n``; trial ``i`` of an object is :func:`trial_for`
+    index ``i``, so a smaller cell's trials are a subset of a larger one's, and identical for every method."""
+    if total < 1:
+        raise ConfigError(f"trials must be >= 1, got {total}")
+    names = [scene.object(o).name for o in objects] if objects else scene.object_names
+    if len(set(names)) != len(names):
+        raise ConfigError(f"objects listed twice: {names}")
+    n = len(names)
+    counts = [total // n + (1 if k < total % n else 0) for k in range(n)]
+    return [trial_for(scene, name, i, seed, config, workspace) for name, c in zip(names, counts, strict=True)
+            for i in range(c)]
 
 
 def trial_scene(scene: Scene, trial: TrialSpec, clutter: bool = False) -> Scene:

@@ -1,0 +1,132 @@
+"""The suite's tables as cells (paper Sec. 5.1-5.4), and the suite entry point :func:`run_suite`.
+
+| table | cells | paper |
+|---|---|---|
+| ``table1`` | yaw change 0-30 / 30-60 / 60-90 deg x Fric. A / B x method, all objects | Tab. 1, success |
+| ``table2`` | distance 5-15 / 15-30 / 30-45 cm x method, Fric. A, all objects | Tab. 2, mean time of successes |
+| ``table3`` | object x method (ablations and ``dexmove``), Fric. A | Tab. 3, success |
+| ``table4`` | tactile noise sigma x {book, large can}, ``dexmove``; TaFo-Net force MSE offline | Tab. 4 |
+| ``robustness`` | {flat, uneven} x {book, large can, lego}; {exact, markerless tracker} x objects | Sec. 5.3 |
+
+Trials of a cell are drawn with yaw change 0-90 deg and distance 5-45 cm (issue 6) unless the cell is a
+bin of one of them. ``SuiteConfig.methods`` / ``objects`` replace every table's own lists.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hardware.errors import ConfigError
+
+from .runner import SkillBackend
+from .suite import SUITE_TABLES, Cell, RunSpec, SuiteConfig, run_cells
+from .trials import TrialConfig
+
+__all__ = ["DEFAULT_METHODS", "DISTANCE_BINS_M", "NOISE_SIGMAS", "YAW_BINS_DEG", "build_cells", "run_suite"]
+
+YAW_BINS_DEG: tuple[tuple[float, float], ...] = ((0.0, 30.0), (30.0, 60.0), (60.0, 90.0))
+DISTANCE_BINS_M: tuple[tuple[float, float], ...] = ((0.05, 0.15), (0.15, 0.30), (0.30, 0.45))
+"""The paper's 0-15 / 15-30 / 30-45 cm; the first starts at the benchmark's 5 cm minimum move."""
+NOISE_SIGMAS: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2, 0.4)
+ALL_OBJECTS = ("lego", "keyboard", "mouse", "book", "large can", "small can")
+TABLE4_OBJECTS = ("book", "large can")
+UNEVEN_OBJECTS = ("book", "large can", "lego")
+DEFAULT_METHODS: dict[str, tuple[str, ...]] = {
+    "table1": ("dexmove", "open_loop", "single_contact_push"),
+    "table2": ("dexmove", "single_contact_push"),
+    "table3": ("wrist_only", "no_cross_finger", "no_shear", "heuristic_force", "dexmove"),
+    "table4": ("dexmove",),
+    "robustness": ("dexmove",),
+}
+
+
+def _bin_label(lo: float, hi: float, scale: float = 1.0) -> str:
+    return f"{lo * scale:g}-{hi * scale:g}"
+
+
+def build_cells(table: str, cfg: SuiteConfig) -> list[Cell]:
+    """The cells of ``table`` (one of :data:`~.suite.SUITE_TABLES`, or ``all``)."""
+    if table == "all":
+        return [c for t in SUITE_TABLES for c in build_cells(t, cfg)]
+    if table not in SUITE_TABLES:
+        raise ConfigError(f"unknown suite table {table!r}; choose from {[*SUITE_TABLES, 'all']}")
+    methods = cfg.methods or DEFAULT_METHODS[table]
+    common = dict(seed=cfg.seed, success_rule=cfg.success_rule, timeout_s=cfg.timeout_s)
+
+    def objs(default: tuple[str, ...]) -> tuple[str, ...]:
+        return tuple(cfg.objects) if cfg.objects else default
+
+    cells: list[Cell] = []
+    if table == "table1":
+        for fric in ("A", "B"):
+            for lo, hi in YAW_BINS_DEG:
+                for m in methods:
+                    run = RunSpec(m, objs(ALL_OBJECTS), cfg.trials, friction=fric, **common,
+                                  trial=TrialConfig(min_yaw_change_deg=lo, max_yaw_change_deg=hi))
+                    cells.append(Cell(table, (("friction", fric), ("bin", _bin_label(lo, hi))), run))
+    elif table == "table2":
+        for lo, hi in DISTANCE_BINS_M:
+            for m in methods:
+                run = RunSpec(m, objs(ALL_OBJECTS), cfg.trials, **common,
+                              trial=TrialConfig(min_distance_m=lo, max_distance_m=hi))
+                cells.append(Cell(table, (("bin", _bin_label(lo, hi, 100)),), run))
+    elif table == "table3":
+        for o in objs(ALL_OBJECTS):
+            for m in methods:
+                cells.append(Cell(table, (("object", o),), RunSpec(m, (o,), cfg.trials, **common)))
+    elif table == "table4":
+        for sigma in NOISE_SIGMAS:
+            for o in objs(TABLE4_OBJECTS):
+                for m in methods:
+                    cells.append(Cell(table, (("sigma", sigma), ("object", o)),
+                                      RunSpec(m, (o,), cfg.trials, tactile_noise_std=sigma, **common)))
+    else:  # robustness
+        for surface in ("flat", "uneven"):
+            for o in objs(UNEVEN_OBJECTS):
+                for m in methods:
+                    run = RunSpec(m, (o,), cfg.trials, surface=surface, shims=cfg.shims if surface == "uneven" else None,
+                                  **common)
+                    cells.append(Cell(table, (("study", "uneven_surface"), ("condition", surface), ("object", o)), run))
+        for tracker in ("exact", "markerless"):
+            noisy = tracker == "markerless"
+            for o in objs(ALL_OBJECTS):
+                for m in methods:
+                    run = RunSpec(m, (o,), cfg.trials, **common,
+                                  tracker_position_noise_m=cfg.markerless_position_noise_m if noisy else 0.0,
+                                  tracker_yaw_noise_rad=cfg.markerless_yaw_noise_rad if noisy else 0.0,
+                                  tracker_dropout_prob=cfg.markerless_dropout_prob if noisy else 0.0)
+                    cells.append(Cell(table, (("study", "pose_estimates"), ("condition", tracker), ("object", o)), run))
+    return cells
+
+
+def plan(table: str, cfg: SuiteConfig) -> dict[str, Any]:
+    """Cells, distinct runs and trials to simulate per table (shared runs counted once overall)."""
+    cells = build_cells(table, cfg)
+    per_table: dict[str, dict[str, int]] = {}
+    seen: set[str] = set()
+    for c in cells:
+        t = per_table.setdefault(c.table, {"cells": 0, "trials": 0, "new_trials": 0})
+        t["cells"] += 1
+        t["trials"] += c.run.trials
+        if c.run.run_id not in seen:
+            seen.add(c.run.run_id)
+            t["new_trials"] += c.run.trials
+    return {"tables": per_table, "runs": len(seen), "trials": sum(t["new_trials"] for t in per_table.values())}
+
+
+def run_suite(table: str, cfg: SuiteConfig, backend: SkillBackend, workers: int = 1, out=None,
+              skip_unavailable: bool = False, progress: bool = False) -> dict[str, Any]:
+    """Run ``table`` (or ``all``) and return the suite result (JSON-ready): the configuration, every cell's
+    summary, each run's raw trials, Table 4's force-prediction error and timing."""
+    from .suite_tafo import tafo_noise_mse
+
+    cells = build_cells(table, cfg)
+    result = run_cells(cells, backend, workers, out, skip_unavailable, progress)
+    result["config"] = {"table": table, **cfg.to_dict()}
+    result["tables"] = sorted({c.table for c in cells}, key=SUITE_TABLES.index)
+    if "table4" in result["tables"]:
+        objects = tuple(cfg.objects) if cfg.objects else TABLE4_OBJECTS
+        result["tafonet_mse"] = tafo_noise_mse(cfg.tafonet, cfg.datasets, objects, NOISE_SIGMAS, seed=cfg.seed,
+                                               max_windows=cfg.tafo_windows)
+    result["plan"] = plan(table, cfg)
+    return result

@@ -38,7 +38,8 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print the summary as JSON
 
 
 def _run(network: str, data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full) -> None:
+         reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full,
+         channel_weights: tuple[float, ...] | None = None) -> None:
     from ..training import train
 
     overrides = {"batch_size": batch_size, "seed": seed, "val_every": val_every, "ckpt_every": ckpt_every}
@@ -46,13 +47,18 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
     def log(rec):
         if not json_out:
             extra = f", sample mse {rec['val_sample_mse']:.4f}" if "val_sample_mse" in rec else ""
+            if "val_force_mae_mm" in rec:
+                extra += (f", G error {rec['val_force_mae_mm']:.3f} mm (persistence "
+                          f"{rec['val_persistence_force_mae_mm']:.3f} mm)")
             console.print(f"step {rec['step']}: train {rec['train_loss']:.4f}, val {rec['val_loss']:.4f}{extra} "
                           f"({rec['elapsed_s']:.0f} s)")
 
+    net_over = dict({"no-cross-finger": {"cross_finger": False}, "no-shear": {"use_shear": False}}
+                    .get(variant.value, {}))
+    if channel_weights is not None:
+        net_over["channel_weights"] = list(channel_weights)
     res = train(network, data, out, config.value, steps=steps, reflow_steps=reflow_steps, resume=resume,
-                overrides=overrides, device=device, threads=threads, log=log,
-                variant={"no-cross-finger": {"cross_finger": False}, "no-shear": {"use_shear": False}}
-                .get(variant.value))
+                overrides=overrides, device=device, threads=threads, log=log, variant=net_over or None)
     if json_out:
         print_json({k: v for k, v in res.items() if k != "history"})
     else:
@@ -100,11 +106,22 @@ def tafonet(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps:
             resume: ResumeOpt = False, batch_size: BatchOpt = None, seed: SeedOpt = None,
             threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
             variant: Annotated[Variant, typer.Option(help="Ablation: no-cross-finger or no-shear.")] = Variant.full,
+            channel_weights: Annotated[str | None, typer.Option(
+                help="Weights of V's 4 channels in eq. (11), e.g. 1,1,1,4 (default all 1).")] = None,
             val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
             ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
     """TaFo-Net on tactile windows of any episode kind.
 
     Example: dexmove train tafonet --data /work/datasets/demos_v1 --out runs/tafonet --variant no-shear
     """
+    weights = None
+    if channel_weights is not None:
+        try:
+            weights = tuple(float(w) for w in channel_weights.split(","))
+        except ValueError:
+            weights = ()
+        if len(weights) != 4 or min(weights) < 0:
+            raise typer.BadParameter(f"expected 4 non-negative numbers like 1,1,1,4, got {channel_weights!r}",
+                                     param_hint="--channel-weights")
     _run("tafonet", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         None, val_every, ckpt_every, variant)
+         None, val_every, ckpt_every, variant, weights)

@@ -74,7 +74,7 @@ class ContactConfig:
     mlp_widths: tuple[int, ...] = (128, 128, 256, 256)
     time_dim: int = 64
     sample_steps: int = 10
-    teacher_steps: int = 50
+    teacher_steps: int = 20
     """Euler steps of the teacher that makes ReFlow pairs"""
     train: TrainConfig = field(default_factory=lambda: TrainConfig(steps=4000, reflow_steps=400, batch_size=64))
 
@@ -92,7 +92,8 @@ class PolicyConfig:
     ff_mult: int = 2
     dropout: float = 0.0
     sample_steps: int = 10
-    teacher_steps: int = 50
+    teacher_steps: int = 20
+    """Euler steps of the teacher that makes ReFlow pairs (paper config: 50)"""
     train: TrainConfig = field(default_factory=TrainConfig)
 
 
@@ -118,6 +119,10 @@ class TafoConfig:
     """training only: probability that a finger's token is masked at a frame"""
     drop_marker: float = 0.1
     """training only: probability that a marker is masked"""
+    channel_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
+    """weights of V's channels (shear dir x, y, shear magnitude, normal) in eq. (11); all 1 is the paper's
+    loss. The shear-direction channels are unit vectors that flip to (0, 0) below ``min_shear`` and
+    dominate the unweighted loss; raising the normal weight emphasises what G is extracted from."""
     train: TrainConfig = field(default_factory=lambda: TrainConfig(steps=4000, reflow_steps=0))
 
 
@@ -132,11 +137,12 @@ def _paper(net: str) -> NetConfig:
         return ContactConfig(
             num_points=1024,
             sa=(SetAbstractionConfig(512, 0.02, 32, (64, 64, 128)), SetAbstractionConfig(128, 0.04, 64, (128, 128, 256))),
-            global_widths=(256, 512, 1024), mlp_widths=(128, 128, 512, 1024, 1024), time_dim=128,
+            global_widths=(256, 512, 1024), mlp_widths=(128, 128, 512, 1024, 1024), time_dim=128, teacher_steps=50,
             train=TrainConfig(steps=1_300_000, reflow_steps=20_000, batch_size=128, lr=1e-4, warmup_steps=2000,
                               val_every=5000, ckpt_every=10_000, shuffle_buffer=65_536))
     if net == "policy":
-        return PolicyConfig(d_model=256, heads=8, enc_layers=4, dec_layers=4, ff_mult=4, dropout=0.1, train=paper_train)
+        return PolicyConfig(d_model=256, heads=8, enc_layers=4, dec_layers=4, ff_mult=4, dropout=0.1, teacher_steps=50,
+                            train=paper_train)
     return TafoConfig(d_model=128, heads=4, marker_layers=2, cross_layers=2, temporal_layers=4, ff_mult=4,
                       train=dataclasses.replace(paper_train, reflow_steps=0))
 

@@ -188,10 +188,31 @@ class TaFoNet(Traceable):
         return cond, target
 
     def loss(self, batch, generator=None) -> torch.Tensor:
-        """Eq. (11), averaged over the T_f x F terms and the batch: mean_b (1/(T_f F)) sum_{t,f} ||V^ - V||^2."""
+        """Eq. (11), averaged over the T_f x F terms and the batch: mean_b (1/(T_f F)) sum_{t,f} ||V^ - V||^2
+        (channels weighted by ``cfg.channel_weights``, all 1 by default)."""
         cond, target = self.prepare(batch)
         pred, _ = self(cond, generator)
-        return ((pred - target) ** 2).sum(dim=(-1, -2)).mean()
+        return self.rec_loss(pred, target)
+
+    def rec_loss(self, pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        w = torch.as_tensor(self.cfg.channel_weights, dtype=pred.dtype, device=pred.device)
+        if not self.cfg.use_shear:
+            w = w[NORMAL_CHANNEL:NORMAL_CHANNEL + 1]
+        return (((pred - target) ** 2) * w).sum(dim=(-1, -2)).mean()
+
+    @torch.no_grad()
+    def force_errors(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        """Validation figures in millimetres: mean absolute error of G from the predicted fields against G
+        from the true future fields, and of the persistence baseline (G of the current field)."""
+        cond, target = self.prepare(batch)
+        pred, _ = self(cond)
+        full = self.decode(pred)["tactile"]
+        true = self.decode(target)["tactile"] if self.cfg.use_shear else _normal_only(target)
+        last = _normal_only(self._channels(cond["tactile"][:, -1:]).expand_as(target)) if not self.cfg.use_shear \
+            else cond["tactile"][:, -1:].expand_as(full)
+        g_true = force_from_field(true)
+        return {"force_mae_mm": float((force_from_field(full) - g_true).abs().mean()) * 1e3,
+                "persistence_force_mae_mm": float((force_from_field(last) - g_true).abs().mean()) * 1e3}
 
     # ------------------------------------------------------------------ inference
     @torch.inference_mode()
@@ -231,6 +252,11 @@ class TaFoNet(Traceable):
             zeros = torch.zeros_like(pred).expand(*pred.shape[:-1], NORMAL_CHANNEL)
             full = torch.cat([zeros, pred.clamp(0, 1)], dim=-1)
         return {"tactile": full, "force": force_from_field(full)}
+
+
+def _normal_only(v1: torch.Tensor) -> torch.Tensor:
+    """(..., 1) normal channel -> (..., 4) with zero shear channels."""
+    return torch.cat([torch.zeros_like(v1).expand(*v1.shape[:-1], NORMAL_CHANNEL), v1], dim=-1)
 
 
 class _TafoChunk(nn.Module):

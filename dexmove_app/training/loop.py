@@ -124,6 +124,10 @@ def train(network: str, data: list[str | Path], out: str | Path, config: str = "
         teardown(ctx)
 
 
+def _plain(v):
+    return list(v) if isinstance(v, tuple | list) else v
+
+
 def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides, variant) -> NetConfig:
     if resume:
         meta = read_meta(out)
@@ -136,7 +140,7 @@ def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides
                               f"choose another --out")
         cfg = preset(network, config)
     d = config_to_dict(cfg)
-    if variant and resume and any(d.get(k) != v for k, v in variant.items()):
+    if variant and resume and any(_plain(d.get(k)) != _plain(v) for k, v in variant.items()):
         raise ConfigError(f"{out}: the checkpoint is not the {variant} variant; resume without --variant")
     d.update(variant)
     train_over = {k: v for k, v in overrides.items() if v is not None}
@@ -201,6 +205,10 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
                     x = m.sample(cond, cfg.sample_steps, generator=vg)
                     errs.append(float(((x - x1) ** 2).mean()))
                 rec["val_sample_mse"] = float(np.mean(errs))
+            if hasattr(m, "force_errors"):
+                fe = [m.force_errors(b) for b in val_batches]
+                for k in fe[0]:
+                    rec[f"val_{k}"] = float(np.mean([f[k] for f in fe]))
         return rec
 
     def checkpoint(step: int) -> None:

@@ -4,7 +4,7 @@ Runs the default configuration for a fixed number of work units with 1 worker (s
 process) and, unless ``workers`` is 1, again with ``workers`` local processes on the *same* units
 (so both measure the same work). Reports validated episodes per core-second (accepted episodes /
 (wall seconds x workers)) and, because a shared machine's wall clock says little, per CPU-second
-(process plus worker CPU time), the replay acceptance rate, the wall seconds per stage summed over
+(the units' own CPU time, measured in the workers), the replay acceptance rate, the wall seconds per stage summed over
 units, the speed-up of ``workers`` over one (wall) and the bytes a stored episode takes.
 """
 
@@ -19,19 +19,11 @@ from .config import SynthConfig
 from .parallel import iter_units
 
 
-def _cpu_s() -> float:
-    """CPU seconds of this process and of its finished child processes (the local workers)."""
-    import resource
-
-    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
-
-
 def _measure(config: SynthConfig, units: int, seed: int, backend: str, workers: int) -> dict:
     stage: Counter = Counter()
     counts: Counter = Counter()
     accepted = 0
-    cpu0 = _cpu_s()
+    cpu = 0.0
     t0 = time.perf_counter()
     it = iter_units(seed, config, set(), backend, workers)
     n = 0
@@ -39,7 +31,10 @@ def _measure(config: SynthConfig, units: int, seed: int, backend: str, workers: 
         for res in it:
             accepted += int(res.stats.get("accepted", 0))
             for k, v in res.stats.get("seconds", {}).items():
-                stage[k] += v
+                if k == "cpu":
+                    cpu += v
+                else:
+                    stage[k] += v
             for k, v in res.stats.items():
                 if isinstance(v, int) and not isinstance(v, bool):
                     counts[k] += v
@@ -49,7 +44,6 @@ def _measure(config: SynthConfig, units: int, seed: int, backend: str, workers: 
     finally:
         getattr(it, "close", lambda: None)()
     wall = time.perf_counter() - t0
-    cpu = _cpu_s() - cpu0
     return {"workers": workers, "units": n, "accepted": accepted, "wall_s": round(wall, 3),
             "cpu_s": round(cpu, 3), "episodes_per_core_s": round(accepted / (wall * workers), 3),
             "episodes_per_cpu_s": round(accepted / cpu, 3) if cpu > 0 else None,

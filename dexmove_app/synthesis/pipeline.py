@@ -36,7 +36,8 @@ class UnitResult:
     unit_id: int
     episodes: list[Episode]
     stats: dict = field(default_factory=dict)
-    """Counts per stage (deterministic) and ``seconds`` per stage (wall time, not deterministic)."""
+    """Counts per stage (deterministic) and ``seconds`` per stage (wall time) plus ``seconds.cpu`` (the
+    unit's CPU time), which are not deterministic."""
 
 
 _IK: HandIK | None = None
@@ -67,6 +68,7 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
     rng = np.random.default_rng([int(seed), int(unit_id)])
     secs: dict[str, float] = defaultdict(float)
     counts: dict[str, int] = defaultdict(int)
+    cpu0 = time.process_time()
     t0 = time.perf_counter()
     inst = draw_instance(rng, config.objects, seed)
     uw = UnitWorld(inst)
@@ -122,7 +124,7 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
     counts["episodes"] = len(episodes)
     counts["accepted"] = sum(bool(e.arrays["success"]) for e in episodes)
     stats = {"object": inst.obj.name, "source": inst.source, **dict(counts),
-             "seconds": {k: round(v, 4) for k, v in secs.items()}}
+             "seconds": {**{k: round(v, 4) for k, v in secs.items()}, "cpu": round(time.process_time() - cpu0, 4)}}
     return UnitResult(unit_id, episodes, stats)
 
 

@@ -307,8 +307,9 @@ class TaskExecutor:
         else:
             msg = res.message if not ok else (f"verified within {tol.pos_m * 100:.1f} cm / "
                                               f"{math.degrees(tol.yaw_rad):.1f} deg")
+        skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)
         result = StepResult(name, move.kind, target, ok, pos_err, math.degrees(yaw_err),
-                            float(res.metrics.get("time_s", res.duration_s)), attempt,
+                            float(skill_time) if skill_time is not None else res.duration_s, attempt,
                             "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed"), msg)
         self.emit("step_done", step, result=result.to_dict())
         return result, after

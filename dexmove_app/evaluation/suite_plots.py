@@ -1,11 +1,12 @@
-"""Plots of the suite report (matplotlib, Agg backend, PNG): success by yaw bin, time by distance, success
-against tactile noise. Ours are solid lines with Wilson 95 % error bars, the paper's dotted.
-
-(``dexmove_app/reporting/`` did not exist when the suite was written; these plots are self-contained.)
+"""Plots of the suite report, drawn with the shared primitives of :mod:`dexmove_app.reporting.plots`:
+success by yaw bin and friction (grouped bars, Wilson 95 % intervals), mean time by distance (bars,
+standard deviation of the successful trials' times), success against tactile noise (lines with
+interval bands). The paper's figures are drawn as extra series (no intervals: the paper gives none).
 """
 
 from __future__ import annotations
 
+import statistics
 from pathlib import Path
 from typing import Any
 
@@ -15,109 +16,81 @@ from .suite_tables import NOISE_SIGMAS
 
 __all__ = ["write_plots"]
 
-
-def _figure():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+PAPER_N = 30
 
 
-def _err(cell: dict[str, Any] | None) -> tuple[float, float, float] | None:
-    if not cell or cell.get("unavailable") or not cell.get("n"):
-        return None
-    p = 100 * cell["success_rate"]
-    lo, hi = (100 * v for v in cell["success_ci95"])
-    return p, p - lo, hi - p
+def _ours(cell: dict[str, Any] | None) -> dict[str, Any] | None:
+    return None if cell is None or cell.get("unavailable") or not cell.get("n") else cell
 
 
-def _series(ax, xs, cells, label, **kw) -> bool:
-    pts = [(x, e) for x, c in zip(xs, cells, strict=True) if (e := _err(c)) is not None]
-    if not pts:
-        return False
-    ax.errorbar([x for x, _ in pts], [e[0] for _, e in pts],
-                yerr=[[e[1] for _, e in pts], [e[2] for _, e in pts]], capsize=3, marker="o", label=label, **kw)
-    return True
+def _paper(pct: float) -> dict[str, Any]:
+    return {"success_rate": pct / 100, "success_ci95": [pct / 100, pct / 100], "n": PAPER_N}
 
 
 def plot_table1(result: dict[str, Any], path: Path) -> bool:
-    plt = _figure()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    drawn = False
-    xs = list(range(len(YAW_BINS)))
-    for ax, fric in zip(axes, ("A", "B"), strict=True):
-        for m in _methods(result, "table1"):
-            cells = [_one(result, "table1", method=m, friction=fric, bin=b) for b in YAW_BINS]
-            drawn |= _series(ax, xs, cells, f"{m} (sim)")
-            for row in P.PAPER_ROWS.get(m, ()):
-                if row in P.TABLE1:
-                    ax.plot(xs, [P.TABLE1[row][fric, b] for b in YAW_BINS], ":", marker="x", label=f"{row} (paper)")
-        ax.set_xticks(xs, [f"{b} deg" for b in YAW_BINS])
-        ax.set_title(f"Fric. {fric}")
-        ax.set_ylim(-5, 105)
-        ax.set_xlabel("yaw change")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("success (%)")
-    axes[1].legend(fontsize=7, loc="lower left")
-    fig.suptitle("Table 1: success by yaw change")
-    fig.tight_layout()
-    if drawn:
-        fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return drawn
+    from ..reporting.plots import plot_success_bars
+
+    groups = [(b, f) for b in YAW_BINS for f in ("A", "B")]
+    table: dict[str, dict[str, Any]] = {}
+    for m in _methods(result, "table1"):
+        cells = {f"{b} deg {f}": _ours(_one(result, "table1", method=m, friction=f, bin=b)) for b, f in groups}
+        if any(cells.values()):
+            table[f"{m} (sim)"] = {g: c for g, c in cells.items() if c}
+        for row in P.PAPER_ROWS.get(m, ()):
+            if row in P.TABLE1:
+                table[f"{row} (paper)"] = {f"{b} deg {f}": _paper(P.TABLE1[row][f, b]) for b, f in groups}
+    if not any(k.endswith("(sim)") for k in table):
+        return False
+    plot_success_bars(table, path, title="Table 1: success by yaw change and friction (A / B)", xlabel="yaw change, friction")
+    return True
 
 
 def plot_table2(result: dict[str, Any], path: Path) -> bool:
-    plt = _figure()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    xs = list(range(len(DIST_BINS)))
-    drawn = False
+    from ..reporting.plots import plot_value_bars
+
+    table: dict[str, dict[str, tuple[float | None, float | None, int]]] = {}
     for m in _methods(result, "table2"):
-        cells = [_one(result, "table2", method=m, bin=b) for b in DIST_BINS]
-        pts = [(x, c["mean_time_s"]) for x, c in zip(xs, cells, strict=True)
-               if c and not c.get("unavailable") and c.get("mean_time_s") is not None]
-        if pts:
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=f"{m} (sim)")
-            drawn = True
-        for row in P.PAPER_ROWS.get(m, ()):
-            if row in P.TABLE2:
-                ax.plot(xs, [P.TABLE2[row][PAPER_DIST_BINS[b]] for b in DIST_BINS], ":", marker="x", label=f"{row} (paper)")
-    ax.set_xticks(xs, [f"{b} cm" for b in DIST_BINS])
-    ax.set_xlabel("pushing distance")
-    ax.set_ylabel("mean time of successes (s)")
-    ax.set_title("Table 2: execution time by distance")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    if drawn:
-        fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return drawn
+        row: dict[str, tuple[float | None, float | None, int]] = {}
+        for b in DIST_BINS:
+            c = _ours(_one(result, "table2", method=m, bin=b))
+            if c is None or c.get("mean_time_s") is None:
+                continue
+            times = [t["time_s"] for t in result["runs"][c["run_id"]]["trials"] if t["success"] and t.get("time_s")]
+            row[f"{b} cm"] = (c["mean_time_s"], statistics.pstdev(times) if len(times) > 1 else None, c["successes"])
+        if row:
+            table[f"{m} (sim)"] = row
+        for paper_row in P.PAPER_ROWS.get(m, ()):
+            if paper_row in P.TABLE2:
+                table[f"{paper_row} (paper)"] = {f"{b} cm": (P.TABLE2[paper_row][PAPER_DIST_BINS[b]], None, PAPER_N)
+                                                 for b in DIST_BINS}
+    if not any(k.endswith("(sim)") for k in table):
+        return False
+    plot_value_bars(table, path, ylabel="mean time of successes (s)", title="Table 2: execution time by distance",
+                    xlabel="pushing distance")
+    return True
 
 
 def plot_table4(result: dict[str, Any], path: Path) -> bool:
-    plt = _figure()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    drawn = False
+    from ..reporting.plots import plot_series
+
+    series: dict[str, list[float | None]] = {}
+    bands: dict[str, tuple[list[float], list[float]]] = {}
     for o in _objects(result, "table4"):
         for m in _methods(result, "table4"):
-            cells = [_one(result, "table4", method=m, object=o, sigma=s) for s in NOISE_SIGMAS]
-            drawn |= _series(ax, list(NOISE_SIGMAS), cells, f"{m}, {o} (sim)")
-        if o in P.TABLE4:
-            ax.plot(NOISE_SIGMAS, [P.TABLE4[o][s][1] for s in NOISE_SIGMAS], ":", marker="x", label=f"DexMove, {o} (paper)")
-    ax.set_xlabel("tactile noise sigma (normalised V)")
-    ax.set_ylabel("success (%)")
-    ax.set_ylim(-5, 105)
-    ax.set_title("Table 4: success against tactile noise")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    if drawn:
-        fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return drawn
+            cells = [_ours(_one(result, "table4", method=m, object=o, sigma=s)) for s in NOISE_SIGMAS]
+            if not any(cells):
+                continue
+            name = f"{m}, {o} (sim)"
+            series[name] = [None if c is None else 100 * c["success_rate"] for c in cells]
+            bands[name] = ([100 * c["success_ci95"][0] if c else float("nan") for c in cells],
+                           [100 * c["success_ci95"][1] if c else float("nan") for c in cells])
+        if o in P.TABLE4 and series:
+            series[f"DexMove, {o} (paper)"] = [P.TABLE4[o][s][1] for s in NOISE_SIGMAS]
+    if not bands:
+        return False
+    plot_series(list(NOISE_SIGMAS), series, path, xlabel="tactile noise sigma (normalised V)", ylabel="success (%)",
+                title="Table 4: success against tactile noise", bands=bands)
+    return True
 
 
 def write_plots(result: dict[str, Any], out_dir: str | Path) -> dict[str, str]:

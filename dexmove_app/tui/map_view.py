@@ -75,10 +75,15 @@ class MapGrid:
         return np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
 
     def to_text(self) -> Text:
+        """The grid as rich Text, one span per run of equally styled cells (cheap to draw)."""
         text = Text(no_wrap=True, overflow="crop")
         for r in range(self.rows):
-            for c in range(self.cols):
-                text.append(self.chars[r][c], self.styles[r][c])
+            row_chars, row_styles = self.chars[r], self.styles[r]
+            start = 0
+            for c in range(1, self.cols + 1):
+                if c == self.cols or row_styles[c] != row_styles[start]:
+                    text.append("".join(row_chars[start:c]), row_styles[start])
+                    start = c
             if r < self.rows - 1:
                 text.append("\n")
         return text
@@ -208,8 +213,9 @@ def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
             fg[r, c] = _hex(obj.rgba())
 
     grid.chars = chars.tolist()
-    grid.styles = [[Style(color=fg[r, c], bgcolor=bg[r, c]) for c in range(cols)]
-                   for r in range(rows)]
+    cache: dict[tuple[str, str], Style] = {}
+    grid.styles = [[cache.setdefault((fg[r, c], bg[r, c]), Style(color=fg[r, c], bgcolor=bg[r, c]))
+                    for c in range(cols)] for r in range(rows)]
     for region, inside in region_cells:  # label on the region's top row
         rr, cc = np.nonzero(inside)
         _put_label(grid, int(rr.min()), int(cc.min()), int(cc.max()),

@@ -42,11 +42,13 @@ class MapView(Widget):
         self.active: str | None = None
         self.hand_xy: tuple[float, float] | None = None
         self.border_title = "table (top view, robot at the bottom)"
+        self._cache: tuple[Any, Text] | None = None
 
     def show(self, scene: Scene | None = None, poses: dict[str, Pose2D] | None = None,
              targets: dict[str, Pose2D] | None = None, active: str | None | bool = False,
              hand_xy: tuple[float, float] | None | bool = False) -> None:
-        """Update any of the inputs (``False``: keep the current value) and redraw."""
+        """Update any of the inputs (``False``: keep the current value) and redraw if anything changed."""
+        before = self._key()
         if scene is not None:
             self.scene = scene
         if poses is not None:
@@ -57,7 +59,17 @@ class MapView(Widget):
             self.active = active  # type: ignore[assignment]
         if hand_xy is not False:
             self.hand_xy = hand_xy  # type: ignore[assignment]
-        self.refresh()
+        if self._key() != before:
+            self.refresh()
+
+    def _key(self) -> Any:
+        def q(p: Pose2D) -> tuple[float, float, float]:  # below a millimetre nothing changes on screen
+            return round(p.x, 3), round(p.y, 3), round(p.yaw, 2)
+
+        return (id(self.scene), self.content_size.width, self.content_size.height,
+                tuple(sorted((n, q(p)) for n, p in self.poses.items())),
+                tuple(sorted((n, q(p)) for n, p in self.targets.items())), self.active,
+                None if self.hand_xy is None else (round(self.hand_xy[0], 3), round(self.hand_xy[1], 3)))
 
     def render(self) -> Text:
         if self.scene is None:
@@ -65,7 +77,11 @@ class MapView(Widget):
         w, h = self.content_size.width, self.content_size.height
         if w < 8 or h < 4:
             return Text("(too small)")
-        return render_map(self.scene, self.poses, w, h, self.targets, self.active, self.hand_xy).to_text()
+        key = self._key()
+        if self._cache is None or self._cache[0] != key:  # the grid is only sampled again when something moved
+            self._cache = (key, render_map(self.scene, self.poses, w, h, self.targets, self.active,
+                                           self.hand_xy).to_text())
+        return self._cache[1]
 
 
 def goals_text(goals: list[Any], title: str = "") -> Text:

@@ -1,0 +1,29 @@
+"""``dexmove tui`` through Typer's CliRunner: help with examples, bad input exits 2 before the screen opens."""
+
+from __future__ import annotations
+
+from typer.testing import CliRunner
+
+from dexmove_app.cli.main import app, main
+
+
+def test_help_has_examples_and_keys():
+    result = CliRunner().invoke(app, ["tui", "--help"])
+    assert result.exit_code == 0
+    for needle in ("Examples:", "dexmove tui --layout", "--no-confirm", "--hardware", "Esc"):
+        assert needle in result.output
+
+
+def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
+    assert main(["tui", "--scene", "no_such_scene"]) == 2
+    assert "no_such_scene" in capsys.readouterr().err
+    assert main(["tui", "--layout", str(tmp_path / "missing.yaml")]) == 2
+    assert "missing.yaml: no such file" in capsys.readouterr().err
+    assert main(["tui", "--speed", "-1"]) == 2
+    assert "--speed" in capsys.readouterr().err
+    assert main(["tui", "--scene", "default", "--hardware", str(tmp_path / "rig.yaml")]) == 2
+    assert "both given" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scene: default\ntargets:\n  zebra: [0, 0, 0]\n")
+    assert main(["tui", "--layout", str(bad)]) == 2
+    assert "zebra" in capsys.readouterr().err

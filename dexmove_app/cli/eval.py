@@ -150,8 +150,8 @@ def suite_cmd(
     tafonet: Annotated[Path | None, typer.Option(help="TaFo-Net checkpoint for Table 4's force error.")] = None,
     dataset: Annotated[list[Path] | None, typer.Option(help="Episode store(s) for Table 4's held-out windows "
                                                             "(repeat the option for several).")] = None,
-    out: Annotated[Path | None, typer.Option(help="Resumable results directory (default: REPORT/runs with "
-                                                  "--report).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Resumable results directory: one JSONL file per run in "
+                                                  "OUT/runs (default: the --report directory).")] = None,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write the suite result (raw trials "
                                                                "included) to this JSON file.")] = None,
     report: Annotated[Path | None, typer.Option(help="Write report.md, suite.json and plots here.")] = None,
@@ -181,7 +181,7 @@ def suite_cmd(
         print_json(plan(table, cfg))
         return
     if out is None and report is not None:
-        out = report / "runs"
+        out = report
     result = run_suite(table, cfg, SkillsBackend(), workers=workers, out=out, skip_unavailable=skip_unavailable,
                        progress=progress)
     _suite_outputs(result, json_file, report)

@@ -116,6 +116,9 @@ class RunSpec:
     shims: ShimConfig | None = None
     success_rule: Literal["paper", "corn"] = "paper"
     timeout_s: float | None = None
+    rotate: int = 0
+    """Which objects get the left-over trials when ``trials`` is not a multiple of the objects
+    (:func:`~.trials.split_trials`)."""
 
     def __post_init__(self) -> None:
         if self.surface not in ("flat", "uneven"):
@@ -147,7 +150,8 @@ class RunSpec:
 
     def make_trials(self, scene: Scene) -> list[TrialSpec]:
         """The run's trials, drawn on the bare table (shims never change the trials)."""
-        return split_trials(scene, list(self.objects), self.trials, self.seed, replace(self.trial, clutter=False))
+        return split_trials(scene, list(self.objects), self.trials, self.seed, replace(self.trial, clutter=False),
+                            rotate=self.rotate)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from . import paper_numbers as P
+from .stats import wilson_interval
 from .suite_tables import DISTANCE_BINS_M, NOISE_SIGMAS, YAW_BINS_DEG, _bin_label
 
 __all__ = ["compare", "find_cells", "render_markdown", "write_report"]
@@ -306,6 +307,12 @@ def render_markdown(result: dict[str, Any]) -> str:
              f"{timing.get('mean_trial_sim_s')} s simulated.",
              "", f"Paper figures: {P.CITATION}. Our cells: simulated, the same seeded initial and target poses for "
              "every method.", ""]
+    n = cfg.get("trials")
+    if isinstance(n, int) and n < 30:
+        lo, hi = wilson_interval(n // 2, n)
+        lines += [f"With {n} trial(s) per cell the 95 % intervals are wide (at {n // 2}/{n} successes: "
+                  f"{100 * lo:.0f}-{100 * hi:.0f} %), and a cell's trials cover only some of its objects when it has "
+                  "fewer trials than objects; the paper's cells have 30.", ""]
     for m, why in (result.get("unavailable") or {}).items():
         lines.append(f"- **{m} not run**: {why}")
     if result.get("unavailable"):

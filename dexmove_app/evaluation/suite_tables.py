@@ -57,18 +57,22 @@ def build_cells(table: str, cfg: SuiteConfig) -> list[Cell]:
         return tuple(cfg.objects) if cfg.objects else default
 
     cells: list[Cell] = []
+    def rotate(k: int, objects: tuple[str, ...]) -> int:  # bin k's left-over trials go to the next objects
+        return (k * (cfg.trials % len(objects))) % len(objects)
+
     if table == "table1":
         for fric in ("A", "B"):
-            for lo, hi in YAW_BINS_DEG:
+            for k, (lo, hi) in enumerate(YAW_BINS_DEG):
                 for m in methods:
                     run = RunSpec(m, objs(ALL_OBJECTS), cfg.trials, friction=fric, **common,
-                                  trial=TrialConfig(min_yaw_change_deg=lo, max_yaw_change_deg=hi))
+                                  trial=TrialConfig(min_yaw_change_deg=lo, max_yaw_change_deg=hi),
+                                  rotate=rotate(k, objs(ALL_OBJECTS)))
                     cells.append(Cell(table, (("friction", fric), ("bin", _bin_label(lo, hi))), run))
     elif table == "table2":
-        for lo, hi in DISTANCE_BINS_M:
+        for k, (lo, hi) in enumerate(DISTANCE_BINS_M):
             for m in methods:
                 run = RunSpec(m, objs(ALL_OBJECTS), cfg.trials, **common,
-                              trial=TrialConfig(min_distance_m=lo, max_distance_m=hi))
+                              trial=TrialConfig(min_distance_m=lo, max_distance_m=hi), rotate=rotate(k, objs(ALL_OBJECTS)))
                 cells.append(Cell(table, (("bin", _bin_label(lo, hi, 100)),), run))
     elif table == "table3":
         for o in objs(ALL_OBJECTS):

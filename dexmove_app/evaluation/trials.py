@@ -146,10 +146,12 @@ def generate_trials(scene: Scene, objects: list[str] | None, trials: int, seed: 
 
 
 def split_trials(scene: Scene, objects: list[str] | None, total: int, seed: int,
-                 config: TrialConfig | None = None, workspace: WorkspaceBounds | None = None) -> list[TrialSpec]:
+                 config: TrialConfig | None = None, workspace: WorkspaceBounds | None = None,
+                 rotate: int = 0) -> list[TrialSpec]:
     """``total`` trials shared out over the objects (default: every object of ``scene``), as the paper's
     tables count them: a cell of 30 trials over six objects is 5 trials each. Object ``k`` of ``n`` gets
-    ``total // n`` trials, one more if ``k < total % n``; trial ``i`` of an object is :func:`trial_for`
+    ``total // n`` trials, one more if ``(k - rotate) mod n < total % n`` (``rotate`` lets successive bins
+    of a small suite give their left-over trials to different objects); trial ``i`` of an object is :func:`trial_for`
     index ``i``, so a smaller cell's trials are a subset of a larger one's, and identical for every method."""
     if total < 1:
         raise ConfigError(f"trials must be >= 1, got {total}")
@@ -157,7 +159,7 @@ def split_trials(scene: Scene, objects: list[str] | None, total: int, seed: int,
     if len(set(names)) != len(names):
         raise ConfigError(f"objects listed twice: {names}")
     n = len(names)
-    counts = [total // n + (1 if k < total % n else 0) for k in range(n)]
+    counts = [total // n + (1 if (k - rotate) % n < total % n else 0) for k in range(n)]
     return [trial_for(scene, name, i, seed, config, workspace) for name, c in zip(names, counts, strict=True)
             for i in range(c)]
 

@@ -59,6 +59,16 @@ def test_table1_cells_bins_frictions_methods():
     assert all(len(v) == 1 for v in by_key.values())
 
 
+def test_small_cells_rotate_their_objects_over_the_bins():
+    assert [t.object for t in split_trials(SCENE, ["book", "mouse", "lego"], 2, 0, rotate=2)] == ["book", "lego"]
+    cells = build_cells("table1", SuiteConfig(trials=3, methods=("single_contact_push",)))
+    covered = {t.object for c in cells for t in c.run.make_trials(SCENE)}
+    assert covered == set(SCENE.object_names)
+    a_and_b = {c.label_dict["friction"]: [t.key for t in c.run.make_trials(SCENE)] for c in cells
+               if c.label_dict["bin"] == "30-60"}
+    assert a_and_b["A"] == a_and_b["B"] == ["book/0", "large can/0", "small can/0"]
+
+
 def test_table2_bins_distances():
     cells = build_cells("table2", SuiteConfig(trials=6, methods=("single_contact_push",)))
     assert [c.label_dict["bin"] for c in cells] == ["5-15", "15-30", "30-45"]

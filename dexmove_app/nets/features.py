@@ -23,9 +23,11 @@ from .frames import (
 
 J, F, V, C = 16, 4, 33, 4
 
-POLICY_HIST_DIM = J * 3 + J + 6 + 3 + 3 + F * 3 + F + F
+POLICY_HIST_DIM = (J * 3 + J + 6 + 3 + 3 + F * 3 + F + F) + (J * 3 + J + 3 + 3)
 """Per history frame: P_hand (48), A_hand (16), R_wrist (6), T_wrist (3), object (x, y, yaw) (3),
-contact points C (12, fingertip frames), force G (4), in-contact flags (4), all canonical = 96."""
+contact points C (12, fingertip frames), force G (4), in-contact flags (4), all canonical (96); then the
+same frame relative to the current one, which makes velocities explicit: P_hand, A_hand, T_wrist and
+object pose minus their current values (70) = 166."""
 POLICY_OUT_DIM = J * 3 + J + 6 + 3
 """Per future frame of X_1 (eq. 10), relative to the current hand state: P_hand - P_hand_0 (48, canonical),
 A_hand - A_hand_0 (16), R_wrist_0^T R_wrist (6), T_wrist - T_wrist_0 (3, canonical) = 73."""
@@ -46,15 +48,22 @@ def current_frame(obj_pose_now: torch.Tensor) -> tuple[torch.Tensor, torch.Tenso
 def policy_history(h: dict[str, torch.Tensor], origin: torch.Tensor, yaw: torch.Tensor) -> torch.Tensor:
     """History arrays ``h[name]`` (B, T_p, ...) in the table frame -> (B, T_p, POLICY_HIST_DIM) canonical."""
     b, tp = h["a_hand"].shape[:2]
+    p_c = points_to_canon(h["p_hand"], origin, yaw).reshape(b, tp, J * 3)
+    w_c = points_to_canon(h["wrist_pos"], origin, yaw)
+    o_c = pose2d_to_canon(h["obj_pose"], origin, yaw)
     parts = [
-        points_to_canon(h["p_hand"], origin, yaw).reshape(b, tp, J * 3),
+        p_c,
         h["a_hand"],
         rot6d_rotate_z(h["wrist_rot6d"], -yaw),
-        points_to_canon(h["wrist_pos"], origin, yaw),
-        pose2d_to_canon(h["obj_pose"], origin, yaw),
+        w_c,
+        o_c,
         h["contact_pos"].reshape(b, tp, F * 3),
         h["force"],
         h["in_contact"].to(h["force"].dtype),
+        p_c - p_c[:, -1:],
+        h["a_hand"] - h["a_hand"][:, -1:],
+        w_c - w_c[:, -1:],
+        o_c - o_c[:, -1:],
     ]
     return torch.cat(parts, dim=-1)
 
@@ -89,7 +98,7 @@ def policy_decode_future(x1: torch.Tensor, cur: dict[str, torch.Tensor], origin:
 
 
 def policy_fields(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """A window batch -> the policy's raw (unnormalised) canonical fields: ``hist`` (B, T_p, 96),
+    """A window batch -> the policy's raw (unnormalised) canonical fields: ``hist`` (B, T_p, 166),
     ``hist_mask`` (B, T_p) float, ``target`` (B, 3), ``force_plan`` (B, T_f, F) = the measured future force
     (m, the G_{1:T_f} input in training) and ``x1`` (B, T_f, 73)."""
     h = {n: batch[f"hist.{n}"] for n in POLICY_ARRAYS}

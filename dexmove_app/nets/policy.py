@@ -70,7 +70,7 @@ class DexMovePolicy(FlowNet, Traceable):
 
     # ------------------------------------------------------------------ flow contract
     def encode(self, cond: dict[str, torch.Tensor]):
-        """``cond``: normalised ``hist`` (B, T_p, 96), ``hist_mask`` (B, T_p), ``target`` (B, 3), ``force_plan``
+        """``cond``: normalised ``hist`` (B, T_p, 166), ``hist_mask`` (B, T_p), ``target`` (B, 3), ``force_plan``
         (B, T_f, F). Returns the per-layer cross-attention keys/values of the encoded tokens and FiLM's
         (gamma, beta) from the planned forces G - everything that does not depend on X_t or t."""
         hist = torch.cat([cond["hist"], cond["hist_mask"].unsqueeze(-1)], dim=-1)

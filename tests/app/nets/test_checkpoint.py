@@ -86,7 +86,7 @@ def test_weights_file_holds_no_pickle(tmp_path):
 def test_train_state_round_trip(tmp_path):
     net = build_net("policy", preset("policy", "small"))
     opt = torch.optim.AdamW(net.parameters(), lr=1e-3)
-    cond = {"hist": torch.randn(2, 5, 96), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
+    cond = {"hist": torch.randn(2, 5, 166), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
             "force_plan": torch.randn(2, 5, 4)}
     net.flow_loss(torch.randn(2, 5, 73), cond).backward()
     opt.step()

@@ -90,7 +90,7 @@ def test_policy_dropout_only_in_training():
     cfg = preset("policy", "small")
     cfg.dropout = 0.3
     net = build_net("policy", cfg)
-    cond = {"hist": torch.randn(2, 5, 96), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
+    cond = {"hist": torch.randn(2, 5, 166), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
             "force_plan": torch.randn(2, 5, 4)}
     x, t = torch.randn(2, 5, 73), torch.rand(2)
     net.eval()

@@ -78,7 +78,7 @@ def synth(
         def on_progress(p) -> None:
             acc = p.replay_ok / p.replayed if p.replayed else 0.0
             bar.update(task, completed=p.episodes,
-                       rate=f"units {p.units}, replay accept {acc:.0%}, {p.episodes / max(p.elapsed_s, 1e-9):.2f} ep/s")
+                       rate=f"units {p.units}, replay accept {acc:.0%}, {p.rate_per_s:.2f} ep/s")
 
         prog = synthesize(out, cfg, episodes, seed=seed, backend=backend, workers=workers, resume=resume,
                           ray_address=address, on_progress=on_progress)

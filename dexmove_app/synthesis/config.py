@@ -190,7 +190,12 @@ class SynthConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SynthConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are a ConfigError naming them."""
+        """Inverse of :meth:`to_dict`; unknown keys are a ConfigError naming them. Fields added since a
+        dataset was made get the value that reproduces the old behaviour (see :data:`LEGACY_FIELDS`)."""
+        data = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+        for (section, name), fill in LEGACY_FIELDS.items():
+            if isinstance(data.get(section), dict) and name not in data[section]:
+                data[section][name] = fill(data[section])
         return _from_dict(cls, data, "synthesis config")
 
     def with_overrides(self, **changes: Any) -> SynthConfig:
@@ -213,6 +218,11 @@ def _from_dict(cls, data: dict, where: str):
             kwargs[name] = value
     return cls(**kwargs)
 
+
+LEGACY_FIELDS = {
+    ("targets", "peak_rotation_speed_m_s"): lambda t: t.get("peak_speed_m_s", TargetConfig.peak_speed_m_s),
+}
+"""(section, field) -> the value for configs stored before the field existed (same behaviour as then)."""
 
 PRESETS: dict[str, SynthConfig] = {
     "default": SynthConfig(),

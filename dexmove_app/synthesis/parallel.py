@@ -37,12 +37,20 @@ BACKENDS = ("serial", "local", "ray")
 @dataclass
 class Progress:
     episodes: int
+    """Episodes in the store now."""
     target: int
     units: int
     accepted_units: int
     replayed: int
     replay_ok: int
     elapsed_s: float
+    start_episodes: int = 0
+    """Episodes the store held when this run started."""
+
+    @property
+    def rate_per_s(self) -> float:
+        """Episodes stored per second by this run."""
+        return (self.episodes - self.start_episodes) / self.elapsed_s if self.elapsed_s > 0 else 0.0
 
 
 def dataset_config(config: SynthConfig, seed: int) -> dict[str, Any]:
@@ -149,9 +157,17 @@ def synthesize(out: str | Path, config: SynthConfig, episodes: int, seed: int = 
     ``config.keep_rejected``). ``max_units`` bounds the units run in this call (benchmarks, tests)."""
     if episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {episodes}")
-    store = EpisodeStore.create(out, dataset_config(config, seed), flush_every=10**9, exist_ok=resume)
+    stored = stored_settings(out) if resume else None
+    if stored is not None:  # compare settings, not hashes: fields added later keep their old meaning
+        if stored != (config, seed):
+            raise ConfigError(f"{out}: the existing dataset was made with another configuration or seed "
+                              f"(seed {stored[1]}, now {seed}); resume with the same settings or choose "
+                              f"another --out")
+        store = EpisodeStore.open(out, mode="a", flush_every=10**9)
+    else:
+        store = EpisodeStore.create(out, dataset_config(config, seed), flush_every=10**9, exist_ok=resume)
     t0 = time.perf_counter()
-    prog = Progress(store.num_episodes, episodes, 0, 0, 0, 0, 0.0)
+    prog = Progress(store.num_episodes, episodes, 0, 0, 0, 0, 0.0, store.num_episodes)
     try:
         if store.num_episodes >= episodes:
             return prog

@@ -82,3 +82,10 @@ def test_config_round_trip_and_errors():
         SynthConfig.from_dict({"contakt": {}})
     with pytest.raises(ConfigError, match="contact.candidates"):
         SynthConfig.from_dict({"contact": {"candidates": 0}})
+
+
+def test_configs_stored_before_a_field_existed_keep_their_meaning():
+    old = SynthConfig().to_dict()
+    del old["targets"]["peak_rotation_speed_m_s"]
+    cfg = SynthConfig.from_dict(old)
+    assert cfg.targets.peak_rotation_speed_m_s == cfg.targets.peak_speed_m_s

@@ -78,6 +78,8 @@ class DexMoveApp(App[None]):
         self._move: tuple[str, Pose2D, Pose2D] | None = None  # object, start, target of the running step
         self._last_poses: dict[str, Pose2D] = {}
         self._owns_session = False  # a session this app built is closed when it exits
+        self.touches: list[Any] = []
+        """The newest tactile summary shown (FingerTouch per finger)."""
 
     # ------------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -134,6 +136,7 @@ class DexMoveApp(App[None]):
 
     def _show_snapshot(self, snap: Any) -> None:
         self._last_poses = dict(snap.poses)
+        self.touches = snap.touches
         self.query_one("#map", MapView).show(poses=snap.poses, hand_xy=snap.hand_xy)
         self.query_one("#tactile", TactilePanel).show(snap.touches)
         self._status(snap.time_s)
@@ -355,7 +358,10 @@ class DexMoveApp(App[None]):
                                          f"{d['move_kind']} {d['object']} (attempt {d['attempt']})  ",
                                          (d.get("reason", ""), "dim")))
             mv = self.query_one("#map", MapView)
-            mv.show(targets={**mv.targets, d["object"]: target}, active=d["object"])
+            if d["move_kind"] == "place":  # a goal (or a parked object's way home): outline it as a target
+                mv.show(targets={**mv.targets, d["object"]: target}, active=d["object"], waypoint=None)
+            else:  # via point or parking spot: dotted, the goal's outline stays
+                mv.show(active=d["object"], waypoint=(d["object"], target))
             self.log_line(f"step {e.step + 1}: {d['move_kind']} {d['object']} (attempt {d['attempt']})", "cyan")
         elif e.kind == "skill" and e.skill_event is not None:
             se = e.skill_event
@@ -405,7 +411,7 @@ class DexMoveApp(App[None]):
         self.log_line(summary)
         self.state = "stopped" if self.session.stopped_reason else "idle"
         self._move = None
-        self.query_one("#map", MapView).show(active=None)
+        self.query_one("#map", MapView).show(active=None, waypoint=None)
         self._status()
 
     def action_stop(self) -> None:

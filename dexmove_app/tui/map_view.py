@@ -5,8 +5,8 @@ and the robot's left (+y) is on the left of the screen. So a screen column grows
 A terminal cell is about twice as tall as it is wide, so one row covers ``2 * s`` metres of x when a
 column covers ``s`` metres of y.
 
-Layers, bottom to top: the table (friction patches shaded), regions (tinted, labelled), targets (dotted
-outlines in the object's colour), objects (filled footprints in their colour, labelled), people (``@``
+Layers, bottom to top: the table (friction patches shaded), regions (tinted, labelled), targets (shaded
+outlines in the object's colour; a via point or parking spot dotted), objects (filled footprints in their colour, labelled), people (``@``
 and a name, clamped to the map's border when they stand further off) and the hand (``+``) when known.
 
 :func:`render_map` is a pure function of the scene and the poses, so it is tested without a terminal.
@@ -24,13 +24,14 @@ from rich.text import Text
 from hardware.geometry import Pose2D
 from hardware.scene import Scene
 
-__all__ = ["MapConfig", "MapGrid", "fit_label", "points_in_polygon", "render_map"]
+__all__ = ["MapConfig", "MapGrid", "fit_label", "fit_size", "map_extent", "points_in_polygon", "render_map"]
 
 TABLE_BG = "#2b3a2b"
 OFF_TABLE_BG = "#101010"
 REGION_BG = "#3a3a5c"
 PATCH_BG = "#46402a"
 TARGET_CHAR = "░"
+WAYPOINT_CHAR = "·"
 PERSON_CHAR = "@"
 HAND_CHAR = "+"
 
@@ -157,26 +158,44 @@ def fit_label(name: str, width: int) -> str:
     return name[:width]
 
 
-def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
-               targets: dict[str, Pose2D] | None = None, active: str | None = None,
-               hand_xy: tuple[float, float] | None = None, config: MapConfig | None = None) -> MapGrid:
-    """Sample the scene into at most ``width`` x ``height`` cells.
-
-    ``poses``: object name -> tracked pose (m, rad; missing names use the scene file's pose);
-    ``targets``: object name -> target pose (drawn as outlines); ``active``: the object being moved (its
-    label is bold and underlined); ``hand_xy``: the wrist or fingertip position (m) to mark."""
+def map_extent(scene: Scene, config: MapConfig | None = None) -> tuple[float, float, float, float]:
+    """``(x_lo, x_hi, y_lo, y_hi)`` (m) the map covers: the table, its border, the people near it."""
     cfg = config or MapConfig()
-    targets = targets or {}
     hx, hy = np.asarray(scene.table.size, dtype=float) / 2.0 + cfg.margin_m
     x_lo, x_hi, y_lo, y_hi = -hx, hx, -hy, hy
     for person in scene.people:  # room for the people close to the table
         px, py = person.position
         x_lo, x_hi = min(x_lo, max(px, -hx - cfg.max_person_distance_m)), max(x_hi, min(px, hx + cfg.max_person_distance_m))
         y_lo, y_hi = min(y_lo, max(py, -hy - cfg.max_person_distance_m)), max(y_hi, min(py, hy + cfg.max_person_distance_m))
+    return float(x_lo), float(x_hi), float(y_lo), float(y_hi)
+
+
+def fit_size(scene: Scene, width: int, height: int, config: MapConfig | None = None) -> tuple[int, int, float]:
+    """``(rows, cols, col_m)`` of the largest map that fits ``width`` x ``height`` cells, aspect kept."""
+    cfg = config or MapConfig()
+    x_lo, x_hi, y_lo, y_hi = map_extent(scene, cfg)
     width, height = max(int(width), 8), max(int(height), 4)
     col_m = max((y_hi - y_lo) / width, (x_hi - x_lo) / (cfg.cell_aspect * height))
     row_m = cfg.cell_aspect * col_m
     cols, rows = max(1, math.ceil((y_hi - y_lo) / col_m - 1e-9)), max(1, math.ceil((x_hi - x_lo) / row_m - 1e-9))
+    return min(rows, height), min(cols, width), col_m
+
+
+def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
+               targets: dict[str, Pose2D] | None = None, active: str | None = None,
+               hand_xy: tuple[float, float] | None = None, config: MapConfig | None = None,
+               waypoint: tuple[str, Pose2D] | None = None) -> MapGrid:
+    """Sample the scene into at most ``width`` x ``height`` cells.
+
+    ``poses``: object name -> tracked pose (m, rad; missing names use the scene file's pose);
+    ``targets``: object name -> target pose (drawn as outlines); ``active``: the object being moved (its
+    label is bold and underlined); ``hand_xy``: the wrist or fingertip position (m) to mark;
+    ``waypoint``: (object, pose) of an intermediate move (a via point or a parking spot), drawn dotted."""
+    cfg = config or MapConfig()
+    targets = targets or {}
+    x_lo, x_hi, y_lo, y_hi = map_extent(scene, cfg)
+    rows, cols, col_m = fit_size(scene, width, height, cfg)
+    row_m = cfg.cell_aspect * col_m
     grid = MapGrid(rows, cols, x_hi, y_hi, col_m, row_m)
     centres = grid.centres()
 
@@ -206,10 +225,13 @@ def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
             inside[grid.cell_of(pose.x, pose.y)] = True
         filled[obj.name] = inside
 
-    for name, target in targets.items():  # outlines, under the objects
+    outlines = [(name, target, TARGET_CHAR) for name, target in targets.items()]
+    if waypoint is not None:
+        outlines.append((waypoint[0], waypoint[1], WAYPOINT_CHAR))
+    for name, target, mark in outlines:  # under the objects
         obj = scene.object(name)
         for r, c in _outline_cells(grid, obj.footprint(target)):
-            chars[r, c] = TARGET_CHAR
+            chars[r, c] = mark
             fg[r, c] = _hex(obj.rgba())
 
     grid.chars = chars.tolist()
@@ -227,7 +249,7 @@ def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
         ink = _ink_on(obj.rgba())
         style = Style(color=ink, bgcolor=colour)
         for r, c in zip(*np.nonzero(inside), strict=True):  # a target outline under it stays visible
-            grid.chars[r][c] = TARGET_CHAR if grid.chars[r][c] == TARGET_CHAR else " "
+            grid.chars[r][c] = grid.chars[r][c] if grid.chars[r][c] in (TARGET_CHAR, WAYPOINT_CHAR) else " "
             grid.styles[r][c] = style
         rr, cc = np.nonzero(inside)
         row = int(round(rr.mean()))

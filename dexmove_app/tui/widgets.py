@@ -13,6 +13,7 @@ from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
+from textual.geometry import Size
 from textual.screen import ModalScreen
 from textual.widget import Widget
 from textual.widgets import Button, DataTable, Input, ProgressBar, Static
@@ -21,7 +22,7 @@ from hardware.geometry import Pose2D
 from hardware.scene import Scene
 
 from .completion import CommandHistory, NameCompleter, SceneSuggester
-from .map_view import render_map
+from .map_view import fit_size, render_map
 from .tactile_view import FingerTouch, render_tactile
 
 __all__ = ["CommandInput", "ConfirmScreen", "ExecutionPanel", "MapView", "PHASES", "StatusBar", "TactilePanel",
@@ -41,12 +42,14 @@ class MapView(Widget):
         self.targets: dict[str, Pose2D] = {}
         self.active: str | None = None
         self.hand_xy: tuple[float, float] | None = None
+        self.waypoint: tuple[str, Pose2D] | None = None
         self.border_title = "table (top view, robot at the bottom)"
         self._cache: tuple[Any, Text] | None = None
 
     def show(self, scene: Scene | None = None, poses: dict[str, Pose2D] | None = None,
              targets: dict[str, Pose2D] | None = None, active: str | None | bool = False,
-             hand_xy: tuple[float, float] | None | bool = False) -> None:
+             hand_xy: tuple[float, float] | None | bool = False,
+             waypoint: tuple[str, Pose2D] | None | bool = False) -> None:
         """Update any of the inputs (``False``: keep the current value) and redraw if anything changed."""
         before = self._key()
         if scene is not None:
@@ -59,6 +62,8 @@ class MapView(Widget):
             self.active = active  # type: ignore[assignment]
         if hand_xy is not False:
             self.hand_xy = hand_xy  # type: ignore[assignment]
+        if waypoint is not False:
+            self.waypoint = waypoint  # type: ignore[assignment]
         if self._key() != before:
             self.refresh()
 
@@ -69,7 +74,14 @@ class MapView(Widget):
         return (id(self.scene), self.content_size.width, self.content_size.height,
                 tuple(sorted((n, q(p)) for n, p in self.poses.items())),
                 tuple(sorted((n, q(p)) for n, p in self.targets.items())), self.active,
-                None if self.hand_xy is None else (round(self.hand_xy[0], 3), round(self.hand_xy[1], 3)))
+                None if self.hand_xy is None else (round(self.hand_xy[0], 3), round(self.hand_xy[1], 3)),
+                None if self.waypoint is None else (self.waypoint[0], q(self.waypoint[1])))
+
+    def get_content_width(self, container: Size, viewport: Size) -> int:
+        """As wide as the map drawn at the available height needs (the table keeps its proportions)."""
+        if self.scene is None:
+            return 30
+        return fit_size(self.scene, container.width, max(container.height - 2, 4))[1]
 
     def render(self) -> Text:
         if self.scene is None:
@@ -80,7 +92,7 @@ class MapView(Widget):
         key = self._key()
         if self._cache is None or self._cache[0] != key:  # the grid is only sampled again when something moved
             self._cache = (key, render_map(self.scene, self.poses, w, h, self.targets, self.active,
-                                           self.hand_xy).to_text())
+                                           self.hand_xy, waypoint=self.waypoint).to_text())
         return self._cache[1]
 
 

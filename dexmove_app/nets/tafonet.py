@@ -13,7 +13,8 @@ Three stages:
 3. **Finger-wise causal temporal attention.** The tokens of the T_p history frames, merged with an
    embedding of the past object pose (canonical) and the target, and T_f x F query tokens for the future
    frames form one sequence; a query at time i attends only to tokens at times <= i, across all fingers.
-   Each future token is decoded to that finger's field, as a residual to the last observed field.
+   Each future token is decoded to that finger's field, as a residual to the last observed field (the
+   output layer starts at zero, so an untrained TaFo-Net is the persistence forecast V_t = V_0).
 
 In training, history frames, finger tokens and markers are dropped at random (replaced by learned mask
 tokens; the current frame is never dropped). Padded history frames (episode start) always get the frame
@@ -124,6 +125,8 @@ class TaFoNet(Traceable):
                                              for _ in range(cfg.temporal_layers))
         self.register_buffer("causal", temporal_causal_mask(cfg.t_p, cfg.t_f, F), persistent=False)
         self.head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, NUM_MARKERS * self.c_in))
+        nn.init.zeros_(self.head[1].weight)  # start as the persistence forecast V_{1:T_f} = V_0
+        nn.init.zeros_(self.head[1].bias)
 
     def _channels(self, v: torch.Tensor) -> torch.Tensor:
         return v if self.cfg.use_shear else v[..., NORMAL_CHANNEL:NORMAL_CHANNEL + 1]

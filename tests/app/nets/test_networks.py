@@ -71,6 +71,7 @@ def test_tafonet_dropout_only_in_training(fitted):
     net, batch = fitted("tafonet")
     cond, _ = net.prepare(batch)
     net = copy.deepcopy(net)
+    torch.nn.init.normal_(net.head[1].weight, std=0.1)  # the untrained output layer is zero
     net.eval()
     a, _ = net(cond, torch.Generator().manual_seed(1))
     b, _ = net(cond, torch.Generator().manual_seed(2))

@@ -239,3 +239,40 @@ def perception_bench(
     for name, r in res["objects"].items():
         console.print(f"{name}: capture {r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s ({r['points_before_sampling']} "
                       "points before sampling)")
+
+
+@app.command("tasks")
+@run_cli
+def tasks_bench(
+    skill: Annotated[str | None, typer.Option(help="Move skill (default: the task layer's default).")] = None,
+    limit: Annotated[int | None, typer.Option(help="Run only the first N commands.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Run every goal-producing command of the command set end to end in simulation (a fresh rig each).
+
+    Reports the fraction of commands whose every goal was reached, per kind, and the failures.
+
+    Examples:
+      dexmove bench tasks --skill single_contact_push --json
+      dexmove bench tasks --limit 10
+    """
+    from rich.progress import Progress
+
+    from tasks import ExecutorConfig
+    from tasks.run_bench import run_execution_bench
+
+    from ..rig import SimRigSettings, build_sim_rig
+    from ._common import err_console
+
+    with Progress(console=err_console, transient=True) as bar:
+        job = bar.add_task("commands", total=None)
+        res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(cameras=False), scene=scene)[1],
+                                  config=ExecutorConfig(skill=skill), limit=limit,
+                                  progress=lambda i, n, row: bar.update(job, completed=i, total=n))
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"{res['success_rate'] * 100:.1f}% of {res['n']} commands reached every goal "
+                  f"({res['sim_s']:.0f} s simulated, {res['wall_s']:.0f} s wall)")
+    for f in res["failures"]:
+        console.print(f"[red]failed[/] {f['scene']}: {f['text']!r}: {f['why']}")

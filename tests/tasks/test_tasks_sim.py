@@ -82,3 +82,11 @@ def test_run_cli_json_contract():
     assert out["success"] is True and out["goals"][0]["object"] == "large can"
     r = out["results"][0]
     assert {"object", "success", "pos_err_m", "yaw_err_deg", "time_s"} <= set(r) and r["pos_err_m"] < 0.01
+
+
+def test_execution_benchmark_runs_commands_end_to_end():
+    from tasks.run_bench import run_execution_bench
+
+    res = run_execution_bench(lambda scene: _rig(scene)[1], config=SKILL, limit=2)
+    assert res["n"] == 2 and res["success_rate"] == 1.0 and res["sim_s"] > 1.0
+    assert res["by_kind"] == {"displacement": 1.0} and res["failures"] == []

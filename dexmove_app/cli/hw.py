@@ -84,6 +84,10 @@ def stop(
     """Emergency stop: set the latch every running DexMove rig on this machine watches (within 10 ms).
 
     The rig holds arm and hand and refuses commands until `dexmove hw clear` and rig.clear_stop().
+
+    Examples:
+      dexmove hw stop --config my_rig.yaml --reason "person in the workspace"
+      dexmove hw stop --estop-file /tmp/dexmove.estop
     """
     from hardware.safety import trigger_estop
 
@@ -95,7 +99,11 @@ def stop(
 @app.command("clear")
 @run_cli
 def clear(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
-    """Remove the emergency-stop latch (stopped rigs still need clear_stop() to move again)."""
+    """Remove the emergency-stop latch (stopped rigs still need clear_stop() to move again).
+
+    Examples:
+      dexmove hw clear --config my_rig.yaml
+    """
     from hardware.safety import clear_estop
 
     path = _latch(config, estop_file)
@@ -105,7 +113,11 @@ def clear(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
 @app.command("status")
 @run_cli
 def status(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
-    """Show whether the emergency-stop latch is set; exit 1 when it is."""
+    """Show whether the emergency-stop latch is set; exit 1 when it is.
+
+    Examples:
+      dexmove hw status --config my_rig.yaml
+    """
     from hardware.safety import read_estop
 
     path = _latch(config, estop_file)

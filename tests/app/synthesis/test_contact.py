@@ -105,3 +105,35 @@ def test_nearest_surface_in_the_table_frame(setup):
     p = np.array([[0.0, 0.0, 0.5]])  # straight above the object
     q = nearest_surface(inst, p)
     assert q[0, 2] == pytest.approx(inst.geometry.height_m, abs=1e-9)
+
+
+def test_moving_the_hand_away_from_the_object_is_not_an_admissible_direction(setup):
+    from dexmove_app.synthesis.config import DirectionConfig
+    from dexmove_app.synthesis.directions import sample_angles, test_direction
+
+    inst, uw, _, contacts, _ = setup
+    cfg = DirectionConfig(test_distance_m=0.1)
+    for c in contacts:
+        assert test_direction(uw, inst, c, c.heading + math.pi, cfg) is None
+    angles = sample_angles(np.random.default_rng(0), 0.3, 5)
+    assert np.all(np.abs(angles - 0.3) <= math.radians(80) + 1e-12) and np.all(np.diff(angles) > 0)
+
+
+def test_a_replay_that_does_not_move_the_object_fails(setup):
+    from dexmove_app.synthesis.config import ReplayConfig
+    from dexmove_app.synthesis.replay import replay
+    from dexmove_app.synthesis.trajectory import Plan
+
+    inst, uw, _, contacts, _ = setup
+    c = contacts[0]
+    T = 12
+    path = np.tile([0.0, 0.0, inst.yaw_rad], (T, 1))
+    plan = Plan(path, np.repeat(c.tips[None], T, 0), np.zeros((T, 4)), np.repeat(c.qpos[None], T, 0), 0.0)
+    far = Pose2D(0.1, 0.0, inst.yaw_rad)
+    rep = replay(uw, plan, far, ReplayConfig())
+    assert not rep.success and rep.reason == "position"
+    assert rep.final_error[0] == pytest.approx(0.1, abs=0.01)
+    assert rep.arrays["tactile"].shape == (T, 4, 33, 4)
+    assert rep.arrays["force"].max() < 1e-3  # caps resting on the surface: (almost) no indentation
+    here = replay(uw, plan, Pose2D(0.0, 0.0, inst.yaw_rad), ReplayConfig())
+    assert here.success and here.reason == "ok"

@@ -14,7 +14,8 @@ __all__ = ["tui"]
 
 
 def tui(
-    scene: Annotated[str | None, typer.Option(help="Scene: builtin name (default, fric_b, workshop) or YAML path.")] = None,
+    scene: Annotated[str | None, typer.Option(
+        help="Scene: builtin name (default, fric_b, workshop) or YAML path; with --hardware, the real table's.")] = None,
     hardware: Annotated[Path | None, typer.Option(
         "--hardware", help="Hardware configuration file: drive the real robot (goals are always confirmed).")] = None,
     layout: Annotated[Path | None, typer.Option(
@@ -47,7 +48,7 @@ def tui(
       dexmove tui
       dexmove tui --scene workshop --no-confirm --speed 2
       dexmove tui --layout tasks/data/desk_tidy.yaml
-      dexmove tui --hardware my_rig.yaml   (start from hardware/drivers/data/example_rig.yaml)
+      dexmove tui --hardware my_rig.yaml --scene my_desk.yaml   (see hardware/drivers/data/example_rig.yaml)
     """
     _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache)
 
@@ -58,8 +59,6 @@ def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, par
 
     from ..tui import SessionConfig, run_tui
 
-    if hardware is not None and scene is not None:
-        raise ConfigError("--scene and --hardware both given: the hardware configuration names the real table's scene")
     if hardware is not None and not hardware.is_file():
         raise ConfigError(f"--hardware {hardware}: no such file")
     if layout is not None and not layout.is_file():

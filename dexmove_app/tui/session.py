@@ -57,7 +57,7 @@ class SessionConfig:
     scene: str | None = None
     """Builtin scene name or scene YAML path (sim); None: the default scene."""
     hardware: Path | None = None
-    """Hardware configuration file: the real robot. None: simulation."""
+    """Hardware configuration file: the real robot (``scene`` then describes the real table). None: simulation."""
     seed: int = 0
     skill: str | None = None
     """Skill that moves objects (None: move_object_to_pose, else single_contact_push)."""
@@ -113,7 +113,13 @@ class TuiSession:
         self.config = config or SessionConfig()
         if rig is None:
             if self.config.hardware is not None:
+                if self.config.scene is None:
+                    raise ConfigError("--hardware needs --scene FILE: the scene file describing the real table, "
+                                      "its objects, regions and people (what commands refer to)")
+                scene = load_scene_arg(self.config.scene)  # checked before any device is opened
                 rig = build_rig("hardware", hardware_config=self.config.hardware)
+                if rig.scene is None:
+                    rig.scene = scene
             else:
                 scene = load_scene_arg(self.config.scene)
                 _, rig = build_sim_rig(SimRigSettings(seed=self.config.seed, cameras=False), scene=scene)
@@ -223,10 +229,10 @@ class TuiSession:
         was_running = self.running
         self._cancel.cancel(reason)
         self._wake.set()
-        self.rig.stop(reason)
-        monitor = getattr(self.rig, "monitor", None)
+        monitor = getattr(self.rig, "monitor", None)  # behind the safety layer: latch (and log) its e-stop first
         if monitor is not None:
             monitor.emergency_stop(reason)
+        self.rig.stop(reason)
         self.stopped_reason = reason
         return was_running
 

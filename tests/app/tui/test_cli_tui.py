@@ -21,8 +21,12 @@ def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
     assert "missing.yaml: no such file" in capsys.readouterr().err
     assert main(["tui", "--speed", "-1"]) == 2
     assert "--speed" in capsys.readouterr().err
-    assert main(["tui", "--scene", "default", "--hardware", str(tmp_path / "rig.yaml")]) == 2
-    assert "both given" in capsys.readouterr().err
+    assert main(["tui", "--hardware", str(tmp_path / "rig.yaml")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    rig = tmp_path / "rig.yaml"
+    rig.write_text("{}\n")
+    assert main(["tui", "--hardware", str(rig)]) == 2
+    assert "--hardware needs --scene" in capsys.readouterr().err
     bad = tmp_path / "bad.yaml"
     bad.write_text("scene: default\ntargets:\n  zebra: [0, 0, 0]\n")
     assert main(["tui", "--layout", str(bad)]) == 2

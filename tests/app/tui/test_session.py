@@ -92,3 +92,24 @@ def test_config_is_validated():
         SessionConfig(sim_speed=-1)
     with pytest.raises(ConfigError, match="--max-attempts"):
         SessionConfig(max_attempts=0)
+
+
+def test_stop_key_also_trips_the_safety_monitor():
+    """Behind the safety layer (as on hardware) the stop also latches the monitor's emergency stop."""
+    from dexmove_app.rig import SimRigSettings, build_sim_rig
+    from dexmove_app.tui import TuiSession
+    from hardware.safety import make_safe_rig
+
+    _, raw = build_sim_rig(SimRigSettings(cameras=False))
+    safe = make_safe_rig(raw)
+    safe.scene = raw.scene
+    s = TuiSession(SessionConfig(skill="single_contact_push", sim_speed=0.0), rig=safe)
+    try:
+        assert s.run_goals(s.parse("move the large can 5 cm forward")).success  # runs through the safety layer
+        s.stop("stop key (Esc)")
+        kinds = [(e.kind, e.message) for e in safe.monitor.events]
+        assert ("estop", "stop key (Esc)") in kinds
+        assert safe.arm.stopped and safe.hand.stopped
+        assert s.run_goals(s.parse("move the large can 3 cm back")).success  # cleared (sim rules) and moving again
+    finally:
+        s.close()

@@ -113,8 +113,9 @@ def _run_local(seed: int, config: SynthConfig, ids: Iterator[int], workers: int)
 
 def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int,
              address: str | None = None) -> Iterator[UnitResult]:
-    import ray
+    from hardware.optional import require
 
+    ray = require("ray", "synthesis on Ray (--ray)")
     started = False
     if not ray.is_initialized():
         kwargs: dict[str, Any] = {"ignore_reinit_error": True, "include_dashboard": False,

@@ -124,15 +124,20 @@ class DexMoveApp(App[None]):
         bar.show(s.mode, s.scene.name, s.skill_name, self.state, time_s)
 
     def _tick(self) -> None:
-        """Idle refresh of the map and tactile panel from the devices (not while a worker owns the rig)."""
-        if self.session is None or self.busy:
-            return
+        """Idle refresh of the map and tactile panel (a task's own telemetry does it while one runs)."""
+        if self.session is not None and not self.busy:
+            self._read_idle()
+
+    @work(thread=True, exclusive=True, group="tick")
+    def _read_idle(self) -> None:
+        assert self.session is not None
         try:
-            snap = self.session.snapshot()
+            snap = self.session.idle_snapshot()
         except DexMoveError as exc:
-            self.log_line(f"sensor read failed: {exc}", "red")
+            self.call_from_thread(self.log_line, f"sensor read failed: {exc}", "red")
             return
-        self._show_snapshot(snap)
+        if snap is not None:
+            self.post_message(TelemetryMessage(Telemetry(snap)))
 
     def _show_snapshot(self, snap: Any) -> None:
         self._last_poses = dict(snap.poses)
@@ -162,7 +167,7 @@ class DexMoveApp(App[None]):
         self.log_line("type a command and Enter; Tab completes names; Up/Down history; Esc stops; :help", "dim")
         if s.layout is not None:
             self._show_layout(s.layout)
-        self._tick()
+        self._show_snapshot(s.snapshot())  # nothing runs yet: read the devices once, here
         self._status()
 
     def on_session_failed(self, message: SessionFailed) -> None:

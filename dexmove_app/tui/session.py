@@ -131,6 +131,7 @@ class TuiSession:
         self._cancel = CancelToken()
         self._wake = threading.Event()  # set by stop(): ends a pacing wait at once
         self._lock = threading.Lock()
+        self._rig_owner = threading.RLock()  # held by the thread running a task for its whole length
         self._last_telemetry = -math.inf
         self._pace: tuple[float, float] | None = None
         self.running = False
@@ -216,7 +217,8 @@ class TuiSession:
             self._last_telemetry = -math.inf
             self._pace = (self.rig.clock.now(), time.perf_counter())
         try:
-            return body()
+            with self._rig_owner:
+                return body()
         finally:
             with self._lock:
                 self.running = False
@@ -242,6 +244,17 @@ class TuiSession:
         self.stopped_reason = ""
 
     # ------------------------------------------------------------------ state
+    def idle_snapshot(self) -> Snapshot | None:
+        """:meth:`snapshot` unless a task owns the rig right now (then None: its telemetry shows the state).
+
+        Safe from any thread; the app calls it from a worker so a slow device read never blocks the screen."""
+        if not self._rig_owner.acquire(blocking=False):
+            return None
+        try:
+            return None if self.running else self.snapshot()
+        finally:
+            self._rig_owner.release()
+
     def snapshot(self) -> Snapshot:
         """Tracked poses, the wrist's (x, y) and the tactile summary, read now (call from the thread that
         owns the rig: the worker while a task runs, the UI thread otherwise)."""

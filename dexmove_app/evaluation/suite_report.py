@@ -221,8 +221,10 @@ def _section_table4(result: dict[str, Any]) -> list[str]:
             elif e["rows"]:
                 vals = [r["force_mse"] for r in e["rows"]]
                 mono = all(a <= b + 1e-12 for a, b in zip(vals, vals[1:], strict=False))
-                paper = (f"; the paper: {P.TABLE4[o][0.0][0]:.4f} -> {P.TABLE4[o][0.4][0]:.4f}"
-                         if o in P.TABLE4 else "")
+                ratios = [r["force_mse"] / P.TABLE4[o][r["sigma"]][0] for r in e["rows"]
+                          if o in P.TABLE4 and r["sigma"] in P.TABLE4[o]]
+                paper = (f"; the paper: {P.TABLE4[o][0.0][0]:.4f} -> {P.TABLE4[o][0.4][0]:.4f}; ours is "
+                         f"{min(ratios):.2f}-{max(ratios):.2f} x the paper's" if ratios else "")
                 out.append(f"- {o}: {e['windows']} windows from {e['episodes']} episodes; the error "
                            f"{'grows' if mono else 'does not grow monotonically'} with sigma "
                            f"({vals[0]:.4f} -> {vals[-1]:.4f}{paper}).")

@@ -159,6 +159,8 @@ def suite_cmd(
                                                         "unavailable instead of failing.")] = False,
     plan_only: Annotated[bool, typer.Option("--plan", help="Only print how many cells, runs and trials it "
                                                           "takes.")] = False,
+    s_per_trial: Annotated[float | None, typer.Option(help="With --plan: measured wall seconds per trial on one "
+                                                           "worker, for an estimate.")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar on stderr.")] = True,
 ) -> None:
     """Reproduce the paper's Tables 1-4 and the robustness study in simulation, with a report.
@@ -178,7 +180,7 @@ def suite_cmd(
                       tafonet=None if tafonet is None else str(tafonet),
                       datasets=tuple(str(d) for d in dataset or ()))
     if plan_only:
-        print_json(plan(table, cfg))
+        print_json(plan(table, cfg, s_per_trial, workers))
         return
     if out is None and report is not None:
         out = report

@@ -171,17 +171,16 @@ def _section_table3(result: dict[str, Any]) -> list[str]:
                 rows.append([f"{paper_row} (paper)", *[f"{P.TABLE3[paper_row][o]:.1f}" if o in P.TABLE3[paper_row]
                                                        else "-" for o in objects]])
                 pairs += [(f"{m} {o}", compare(cells[o], P.TABLE3[paper_row].get(o))) for o in objects]
-    if "dexmove" in methods:
-        for o in objects:
+    ran = [o for o in objects if (d := _one(result, "table3", method="dexmove", object=o)) and not d.get("unavailable")]
+    if ran and len(methods) > 1:
+        for o in ran:
             d = _one(result, "table3", method="dexmove", object=o)
-            if not d or d.get("unavailable"):
-                continue
             ahead = [m for m in methods if m != "dexmove" and (c := _one(result, "table3", method=m, object=o))
                      and not c.get("unavailable") and c["success_rate"] >= d["success_rate"]]
             if ahead:
                 notes.append(f"- {o}: dexmove ({100 * d['success_rate']:.1f} %) is not ahead of {', '.join(ahead)}.")
         if not notes:
-            notes.append("- dexmove is ahead of every ablation that ran, on every object.")
+            notes.append("- dexmove is ahead of every other method that ran, on every object.")
     out += [_md_table(header, rows), ""] + notes + ["", "**Agreement.** " + _tally(pairs), ""]
     return out
 

@@ -103,8 +103,9 @@ def build_cells(table: str, cfg: SuiteConfig) -> list[Cell]:
     return cells
 
 
-def plan(table: str, cfg: SuiteConfig) -> dict[str, Any]:
-    """Cells, distinct runs and trials to simulate per table (shared runs counted once overall)."""
+def plan(table: str, cfg: SuiteConfig, s_per_trial: float | None = None, workers: int = 1) -> dict[str, Any]:
+    """Cells, distinct runs and trials to simulate per table (shared runs counted once overall); with a
+    measured ``s_per_trial`` (wall seconds of one trial on one worker) the estimated wall time."""
     cells = build_cells(table, cfg)
     per_table: dict[str, dict[str, int]] = {}
     seen: set[str] = set()
@@ -115,7 +116,14 @@ def plan(table: str, cfg: SuiteConfig) -> dict[str, Any]:
         if c.run.run_id not in seen:
             seen.add(c.run.run_id)
             t["new_trials"] += c.run.trials
-    return {"tables": per_table, "runs": len(seen), "trials": sum(t["new_trials"] for t in per_table.values())}
+    out: dict[str, Any] = {"tables": per_table, "runs": len(seen),
+                           "trials": sum(t["new_trials"] for t in per_table.values())}
+    if s_per_trial is not None:
+        if not s_per_trial > 0 or workers < 1:
+            raise ConfigError(f"plan: need s_per_trial > 0 and workers >= 1, got {s_per_trial}, {workers}")
+        out["estimate"] = {"s_per_trial": s_per_trial, "workers": workers,
+                           "wall_h": round(out["trials"] * s_per_trial / workers / 3600, 2)}
+    return out
 
 
 def run_suite(table: str, cfg: SuiteConfig, backend: SkillBackend, workers: int = 1, out=None,

@@ -70,7 +70,14 @@ def test_report_states_numbers_and_disagreements():
     assert "markerless - exact = -90.0 points (100.0 -> 10.0 %)" in text
     assert "**wrist_only not run**: no checkpoint" in text and "| **wrist_only** (sim) | n/a |" in text
     assert "Err-MSE unavailable: no TaFo-Net checkpoint given" in text
-    assert "dexmove is ahead of every ablation" in text
+    assert "dexmove is ahead of every other method that ran" in text
+
+
+def test_no_ranking_claim_without_dexmove():
+    result = _result()
+    result["cells"] = [c for c in result["cells"] if not (c["table"] == "table3" and c["method"] == "dexmove")]
+    result["cells"].append({"table": "table3", "method": "dexmove", "object": "book", "unavailable": "x", "n": 0})
+    assert "ahead of" not in render_markdown(result)
 
 
 def test_report_renders_from_saved_json(tmp_path):

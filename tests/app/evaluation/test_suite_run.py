@@ -100,5 +100,8 @@ def test_cli_suite_plan_and_bad_table(tmp_path):
     assert res.exit_code == 0, res.output
     plan = json.loads(res.output)
     assert plan["tables"]["table1"]["cells"] == 18 and plan["trials"] > 1000
+    res = runner.invoke(app, ["eval", "suite", "all", "--plan", "--s-per-trial", "3.0", "--workers", "2"])
+    est = json.loads(res.output)["estimate"]
+    assert est["wall_h"] == round(json.loads(res.output)["trials"] * 3.0 / 2 / 3600, 2)
     res = runner.invoke(app, ["eval", "suite", "table7", "--trials", "1"])
     assert res.exit_code == 2 and "unknown suite table 'table7'" in res.output

@@ -96,6 +96,7 @@ class DexMoveApp(App[None]):
 
     def on_mount(self) -> None:
         self.query_one("#log", RichLog).border_title = "log"
+        self.query_one("#command", CommandInput).focus()  # typing goes to the command line from the start
         self._status()
         if self.session is not None:
             self.post_message(SessionReady(self.session))

@@ -109,6 +109,7 @@ def test_bad_command_shows_the_clarification_and_the_app_goes_on(make_session):
         app = DexMoveApp(session=session)
         async with app.run_test(size=SIZE) as pilot:
             await _until(pilot, lambda: app.state == "idle")
+            assert app.focused is app.query_one("#command")  # typing goes to the command line from the start
             await _type(pilot, "move the can to region 1")
             await _until(pilot, lambda: "needs clarification" in _log(app))
             assert "large can, small can" in _log(app)

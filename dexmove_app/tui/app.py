@@ -79,6 +79,7 @@ class DexMoveApp(App[None]):
         self._last_poses: dict[str, Pose2D] = {}
         self._owns_session = False  # a session this app built is closed when it exits
         self.touches: list[Any] = []
+        self._read_error = ""
         """The newest tactile summary shown (FingerTouch per finger)."""
 
     # ------------------------------------------------------------------ layout
@@ -135,8 +136,12 @@ class DexMoveApp(App[None]):
         try:
             snap = self.session.idle_snapshot()
         except DexMoveError as exc:
-            self.call_from_thread(self.log_line, f"sensor read failed: {exc}", "red")
+            message = f"sensor read failed: {exc}"
+            if message != self._read_error:  # a lasting fault is logged once, not four times a second
+                self._read_error = message
+                self.call_from_thread(self.log_line, message, "red")
             return
+        self._read_error = ""
         if snap is not None:
             self.post_message(TelemetryMessage(Telemetry(snap)))
 

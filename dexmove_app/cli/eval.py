@@ -16,7 +16,7 @@ from ._common import console, print_json, run_cli
 
 __all__ = ["SkillsBackend", "app"]
 
-app = typer.Typer(help="Evaluate a method on seeded trials in the simulator.", invoke_without_command=True)
+app = typer.Typer(invoke_without_command=True)  # help: eval_cmd's docstring (a help= here would hide its examples)
 
 
 class SkillsBackend:
@@ -119,7 +119,12 @@ def _print_report(report: dict[str, Any]) -> None:
 @app.command("methods")
 @run_cli
 def methods_cmd(json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False) -> None:
-    """List the registered evaluation methods."""
+    """List the registered evaluation methods.
+
+    Examples:
+      dexmove eval methods
+      dexmove eval methods --json
+    """
     from ..evaluation import available_methods, get_method
 
     specs = [get_method(m).to_dict() for m in available_methods()]
@@ -213,7 +218,11 @@ def suite_report_cmd(
                                                     "`--report` (suite.json).")],
     report: Annotated[Path, typer.Option(help="Directory for report.md, suite.json and the plots.")],
 ) -> None:
-    """Render the suite report again from a saved suite result."""
+    """Render the suite report again from a saved suite result.
+
+    Examples:
+      dexmove eval suite-report runs/suite3/suite.json --report runs/suite3
+    """
     import json
 
     from hardware.errors import ConfigError

@@ -9,7 +9,7 @@ import typer
 
 from ._common import console, err_console, print_json, run_cli
 
-app = typer.Typer(help="Synthesise pushing episodes (contacts, directions, trajectories, replay) into a dataset.")
+app = typer.Typer()  # help: the callback's docstring (a help= here would hide its examples)
 
 
 @app.callback(invoke_without_command=True)

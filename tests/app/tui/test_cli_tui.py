@@ -31,3 +31,25 @@ def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
     bad.write_text("scene: default\ntargets:\n  zebra: [0, 0, 0]\n")
     assert main(["tui", "--layout", str(bad)]) == 2
     assert "zebra" in capsys.readouterr().err
+
+
+def _leaf_commands(cmd, path=()):
+    subs = getattr(cmd, "commands", None)
+    if subs is None or (getattr(cmd, "invoke_without_command", False) and cmd.callback):
+        yield path, cmd
+    for name, sub in (subs or {}).items():
+        yield from _leaf_commands(sub, (*path, name))
+
+
+def test_every_command_help_shows_examples():
+    """CLI polish (issue 8): `dexmove COMMAND --help` ends with examples, for every command."""
+    from typer.main import get_command
+
+    missing = []
+    for path, _ in _leaf_commands(get_command(app)):
+        if not path:
+            continue
+        out = CliRunner().invoke(app, [*path, "--help"]).output
+        if "Example" not in out:
+            missing.append(" ".join(path))
+    assert not missing, f"commands whose --help has no examples: {missing}"

@@ -105,3 +105,19 @@ def test_cli_suite_plan_and_bad_table(tmp_path):
     assert est["wall_h"] == round(json.loads(res.output)["trials"] * 3.0 / 2 / 3600, 2)
     res = runner.invoke(app, ["eval", "suite", "table7", "--trials", "1"])
     assert res.exit_code == 2 and "unknown suite table 'table7'" in res.output
+
+
+def test_workers_do_not_change_results(suite):
+    _, serial = suite
+    cfg = SuiteConfig(trials=1, methods=("single_contact_push",), objects=("book", "mouse"), timeout_s=15.0)
+    pooled = run_suite("table3", cfg, SkillsBackend(), workers=2)
+    book = next(c for c in pooled["cells"] if c["object"] == "book")
+    (a,) = pooled["runs"][book["run_id"]]["trials"]
+    (b,) = serial["runs"][book["run_id"]]["trials"]  # the same run id: the same run
+
+    def same(rec):  # everything but wall-clock durations (the record's and the skill's own)
+        return {k: v for k, v in rec.items() if k != "wall_s"} | {"metrics": {
+            k: v for k, v in rec["metrics"].items() if k != "wall_s"}}
+
+    assert same(a) == same(b)
+    assert pooled["timing"]["trials_run_now"] == 2 and pooled["timing"]["workers"] == 2

@@ -57,6 +57,8 @@ def marker_geometry() -> torch.Tensor:
 
 
 DEFAULT_SCALES = TactileScales()
+MIN_PEAK = 0.02
+"""Normal-channel reading (fraction of full scale, 0.06 mm) below which a finger counts as not pressing."""
 
 
 @lru_cache(maxsize=4)
@@ -82,12 +84,12 @@ def mean_marker_gap_m(radius_m: float | None = None) -> float:
 def force_from_field(v: torch.Tensor, scales: TactileScales = DEFAULT_SCALES) -> torch.Tensor:
     """Per-finger indentation G (m) from fields ``v`` (..., 33, 4).
 
-    ``G = depth_scale_m * max_k clip(V[k, 3], 0, 1) + mean_marker_gap_m()`` where any marker is indented,
-    else 0: the deepest marker reads the indentation minus the gap ``r (1 - cos theta)`` to the contact
+    ``G = depth_scale_m * max_k clip(V[k, 3], 0, 1) + mean_marker_gap_m()`` where the deepest marker reads
+    more than ``MIN_PEAK`` of full scale, else 0 (a predicted field's small positive noise is no contact): the deepest marker reads the indentation minus the gap ``r (1 - cos theta)`` to the contact
     point, whose mean over the cap is added back (on the project's simulated data this removes a
     -0.13 to -0.16 mm bias)."""
     peak = v[..., NORMAL_CHANNEL].clamp(0.0, 1.0).amax(dim=-1)
-    return torch.where(peak > 0, scales.depth_scale_m * peak + mean_marker_gap_m(), torch.zeros_like(peak))
+    return torch.where(peak > MIN_PEAK, scales.depth_scale_m * peak + mean_marker_gap_m(), torch.zeros_like(peak))
 
 
 def temporal_causal_mask(t_p: int, t_f: int, fingers: int) -> torch.Tensor:

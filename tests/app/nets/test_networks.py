@@ -173,12 +173,13 @@ def test_tafonet_predict_and_force_extraction(fitted):
     assert out["tactile"][..., 3].min() >= 0 and out["tactile"][..., 3].max() <= 1
     gap = mean_marker_gap_m()
     peak = out["tactile"][..., 3].max(-1)
-    assert np.allclose(out["force"], np.where(peak > 0, 0.003 * peak + gap, 0.0), atol=1e-7)
+    assert np.allclose(out["force"], np.where(peak > 0.02, 0.003 * peak + gap, 0.0), atol=1e-7)
     assert 0.0001 < gap < 0.0002  # the mean under-read of the deepest marker on a 12 mm cap
-    v = torch.zeros(3, 33, 4)
+    v = torch.zeros(4, 33, 4)
     v[0, 5, 3] = 0.5
     v[1, :, 3] = 2.0  # clipped at full scale
-    assert torch.allclose(force_from_field(v), torch.tensor([0.0015 + gap, 0.003 + gap, 0.0]))
+    v[3, :, 3] = 0.01  # below MIN_PEAK: not pressing
+    assert torch.allclose(force_from_field(v), torch.tensor([0.0015 + gap, 0.003 + gap, 0.0, 0.0]))
 
 
 def test_tafonet_ablation_switches(fitted):

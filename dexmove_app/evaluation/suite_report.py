@@ -100,6 +100,13 @@ def _rate(cells: list[dict[str, Any] | None]) -> float | None:
     return 100.0 * sum(c["successes"] for c in cs) / n if n else None
 
 
+def _mean_time(cells: list[dict[str, Any] | None]) -> float | None:
+    """Mean time of the successes over cells (each cell's mean weighted by its successes)."""
+    cs = [c for c in cells if c and not c.get("unavailable") and c.get("mean_time_s") is not None]
+    k = sum(c["successes"] for c in cs)
+    return sum(c["mean_time_s"] * c["successes"] for c in cs) / k if k else None
+
+
 def _section_table1(result: dict[str, Any]) -> list[str]:
     out = ["## Table 1: success (%) by yaw change and friction", ""]
     cols = [(f, b) for b in YAW_BINS for f in ("A", "B")]
@@ -258,8 +265,10 @@ def _section_robustness(result: dict[str, Any]) -> list[str]:
                          for c in conds)
             rb, rv = _rate(base), _rate(var)
             if rb is not None and rv is not None:
+                tb, tv = _mean_time(base), _mean_time(var)
+                times = f"; mean time of the successes {tb:.1f} -> {tv:.1f} s" if tb and tv else ""
                 notes.append(f"- {m}: {conds[1]} - {conds[0]} = {rv - rb:+.1f} points ({rb:.1f} -> {rv:.1f} %) over "
-                             f"{', '.join(objects)}.")
+                             f"{', '.join(objects)}{times}.")
         if study == "pose_estimates":
             rows.append(["DexMove (paper, FoundationPose)", "markerless",
                          *[f"{P.MARKERLESS[o]:.1f}" if o in P.MARKERLESS else "-" for o in objects]])

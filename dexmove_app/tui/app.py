@@ -15,13 +15,14 @@ Meta commands start with a colon: ``:layout PATH``, ``:tidy [PATH]``, ``:clear``
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, TypeVar
 
 from rich.text import Text
 from textual import work
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
+from textual.widget import Widget
 from textual.widgets import Footer, RichLog
 
 from hardware.errors import DexMoveError
@@ -41,6 +42,8 @@ from .session import SessionConfig, Telemetry, TuiSession
 from .widgets import CommandInput, ConfirmScreen, ExecutionPanel, MapView, StatusBar, TactilePanel, goals_text
 
 __all__ = ["META_COMMANDS", "DexMoveApp", "run_tui"]
+
+W = TypeVar("W", bound=Widget)
 
 META_COMMANDS = {
     ":layout": ":layout PATH - load a layout file (YAML) and show its targets",
@@ -79,8 +82,9 @@ class DexMoveApp(App[None]):
         self._last_poses: dict[str, Pose2D] = {}
         self._owns_session = False  # a session this app built is closed when it exits
         self.touches: list[Any] = []
-        self._read_error = ""
         """The newest tactile summary shown (FingerTouch per finger)."""
+        self._read_error = ""
+        self._widgets: dict[str, Widget] = {}
 
     # ------------------------------------------------------------------ layout
     def compose(self) -> ComposeResult:
@@ -96,8 +100,10 @@ class DexMoveApp(App[None]):
         yield Footer()
 
     def on_mount(self) -> None:
-        self.query_one("#log", RichLog).border_title = "log"
-        self.query_one("#command", CommandInput).focus()  # typing goes to the command line from the start
+        for selector in ("#map", "#execution", "#tactile", "#log", "#command", "#status"):
+            self._widgets[selector] = self.query_one(selector)
+        self._q("#log", RichLog).border_title = "log"
+        self._q("#command", CommandInput).focus()  # typing goes to the command line from the start
         self._status()
         if self.session is not None:
             self.post_message(SessionReady(self.session))
@@ -110,8 +116,17 @@ class DexMoveApp(App[None]):
             self.session.close()
 
     # ------------------------------------------------------------------ helpers
+    def _q(self, selector: str, expect_type: type[W]) -> W:
+        """A widget of the main screen, found once at mount (``App.query_one`` would search the confirm
+        dialog while it is open, and nothing while the app shuts down and late messages still arrive)."""
+        widget = self._widgets.get(selector)
+        if widget is None:
+            widget = self._widgets[selector] = self.screen_stack[0].query_one(selector, expect_type)
+        assert isinstance(widget, expect_type)
+        return widget
+
     def log_line(self, text: str | Text, style: str = "") -> None:
-        self.query_one("#log", RichLog).write(Text(text, style) if isinstance(text, str) else text)
+        self._q("#log", RichLog).write(Text(text, style) if isinstance(text, str) else text)
 
     @property
     def busy(self) -> bool:
@@ -119,7 +134,7 @@ class DexMoveApp(App[None]):
 
     def _status(self, time_s: float | None = None) -> None:
         s = self.session
-        bar = self.query_one("#status", StatusBar)
+        bar = self._q("#status", StatusBar)
         if s is None:
             bar.show("hardware" if self.config.hardware else "sim", self.config.scene or "default", "-", self.state)
             return
@@ -148,8 +163,8 @@ class DexMoveApp(App[None]):
     def _show_snapshot(self, snap: Any) -> None:
         self._last_poses = dict(snap.poses)
         self.touches = snap.touches
-        self.query_one("#map", MapView).show(poses=snap.poses, hand_xy=snap.hand_xy)
-        self.query_one("#tactile", TactilePanel).show(snap.touches)
+        self._q("#map", MapView).show(poses=snap.poses, hand_xy=snap.hand_xy)
+        self._q("#tactile", TactilePanel).show(snap.touches)
         self._status(snap.time_s)
 
     # ------------------------------------------------------------------ session
@@ -166,8 +181,8 @@ class DexMoveApp(App[None]):
     def on_session_ready(self, message: SessionReady) -> None:
         self.session = s = message.session
         self.state = "idle"
-        self.query_one("#map", MapView).show(scene=s.scene)
-        self.query_one("#command", CommandInput).set_completer(NameCompleter(scene_names(s.scene), META_COMMANDS))
+        self._q("#map", MapView).show(scene=s.scene)
+        self._q("#command", CommandInput).set_completer(NameCompleter(scene_names(s.scene), META_COMMANDS))
         mode = "HARDWARE (the real robot)" if s.mode == "hardware" else "simulation"
         self.log_line(f"{mode} ready: scene {s.scene.name!r}, objects {', '.join(s.scene.object_names)}", "green")
         self.log_line("type a command and Enter; Tab completes names; Up/Down history; Esc stops; :help", "dim")
@@ -179,13 +194,13 @@ class DexMoveApp(App[None]):
     def on_session_failed(self, message: SessionFailed) -> None:
         self.state = "error"
         self.log_line(f"could not start the rig: {message.error}", "bold red")
-        self.query_one("#execution", ExecutionPanel).set_task(Text(f"rig failed: {message.error}", "red"))
+        self._q("#execution", ExecutionPanel).set_task(Text(f"rig failed: {message.error}", "red"))
         self._status()
 
     # ------------------------------------------------------------------ commands
     def on_input_submitted(self, event: CommandInput.Submitted) -> None:
         text = event.value.strip()
-        box = self.query_one("#command", CommandInput)
+        box = self._q("#command", CommandInput)
         box.history.add(text)
         box.value = ""
         if not text:
@@ -245,8 +260,8 @@ class DexMoveApp(App[None]):
     def _show_layout(self, layout: Any) -> None:
         goals = layout.goals()
         self.goals = None
-        self.query_one("#execution", ExecutionPanel).set_task(goals_text(goals, f"layout {layout.source}"))
-        self.query_one("#map", MapView).show(targets={g.object: g.pose for g in goals}, active=None)
+        self._q("#execution", ExecutionPanel).set_task(goals_text(goals, f"layout {layout.source}"))
+        self._q("#map", MapView).show(targets={g.object: g.pose for g in goals}, active=None)
         self.log_line(f"layout {layout.source}: {len(goals)} targets; ':tidy' or Ctrl+T runs it", "cyan")
 
     @work(thread=True, group="parse")
@@ -265,8 +280,8 @@ class DexMoveApp(App[None]):
         goals = message.goals
         self.goals = goals
         body = goals_text(goals.goals, f"goals for: {message.text}")
-        self.query_one("#execution", ExecutionPanel).set_task(body)
-        self.query_one("#map", MapView).show(targets={g.object: g.pose for g in goals.goals}, active=None)
+        self._q("#execution", ExecutionPanel).set_task(body)
+        self._q("#map", MapView).show(targets={g.object: g.pose for g in goals.goals}, active=None)
         for g in goals.goals:
             self.log_line(f"goal: {g.object} -> ({g.x:+.3f}, {g.y:+.3f}) m, {g.yaw_deg:+.0f} deg - {g.explanation}",
                           "cyan")
@@ -301,7 +316,7 @@ class DexMoveApp(App[None]):
         else:
             t = Text.assemble((f"{type(exc).__name__}: ", "bold red"), str(exc))
             self.log_line(t)
-        self.query_one("#execution", ExecutionPanel).set_task(Text.assemble(f"{text}\n", t))
+        self._q("#execution", ExecutionPanel).set_task(Text.assemble(f"{text}\n", t))
         self.state = "stopped" if self.session is not None and self.session.stopped_reason else "idle"
         self._status()
 
@@ -325,7 +340,7 @@ class DexMoveApp(App[None]):
 
     def _start(self, goals: Any, layout: Any) -> None:
         assert self.session is not None
-        panel = self.query_one("#execution", ExecutionPanel)
+        panel = self._q("#execution", ExecutionPanel)
         panel.clear_results()
         panel.set_task_progress(0, 1)
         panel.set_move_progress(0.0)
@@ -350,7 +365,7 @@ class DexMoveApp(App[None]):
 
     def on_task_event_message(self, message: TaskEventMessage) -> None:
         e = message.event
-        panel = self.query_one("#execution", ExecutionPanel)
+        panel = self._q("#execution", ExecutionPanel)
         if e.kind == "plan":
             self._plan_total = len(e.data["moves"])
             panel.set_task_progress(0, self._plan_total)
@@ -368,7 +383,7 @@ class DexMoveApp(App[None]):
             panel.set_step(Text.assemble((f"step {e.step + 1}/{self._plan_total}: ", "bold"),
                                          f"{d['move_kind']} {d['object']} (attempt {d['attempt']})  ",
                                          (d.get("reason", ""), "dim")))
-            mv = self.query_one("#map", MapView)
+            mv = self._q("#map", MapView)
             if d["move_kind"] == "place":  # a goal (or a parked object's way home): outline it as a target
                 mv.show(targets={**mv.targets, d["object"]: target}, active=d["object"], waypoint=None)
             else:  # via point or parking spot: dotted, the goal's outline stays
@@ -402,12 +417,12 @@ class DexMoveApp(App[None]):
             name, start, target = self._move
             pose = snap.poses.get(name)
             if pose is not None:
-                self.query_one("#execution", ExecutionPanel).set_move_progress(_move_fraction(start, pose, target))
+                self._q("#execution", ExecutionPanel).set_move_progress(_move_fraction(start, pose, target))
 
     def on_task_finished(self, message: TaskFinished) -> None:
         report = self.report = message.report
         assert self.session is not None
-        panel = self.query_one("#execution", ExecutionPanel)
+        panel = self._q("#execution", ExecutionPanel)
         panel.set_phase("")
         style = {"succeeded": "bold green", "cancelled": "bold yellow"}.get(report.status, "bold red")
         summary = Text.assemble((f"{report.status}", style), f": {report.message}")
@@ -422,7 +437,7 @@ class DexMoveApp(App[None]):
         self.log_line(summary)
         self.state = "stopped" if self.session.stopped_reason else "idle"
         self._move = None
-        self.query_one("#map", MapView).show(active=None, waypoint=None)
+        self._q("#map", MapView).show(active=None, waypoint=None)
         self._status()
 
     def action_stop(self) -> None:
@@ -436,7 +451,7 @@ class DexMoveApp(App[None]):
         self._status()
 
     def action_clear_log(self) -> None:
-        self.query_one("#log", RichLog).clear()
+        self._q("#log", RichLog).clear()
 
 
 def _move_fraction(start: Pose2D, pose: Pose2D, target: Pose2D) -> float:

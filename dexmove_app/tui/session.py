@@ -139,6 +139,9 @@ class TuiSession:
         self._closed = False
         self.executor = TaskExecutor(rig, ExecutorConfig(skill=self.config.skill, max_attempts=self.config.max_attempts),
                                      self._dispatch)
+        # resolve the skill now (in the builder's thread): loading checkpoints can take seconds, and an
+        # unusable one should fail here rather than at the first command
+        self._skill_name = self.executor.skill.name
         self.layout: Layout | None = None
         if self.config.layout is not None:  # checked before the rig connects
             self.load_layout(self.config.layout)
@@ -162,10 +165,8 @@ class TuiSession:
 
     @property
     def skill_name(self) -> str:
-        try:
-            return self.executor.skill.name
-        except Exception as exc:  # noqa: BLE001 - shown in the status bar, the run will report it properly
-            return f"unavailable ({exc})"
+        """The skill that moves the objects (resolved when the session was built)."""
+        return self._skill_name
 
     # ------------------------------------------------------------------ commands
     def parse(self, text: str) -> GoalSet:

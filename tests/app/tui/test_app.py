@@ -8,7 +8,8 @@ import time
 import numpy as np
 from textual.widgets import DataTable, RichLog, Static
 
-from dexmove_app.tui import DexMoveApp
+from dexmove_app.tui import DexMoveApp, Telemetry
+from dexmove_app.tui.messages import TelemetryMessage
 from dexmove_app.tui.widgets import ConfirmScreen, MapView
 
 SIZE = (140, 44)
@@ -58,6 +59,10 @@ def test_command_goals_confirm_run_and_the_map_moves(make_session):
             # the goals are shown before anything moves, and the target is outlined on the map
             assert "large can" in str(app.screen.query_one("#confirm-goals", Static).render())
             assert set(view.targets) == {"large can"} and app.session.snapshot().poses == view.poses
+            # live updates reach the main screen's panels while the dialog is open
+            app.post_message(TelemetryMessage(Telemetry(session.snapshot())))
+            await pilot.pause(0.1)
+            assert isinstance(app.screen, ConfirmScreen) and app.is_running
             await pilot.press("y")
             await _until(pilot, lambda: app.report is not None)
             await pilot.pause(0.1)

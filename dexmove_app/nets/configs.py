@@ -94,7 +94,16 @@ class PolicyConfig:
     sample_steps: int = 10
     teacher_steps: int = 20
     """Euler steps of the teacher that makes ReFlow pairs (paper config: 50)"""
+    future_source: str = "plan"
+    """What X_1's A_hand, R_wrist, T_wrist are: ``plan`` - the synthesis plan (the commands that produced
+    the measured motion, so executing a prediction reproduces it instead of lagging behind it; trains on
+    synthesis episodes only) or ``measured`` - the measured future states (eq. 10 literally; synthesis and
+    simulated demonstrations). P_hand is always the measured one."""
     train: TrainConfig = field(default_factory=TrainConfig)
+
+    def __post_init__(self) -> None:
+        if self.future_source not in ("plan", "measured"):
+            raise ValueError(f"PolicyConfig.future_source must be 'plan' or 'measured', got {self.future_source!r}")
 
 
 @dataclass

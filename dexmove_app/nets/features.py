@@ -36,6 +36,8 @@ CONTACT_OUT_DIM = J + 6 + 3
 
 POLICY_HAND_ARRAYS = ("p_hand", "a_hand", "wrist_rot6d", "wrist_pos")
 POLICY_ARRAYS = POLICY_HAND_ARRAYS + ("obj_pose", "contact_pos", "force", "in_contact")
+POLICY_PLAN_ARRAYS = ("a_hand_plan", "wrist_rot6d_plan", "wrist_pos_plan")
+"""With ``PolicyConfig.future_source == "plan"`` the future A_hand, R_wrist, T_wrist come from these."""
 TAFO_ARRAYS = ("tactile", "obj_pose")
 
 
@@ -100,11 +102,16 @@ def policy_decode_future(x1: torch.Tensor, cur: dict[str, torch.Tensor], origin:
 def policy_fields(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """A window batch -> the policy's raw (unnormalised) canonical fields: ``hist`` (B, T_p, 166),
     ``hist_mask`` (B, T_p) float, ``target`` (B, 3), ``force_plan`` (B, T_f, F) = the measured future force
-    (m, the G_{1:T_f} input in training) and ``x1`` (B, T_f, 73)."""
+    (m, the G_{1:T_f} input in training) and ``x1`` (B, T_f, 73). When the batch carries
+    ``fut.<name>_plan`` arrays (:data:`POLICY_PLAN_ARRAYS`), X_1's A_hand, R_wrist and T_wrist are the planned
+    commands relative to the current measured state."""
     h = {n: batch[f"hist.{n}"] for n in POLICY_ARRAYS}
     origin, yaw = current_frame(h["obj_pose"][:, -1])
     cur = {n: h[n][:, -1] for n in POLICY_HAND_ARRAYS}
     fut = {n: batch[f"fut.{n}"] for n in POLICY_HAND_ARRAYS}
+    for n in ("a_hand", "wrist_rot6d", "wrist_pos"):  # the planned commands, when the batch has them
+        if f"fut.{n}_plan" in batch:
+            fut[n] = batch[f"fut.{n}_plan"]
     return {
         "hist": policy_history(h, origin, yaw),
         "hist_mask": batch["hist_mask"].to(h["force"].dtype),

@@ -10,7 +10,7 @@ from hardware.errors import ConfigError
 from ..data.store import EpisodeStore
 from ..data.windows import WindowSpec
 from ..nets.configs import NetConfig
-from ..nets.features import POLICY_ARRAYS, TAFO_ARRAYS
+from ..nets.features import POLICY_ARRAYS, POLICY_PLAN_ARRAYS, TAFO_ARRAYS
 
 
 def window_spec(network: str, cfg: NetConfig) -> WindowSpec:
@@ -18,6 +18,8 @@ def window_spec(network: str, cfg: NetConfig) -> WindowSpec:
     if network == "contact":
         return WindowSpec(0, 0, (), ("point_cloud", "obj_init", "target", "contact_hand"), kinds=("synthesis",))
     if network == "policy":
+        if getattr(cfg, "future_source", "measured") == "plan":
+            return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS + POLICY_PLAN_ARRAYS, ("target",), kinds=("synthesis",))
         return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS, ("target",), kinds=("synthesis", "sim_demo"))
     if network == "tafonet":
         return WindowSpec(cfg.t_p, cfg.t_f, TAFO_ARRAYS, ("target",))

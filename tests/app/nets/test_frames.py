@@ -75,6 +75,9 @@ def test_policy_features_do_not_change_when_the_scene_moves(fitted):
         moved[pre + "wrist_rot6d"] = rot6d_rotate_z(batch[pre + "wrist_rot6d"], torch.full((8,), yaw))
         op = batch[pre + "obj_pose"]
         moved[pre + "obj_pose"] = torch.cat([op[..., :2] @ R[:2, :2].T + t, op[..., 2:] + yaw], -1)
+    if "fut.wrist_pos_plan" in batch:  # the planned commands move with the scene too
+        moved["fut.wrist_pos_plan"] = batch["fut.wrist_pos_plan"] @ R.T + torch.cat([t, torch.zeros(1)])
+        moved["fut.wrist_rot6d_plan"] = rot6d_rotate_z(batch["fut.wrist_rot6d_plan"], torch.full((8,), yaw))
     tg = batch["ep.target"]
     moved["ep.target"] = torch.cat([tg[:, :2] @ R[:2, :2].T + t, tg[:, 2:] + yaw], -1)
     f2 = features.policy_fields(moved)
@@ -86,5 +89,8 @@ def test_policy_features_do_not_change_when_the_scene_moves(fitted):
     cur = {n: h[n][:, -1] for n in features.POLICY_HAND_ARRAYS}
     dec = features.policy_decode_future(f1["x1"], cur, origin, yaw0)
     assert torch.allclose(dec["p_hand"], batch["fut.p_hand"], atol=1e-5)
-    assert torch.allclose(dec["wrist_pos"], batch["fut.wrist_pos"], atol=1e-5)
-    assert torch.allclose(dec["wrist_rot6d"], batch["fut.wrist_rot6d"], atol=1e-5)
+    # X_1's wrist is the planned command when the batch has one (PolicyConfig.future_source = "plan")
+    assert "fut.wrist_pos_plan" in batch
+    assert torch.allclose(dec["wrist_pos"], batch["fut.wrist_pos_plan"], atol=1e-5)
+    assert torch.allclose(dec["wrist_rot6d"], batch["fut.wrist_rot6d_plan"], atol=1e-5)
+    assert torch.allclose(dec["a_hand"], batch["fut.a_hand_plan"], atol=1e-5)

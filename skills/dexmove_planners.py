@@ -61,9 +61,22 @@ def default_checkpoint_dir() -> Path:
     return Path(dexmove_app.__file__).resolve().parent / "checkpoints"
 
 
+def inference_threads() -> int:
+    """torch CPU threads for the 30 Hz loop: ``$DEXMOVE_TORCH_THREADS``, default 1. The networks are small;
+    a second thread mostly waits for a core on a busy machine (``dexmove bench latency``: 7 ms median per
+    chunk with 1 thread against 100 ms with 2 at load 6)."""
+    try:
+        return max(1, int(os.environ.get("DEXMOVE_TORCH_THREADS", "1")))
+    except ValueError:
+        raise ConfigError(f"DEXMOVE_TORCH_THREADS must be an integer, got {os.environ['DEXMOVE_TORCH_THREADS']!r}") from None
+
+
 def _load(root: Path, name: str, network: str):
+    import torch
+
     from dexmove_app.nets import load_checkpoint
 
+    torch.set_num_threads(inference_threads())
     path = root / name
     if not path.exists():
         have = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.exists() else []

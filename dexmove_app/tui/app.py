@@ -163,7 +163,7 @@ class DexMoveApp(App[None]):
     def _show_snapshot(self, snap: Any) -> None:
         self._last_poses = dict(snap.poses)
         self.touches = snap.touches
-        self._q("#map", MapView).show(poses=snap.poses, hand_xy=snap.hand_xy)
+        self._q("#map", MapView).show(poses=snap.poses, hand_xy=snap.hand_xy, lost=snap.lost)
         self._q("#tactile", TactilePanel).show(snap.touches)
         self._status(snap.time_s)
 

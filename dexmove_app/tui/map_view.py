@@ -6,7 +6,7 @@ A terminal cell is about twice as tall as it is wide, so one row covers ``2 * s`
 column covers ``s`` metres of y.
 
 Layers, bottom to top: the table (friction patches shaded), regions (tinted, labelled), targets (shaded
-outlines in the object's colour; a via point or parking spot dotted), objects (filled footprints in their colour, labelled), people (``@``
+outlines in the object's colour; a via point or parking spot dotted), objects (filled footprints in their colour, labelled; ``?`` where the tracker lost one), people (``@``
 and a name, clamped to the map's border when they stand further off) and the hand (``+``) when known.
 
 :func:`render_map` is a pure function of the scene and the poses, so it is tested without a terminal.
@@ -32,6 +32,7 @@ REGION_BG = "#3a3a5c"
 PATCH_BG = "#46402a"
 TARGET_CHAR = "░"
 WAYPOINT_CHAR = "·"
+LOST_CHAR = "?"
 PERSON_CHAR = "@"
 HAND_CHAR = "+"
 
@@ -184,13 +185,14 @@ def fit_size(scene: Scene, width: int, height: int, config: MapConfig | None = N
 def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
                targets: dict[str, Pose2D] | None = None, active: str | None = None,
                hand_xy: tuple[float, float] | None = None, config: MapConfig | None = None,
-               waypoint: tuple[str, Pose2D] | None = None) -> MapGrid:
+               waypoint: tuple[str, Pose2D] | None = None, lost: frozenset[str] | set[str] = frozenset()) -> MapGrid:
     """Sample the scene into at most ``width`` x ``height`` cells.
 
     ``poses``: object name -> tracked pose (m, rad; missing names use the scene file's pose);
     ``targets``: object name -> target pose (drawn as outlines); ``active``: the object being moved (its
     label is bold and underlined); ``hand_xy``: the wrist or fingertip position (m) to mark;
-    ``waypoint``: (object, pose) of an intermediate move (a via point or a parking spot), drawn dotted."""
+    ``waypoint``: (object, pose) of an intermediate move (a via point or a parking spot), drawn dotted;
+    ``lost``: objects the tracker reports lost (drawn with ``?`` at their last known pose)."""
     cfg = config or MapConfig()
     targets = targets or {}
     x_lo, x_hi, y_lo, y_hi = map_extent(scene, cfg)
@@ -248,13 +250,15 @@ def render_map(scene: Scene, poses: dict[str, Pose2D], width: int, height: int,
         colour = _hex(obj.rgba())
         ink = _ink_on(obj.rgba())
         style = Style(color=ink, bgcolor=colour)
+        is_lost = obj.name in lost
         for r, c in zip(*np.nonzero(inside), strict=True):  # a target outline under it stays visible
-            grid.chars[r][c] = grid.chars[r][c] if grid.chars[r][c] in (TARGET_CHAR, WAYPOINT_CHAR) else " "
+            keep = grid.chars[r][c] in (TARGET_CHAR, WAYPOINT_CHAR)
+            grid.chars[r][c] = LOST_CHAR if is_lost else (grid.chars[r][c] if keep else " ")
             grid.styles[r][c] = style
         rr, cc = np.nonzero(inside)
         row = int(round(rr.mean()))
         row_cols = cc[rr == row] if np.any(rr == row) else cc
-        label = fit_label(obj.name, int(row_cols.max() - row_cols.min() + 1))
+        label = fit_label(obj.name + ("?" if is_lost else ""), int(row_cols.max() - row_cols.min() + 1))
         label_style = style + Style(bold=True, underline=obj.name == active)
         _put_label(grid, row, int(row_cols.min()), int(row_cols.max()), label, label_style, inside)
 

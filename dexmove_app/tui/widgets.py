@@ -7,6 +7,7 @@ session, which calls the task layer.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Any
 
 from rich.text import Text
@@ -43,13 +44,14 @@ class MapView(Widget):
         self.active: str | None = None
         self.hand_xy: tuple[float, float] | None = None
         self.waypoint: tuple[str, Pose2D] | None = None
+        self.lost: frozenset[str] = frozenset()
         self.border_title = "table (top view, robot at the bottom)"
         self._cache: tuple[Any, Text] | None = None
 
     def show(self, scene: Scene | None = None, poses: dict[str, Pose2D] | None = None,
              targets: dict[str, Pose2D] | None = None, active: str | None | bool = False,
              hand_xy: tuple[float, float] | None | bool = False,
-             waypoint: tuple[str, Pose2D] | None | bool = False) -> None:
+             waypoint: tuple[str, Pose2D] | None | bool = False, lost: Iterable[str] | None = None) -> None:
         """Update any of the inputs (``False``: keep the current value) and redraw if anything changed."""
         before = self._key()
         if scene is not None:
@@ -64,6 +66,8 @@ class MapView(Widget):
             self.hand_xy = hand_xy  # type: ignore[assignment]
         if waypoint is not False:
             self.waypoint = waypoint  # type: ignore[assignment]
+        if lost is not None:
+            self.lost = frozenset(lost)
         if self._key() != before:
             self.refresh()
 
@@ -75,7 +79,7 @@ class MapView(Widget):
                 tuple(sorted((n, q(p)) for n, p in self.poses.items())),
                 tuple(sorted((n, q(p)) for n, p in self.targets.items())), self.active,
                 None if self.hand_xy is None else (round(self.hand_xy[0], 3), round(self.hand_xy[1], 3)),
-                None if self.waypoint is None else (self.waypoint[0], q(self.waypoint[1])))
+                None if self.waypoint is None else (self.waypoint[0], q(self.waypoint[1])), self.lost)
 
     def get_content_width(self, container: Size, viewport: Size) -> int:
         """As wide as the map drawn at the available height needs (the table keeps its proportions)."""
@@ -92,7 +96,7 @@ class MapView(Widget):
         key = self._key()
         if self._cache is None or self._cache[0] != key:  # the grid is only sampled again when something moved
             self._cache = (key, render_map(self.scene, self.poses, w, h, self.targets, self.active,
-                                           self.hand_xy, waypoint=self.waypoint).to_text())
+                                           self.hand_xy, waypoint=self.waypoint, lost=self.lost).to_text())
         return self._cache[1]
 
 

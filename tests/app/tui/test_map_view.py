@@ -78,6 +78,13 @@ def test_targets_are_outlines_and_the_active_label_is_underlined(desk):
     assert len(label_cells) == 4
 
 
+def test_lost_objects_are_marked(desk):
+    grid = render_map(desk, {}, 80, 40, lost={"book"})
+    text = grid.to_text().plain
+    assert "book?" in text and text.count("?") > 10  # filled with ? at the last known pose
+    assert "?" not in render_map(desk, {}, 80, 40).to_text().plain
+
+
 def test_hand_marker_and_small_terminal(desk):
     grid = render_map(desk, {}, 60, 30, hand_xy=(0.0, -0.1))
     r, c = grid.cell_of(0.0, -0.1)

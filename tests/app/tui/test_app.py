@@ -120,13 +120,19 @@ def test_bad_command_shows_the_clarification_and_the_app_goes_on(make_session):
             assert "large can, small can" in _log(app)
             assert "which can" in str(app.query_one("#task", Static).render())
             assert not isinstance(app.screen, ConfirmScreen) and app.state == "idle"
+            before = session.snapshot().poses
+            await _type(pilot, "move the book 4 cm back")  # parsed and shown, then declined: nothing moves
+            await _until(pilot, lambda: isinstance(app.screen, ConfirmScreen))
+            await pilot.press("n")
+            await _until(pilot, lambda: "not run" in _log(app))
+            assert session.snapshot().poses == before and app.report is None and app.state == "idle"
             await _type(pilot, ":bogus")
             assert "unknown command" in _log(app)
             # history and completion on the command line
             box = app.query_one("#command")
             await pilot.press("up")
             assert box.value == ":bogus"
-            await pilot.press("up")
+            await pilot.press("up", "up")
             assert box.value == "move the can to region 1"
             box.value = ""
             await pilot.press(*"move the sma", "tab")

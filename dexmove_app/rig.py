@@ -50,8 +50,11 @@ def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = 
     return build_sim(scene, sensors=sensors, seed=settings.seed, cameras=settings.cameras)
 
 
-def build_rig(mode: str = "sim", settings: SimRigSettings | None = None, hardware_config: Path | None = None) -> Rig:
-    """A rig for ``mode`` ``sim`` or ``hardware``."""
+def build_rig(mode: str = "sim", settings: SimRigSettings | None = None, hardware_config: Path | None = None,
+              scene: str | Path | Scene | None = None) -> Rig:
+    """A rig for ``mode`` ``sim`` or ``hardware``. On hardware, ``scene`` (a scene file, builtin name or
+    :class:`Scene`) describes the real table - objects, regions, people - and is attached as ``rig.scene``
+    so that skills and tasks can check goals before anything moves."""
     if mode == "sim":
         return build_sim_rig(settings)[1]
     if mode == "hardware":  # the real rig from a hardware config file, behind the safety layer
@@ -60,5 +63,8 @@ def build_rig(mode: str = "sim", settings: SimRigSettings | None = None, hardwar
 
         if hardware_config is None:
             raise ConfigError(f"hardware mode needs a hardware config file (an example: {EXAMPLE_CONFIG})")
-        return build_hardware_rig(load_hardware_config(hardware_config))
+        rig = build_hardware_rig(load_hardware_config(hardware_config))
+        if scene is not None:
+            rig.scene = scene if isinstance(scene, Scene) else load_scene_arg(scene)
+        return rig
     raise ConfigError(f"unknown rig mode {mode!r}; expected 'sim' or 'hardware'")

@@ -24,8 +24,8 @@ from . import train as train_cli
 from ._common import run_app
 from .doctor import doctor
 from .parse import parse as parse_cmd
-from .run import run as run_cmd
 from .report import report as report_cmd
+from .run import run as run_cmd
 from .tidy import tidy as tidy_cmd
 from .tui import tui as tui_cmd
 
@@ -33,7 +33,7 @@ __all__ = ["app", "main"]
 
 HELP = (
     "DexMove: tactile, non-prehensile pushing of tabletop objects with an Allegro hand on a Franka arm, "
-    "in MuJoCo simulation (real hardware drivers are planned).\n\n"
+    "in MuJoCo simulation or on the real robot (Allegro over CAN, Franka FR3, RealSense, tactile cameras, ArUco).\n\n"
     "Exit codes: 0 done; 1 ran and failed; 2 bad input (invalid scene file, config or option); "
     "130 interrupted."
 )

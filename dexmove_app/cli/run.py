@@ -32,7 +32,7 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
     from ..rig import SimRigSettings, build_rig, build_sim_rig
 
     if hardware is not None:
-        rig = build_rig("hardware", hardware_config=hardware)
+        rig = build_rig("hardware", hardware_config=hardware, scene=scene)
     elif not sim:
         raise ConfigError("--no-sim needs --hardware CONFIG (the real robot); without it DexMove simulates")
     else:

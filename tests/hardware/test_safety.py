@@ -179,3 +179,12 @@ def test_passive_watch_stops_only_while_commanding(scene):
     world.advance(0.06)  # tactile now 120 ms old while the arm is commanded
     assert not mon.poll() and safe.arm.stopped and "sim_tactile" in mon.log("stale")[0].message
     safe.close()
+
+
+def test_safe_rig_keeps_the_scene():
+    from dexmove_app.rig import SimRigSettings, build_sim_rig
+    from hardware.safety import make_safe_rig
+
+    _, rig = build_sim_rig(SimRigSettings(cameras=False))
+    safe = make_safe_rig(rig)
+    assert safe.scene is rig.scene and safe.scene is not None

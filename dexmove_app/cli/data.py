@@ -1,4 +1,5 @@
-"""``dexmove data ...``: inspect an episode dataset (counts, stage acceptance, histograms; render one)."""
+"""``dexmove data ...``: inspect an episode dataset (counts, stage acceptance, histograms; render one) and
+build the open-loop trajectory library from it."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import typer
 
 from ._common import console, print_json, run_cli
 
-app = typer.Typer(help="Inspect episode datasets made by `dexmove synth`.", no_args_is_help=True)
+app = typer.Typer(help="Inspect episode datasets made by `dexmove synth` and build the open-loop trajectory library.",
+                  no_args_is_help=True)
 
 
 @app.command("info")
@@ -67,3 +69,32 @@ def show(
     from ..synthesis.inspect import render_episode
 
     console.print(f"wrote {render_episode(path, episode, out)}")
+
+
+@app.command("library")
+@run_cli
+def library(
+    path: Annotated[Path, typer.Argument(help="Dataset directory (synthesis episodes).")],
+    out: Annotated[Path, typer.Option(help="Library directory to write (library.safetensors + library.json).")],
+    max_episodes: Annotated[int, typer.Option(help="Successful episodes to keep (a seeded subset).")] = 150,
+    max_frames: Annotated[int, typer.Option(help="Frames kept per episode.")] = 210,
+    seed: Annotated[int, typer.Option(help="Seed of the subset.")] = 0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
+) -> None:
+    """Build the open-loop baseline's trajectory library from successful episodes (``--method open_loop``).
+
+    Examples:
+      dexmove data library /work/datasets/synth_v1 --out dexmove_app/checkpoints/library
+    """
+    from ..data import EpisodeStore
+    from ..data.library import build_library
+
+    lib = build_library(EpisodeStore.open(path), max_episodes=max_episodes, max_frames=max_frames, seed=seed)
+    lib.save(out, source=str(path))
+    summary = {"out": str(out), "episodes": len(lib), "frames": int(lib.length.sum()),
+               "objects": sorted(set(lib.objects))}
+    if json_out:
+        print_json(summary)
+    else:
+        console.print(f"wrote {out}: {summary['episodes']} trajectories ({summary['frames']} frames) of "
+                      f"{', '.join(summary['objects'])}")

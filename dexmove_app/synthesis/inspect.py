@@ -29,6 +29,12 @@ def _hist(values: np.ndarray, edges: np.ndarray) -> dict:
     return {"edges": [round(float(e), 4) for e in edges], "counts": counts.tolist()}
 
 
+def _object_name(meta: dict) -> str:
+    """Synthesis stores the object's parameters (a mapping), demonstrations only its name."""
+    obj = meta.get("object", "?")
+    return str(obj.get("name", "?")) if isinstance(obj, dict) else str(obj)
+
+
 def dataset_info(path: str | Path) -> dict:
     """Counts, per-stage acceptance (summed over units.jsonl), size, and histograms of the stored
     episodes' commanded distance, yaw change and mean in-contact force."""
@@ -76,7 +82,7 @@ def dataset_info(path: str | Path) -> dict:
             float(force[s:e][contact[s:e]].mean()) * 1e3 if contact[s:e].any() else 0.0
             for s, e in zip(starts, ends, strict=True)
         ])
-        objects = Counter(m.get("object", {}).get("name", "?") for m in store.metas)
+        objects = Counter(_object_name(m) for m in store.metas)
         info.update({
             "success_fraction": round(float(success.mean()), 4),
             "mean_frames": round(float(np.diff(np.concatenate([[0], ends])).mean()), 1),

@@ -92,8 +92,11 @@ class _Convex:
         self.mesh = trimesh.Trimesh(np.asarray(vertices, float), np.asarray(faces, int), process=True).convex_hull
         self.normals = np.asarray(self.mesh.face_normals, float)
         self.offsets = np.einsum("ij,ij->i", self.normals, np.asarray(self.mesh.triangles_center))
+        from scipy.spatial import cKDTree
+
         pts, _ = trimesh.sample.sample_surface(self.mesh, self.SAMPLES, seed=0)
         self.samples = np.concatenate([np.asarray(pts), np.asarray(self.mesh.vertices)])
+        self._tree = cKDTree(self.samples)
 
     def _signed(self, p: np.ndarray) -> np.ndarray:
         return p @ self.normals.T - self.offsets  # (N, F)
@@ -108,8 +111,7 @@ class _Convex:
         out = np.where((worst <= 0)[:, None], flat, proj)
         bad = (worst > 0) & ~on_hull
         if bad.any():
-            d = np.linalg.norm(flat[bad, None, :] - self.samples[None], axis=2)
-            out[bad] = self.samples[np.argmin(d, axis=1)]
+            out[bad] = self.samples[self._tree.query(flat[bad])[1]]
         return out.reshape(np.shape(p))
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:

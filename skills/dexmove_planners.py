@@ -124,11 +124,30 @@ class NetMotionPolicy:
     def predict(self, history, target, forces, seed):
         out = self.net.predict(history, np.asarray(target, np.float32), np.asarray(forces, np.float32),
                                steps=self.steps, seed=int(seed))
-        a_hand = np.asarray(out["a_hand"])[0]
+        a_hand = np.asarray(out["a_hand"])[0].astype(float)
+        wrist_pos = np.asarray(out["wrist_pos"])[0].astype(float)
+        wrist_r6 = np.asarray(out["wrist_rot6d"])[0].astype(float)
+        if getattr(self.net.cfg, "future_source", "measured") == "plan" and "a_hand_plan" in history:
+            a_hand, wrist_pos, wrist_r6 = _onto_command(history, a_hand, wrist_pos, wrist_r6)
         if self.lock_fingers:
-            a_hand = np.repeat(np.asarray(history["a_hand"])[-1:], a_hand.shape[0], axis=0)
-        return HandPlan(a_hand=a_hand.astype(float), wrist_pos=np.asarray(out["wrist_pos"])[0].astype(float),
-                        wrist_rot6d=np.asarray(out["wrist_rot6d"])[0].astype(float))
+            a_hand = np.repeat(np.asarray(history["a_hand_plan"] if "a_hand_plan" in history else history["a_hand"],
+                                          dtype=float)[-1:], a_hand.shape[0], axis=0)
+        return HandPlan(a_hand=a_hand, wrist_pos=wrist_pos, wrist_rot6d=wrist_r6)
+
+
+def _onto_command(history, a_hand, wrist_pos, wrist_r6):
+    """A policy trained on plan increments (``future_source="plan"``) decodes them onto the *measured*
+    current state; move them onto the current *command*: x_cmd(t+k) = cmd(t) + (x(t+k) - meas(t)), and
+    R_cmd(t+k) = R_cmd(t) R_meas(t)^T R(t+k)."""
+    from hardware.geometry import mat_to_rot6d, rot6d_to_mat
+
+    a_meas, a_cmd = np.asarray(history["a_hand"], float)[-1], np.asarray(history["a_hand_plan"], float)[-1]
+    p_meas, p_cmd = np.asarray(history["wrist_pos"], float)[-1], np.asarray(history["wrist_pos_plan"], float)[-1]
+    r_meas = rot6d_to_mat(np.asarray(history["wrist_rot6d"], float)[-1])
+    r_cmd = rot6d_to_mat(np.asarray(history["wrist_rot6d_plan"], float)[-1])
+    lead = r_cmd @ r_meas.T
+    rots = np.stack([mat_to_rot6d(lead @ rot6d_to_mat(r)) for r in wrist_r6])
+    return a_cmd + (a_hand - a_meas), p_cmd + (wrist_pos - p_meas), rots
 
 
 def load_library(checkpoint_dir: str | Path | None = None):

@@ -5,7 +5,9 @@ returns a :class:`Observation` whose fields carry the names of the dataset's ste
 (:mod:`dexmove_app.data.schema`): ``a_hand`` (16,), ``p_hand`` (16, 3), ``wrist_pos`` (3,), ``wrist_rot6d``
 (6,), ``obj_pose`` (3,) = (x, y, yaw) with yaw unwrapped over the run, ``contact_pos`` (4, 3) in fingertip
 frames (zeros without contact), ``in_contact`` (4,), ``force`` (4,) indentation depth in metres and
-``tactile`` (4, 33, 4). Every read goes through the sensors' stale-data watchdog, and NaN data from a
+``tactile`` (4, 33, 4); and the commands being tracked (the arm's and hand's current targets, after
+clipping) as ``a_hand_cmd``, ``wrist_pos_cmd``, ``wrist_rot6d_cmd`` - in a history they carry the dataset's
+names for commands, ``a_hand_plan``, ``wrist_pos_plan``, ``wrist_rot6d_plan``. Every read goes through the sensors' stale-data watchdog, and NaN data from a
 sensor raises :class:`~hardware.errors.StaleSensorError`-style failures (:class:`SensorDataError`), so a
 skill stops instead of acting on garbage.
 """
@@ -24,6 +26,8 @@ from hardware.rig import Rig
 
 STEP_FIELDS = ("a_hand", "p_hand", "wrist_pos", "wrist_rot6d", "obj_pose", "contact_pos", "in_contact", "force",
                "tactile")
+COMMAND_FIELDS = {"a_hand_plan": "a_hand_cmd", "wrist_pos_plan": "wrist_pos_cmd", "wrist_rot6d_plan": "wrist_rot6d_cmd"}
+"""The commands being tracked, under the dataset's names for commands (``_plan``) -> Observation fields."""
 
 
 class SensorDataError(DeviceError):
@@ -45,6 +49,9 @@ class Observation:
     force: np.ndarray
     tactile: np.ndarray
     object_lost: bool
+    a_hand_cmd: np.ndarray
+    wrist_pos_cmd: np.ndarray
+    wrist_rot6d_cmd: np.ndarray
 
     @property
     def obj_pose2d(self) -> Pose2D:
@@ -105,6 +112,9 @@ class Observer:
             force=tactile.depth_m.astype(np.float32),
             tactile=field.astype(np.float32),
             object_lost=bool(obj.lost),
+            a_hand_cmd=hand.targets_rad.astype(np.float32),
+            wrist_pos_cmd=arm.target_pose.position.astype(np.float32),
+            wrist_rot6d_cmd=mat_to_rot6d(arm.target_pose.rotation).astype(np.float32),
         )
 
 
@@ -133,9 +143,12 @@ class History:
         return self._frames[-1]
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """Each step field stacked over the history, oldest first: (T_p, ...)."""
+        """Each step field stacked over the history, oldest first: (T_p, ...); the commands under their
+        dataset names (:data:`COMMAND_FIELDS`)."""
         if not self._frames:
             raise IndexError("history is empty")
         frames = list(self._frames)
         frames = [frames[0]] * (self.length - len(frames)) + frames
-        return {k: np.stack([getattr(f, k) for f in frames]) for k in STEP_FIELDS}
+        out = {k: np.stack([getattr(f, k) for f in frames]) for k in STEP_FIELDS}
+        out.update({k: np.stack([getattr(f, v) for f in frames]) for k, v in COMMAND_FIELDS.items()})
+        return out

@@ -104,14 +104,19 @@ def policy_fields(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     ``hist_mask`` (B, T_p) float, ``target`` (B, 3), ``force_plan`` (B, T_f, F) = the measured future force
     (m, the G_{1:T_f} input in training) and ``x1`` (B, T_f, 73). When the batch carries
     ``fut.<name>_plan`` arrays (:data:`POLICY_PLAN_ARRAYS`), X_1's A_hand, R_wrist and T_wrist are the planned
-    commands relative to the current measured state."""
+    commands relative to the *current command* (``hist.<name>_plan`` at the current frame): increments of
+    the plan, free of the steady tracking offset between command and measurement, which would otherwise be
+    re-applied, and integrate, every chunk. Decoding (:func:`policy_decode_future`) adds them to the state
+    it is given; a controller adds the increments to its own last command (``skills.move_object_to_pose``)."""
     h = {n: batch[f"hist.{n}"] for n in POLICY_ARRAYS}
     origin, yaw = current_frame(h["obj_pose"][:, -1])
     cur = {n: h[n][:, -1] for n in POLICY_HAND_ARRAYS}
     fut = {n: batch[f"fut.{n}"] for n in POLICY_HAND_ARRAYS}
-    for n in ("a_hand", "wrist_rot6d", "wrist_pos"):  # the planned commands, when the batch has them
-        if f"fut.{n}_plan" in batch:
+    for n in ("a_hand", "wrist_rot6d", "wrist_pos"):  # the planned commands, when the batch has them:
+        if f"fut.{n}_plan" in batch:                   # X_1 = their increments from the current command
             fut[n] = batch[f"fut.{n}_plan"]
+            if f"hist.{n}_plan" in batch:
+                cur[n] = batch[f"hist.{n}_plan"][:, -1]
     return {
         "hist": policy_history(h, origin, yaw),
         "hist_mask": batch["hist_mask"].to(h["force"].dtype),

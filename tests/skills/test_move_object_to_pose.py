@@ -137,3 +137,18 @@ def test_nan_tactile_stops_the_skill(sim, monkeypatch):
     assert res.status == "failed" and "NaN" in res.message
     assert rig.arm.stopped
     rig.clear_stop()
+
+
+def test_plan_increments_are_applied_to_the_current_command():
+    from hardware.geometry import rot6d_to_mat
+    from skills.dexmove_planners import _onto_command
+
+    r6 = mat_to_rot6d(quat_to_mat(DOWN_QUAT))
+    hist = {"a_hand": np.zeros((5, 16)), "a_hand_plan": np.full((5, 16), 0.1),
+            "wrist_pos": np.zeros((5, 3)), "wrist_pos_plan": np.tile([0.0, 0.0, -0.003], (5, 1)),
+            "wrist_rot6d": np.tile(r6, (5, 1)), "wrist_rot6d_plan": np.tile(r6, (5, 1))}
+    pred_pos = np.array([[0.01 * (k + 1), 0.0, 0.0] for k in range(5)])
+    a, p, r = _onto_command(hist, np.full((5, 16), 0.02), pred_pos, np.tile(r6, (5, 1)))
+    np.testing.assert_allclose(a, 0.12)
+    np.testing.assert_allclose(p, pred_pos + [0.0, 0.0, -0.003])
+    np.testing.assert_allclose(rot6d_to_mat(r[0]), quat_to_mat(DOWN_QUAT), atol=1e-9)

@@ -11,7 +11,7 @@ from dexmove_app.data.schema import ALL_ARRAYS
 from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.errors import StaleSensorError
 from hardware.geometry import Pose2D
-from skills.observation import STEP_FIELDS, History, Observer
+from skills.observation import COMMAND_FIELDS, STEP_FIELDS, History, Observer
 
 
 @pytest.fixture()
@@ -51,7 +51,8 @@ def test_history_pads_with_the_first_frame(sim):
         hist.push(observer.read())
         rig.clock.sleep(1 / 30)
     arrays = hist.arrays()
-    assert set(arrays) == set(STEP_FIELDS)
+    assert set(arrays) == set(STEP_FIELDS) | set(COMMAND_FIELDS)
+    np.testing.assert_allclose(arrays["wrist_pos_plan"][-1], rig.arm.read_state().target_pose.position, atol=1e-6)
     assert arrays["tactile"].shape == (5, 4, 33, 4)
     np.testing.assert_array_equal(arrays["obj_pose"][0], arrays["obj_pose"][2])
 

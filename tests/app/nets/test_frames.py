@@ -75,9 +75,9 @@ def test_policy_features_do_not_change_when_the_scene_moves(fitted):
         moved[pre + "wrist_rot6d"] = rot6d_rotate_z(batch[pre + "wrist_rot6d"], torch.full((8,), yaw))
         op = batch[pre + "obj_pose"]
         moved[pre + "obj_pose"] = torch.cat([op[..., :2] @ R[:2, :2].T + t, op[..., 2:] + yaw], -1)
-    if "fut.wrist_pos_plan" in batch:  # the planned commands move with the scene too
-        moved["fut.wrist_pos_plan"] = batch["fut.wrist_pos_plan"] @ R.T + torch.cat([t, torch.zeros(1)])
-        moved["fut.wrist_rot6d_plan"] = rot6d_rotate_z(batch["fut.wrist_rot6d_plan"], torch.full((8,), yaw))
+    for pre in ("hist.", "fut."):  # the planned commands move with the scene too
+        moved[pre + "wrist_pos_plan"] = batch[pre + "wrist_pos_plan"] @ R.T + torch.cat([t, torch.zeros(1)])
+        moved[pre + "wrist_rot6d_plan"] = rot6d_rotate_z(batch[pre + "wrist_rot6d_plan"], torch.full((8,), yaw))
     tg = batch["ep.target"]
     moved["ep.target"] = torch.cat([tg[:, :2] @ R[:2, :2].T + t, tg[:, 2:] + yaw], -1)
     f2 = features.policy_fields(moved)
@@ -94,3 +94,16 @@ def test_policy_features_do_not_change_when_the_scene_moves(fitted):
     assert torch.allclose(dec["wrist_pos"], batch["fut.wrist_pos_plan"], atol=1e-5)
     assert torch.allclose(dec["wrist_rot6d"], batch["fut.wrist_rot6d_plan"], atol=1e-5)
     assert torch.allclose(dec["a_hand"], batch["fut.a_hand_plan"], atol=1e-5)
+
+
+def test_plan_increments_ignore_a_steady_tracking_offset(fitted):
+    """X_1 (future_source="plan") is the plan's increment from the current command, so a constant offset
+    between command and measurement does not enter it."""
+    _, batch = fitted("policy")
+    f1 = features.policy_fields(batch)
+    shifted = dict(batch)
+    for pre in ("hist.", "fut."):
+        shifted[pre + "wrist_pos_plan"] = batch[pre + "wrist_pos_plan"] + torch.tensor([0.0, 0.0, -0.004])
+        shifted[pre + "a_hand_plan"] = batch[pre + "a_hand_plan"] + 0.05
+    f2 = features.policy_fields(shifted)
+    assert torch.allclose(f1["x1"], f2["x1"], atol=1e-5)

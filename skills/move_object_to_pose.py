@@ -60,6 +60,10 @@ class MoveConfig:
     """No finger in contact for this long ends the push (and triggers a recovery)."""
     topple_tilt_deg: float = 25.0
     max_recoveries: int = 2
+    target_yaw_lookahead_rad: float = math.inf
+    """The yaw of the target shown to the networks is at most this far from the object's current yaw (a
+    carrot that advances as the object turns), keeping large turns inside what the training data covers;
+    inf shows the real target."""
     settle_s: float = 0.4
     success_rule: SuccessRule = "paper"
     seed: int = 0
@@ -236,7 +240,9 @@ class MoveObjectToPose(Skill[MoveGoal]):
         while rig.clock.now() < t_deadline:
             obs = observer.read()
             history.push(obs)
-            target[2] = obs.obj_pose[2] + _wrap(goal.yaw - float(obs.obj_pose[2]))
+            dyaw = _wrap(goal.yaw - float(obs.obj_pose[2]))
+            look = cfg.target_yaw_lookahead_rad
+            target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
             run.steps += 1
             run.contact_frames += obs.in_contact
             failure = self._failure(obs)

@@ -1,0 +1,47 @@
+"""The DexMove skill with the shipped checkpoints (dexmove_app/checkpoints): a short episode in sim."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.errors import ConfigError, RegistryError
+from skills import MoveGoal, get_skill
+from skills.dexmove_planners import METHODS, default_checkpoint_dir, load_planners
+
+
+@pytest.fixture(scope="module")
+def skill():
+    return get_skill("move_object_to_pose", max_time_s=4.0, max_recoveries=0)
+
+
+def test_every_method_loads_from_the_shipped_checkpoints():
+    root = default_checkpoint_dir()
+    for method in METHODS:
+        contact, force, policy = load_planners(method, root)
+        assert hasattr(contact, "propose") and hasattr(force, "plan") and hasattr(policy, "predict")
+    get_skill("move_object_to_pose", method="open_loop")  # the trajectory library ships too
+    with pytest.raises(RegistryError, match="known methods"):
+        load_planners("telepathy", root)
+
+
+def test_a_short_episode_moves_the_book_towards_its_target(skill):
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        pose = world.object_pose("book")
+        x, y, yaw = float(pose.position[0]), float(pose.position[1]), pose.yaw
+        goal = MoveGoal(object="book", x=x + 0.10 * math.cos(yaw), y=y + 0.10 * math.sin(yaw), yaw=yaw)
+        res = skill.run(rig, goal)
+        end = world.object_pose("book").position[:2]
+    before = math.hypot(goal.x - x, goal.y - y)
+    after = math.hypot(goal.x - end[0], goal.y - end[1])
+    assert res.status in ("succeeded", "failed") and res.metrics["chunks"] >= 3
+    assert after < before - 0.03, f"the book did not move towards its target: {before:.3f} -> {after:.3f} m"
+    assert max(res.metrics["contact_fraction"]) > 0.3
+
+
+def test_a_missing_checkpoint_directory_is_a_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match="checkpoint 'contact' not found"):
+        get_skill("move_object_to_pose", checkpoint_dir=str(tmp_path))

@@ -141,14 +141,16 @@ def _slerp_towards(q0: np.ndarray, q1: np.ndarray, max_angle: float) -> tuple[np
     return quat_mul(axis_angle_to_quat(rotvec * (max_angle / ang)), q0), ang
 
 
-class SafeArm(Arm):
-    """An :class:`Arm` whose commands pass the workspace and speed checks of :class:`SafetyConfig`."""
+class _Guard:
+    """What :class:`SafeArm` and :class:`SafeHand` share: the lifecycle and stop are passed to the wrapped
+    device, and every clamp or refusal is logged (a refusal raises :class:`SafetyError`)."""
 
-    def __init__(self, inner: Arm, config: SafetyConfig, clock: Clock, log: SafetyLog):
-        super().__init__(f"safe({inner.name})", config.workspace,
-                         ArmLimits(config.max_wrist_speed_m_s, config.max_wrist_angular_speed_rad_s))
-        self.inner, self.config, self.clock, self.log = inner, config, clock, log
-        self._last: tuple[float, Pose3D] | None = None
+    inner: Arm | Hand
+    clock: Clock
+    log: SafetyLog
+    _noun: str = "device"
+    _last = None
+    _stop_reason: str
 
     def _connect(self) -> None:
         self.inner.connect()
@@ -163,12 +165,25 @@ class SafeArm(Arm):
 
     def clear_stop(self) -> None:
         self.inner.clear_stop()
-        super().clear_stop()
+        super().clear_stop()  # type: ignore[misc] - the Actuator base of the concrete class
 
     def _report(self, kind: EventKind, message: str) -> None:
         self.log.add(SafetyEvent(self.clock.now(), self.inner.name, kind, message))
         if kind == "refused":
-            raise SafetyError(f"{self.inner.name}: {message}; command refused, the arm did not move")
+            raise SafetyError(f"{self.inner.name}: {message}; command refused, the {self._noun} did not move")
+
+
+class SafeArm(_Guard, Arm):
+    """An :class:`Arm` whose commands pass the workspace and speed checks of :class:`SafetyConfig`."""
+
+    _noun = "arm"
+
+    def __init__(self, inner: Arm, config: SafetyConfig, clock: Clock, log: SafetyLog):
+        super().__init__(f"safe({inner.name})", config.workspace,
+                         ArmLimits(config.max_wrist_speed_m_s, config.max_wrist_angular_speed_rad_s))
+        self.inner, self.config, self.clock, self.log = inner, config, clock, log
+        self._last: tuple[float, Pose3D] | None = None
+
 
     def command_wrist_pose(self, pose: Pose3D) -> Pose3D:
         self.require_ready()
@@ -212,8 +227,10 @@ class SafeArm(Arm):
         return self.inner.read_state()
 
 
-class SafeHand(Hand):
+class SafeHand(_Guard, Hand):
     """A :class:`Hand` whose targets pass the joint-limit and joint-speed checks of :class:`SafetyConfig`."""
+
+    _noun = "hand"
 
     def __init__(self, inner: Hand, config: SafetyConfig, clock: Clock, log: SafetyLog):
         super().__init__(f"safe({inner.name})", np.asarray(config.joint_lower_rad), np.asarray(config.joint_upper_rad),
@@ -221,25 +238,6 @@ class SafeHand(Hand):
         self.inner, self.config, self.clock, self.log = inner, config, clock, log
         self._last: tuple[float, np.ndarray] | None = None
 
-    def _connect(self) -> None:
-        self.inner.connect()
-        self._last = None
-
-    def _close(self) -> None:
-        self.inner.close()
-
-    def _halt(self) -> None:
-        self.inner.stop(self._stop_reason or "stop requested")
-        self._last = None
-
-    def clear_stop(self) -> None:
-        self.inner.clear_stop()
-        super().clear_stop()
-
-    def _report(self, kind: EventKind, message: str) -> None:
-        self.log.add(SafetyEvent(self.clock.now(), self.inner.name, kind, message))
-        if kind == "refused":
-            raise SafetyError(f"{self.inner.name}: {message}; command refused, the hand did not move")
 
     def command_positions(self, targets_rad: np.ndarray) -> np.ndarray:
         self.require_ready()

@@ -27,6 +27,7 @@ from hardware.errors import ConfigError, DexMoveError
 from hardware.geometry import Pose2D
 from hardware.scene import Scene, builtin_scenes, load_scene, load_scene_text
 from hardware.scene.diagnostics import locate
+from hardware.scene.loader import parse_yaml
 from hardware.scene.polygon import overlap_depth
 
 from .goals import Goal, SceneState
@@ -126,13 +127,7 @@ def load_layout_text(text: str, source: str = "<string>", base_dir: Path | None 
     """Parse and validate layout YAML ``text``; ``base_dir`` is where relative scene paths start."""
     cfg = cfg or PlacementConfig(gap_m=0.0)
     base = Path(base_dir) if base_dir is not None else Path.cwd()
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"{source}:{mark.line + 1}" if mark is not None else source
-        raise LayoutError(source, [f"{where}: YAML syntax error: {exc.problem or exc}"]) from None
+    node, data = parse_yaml(text, source, LayoutError)
     if not isinstance(data, dict):
         raise LayoutError(source, [f"{source}: expected a mapping with keys scene, targets, got "
                                    f"{type(data).__name__ if data is not None else 'an empty file'}"])

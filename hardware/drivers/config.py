@@ -24,6 +24,7 @@ from ..geometry import Pose3D, mat_to_quat
 from ..interfaces.arm import WorkspaceBounds
 from ..scene.checks import raise_problems
 from ..scene.diagnostics import duplicate_key_problems, problems_from_validation_error
+from ..scene.loader import parse_yaml
 
 __all__ = ["HardwareConfig", "HardwareConfigError", "Transform", "load_hardware_config", "load_hardware_config_text",
            "read_pose_file", "write_pose_file", "EXAMPLE_CONFIG"]
@@ -234,13 +235,7 @@ class HardwareConfig(_Model):
 
 def load_hardware_config_text(text: str, source: str = "<string>", base_dir: Path | None = None) -> HardwareConfig:
     """Parse and validate hardware-config YAML ``text``; relative paths start at ``base_dir`` (default cwd)."""
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"{source}:{mark.line + 1}" if mark is not None else source
-        raise HardwareConfigError(source, [f"{where}: YAML syntax error: {exc.problem or exc}"]) from None
+    node, data = parse_yaml(text, source, HardwareConfigError)
     if not isinstance(data, dict):
         raise HardwareConfigError(source, [f"{source}:1: <top level>: expected a mapping with keys "
                                            f"{', '.join(HardwareConfig.model_fields)}"])

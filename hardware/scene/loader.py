@@ -8,6 +8,7 @@ field and what was expected. Built-in scenes live in ``hardware/scene/data/``.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import yaml
 from pydantic import ValidationError
@@ -33,24 +34,30 @@ DATA_DIR = Path(__file__).resolve().parent / "data"
 DEFAULT_SCENE = "default"
 
 
-def load_scene_text(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scene:
-    """Parse and validate scene YAML ``text``.
-
-    ``source`` names the text in messages; ``base_dir`` is where relative mesh paths start
-    (default: the working directory).
-    """
+def parse_yaml(text: str, source: str, error: type[Exception]) -> tuple[yaml.Node | None, Any]:
+    """``(node, data)`` of YAML ``text``: the node tree (for line numbers) and the plain data. A syntax
+    error raises ``error(source, [message])`` naming the file and line, for every YAML file DexMove reads
+    (scenes, layouts, hardware configs)."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        return yaml.compose(text, Loader=yaml.SafeLoader), yaml.safe_load(text)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{source}:{mark.line + 1}" if mark is not None else source
         detail = " ".join(str(p) for p in (exc.context, exc.problem) if p)
         if exc.context_mark is not None and mark is not None and exc.context_mark.line != mark.line:
             detail += f" (the construct started on line {exc.context_mark.line + 1})"
-        raise SceneError(source, [f"{where}: YAML syntax error: {detail}"]) from None
+        raise error(source, [f"{where}: YAML syntax error: {detail}"]) from None
     except yaml.YAMLError as exc:
-        raise SceneError(source, [f"{source}: YAML error: {exc}"]) from None
+        raise error(source, [f"{source}: YAML error: {exc}"]) from None
+
+
+def load_scene_text(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scene:
+    """Parse and validate scene YAML ``text``.
+
+    ``source`` names the text in messages; ``base_dir`` is where relative mesh paths start
+    (default: the working directory).
+    """
+    node, data = parse_yaml(text, source, SceneError)
     if data is None:
         raise SceneError(source, [f"{source}: the file is empty; expected a mapping with keys "
                                   f"{', '.join(Scene.model_fields)}"])

@@ -1,8 +1,8 @@
-"""Which skill moves the objects: one constant, with a fallback while the DexMove skill is not usable.
+"""Which skill moves the objects: one constant, with a fallback.
 
-``DEFAULT_SKILL`` is the learned DexMove skill. :func:`make_skill` with no name tries the names in
-``SKILL_PREFERENCE`` in order and returns the first that is registered and can be built (its module
-imports, its checkpoints load), so nothing needs editing when the DexMove skill lands.
+``DEFAULT_SKILL`` is the skill tasks use by default (see its docstring). :func:`make_skill` with no name
+tries the names in ``SKILL_PREFERENCE`` in order and returns the first that is registered and can be
+built (its module imports, its checkpoints load).
 """
 
 from __future__ import annotations
@@ -16,9 +16,11 @@ from skills import Skill, available_skills, get_skill
 
 __all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "make_skill"]
 
-DEFAULT_SKILL = "move_object_to_pose"
-"""The skill tasks use unless told otherwise (the paper's DexMove policy)."""
-SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "single_contact_push")
+DEFAULT_SKILL = "single_contact_push"
+"""The skill tasks use unless told otherwise. It is the planner-based single-contact pusher for now: the
+learned DexMove skill (``move_object_to_pose``, ``--skill move_object_to_pose``) runs end to end but does
+not yet reach its benchmark (5.6 % on ``dexmove eval``, goal 85 %); it becomes the default once it does."""
+SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "move_object_to_pose")
 """Tried in order when no skill is named."""
 
 

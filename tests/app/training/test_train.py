@@ -15,17 +15,10 @@ from dexmove_app.cli.main import app
 from dexmove_app.nets import load_checkpoint
 from dexmove_app.training import train
 from dexmove_app.training.loop import lr_at
+from tests.app.nets.conftest import one_thread  # noqa: F401 - autouse: one torch thread here too
 from tests.app.nets.synthetic import make_store
 
 runner = CliRunner()
-
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 @pytest.fixture(scope="module")

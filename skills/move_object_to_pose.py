@@ -32,7 +32,7 @@ from hardware.rig import Rig
 
 from .base import Skill, SkillContext, SkillResult, register_skill
 from .motion import CONTROL_DT_S, lift_wrist, move_wrist, settle
-from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance
+from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance, wrap_angle
 from .observation import History, Observation, Observer, SensorDataError
 from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
 
@@ -187,7 +187,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         obs = observer.read()
         cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
         target = np.array([goal.x, goal.y, goal.yaw], dtype=np.float32)
-        target[2] = obs.obj_pose[2] + _wrap(goal.yaw - float(obs.obj_pose[2]))
+        target[2] = obs.obj_pose[2] + wrap_angle(goal.yaw - float(obs.obj_pose[2]))
         ctx.phase("contact")
         cands = self.contact.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
                                      seed=cfg.seed + 101 * run.recoveries)
@@ -240,7 +240,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         while rig.clock.now() < t_deadline:
             obs = observer.read()
             history.push(obs)
-            dyaw = _wrap(goal.yaw - float(obs.obj_pose[2]))
+            dyaw = wrap_angle(goal.yaw - float(obs.obj_pose[2]))
             look = cfg.target_yaw_lookahead_rad
             target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
             run.steps += 1
@@ -282,10 +282,6 @@ class MoveObjectToPose(Skill[MoveGoal]):
         if math.degrees(obs.obj_tilt_rad) > self.config.topple_tilt_deg:
             return "toppled"
         return ""
-
-
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 def _goal_distance(obs: Observation, target: Pose2D) -> float:

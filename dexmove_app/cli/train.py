@@ -35,6 +35,9 @@ SeedOpt = Annotated[int | None, typer.Option("--seed", help="Seed of weights, da
 ThreadsOpt = Annotated[int | None, typer.Option("--threads", help="torch CPU threads per process.")]
 DeviceOpt = Annotated[str, typer.Option("--device", help="cpu, cuda or cuda:N (torchrun picks LOCAL_RANK).")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")]
+ReflowOpt = Annotated[int | None, typer.Option(help="ReFlow steps after --steps.")]
+ValEveryOpt = Annotated[int | None, typer.Option(help="Steps between validations.")]
+CkptEveryOpt = Annotated[int | None, typer.Option(help="Steps between checkpoints.")]
 
 
 def _run(network: str, data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
@@ -72,9 +75,9 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
 def contact(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: StepsOpt = None,
             resume: ResumeOpt = False, batch_size: BatchOpt = None, seed: SeedOpt = None,
             threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
-            reflow_steps: Annotated[int | None, typer.Option(help="ReFlow steps after --steps.")] = None,
-            val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
-            ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
+            reflow_steps: ReflowOpt = None,
+            val_every: ValEveryOpt = None,
+            ckpt_every: CkptEveryOpt = None) -> None:
     """The flow-matching contact policy on 'synthesis' episodes (point cloud, target -> contact hand pose).
 
     Example: dexmove train contact --data /work/datasets/synth_v1 --out runs/contact --steps 2000
@@ -88,9 +91,9 @@ def contact(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps:
 def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: StepsOpt = None,
            resume: ResumeOpt = False, batch_size: BatchOpt = None, seed: SeedOpt = None,
            threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
-           reflow_steps: Annotated[int | None, typer.Option(help="ReFlow steps after --steps.")] = None,
-           val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
-           ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
+           reflow_steps: ReflowOpt = None,
+           val_every: ValEveryOpt = None,
+           ckpt_every: CkptEveryOpt = None) -> None:
     """DexMove-Policy on 'synthesis' / 'sim_demo' windows. The wrist-only ablation is this command on a
     wrist-only dataset.
 
@@ -108,8 +111,8 @@ def tafonet(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps:
             variant: Annotated[Variant, typer.Option(help="Ablation: no-cross-finger or no-shear.")] = Variant.full,
             channel_weights: Annotated[str | None, typer.Option(
                 help="Weights of V's 4 channels in eq. (11), e.g. 1,1,1,4 (default all 1).")] = None,
-            val_every: Annotated[int | None, typer.Option(help="Steps between validations.")] = None,
-            ckpt_every: Annotated[int | None, typer.Option(help="Steps between checkpoints.")] = None) -> None:
+            val_every: ValEveryOpt = None,
+            ckpt_every: CkptEveryOpt = None) -> None:
     """TaFo-Net on tactile windows of any episode kind.
 
     Example: dexmove train tafonet --data /work/datasets/demos_v1 --out runs/tafonet --variant no-shear

@@ -20,26 +20,21 @@ per frame, padded by repeating the last frame; ``length`` (E,) frames per episod
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from hardware.errors import ConfigError
+from hardware.geometry import rot_z
 
 HAND_DIM = 25
-
-
-def _rz(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def to_frame(hand: np.ndarray, origin_xy: np.ndarray, yaw: float) -> np.ndarray:
     """(..., 25) hand states from the table frame into the frame at (origin, yaw)."""
     h = np.array(hand, dtype=np.float64)
-    R = _rz(-yaw)
+    R = rot_z(-yaw)
     r6 = h[..., 16:22]
     h[..., 16:19] = r6[..., 0:3] @ R.T
     h[..., 19:22] = r6[..., 3:6] @ R.T
@@ -51,7 +46,7 @@ def to_frame(hand: np.ndarray, origin_xy: np.ndarray, yaw: float) -> np.ndarray:
 def from_frame(hand: np.ndarray, origin_xy: np.ndarray, yaw: float) -> np.ndarray:
     """Inverse of :func:`to_frame`."""
     h = np.array(hand, dtype=np.float64)
-    R = _rz(yaw)
+    R = rot_z(yaw)
     r6 = h[..., 16:22]
     h[..., 16:19] = r6[..., 0:3] @ R.T
     h[..., 19:22] = r6[..., 3:6] @ R.T
@@ -61,7 +56,7 @@ def from_frame(hand: np.ndarray, origin_xy: np.ndarray, yaw: float) -> np.ndarra
 
 def relative_target(obj_init: np.ndarray, target: np.ndarray) -> np.ndarray:
     """(3,) target in the start frame: rotated offset and yaw change."""
-    d = _rz(-float(obj_init[2]))[:2, :2] @ (np.asarray(target[:2]) - np.asarray(obj_init[:2]))
+    d = rot_z(-float(obj_init[2]))[:2, :2] @ (np.asarray(target[:2]) - np.asarray(obj_init[:2]))
     return np.array([d[0], d[1], float(target[2] - obj_init[2])])
 
 

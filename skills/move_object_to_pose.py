@@ -23,11 +23,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Protocol
 
 import numpy as np
 
 from hardware.errors import ConfigError
-from hardware.geometry import Pose2D, Pose3D, mat_to_quat, rot6d_to_mat
+from hardware.geometry import Pose2D, Pose3D, mat_to_quat, mat_to_rot6d, rot6d_to_mat
 from hardware.rig import Rig
 
 from .base import Skill, SkillContext, SkillResult, register_skill
@@ -39,6 +40,10 @@ from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
 WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above
 the table, with the fingers pointing down, would drive the fingertips into it."""
+
+
+REPLAN_METHODS = ("replan", "replan_wrist_only")
+"""Methods whose motion planner is :class:`skills.replan.ReplanPolicy` (the fingers locked in the second)."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +64,17 @@ class MoveConfig:
     lost_contact_s: float = 1.0
     """No finger in contact for this long ends the push (and triggers a recovery)."""
     topple_tilt_deg: float = 25.0
-    max_recoveries: int = 2
+    max_slip_m: float = 0.04
+    """Slip detector: the wrist travelling this far within ``slip_window_s`` while the object moves less
+    than ``slip_follow_ratio`` of it (translation plus 0.1 m per radian of turn) means the fingers slide
+    along the object instead of moving it: the push ends (and a recovery re-establishes contact)."""
+    slip_window_s: float = 1.0
+    slip_follow_ratio: float = 0.25
+    success_margin: float = 0.7
+    """The push stops once the object is within this fraction of the success tolerances (releasing the
+    hand disturbs the object a little), or has been within the full tolerances for ``hold_s``."""
+    hold_s: float = 1.0
+    max_recoveries: int = 5
     target_yaw_lookahead_rad: float = math.inf
     """The yaw of the target shown to the networks is at most this far from the object's current yaw (a
     carrot that advances as the object turns), keeping large turns inside what the training data covers;
@@ -92,8 +107,10 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
     def __init__(self, method: str = "dexmove", config: MoveConfig | None = None,
                  contact: ContactPlanner | None = None, force: ForcePlanner | None = None,
-                 policy: MotionPolicy | None = None, checkpoint_dir: str | None = None, **config_overrides):
+                 policy: MotionPolicy | None = None, checkpoint_dir: str | None = None,
+                 recorder: PushRecorder | None = None, **config_overrides):
         self.config = replace(config or MoveConfig(), **config_overrides)
+        self.recorder = recorder
         if self.config.execute_steps < 1:
             raise ConfigError(f"execute_steps must be >= 1, got {self.config.execute_steps}")
         self.method = method
@@ -109,7 +126,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
         elif contact is None or force is None or policy is None:
             from .dexmove_planners import load_planners
 
-            c, f, p = load_planners(method, checkpoint_dir)
+            c, f, p = load_planners("dexmove" if method in REPLAN_METHODS else method, checkpoint_dir)
+            if method in REPLAN_METHODS:  # the learned contact and force planners, the model-based motion planner
+                from .replan import ReplanConfig, ReplanPolicy
+
+                p = ReplanPolicy(ReplanConfig(wrist_only=method == "replan_wrist_only"))
             contact, force, policy = contact or c, force or f, policy or p
         self.contact, self.force, self.policy = contact, force, policy
 
@@ -143,10 +164,12 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 run.first_contact_s = rig.clock.now()
                 t_deadline = rig.clock.now() + cfg.max_time_s
             outcome = self._push(rig, ctx, observer, goal, run, t_deadline)
+            if self.recorder is not None:
+                self.recorder.end(outcome)
             if outcome == "success":
                 success = True
                 break
-            if outcome in ("lost_contact", "stalled") and run.recoveries < cfg.max_recoveries:
+            if outcome in ("lost_contact", "stalled", "slipped") and run.recoveries < cfg.max_recoveries:
                 run.recoveries += 1
                 ctx.emit("warning", message=f"{outcome}: recovering ({run.recoveries}/{cfg.max_recoveries})")
                 lift_wrist(rig, ctx, cfg.approach_clearance_m)
@@ -191,11 +214,16 @@ class MoveObjectToPose(Skill[MoveGoal]):
         ctx.phase("contact")
         cands = self.contact.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
                                      seed=cfg.seed + 101 * run.recoveries)
+        bind = getattr(self.policy, "set_object", None)
+        if bind is not None:  # planners that use the object's shape (skills.replan) get the cloud
+            bind(cloud, obs.obj_pose.astype(np.float32))
         choice = self._pick_feasible(rig, cands)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
             return False
         a_hand, pose = choice
+        if self.recorder is not None:
+            self.recorder.contact(cloud, obs.obj_pose, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
@@ -237,9 +265,18 @@ class MoveObjectToPose(Skill[MoveGoal]):
         no_contact_s = 0.0
         best_err = math.inf
         last_progress_s = rig.clock.now()
+        window: list[np.ndarray] = []
+        tol = tolerance(run.start, run.target, cfg.success_rule)
+        within_since: float | None = None
+        n_window = max(2, int(round(cfg.slip_window_s / CONTROL_DT_S)))
         while rig.clock.now() < t_deadline:
             obs = observer.read()
             history.push(obs)
+            if self.recorder is not None:
+                self.recorder.step(obs)
+            window = [*window[-(n_window - 1):], np.concatenate([obs.wrist_pos[:2], obs.obj_pose])]
+            if _slipping(np.asarray(window), cfg):
+                return "slipped"
             dyaw = wrap_angle(goal.yaw - float(obs.obj_pose[2]))
             look = cfg.target_yaw_lookahead_rad
             target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
@@ -248,9 +285,15 @@ class MoveObjectToPose(Skill[MoveGoal]):
             failure = self._failure(obs)
             if failure:
                 return failure
-            if is_success(run.start, run.target, obs.obj_pose2d, rule=cfg.success_rule):
-                run.success_s = rig.clock.now()
-                return "success"
+            pos_err, yaw_err = pose_errors(obs.obj_pose2d, run.target)
+            if pos_err <= tol.pos_m and yaw_err <= tol.yaw_rad:
+                if within_since is None:
+                    within_since, run.success_s = rig.clock.now(), rig.clock.now()
+                if (pos_err <= cfg.success_margin * tol.pos_m and yaw_err <= cfg.success_margin * tol.yaw_rad) \
+                        or rig.clock.now() - within_since >= cfg.hold_s:
+                    return "success"
+            else:
+                within_since, run.success_s = None, None
             no_contact_s = 0.0 if obs.in_contact.any() else no_contact_s + CONTROL_DT_S
             if no_contact_s >= cfg.lost_contact_s:
                 return "lost_contact"
@@ -282,6 +325,28 @@ class MoveObjectToPose(Skill[MoveGoal]):
         if math.degrees(obs.obj_tilt_rad) > self.config.topple_tilt_deg:
             return "toppled"
         return ""
+
+
+class PushRecorder(Protocol):
+    """Receives each push segment (contact, its 30 Hz observations, its outcome): how closed-loop rollouts
+    become training data (``dexmove synth rollouts``)."""
+
+    def contact(self, cloud_m: np.ndarray, obj_pose: np.ndarray, contact_hand: np.ndarray) -> None:
+        """A contact is about to be made: the perceived cloud (N, 3), the object pose (3,) and the contact
+        hand pose (25,) = A_hand (16), R_wrist 6-D (6), T_wrist (3)."""
+
+    def step(self, obs: Observation) -> None:
+        """One observation of the push phase (before this step's command)."""
+
+    def end(self, outcome: str) -> None:
+        """The push segment ended: ``success``, ``lost_contact``, ``slipped``, ``stalled``, ``timeout``..."""
+
+
+def _slipping(window: np.ndarray, cfg: MoveConfig) -> bool:
+    """``window`` (n, 5): wrist x, y and object x, y, yaw per frame, oldest first."""
+    wrist = float(np.linalg.norm(window[-1, :2] - window[0, :2]))
+    obj = float(np.linalg.norm(window[-1, 2:4] - window[0, 2:4])) + 0.1 * abs(float(window[-1, 4] - window[0, 4]))
+    return wrist > cfg.max_slip_m and obj < cfg.slip_follow_ratio * wrist
 
 
 def _goal_distance(obs: Observation, target: Pose2D) -> float:

@@ -71,3 +71,6 @@ class MotionPolicy(Protocol):
                 seed: int) -> HandPlan:
         """T_f future hand states given the T_p history, the target (3,) and planned forces (T_f, 4)."""
         ...
+
+    # Optional: ``set_object(cloud_m (N, 3), obj_pose (3,))`` - a planner that uses the object's shape
+    # defines it; the skill calls it with the perceived point cloud before every contact attempt.

@@ -105,3 +105,51 @@ def _hardware(out, rig_config, object_name, target, seconds, resume, json_out) -
         print_json(info)
     else:
         console.print(f"stored episode {index} ({info['frames']} frames) in {out}")
+
+
+@app.command("rollouts")
+@run_cli
+def rollouts(
+    out: Annotated[Path, typer.Option(help="Episode store directory (created; --resume continues it).")],
+    trials: Annotated[int, typer.Option(help="Trials per object of the scene.")] = 50,
+    method: Annotated[str, typer.Option(help="Evaluation method that drives the skill (`dexmove eval methods`).")] = "replan",
+    scene: Annotated[str, typer.Option(help="Builtin scene name or YAML path.")] = "default",
+    seed: Annotated[int, typer.Option(help="Trial seed (the benchmark `dexmove eval` uses 0).")] = 1,
+    keep: Annotated[str, typer.Option(help="Push segments to store: 'success' or 'all'.")] = "success",
+    max_recoveries: Annotated[int, typer.Option(help="Recoveries (re-contacts) per trial.")] = 5,
+    workers: Annotated[int, typer.Option(help="Worker processes.")] = 1,
+    resume: Annotated[bool, typer.Option(help="Continue an existing store made with the same settings.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """Closed-loop rollouts of a planner in the simulator, stored as 'rollout' episodes (one per push
+    segment) that `dexmove train policy` reads beside synthesis episodes.
+
+    Examples:
+      dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2
+      dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2 --resume
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from ..evaluation.rollouts import RolloutConfig, record_rollouts
+    from .eval import SkillsBackend
+
+    cfg = RolloutConfig(method=method, scene=scene, trials_per_object=trials, seed=seed, keep=keep,  # type: ignore[arg-type]
+                        method_options={"max_recoveries": max_recoveries})
+    ok = [0, 0]
+    with Progress(TextColumn("rollouts"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  TextColumn("{task.fields[last]}"), console=err_console, transient=json_out) as bar:
+        task = bar.add_task("rollouts", total=None, last="")
+
+        def progress(stats: dict) -> None:
+            ok[0] += 1
+            ok[1] += int(stats["success"])
+            bar.update(task, advance=1, last=f"{stats['trial']}: {'ok' if stats['success'] else 'fail'} "
+                                             f"({ok[1]}/{ok[0]} succeeded)")
+
+        summary = record_rollouts(out, cfg, SkillsBackend(), workers=workers, resume=resume, progress=progress)
+    if json_out:
+        print_json(summary)
+    else:
+        console.print(f"{out}: {summary['trials']} trials this run ({summary['succeeded']} succeeded), "
+                      f"{summary['episodes']} episodes, {summary['frames']} frames; "
+                      f"{summary['store_episodes']} episodes in the store")

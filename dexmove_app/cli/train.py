@@ -94,7 +94,7 @@ def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: 
            reflow_steps: ReflowOpt = None,
            val_every: ValEveryOpt = None,
            ckpt_every: CkptEveryOpt = None) -> None:
-    """DexMove-Policy on 'synthesis' / 'sim_demo' windows. The wrist-only ablation is this command on a
+    """DexMove-Policy on 'synthesis' and 'rollout' windows (X_1 = plan / command increments). The wrist-only ablation is this command on a
     wrist-only dataset.
 
     Example: dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000

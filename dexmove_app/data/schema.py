@@ -42,8 +42,10 @@ POINT_CLOUD_SIZE = 1024
 """N: points of the stored object point cloud at contact time."""
 SCHEMA_VERSION = 1
 
-EpisodeKind = Literal["synthesis", "sim_demo", "human_demo"]
-EPISODE_KINDS: tuple[str, ...] = ("synthesis", "sim_demo", "human_demo")
+EpisodeKind = Literal["synthesis", "sim_demo", "human_demo", "rollout"]
+EPISODE_KINDS: tuple[str, ...] = ("synthesis", "sim_demo", "human_demo", "rollout")
+"""``rollout``: one push segment of a planner running the skill in closed loop in simulation
+(``dexmove synth rollouts``); its ``_plan`` arrays are the commands being tracked at each frame."""
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,8 @@ REQUIRED: dict[str, tuple[str, ...]] = {
                                           "final_error", "success", "unit_id"),
     "sim_demo": _MEASURED + ("target", "obj_init", "final_error", "success", "unit_id"),
     "human_demo": ("obj_pose", "tactile", "in_contact", "force", "target", "obj_init", "unit_id"),
+    "rollout": _MEASURED + ("a_hand_plan", "wrist_pos_plan", "wrist_rot6d_plan", "target", "obj_init",
+                            "contact_hand", "point_cloud", "final_error", "success", "unit_id"),
 }
 """Arrays each episode kind must provide; the others are stored as zeros and flagged absent."""
 

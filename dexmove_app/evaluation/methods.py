@@ -77,6 +77,10 @@ for _name, _desc in (
     ("no_shear", "DexMove with a TaFo-Net trained on the normal channel only"),
     ("wrist_only", "a policy trained on wrist-only data; finger joints locked after contact"),
     ("open_loop", "replays the nearest previously successful trajectory of the library without feedback"),
+    ("replan", "contact policy + TaFo-Net + the synthesis planner (eq. 3-8) re-run on the measured state "
+               "every chunk instead of DexMove-Policy: the model-based expert of `dexmove record rollouts`"),
+    ("replan_wrist_only", "replan with the finger joints locked at the contact posture (the wrist-only "
+                          "ablation's expert)"),
 ):
     register_method(_name, skill="move_object_to_pose", module="skills.move_object_to_pose",
                     options={"method": _name}, description=_desc)

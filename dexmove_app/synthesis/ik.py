@@ -95,16 +95,19 @@ class HandIK:
 
     # ------------------------------------------------------------------ eq. (7)-(8)
     def solve_trajectory(self, q_contact: np.ndarray, tip_plan: np.ndarray, cfg: TrajectoryIKConfig,
-                         wrist_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                         wrist_only: bool = False, posture_qpos: np.ndarray | None = None,
+                         posture_cost: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """qpos (T, 23) tracking the fingertip plan ``tip_plan`` (T, 4, 3) from the contact pose, and the
-        per-frame worst fingertip error (T,) m."""
+        per-frame worst fingertip error (T,) m. The posture task pulls the finger joints towards
+        ``posture_qpos`` (23,) (default ``q_contact``) with ``posture_cost`` (16,) per joint (default
+        ``cfg.w_posture`` for every joint)."""
         T = tip_plan.shape[0]
         out = np.empty((T, self.model.nq))
         err = np.empty(T)
         self.config.update(q_contact)
-        self.posture.set_target(q_contact)
+        self.posture.set_target(q_contact if posture_qpos is None else posture_qpos)
         cost = np.zeros(self.model.nv)
-        cost[HAND_DADR] = cfg.w_posture
+        cost[HAND_DADR] = cfg.w_posture if posture_cost is None else posture_cost
         self.posture.set_cost(cost)
         self.wrist_task.set_position_cost(cfg.w_wrist_pos)
         self.wrist_task.set_orientation_cost(cfg.w_wrist_rot)

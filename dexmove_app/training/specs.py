@@ -19,7 +19,8 @@ def window_spec(network: str, cfg: NetConfig) -> WindowSpec:
         return WindowSpec(0, 0, (), ("point_cloud", "obj_init", "target", "contact_hand"), kinds=("synthesis",))
     if network == "policy":
         if getattr(cfg, "future_source", "measured") == "plan":
-            return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS + POLICY_PLAN_ARRAYS, ("target",), kinds=("synthesis",))
+            return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS + POLICY_PLAN_ARRAYS, ("target",),
+                              kinds=("synthesis", "rollout"))
         return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS, ("target",), kinds=("synthesis", "sim_demo"))
     if network == "tafonet":
         return WindowSpec(cfg.t_p, cfg.t_f, TAFO_ARRAYS, ("target",))

@@ -2,6 +2,9 @@
 
 * ``hardware/scene/data/meshes/mouse.obj``: a smooth, convex computer mouse, 0.115 x 0.062 x 0.038 m
   (length along x, front towards +x), origin at the centre of its bounding box.
+* ``hardware/scene/data/meshes/{triangle,pentagon,hexagon}_prism.obj``: regular prisms for the
+  ``unseen`` scene (shapes trajectory synthesis never produces: it draws boxes, cylinders, brick stacks
+  and the default scene's objects), axis through the origin (the circumcentre), mid-height.
 * ``examples/scenes/meshes/mug.obj``: a mug with a handle (non-convex, closed surfaces), body
   diameter 0.08 m, height 0.10 m, handle towards +x, origin on the body axis at mid-height.
 
@@ -18,7 +21,7 @@ import trimesh
 
 from .meshes import write_obj
 
-__all__ = ["make_mouse", "make_mug", "main"]
+__all__ = ["PRISMS", "make_mouse", "make_mug", "make_prism", "main"]
 
 MOUSE_SIZE_M = (0.115, 0.062, 0.038)  # length x, width y, height z
 MOUSE_PEAK_U = -0.25  # where the back is highest, as a fraction of the half length (-1 = rear)
@@ -108,12 +111,23 @@ def make_mug() -> trimesh.Trimesh:
     return mug
 
 
+PRISMS = {"triangle_prism": (3, 0.055, 0.05), "pentagon_prism": (5, 0.05, 0.045), "hexagon_prism": (6, 0.045, 0.06)}
+"""File stem -> (sides, circumradius m, height m)."""
+
+
+def make_prism(sides: int, radius_m: float, height_m: float) -> trimesh.Trimesh:
+    """A regular ``sides``-gon prism, axis along z, centred on the origin."""
+    return trimesh.creation.cylinder(radius=radius_m, height=height_m, sections=sides)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data-dir", type=Path, default=DATA_DIR, help="where mouse.obj goes")
     parser.add_argument("--examples-dir", type=Path, default=EXAMPLES_DIR, help="where mug.obj goes")
     args = parser.parse_args(argv)
-    for mesh, path in ((make_mouse(), args.data_dir / "mouse.obj"), (make_mug(), args.examples_dir / "mug.obj")):
+    jobs = [(make_mouse(), args.data_dir / "mouse.obj"), (make_mug(), args.examples_dir / "mug.obj")]
+    jobs += [(make_prism(*spec), args.data_dir / f"{stem}.obj") for stem, spec in PRISMS.items()]
+    for mesh, path in jobs:
         size = write_obj(mesh.vertices, mesh.faces, path)
         extent = mesh.bounds[1] - mesh.bounds[0]
         print(f"wrote {path} ({size / 1024:.1f} kB, {len(mesh.vertices)} vertices, extent {extent.round(4)} m)")

@@ -177,3 +177,16 @@ def test_builtin_scenes_and_resolution(tmp_path):
     with pytest.raises(SceneError, match="no such scene.*default, fric_b"):
         resolve_scene("kitchen")
     assert load_default_scene().source_path == default_scene_path().resolve()
+
+
+def test_the_unseen_scene_holds_shapes_synthesis_never_draws():
+    scene = load_scene(resolve_scene("unseen"))
+    default_names = {o.name for o in load_default_scene().objects}
+    assert [o.name for o in scene.objects] == ["triangle", "pentagon", "hexagon", "t block"]
+    for obj in scene.objects:
+        assert obj.name not in default_names
+        if obj.shape == "mesh":  # procedural synthesis never draws meshes; these are prisms, not the mouse
+            assert "prism" in str(obj.mesh)
+        else:  # the one compound is flat (one layer), unlike the stepped brick stacks synthesis draws
+            assert obj.shape == "compound"
+            assert len({p.pos[2] for p in obj.parts}) == 1

@@ -1,0 +1,202 @@
+"""Closed-loop rollouts as training data: ``dexmove synth rollouts``.
+
+Trajectory synthesis (Sec. 3.1) produces open-loop episodes; a policy trained only on them never sees
+the states its own small errors lead to in closed loop, and those errors compound. Here a planner
+(by default ``replan``: the synthesis planner re-run on the measured state every chunk,
+:mod:`skills.replan`) runs the real skill in the simulator on seeded trials, and every push segment
+(contact, then the 30 Hz loop until success, slip, lost contact...) becomes an episode of kind
+``rollout``: the measured arrays, the commands being tracked (the ``_plan`` arrays), the contact hand
+pose and the perceived cloud. By default only segments that ended in success are stored (a segment
+that slipped teaches sliding). The trials come from :mod:`.trials` with another seed than the
+benchmark's (``seed`` 1 here, 0 in ``dexmove eval``), so training never sees an evaluation trial.
+
+A trial is a work unit: the store commits in trial order and ``resume`` skips finished trials, so a
+killed run continues where it stopped (the same guarantees as synthesis).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from hardware.errors import ConfigError
+from hardware.scene import Scene
+
+from ..data import Episode, EpisodeStore
+from .runner import SkillBackend
+from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
+
+STEP_NAMES = ("a_hand", "p_hand", "wrist_pos", "wrist_rot6d", "obj_pose", "contact_pos", "in_contact", "force",
+              "tactile")
+COMMAND_NAMES = {"a_hand_plan": "a_hand_cmd", "wrist_pos_plan": "wrist_pos_cmd", "wrist_rot6d_plan": "wrist_rot6d_cmd"}
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    """What is rolled out (metres, radians; trial ranges in :class:`TrialConfig`'s units)."""
+
+    method: str = "replan"
+    scene: str = "default"
+    trials_per_object: int = 50
+    seed: int = 1
+    """Trial seed (the benchmark uses 0)."""
+    trial: TrialConfig = field(default_factory=TrialConfig)
+    method_options: dict[str, Any] = field(default_factory=lambda: {"max_recoveries": 5})
+    keep: Literal["success", "all"] = "success"
+    min_frames: int = 12
+    """Shorter segments are not stored (the policy reads T_p + T_f frames)."""
+
+    def __post_init__(self) -> None:
+        if self.trials_per_object < 1:
+            raise ConfigError(f"trials_per_object must be >= 1, got {self.trials_per_object}")
+        if self.keep not in ("success", "all"):
+            raise ConfigError(f"keep must be 'success' or 'all', got {self.keep!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["producer"] = "rollouts"
+        return d
+
+
+class _SegmentRecorder:
+    """The skill's ``PushRecorder``: buffers each push segment's observations."""
+
+    def __init__(self) -> None:
+        self.segments: list[dict[str, Any]] = []
+        self._cur: dict[str, Any] | None = None
+
+    def contact(self, cloud_m, obj_pose, contact_hand) -> None:
+        self._cur = {"cloud": np.asarray(cloud_m, np.float32), "obj0": np.asarray(obj_pose, np.float32),
+                     "contact_hand": np.asarray(contact_hand, np.float32), "obs": []}
+
+    def step(self, obs) -> None:
+        if self._cur is not None:
+            self._cur["obs"].append(obs)
+
+    def end(self, outcome: str) -> None:
+        if self._cur is not None:
+            self._cur["outcome"] = outcome
+            self.segments.append(self._cur)
+        self._cur = None
+
+
+def segment_arrays(seg: dict[str, Any], target: np.ndarray) -> dict[str, np.ndarray]:
+    """Schema arrays of one recorded segment (``target`` (3,) x, y, yaw with yaw unwrapped near the start)."""
+    obs = seg["obs"]
+    arrays = {n: np.stack([getattr(o, n) for o in obs]) for n in STEP_NAMES}
+    for plan_name, field_name in COMMAND_NAMES.items():
+        arrays[plan_name] = np.stack([getattr(o, field_name) for o in obs])
+    obj = arrays["obj_pose"].astype(float)
+    tgt = np.asarray(target, float).copy()
+    tgt[2] = obj[0, 2] + float(np.angle(np.exp(1j * (tgt[2] - obj[0, 2]))))
+    final = obj[-1]
+    arrays.update(target=tgt, obj_init=obj[0], contact_hand=seg["contact_hand"],
+                  point_cloud=_fixed_cloud(seg["cloud"]),
+                  final_error=np.array([np.hypot(*(final[:2] - tgt[:2])), abs(final[2] - tgt[2])]),
+                  success=np.bool_(seg["outcome"] == "success"))
+    return arrays
+
+
+def _fixed_cloud(cloud: np.ndarray) -> np.ndarray:
+    from ..data.schema import POINT_CLOUD_SIZE
+
+    if len(cloud) == POINT_CLOUD_SIZE:
+        return cloud
+    idx = np.random.default_rng(0).choice(len(cloud), POINT_CLOUD_SIZE, replace=len(cloud) < POINT_CLOUD_SIZE)
+    return cloud[idx]
+
+
+def run_rollout(trial: TrialSpec, unit_id: int, cfg: RolloutConfig, backend: SkillBackend,
+                scene: Scene) -> dict[str, Any]:
+    """One trial on a fresh simulated rig: its storable segments and statistics."""
+    from ..rig import SimRigSettings, build_sim_rig
+    from .methods import get_method
+
+    method = get_method(cfg.method)
+    world, rig = build_sim_rig(SimRigSettings(seed=trial.sim_seed, cameras=False), scene=trial_scene(scene, trial))
+    rec = _SegmentRecorder()
+    goal = {"object": trial.object, "x": trial.target.x, "y": trial.target.y, "yaw": trial.target.yaw}
+    with rig:
+        skill = backend.make_skill(method, {**method.options, **cfg.method_options, "recorder": rec})
+        res = skill.run(rig, goal)
+    target = np.array([trial.target.x, trial.target.y, trial.target.yaw])
+    keep = []
+    for k, seg in enumerate(rec.segments):
+        if len(seg["obs"]) < cfg.min_frames or (cfg.keep == "success" and seg["outcome"] != "success"):
+            continue
+        arrays = segment_arrays(seg, target)
+        arrays["unit_id"] = np.int64(unit_id)
+        keep.append((arrays, {"object": trial.object, "trial": trial.key, "segment": k,
+                              "outcome": seg["outcome"], "method": cfg.method}))
+    stats = {"trial": trial.key, "success": res.status == "succeeded", "segments": len(rec.segments),
+             "kept": len(keep), "frames": int(sum(len(s["obs"]) for s in rec.segments))}
+    return {"unit_id": unit_id, "episodes": keep, "stats": stats}
+
+
+def _work(job: tuple[TrialSpec, int, RolloutConfig, SkillBackend]) -> dict[str, Any]:
+    from ..rig import load_scene_arg
+
+    trial, unit_id, cfg, backend = job
+    return run_rollout(trial, unit_id, cfg, backend, load_scene_arg(cfg.scene))
+
+
+def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, workers: int = 1,
+                    resume: bool = False, progress: Callable[[dict[str, Any]], None] | None = None,
+                    max_trials: int | None = None) -> dict[str, Any]:
+    """Roll out ``cfg`` into the store at ``out`` (created, or continued with ``resume``); a summary."""
+    from ..rig import load_scene_arg
+
+    from .methods import get_method
+
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
+    method = get_method(cfg.method)  # unknown methods fail before the store is created
+    if method.skill != "move_object_to_pose":
+        raise ConfigError(f"method {cfg.method!r} runs skill {method.skill!r}, which does not report its push "
+                          f"segments; rollouts need a 'move_object_to_pose' method (e.g. replan)")
+    scene = load_scene_arg(cfg.scene)
+    trials = generate_trials(scene, None, cfg.trials_per_object, cfg.seed, cfg.trial)
+    # interleave objects so a partial run covers every object
+    order = sorted(range(len(trials)), key=lambda i: (trials[i].index, trials[i].object))
+    store = EpisodeStore.create(out, cfg.to_dict(), exist_ok=resume)
+    done = store.done_units()
+    todo = [(trials[i], i) for i in order if i not in done]
+    if max_trials is not None:
+        todo = todo[:max_trials]
+    summary = {"trials": 0, "succeeded": 0, "episodes": 0, "frames": 0, "skipped_done": len(done)}
+    try:
+        for res in _results(todo, cfg, backend, workers):
+            for k, (arrays, meta) in enumerate(res["episodes"]):
+                store.append(Episode("rollout", arrays, meta),
+                             res["stats"] if k == len(res["episodes"]) - 1 else None)
+                summary["frames"] += int(arrays["obj_pose"].shape[0])
+            if not res["episodes"]:
+                store.mark_unit(res["unit_id"], False, res["stats"])
+            summary["trials"] += 1
+            summary["succeeded"] += int(res["stats"]["success"])
+            summary["episodes"] += len(res["episodes"])
+            if progress is not None:
+                progress(res["stats"])
+    finally:
+        store.close()
+    summary["store_episodes"] = EpisodeStore.open(out).num_episodes
+    return summary
+
+
+def _results(todo: list[tuple[TrialSpec, int]], cfg: RolloutConfig, backend: SkillBackend,
+             workers: int) -> Iterator[dict[str, Any]]:
+    jobs = [(t, u, cfg, backend) for t, u in todo]
+    if workers == 1 or len(jobs) <= 1:
+        yield from map(_work, jobs)
+        return
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(min(workers, len(jobs))) as pool:
+        yield from pool.imap(_work, jobs)  # ordered: the store commits in trial order
+
+
+__all__ = ["RolloutConfig", "record_rollouts", "run_rollout", "segment_arrays"]

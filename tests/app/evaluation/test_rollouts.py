@@ -1,0 +1,74 @@
+"""`dexmove record rollouts`: closed-loop push segments stored as 'rollout' episodes, resumable."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dexmove_app.data import EpisodeStore
+from dexmove_app.data.schema import REQUIRED
+from dexmove_app.data.windows import WindowReader
+from dexmove_app.evaluation.rollouts import RolloutConfig, record_rollouts
+from dexmove_app.evaluation.trials import TrialConfig
+from dexmove_app.nets.configs import PolicyConfig
+from dexmove_app.training.specs import window_spec
+
+
+class ScriptedBackend:
+    """The skill with a scripted contact (behind the object) and force, and the replan motion planner."""
+
+    def make_skill(self, method, options):
+        from skills import get_skill
+        from skills.replan import ReplanPolicy
+        from tests.skills.test_move_object_to_pose import BehindContact, HoldForce
+
+        return get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(),
+                         policy=ReplanPolicy(), **options)
+
+    def is_success(self, *a, **k):  # not used by the recorder
+        raise AssertionError
+
+
+CFG = RolloutConfig(trials_per_object=2, keep="all", min_frames=8,
+                    trial=TrialConfig(min_distance_m=0.05, max_distance_m=0.08, max_yaw_change_deg=5.0),
+                    method_options={"max_recoveries": 0, "max_time_s": 3.0})
+
+
+def test_rollouts_are_stored_as_episodes_and_resume_skips_finished_trials(tmp_path):
+    out = tmp_path / "roll"
+    first = record_rollouts(out, CFG, ScriptedBackend(), max_trials=1)
+    assert first["trials"] == 1 and first["episodes"] >= 1
+    store = EpisodeStore.open(out)
+    assert {m["kind"] for m in store.metas} == {"rollout"}
+    ep = store.episode(0)
+    for name in REQUIRED["rollout"]:
+        assert name in ep
+    T = ep["obj_pose"].shape[0]
+    assert T >= 8 and ep["wrist_pos_plan"].shape == (T, 3) and ep["point_cloud"].shape == (1024, 3)
+    # the commands lead the measured wrist while pushing: they are not a copy of the measurement
+    assert np.abs(ep["wrist_pos_plan"] - ep["wrist_pos"]).max() > 1e-4
+    np.testing.assert_array_equal(ep["obj_init"], ep["obj_pose"][0])
+    assert abs(ep["target"][2] - ep["obj_pose"][0, 2]) <= np.pi  # target yaw unwrapped next to the start
+    assert store.meta(0)["outcome"] in ("success", "lost_contact", "slipped", "stalled", "timeout")
+    done_before = store.done_units()
+    second = record_rollouts(out, CFG, ScriptedBackend(), resume=True, max_trials=1)
+    assert second["skipped_done"] == 1 and second["trials"] == 1
+    after = EpisodeStore.open(out).done_units()
+    assert len(after) == 2 and done_before < after
+    # DexMove-Policy's windows read rollout episodes
+    reader = WindowReader([out], window_spec("policy", PolicyConfig()), batch_size=2, split="all")
+    assert reader.num_episodes == EpisodeStore.open(out).num_episodes
+
+
+def test_rollouts_cli_rejects_bad_options_before_any_work(tmp_path):
+    from typer.testing import CliRunner
+
+    from dexmove_app.cli.main import app
+
+    out = tmp_path / "r"
+    r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--keep", "some"])
+    assert r.exit_code == 2 and "keep must be 'success' or 'all'" in r.output
+    r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--method", "nope"])
+    assert r.exit_code == 2 and "unknown evaluation method 'nope'" in r.output
+    r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--method", "single_contact_push"])
+    assert r.exit_code == 2 and "does not report its push segments" in r.output
+    assert not (out / "zarr.json").exists()  # nothing was created for a rejected command

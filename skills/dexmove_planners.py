@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -74,15 +75,25 @@ def inference_threads() -> int:
 def _load(root: Path, name: str, network: str):
     import torch
 
-    from dexmove_app.nets import load_checkpoint
-
     torch.set_num_threads(inference_threads())
     path = root / name
     if not path.exists():
         have = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.exists() else []
         raise ConfigError(f"checkpoint {name!r} not found in {root} (have: {have}); train it with "
                           f"`dexmove train {network} --out {path}` or set DEXMOVE_CHECKPOINTS")
-    model, _meta = load_checkpoint(path, network)
+    weights = path / "weights.safetensors"
+    stamp = weights.stat().st_mtime_ns if weights.exists() else 0
+    return _load_cached(str(path.resolve()), network, stamp)
+
+
+@lru_cache(maxsize=16)
+def _load_cached(path: str, network: str, stamp: int):
+    """One network per (checkpoint, file version) and process: a skill is made per trial, and re-loading
+    re-traces the TorchScript inference paths, whose compiled code torch keeps for the process's life
+    (about 40 MB per evaluation trial before this cache). The networks are only read at inference."""
+    from dexmove_app.nets import load_checkpoint
+
+    model, _meta = load_checkpoint(Path(path), network)
     return model.eval()
 
 

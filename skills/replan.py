@@ -45,7 +45,7 @@ class ReplanConfig:
     horizon: int = 5
     """Frames planned per chunk (T_f)."""
     speed_m_s: float = 0.08
-    """Object translation speed away from the goal (m/s)."""
+    """Object translation speed while farther than ``speed_m_s * tau_min_s`` from the goal (m/s)."""
     rotation_speed_m_s: float = 0.05
     """Speed of a point ``lever_m`` from the object centre due to the turn (m/s)."""
     yaw_rate_rad_s: float = 0.6

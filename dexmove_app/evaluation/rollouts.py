@@ -28,7 +28,7 @@ from hardware.errors import ConfigError
 from hardware.scene import Scene
 
 from ..data import Episode, EpisodeStore
-from .runner import SkillBackend
+from .runner import WORKER_TRIALS, SkillBackend
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
 STEP_NAMES = ("a_hand", "p_hand", "wrist_pos", "wrist_rot6d", "obj_pose", "contact_pos", "in_contact", "force",
@@ -150,7 +150,6 @@ def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, 
                     max_trials: int | None = None) -> dict[str, Any]:
     """Roll out ``cfg`` into the store at ``out`` (created, or continued with ``resume``); a summary."""
     from ..rig import load_scene_arg
-
     from .methods import get_method
 
     if workers < 1:
@@ -195,7 +194,7 @@ def _results(todo: list[tuple[TrialSpec, int]], cfg: RolloutConfig, backend: Ski
         yield from map(_work, jobs)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(min(workers, len(jobs))) as pool:
+    with ctx.Pool(min(workers, len(jobs)), maxtasksperchild=WORKER_TRIALS) as pool:
         yield from pool.imap(_work, jobs)  # ordered: the store commits in trial order
 
 

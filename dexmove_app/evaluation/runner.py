@@ -107,6 +107,12 @@ class EvalConfig:
         return d
 
 
+WORKER_TRIALS = 100
+"""Trials a worker process runs before it is replaced: a simulated trial leaves about 10 MB behind in
+native memory (MuJoCo / torch allocations not returned to the OS), which over a 30-trial-per-cell suite
+would reach gigabytes per worker."""
+
+
 def _yaw_symmetry(scene: Scene, name: str, cfg: EvalConfig) -> int:
     return CYLINDER_YAW_SYMMETRY if cfg.yaw_symmetric_cylinders and isinstance(scene.object(name), CylinderObject) else 1
 
@@ -196,7 +202,7 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend, workers: int = 1, out: str 
                 advance(done[t.key])
         else:
             ctx = mp.get_context("spawn")
-            with ctx.Pool(min(workers, len(todo))) as pool:
+            with ctx.Pool(min(workers, len(todo)), maxtasksperchild=WORKER_TRIALS) as pool:
                 for rec in pool.imap_unordered(_work, [(t, cfg, backend) for t in todo]):
                     finished(rec)
                     advance(rec)

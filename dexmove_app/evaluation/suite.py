@@ -43,7 +43,7 @@ from hardware.scene.variants import ShimConfig, uneven_scene
 from ..rig import load_scene_arg
 from .methods import get_method
 from .results import ResultsFile
-from .runner import FRICTION_SCENES, EvalConfig, SkillBackend, run_trial
+from .runner import FRICTION_SCENES, WORKER_TRIALS, EvalConfig, SkillBackend, run_trial
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, split_trials
 
@@ -245,7 +245,7 @@ def run_cells(cells: list[Cell], backend: SkillBackend, workers: int = 1, out: s
                 advance()
         else:
             ctx = mp.get_context("spawn")
-            with ctx.Pool(min(workers, len(jobs))) as pool:
+            with ctx.Pool(min(workers, len(jobs)), maxtasksperchild=WORKER_TRIALS) as pool:
                 for rid, rec in pool.imap_unordered(_work, jobs):
                     finished(rid, rec)
                     advance()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import pytest
 
@@ -25,6 +26,20 @@ def test_every_method_loads_from_the_shipped_checkpoints():
     get_skill("move_object_to_pose", method="open_loop")  # the trajectory library ships too
     with pytest.raises(RegistryError, match="known methods"):
         load_planners("telepathy", root)
+
+
+def test_networks_are_loaded_once_per_process_and_reloaded_when_the_file_changes(tmp_path):
+    import shutil
+
+    root = default_checkpoint_dir()
+    assert load_planners("dexmove", root)[2].net is load_planners("dexmove", root)[2].net
+    copy = tmp_path / "ck"
+    shutil.copytree(root, copy)
+    first = load_planners("dexmove", copy)[2].net
+    weights = copy / "policy" / "weights.safetensors"
+    weights.write_bytes(weights.read_bytes())  # a new file version (a retrained network)
+    os.utime(weights, ns=(weights.stat().st_atime_ns, weights.stat().st_mtime_ns + 10**9))
+    assert load_planners("dexmove", copy)[2].net is not first
 
 
 def test_a_short_episode_moves_the_book_towards_its_target(skill):

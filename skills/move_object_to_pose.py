@@ -64,6 +64,9 @@ class MoveConfig:
     lost_contact_s: float = 1.0
     """No finger in contact for this long ends the push (and triggers a recovery)."""
     topple_tilt_deg: float = 25.0
+    object_lost_s: float = 0.5
+    """Pose estimates may drop out (a markerless tracker, an occluded marker): the skill goes on with the
+    last pose for up to this long, and only then stops ("object_lost")."""
     max_slip_m: float = 0.04
     """Slip detector: the wrist travelling this far within ``slip_window_s`` while the object moves less
     than ``slip_follow_ratio`` of it (translation plus 0.1 m per radian of turn) means the fingers slide
@@ -148,9 +151,13 @@ class MoveObjectToPose(Skill[MoveGoal]):
         self.force.reset()
         ctx.phase("perceive")
         obs = observer.read()
-        run = _Run(start=obs.obj_pose2d, target=target, t0=rig.clock.now())
+        t_wait = rig.clock.now() + cfg.object_lost_s
+        while obs.object_lost and rig.clock.now() < t_wait:  # a dropped estimate: wait for the next one
+            rig.clock.sleep(CONTROL_DT_S)
+            obs = observer.read()
         if obs.object_lost:
             raise SensorDataError(f"the tracker cannot see {name!r}")
+        run = _Run(start=obs.obj_pose2d, target=target, t0=rig.clock.now())
         tol = tolerance(run.start, target, cfg.success_rule)
         ctx.emit("info", start=[run.start.x, run.start.y, run.start.yaw], target=[target.x, target.y, target.yaw],
                  tolerance_m=tol.pos_m, tolerance_rad=tol.yaw_rad)
@@ -266,6 +273,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         best_err = math.inf
         last_progress_s = rig.clock.now()
         window: list[np.ndarray] = []
+        lost_s = 0.0
         tol = tolerance(run.start, run.target, cfg.success_rule)
         within_since: float | None = None
         n_window = max(2, int(round(cfg.slip_window_s / CONTROL_DT_S)))
@@ -282,10 +290,15 @@ class MoveObjectToPose(Skill[MoveGoal]):
             target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
             run.steps += 1
             run.contact_frames += obs.in_contact
+            lost_s = lost_s + CONTROL_DT_S if obs.object_lost else 0.0
+            if lost_s >= cfg.object_lost_s:
+                return "object_lost"
             failure = self._failure(obs)
             if failure:
                 return failure
             pos_err, yaw_err = pose_errors(obs.obj_pose2d, run.target)
+            if obs.object_lost:  # a held, stale pose proves nothing
+                pos_err = yaw_err = math.inf
             if pos_err <= tol.pos_m and yaw_err <= tol.yaw_rad:
                 if within_since is None:
                     within_since, run.success_s = rig.clock.now(), rig.clock.now()
@@ -320,8 +333,6 @@ class MoveObjectToPose(Skill[MoveGoal]):
         return "timeout"
 
     def _failure(self, obs: Observation) -> str:
-        if obs.object_lost:
-            return "object_lost"
         if math.degrees(obs.obj_tilt_rad) > self.config.topple_tilt_deg:
             return "toppled"
         return ""

@@ -17,9 +17,10 @@ from skills import Skill, available_skills, get_skill
 __all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "make_skill"]
 
 DEFAULT_SKILL = "single_contact_push"
-"""The skill tasks use unless told otherwise. It is the planner-based single-contact pusher for now: the
-learned DexMove skill (``move_object_to_pose``, ``--skill move_object_to_pose``) runs end to end but does
-not yet reach its benchmark (5.6 % on ``dexmove eval``, goal 85 %); it becomes the default once it does."""
+"""The skill tasks use unless told otherwise: the planner-based single-contact pusher. The learned DexMove
+skill (``move_object_to_pose``, ``--skill move_object_to_pose``) succeeds about as often in sim (63 %
+against 66 % on the suite's 180 Fric. A trials) and faster (8.8 s against 14.1 s), but is below its own
+85 % benchmark; tasks switch to it once it is clearly ahead."""
 SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "move_object_to_pose")
 """Tried in order when no skill is named."""
 

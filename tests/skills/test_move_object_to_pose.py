@@ -152,3 +152,37 @@ def test_plan_increments_are_applied_to_the_current_command():
     np.testing.assert_allclose(a, 0.12)
     np.testing.assert_allclose(p, pred_pos + [0.0, 0.0, -0.003])
     np.testing.assert_allclose(rot6d_to_mat(r[0]), quat_to_mat(DOWN_QUAT), atol=1e-9)
+
+
+def _drop_book_reads(rig, monkeypatch, first: int, last: int):
+    """Mark the book's pose estimate lost (last pose kept) for tracker reads first..last."""
+    from dataclasses import replace as dc_replace
+
+    real_read = rig.tracker.read
+    count = {"n": 0}
+
+    def read():
+        frame = real_read()
+        count["n"] += 1
+        if first <= count["n"] <= last:
+            frame.objects["book"] = dc_replace(frame.objects["book"], lost=True)
+        return frame
+
+    monkeypatch.setattr(rig.tracker, "read", read)
+
+
+def test_a_brief_pose_dropout_is_ridden_through(sim, monkeypatch):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    _drop_book_reads(rig, monkeypatch, 1, 6)  # lost at the very first read, and a few more
+    res = skill().run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0))
+    assert res.metrics["reason"] != "object_lost"
+    assert world.object_pose("book").position[0] - x0 > 0.05
+
+
+def test_a_long_pose_dropout_stops_the_push(sim, monkeypatch):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    _drop_book_reads(rig, monkeypatch, 30, 10**6)  # lost for good once the push is under way
+    res = skill(max_recoveries=0).run(rig, MoveGoal(object="book", x=float(x0) + 0.15, y=float(y0), yaw=0.0))
+    assert not res.success and res.metrics["reason"] == "object_lost"

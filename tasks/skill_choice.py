@@ -18,9 +18,9 @@ __all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "make_skill"]
 
 DEFAULT_SKILL = "single_contact_push"
 """The skill tasks use unless told otherwise: the planner-based single-contact pusher. The learned DexMove
-skill (``move_object_to_pose``, ``--skill move_object_to_pose``) succeeds about as often in sim (63 %
-against 66 % on the suite's 180 Fric. A trials) and faster (8.8 s against 14.1 s), but is below its own
-85 % benchmark; tasks switch to it once it is clearly ahead."""
+skill (``move_object_to_pose``, ``--skill move_object_to_pose``) succeeds less or about as often in sim
+(48.9 % / 62.2 % against 64.4 % / 64.4 % on the suite's Table 1 trials, Fric. A / B) and faster (8-12 s against
+14-17 s), but is below its own 85 % benchmark; tasks switch to it once it is clearly ahead."""
 SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "move_object_to_pose")
 """Tried in order when no skill is named."""
 

@@ -22,6 +22,7 @@ the shipped DexMove checkpoints (:mod:`skills.dexmove_planners`).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -230,7 +231,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             return False
         a_hand, pose = choice
         if self.recorder is not None:
-            self.recorder.contact(cloud, obs.obj_pose, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
+            self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
@@ -272,17 +273,16 @@ class MoveObjectToPose(Skill[MoveGoal]):
         no_contact_s = 0.0
         best_err = math.inf
         last_progress_s = rig.clock.now()
-        window: list[np.ndarray] = []
+        window: deque[np.ndarray] = deque(maxlen=max(2, int(round(cfg.slip_window_s / CONTROL_DT_S))))
         lost_s = 0.0
         tol = tolerance(run.start, run.target, cfg.success_rule)
         within_since: float | None = None
-        n_window = max(2, int(round(cfg.slip_window_s / CONTROL_DT_S)))
         while rig.clock.now() < t_deadline:
             obs = observer.read()
             history.push(obs)
             if self.recorder is not None:
                 self.recorder.step(obs)
-            window = [*window[-(n_window - 1):], np.concatenate([obs.wrist_pos[:2], obs.obj_pose])]
+            window.append(np.concatenate([obs.wrist_pos[:2], obs.obj_pose]))
             if _slipping(np.asarray(window), cfg):
                 return "slipped"
             dyaw = wrap_angle(goal.yaw - float(obs.obj_pose[2]))
@@ -340,11 +340,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
 class PushRecorder(Protocol):
     """Receives each push segment (contact, its 30 Hz observations, its outcome): how closed-loop rollouts
-    become training data (``dexmove synth rollouts``)."""
+    become training data (``dexmove record rollouts``)."""
 
-    def contact(self, cloud_m: np.ndarray, obj_pose: np.ndarray, contact_hand: np.ndarray) -> None:
-        """A contact is about to be made: the perceived cloud (N, 3), the object pose (3,) and the contact
-        hand pose (25,) = A_hand (16), R_wrist 6-D (6), T_wrist (3)."""
+    def contact(self, cloud_m: np.ndarray, contact_hand: np.ndarray) -> None:
+        """A contact is about to be made: the perceived cloud (N, 3), table frame, and the contact hand pose
+        (25,) = A_hand (16), R_wrist 6-D (6), T_wrist (3)."""
 
     def step(self, obs: Observation) -> None:
         """One observation of the push phase (before this step's command)."""

@@ -58,7 +58,10 @@ class Observation:
         return Pose2D(float(self.obj_pose[0]), float(self.obj_pose[1]), float(self.obj_pose[2]))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in STEP_FIELDS}
+        """This frame under the dataset's names: the step fields and the commands (:data:`COMMAND_FIELDS`)."""
+        out = {k: getattr(self, k) for k in STEP_FIELDS}
+        out.update({k: getattr(self, v) for k, v in COMMAND_FIELDS.items()})
+        return out
 
 
 class Observer:
@@ -148,7 +151,5 @@ class History:
         if not self._frames:
             raise IndexError("history is empty")
         frames = list(self._frames)
-        frames = [frames[0]] * (self.length - len(frames)) + frames
-        out = {k: np.stack([getattr(f, k) for f in frames]) for k in STEP_FIELDS}
-        out.update({k: np.stack([getattr(f, v) for f in frames]) for k, v in COMMAND_FIELDS.items()})
-        return out
+        per = [f.arrays() for f in [frames[0]] * (self.length - len(frames)) + frames]
+        return {k: np.stack([p[k] for p in per]) for k in per[0]}

@@ -19,7 +19,7 @@ the same three steps to the *next chunk only*, from what the sensors say now:
 
 It serves as a planner baseline (``--method replan``: the DexMove pipeline without the learned motion
 policy) and as the expert whose closed-loop rollouts give DexMove-Policy training data that covers the
-states closed-loop control visits (``dexmove synth rollouts``).
+states closed-loop control visits (``dexmove record rollouts``).
 """
 
 from __future__ import annotations

@@ -45,7 +45,7 @@ SCHEMA_VERSION = 1
 EpisodeKind = Literal["synthesis", "sim_demo", "human_demo", "rollout"]
 EPISODE_KINDS: tuple[str, ...] = ("synthesis", "sim_demo", "human_demo", "rollout")
 """``rollout``: one push segment of a planner running the skill in closed loop in simulation
-(``dexmove synth rollouts``); its ``_plan`` arrays are the commands being tracked at each frame."""
+(``dexmove record rollouts``); its ``_plan`` arrays are the commands being tracked at each frame."""
 
 
 @dataclass(frozen=True)

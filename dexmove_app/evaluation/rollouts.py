@@ -1,4 +1,4 @@
-"""Closed-loop rollouts as training data: ``dexmove synth rollouts``.
+"""Closed-loop rollouts as training data: ``dexmove record rollouts``.
 
 Trajectory synthesis (Sec. 3.1) produces open-loop episodes; a policy trained only on them never sees
 the states its own small errors lead to in closed loop, and those errors compound. Here a planner
@@ -25,15 +25,12 @@ from typing import Any, Literal
 import numpy as np
 
 from hardware.errors import ConfigError
+from hardware.geometry import wrap_angle
 from hardware.scene import Scene
 
 from ..data import Episode, EpisodeStore
 from .runner import WORKER_TRIALS, SkillBackend
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
-
-STEP_NAMES = ("a_hand", "p_hand", "wrist_pos", "wrist_rot6d", "obj_pose", "contact_pos", "in_contact", "force",
-              "tactile")
-COMMAND_NAMES = {"a_hand_plan": "a_hand_cmd", "wrist_pos_plan": "wrist_pos_cmd", "wrist_rot6d_plan": "wrist_rot6d_cmd"}
 
 
 @dataclass(frozen=True)
@@ -70,9 +67,9 @@ class _SegmentRecorder:
         self.segments: list[dict[str, Any]] = []
         self._cur: dict[str, Any] | None = None
 
-    def contact(self, cloud_m, obj_pose, contact_hand) -> None:
-        self._cur = {"cloud": np.asarray(cloud_m, np.float32), "obj0": np.asarray(obj_pose, np.float32),
-                     "contact_hand": np.asarray(contact_hand, np.float32), "obs": []}
+    def contact(self, cloud_m, contact_hand) -> None:
+        self._cur = {"cloud": np.asarray(cloud_m, np.float32), "contact_hand": np.asarray(contact_hand, np.float32),
+                     "obs": []}
 
     def step(self, obs) -> None:
         if self._cur is not None:
@@ -86,14 +83,13 @@ class _SegmentRecorder:
 
 
 def segment_arrays(seg: dict[str, Any], target: np.ndarray) -> dict[str, np.ndarray]:
-    """Schema arrays of one recorded segment (``target`` (3,) x, y, yaw with yaw unwrapped near the start)."""
-    obs = seg["obs"]
-    arrays = {n: np.stack([getattr(o, n) for o in obs]) for n in STEP_NAMES}
-    for plan_name, field_name in COMMAND_NAMES.items():
-        arrays[plan_name] = np.stack([getattr(o, field_name) for o in obs])
+    """Schema arrays of one recorded segment (``target`` (3,) x, y, yaw with yaw unwrapped near the start).
+    The observations are the skill's (``Observation.arrays()`` gives each frame under the dataset's names)."""
+    per = [o.arrays() for o in seg["obs"]]
+    arrays = {k: np.stack([p[k] for p in per]) for k in per[0]}
     obj = arrays["obj_pose"].astype(float)
     tgt = np.asarray(target, float).copy()
-    tgt[2] = obj[0, 2] + float(np.angle(np.exp(1j * (tgt[2] - obj[0, 2]))))
+    tgt[2] = obj[0, 2] + float(wrap_angle(tgt[2] - obj[0, 2]))
     final = obj[-1]
     arrays.update(target=tgt, obj_init=obj[0], contact_hand=seg["contact_hand"],
                   point_cloud=_fixed_cloud(seg["cloud"]),

@@ -67,7 +67,7 @@ class Recorder:
         self.contacts, self.steps, self.outcomes = 0, 0, []
         self.contact_hand = self.cloud = None
 
-    def contact(self, cloud_m, obj_pose, contact_hand):
+    def contact(self, cloud_m, contact_hand):
         self.contacts += 1
         self.cloud, self.contact_hand = np.asarray(cloud_m), np.asarray(contact_hand)
 

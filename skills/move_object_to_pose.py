@@ -45,6 +45,8 @@ the table, with the fingers pointing down, would drive the fingertips into it.""
 
 REPLAN_METHODS = ("replan", "replan_wrist_only")
 """Methods whose motion planner is :class:`skills.replan.ReplanPolicy` (the fingers locked in the second)."""
+DAGGER_METHODS = {"dagger": "dexmove", "dagger_wrist_only": "wrist_only"}
+"""DAgger collection (:mod:`skills.dagger`): the method's learned policy drives, ``replan`` labels."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,15 @@ class MoveConfig:
     approach_clearance_m: float = 0.08
     """Height of the waypoint above the contact wrist pose."""
     min_tip_height_m: float = 0.004
+    max_link_penetration_m: float = 0.004
+    """A contact candidate whose palm or finger links reach this deep into the perceived cloud is not
+    collision free (it would knock the object while descending; :mod:`dexmove_app.synthesis.hand_clearance`); inf
+    disables the check."""
+    max_tip_penetration_m: float = 0.01
+    """Fingertips may press into the cloud this far (the contact itself, plus perception noise)."""
+    self_collision_margin_m: float = 0.006
+    """Every hand command (contact posture, push) keeps links of different fingers this far apart by
+    moving their abduction joints apart (:mod:`dexmove_app.synthesis.self_collision`); 0 disables the filter."""
     lost_contact_s: float = 1.0
     """No finger in contact for this long ends the push (and triggers a recovery)."""
     topple_tilt_deg: float = 25.0
@@ -112,7 +123,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
     def __init__(self, method: str = "dexmove", config: MoveConfig | None = None,
                  contact: ContactPlanner | None = None, force: ForcePlanner | None = None,
                  policy: MotionPolicy | None = None, checkpoint_dir: str | None = None,
-                 recorder: PushRecorder | None = None, **config_overrides):
+                 recorder: PushRecorder | None = None, expert_share: float = 0.0, **config_overrides):
         self.config = replace(config or MoveConfig(), **config_overrides)
         self.recorder = recorder
         if self.config.execute_steps < 1:
@@ -130,11 +141,18 @@ class MoveObjectToPose(Skill[MoveGoal]):
         elif contact is None or force is None or policy is None:
             from .dexmove_planners import load_planners
 
-            c, f, p = load_planners("dexmove" if method in REPLAN_METHODS else method, checkpoint_dir)
+            base = "dexmove" if method in REPLAN_METHODS else DAGGER_METHODS.get(method, method)
+            c, f, p = load_planners(base, checkpoint_dir)
             if method in REPLAN_METHODS:  # the learned contact and force planners, the model-based motion planner
                 from .replan import ReplanConfig, ReplanPolicy
 
                 p = ReplanPolicy(ReplanConfig(wrist_only=method == "replan_wrist_only"))
+            elif method in DAGGER_METHODS:
+                from .dagger import DaggerPolicy
+                from .replan import ReplanConfig, ReplanPolicy
+
+                expert = ReplanPolicy(ReplanConfig(wrist_only=base == "wrist_only"))
+                p = DaggerPolicy(p, expert, expert_share, seed=self.config.seed)
             contact, force, policy = contact or c, force or f, policy or p
         self.contact, self.force, self.policy = contact, force, policy
 
@@ -225,11 +243,12 @@ class MoveObjectToPose(Skill[MoveGoal]):
         bind = getattr(self.policy, "set_object", None)
         if bind is not None:  # planners that use the object's shape (skills.replan) get the cloud
             bind(cloud, obs.obj_pose.astype(np.float32))
-        choice = self._pick_feasible(rig, cands)
+        choice = self._pick_feasible(rig, cands, cloud)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
             return False
         a_hand, pose = choice
+        a_hand = self._hand_command(a_hand)
         if self.recorder is not None:
             self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
@@ -238,9 +257,16 @@ class MoveObjectToPose(Skill[MoveGoal]):
         move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004)
         return True
 
-    def _pick_feasible(self, rig: Rig, cands: np.ndarray) -> tuple[np.ndarray, Pose3D] | None:
+    def _pick_feasible(self, rig: Rig, cands: np.ndarray,
+                       cloud: np.ndarray | None = None) -> tuple[np.ndarray, Pose3D] | None:
+        """The candidate to use among ``cands`` (K, 25): reachable (workspace), fingertips above the table,
+        and, given the object ``cloud`` (N, 3), collision free - or, when no reachable one is, the one
+        least deep in the object (flat objects often leave no candidate clear of their top surface's
+        noisy points); None when none is reachable."""
+        cfg = self.config
         ws = rig.arm.workspace
-        feasible = []
+        check = cloud is not None and len(cloud) and math.isfinite(cfg.max_link_penetration_m)
+        feasible, colliding = [], []
         for c in np.asarray(cands, dtype=float):
             if not np.all(np.isfinite(c)):
                 continue
@@ -250,9 +276,18 @@ class MoveObjectToPose(Skill[MoveGoal]):
             R = rot6d_to_mat(c[16:22])
             # the fingers extend along the wrist's +z axis; bent fingers reach less far than this bound
             lowest_tip_z = pos[2] - WRIST_TO_TIP_M * max(0.0, -float(R[2, 2]))
-            if lowest_tip_z < self.config.min_tip_height_m - 0.06:
+            if lowest_tip_z < cfg.min_tip_height_m - 0.06:
                 continue
+            if check:
+                from dexmove_app.synthesis.hand_clearance import hand_clearance
+
+                pen = hand_clearance().penetration(np.concatenate([pos, mat_to_quat(R), c[:16]]), cloud)
+                if pen.links_m > cfg.max_link_penetration_m or pen.tips_m > cfg.max_tip_penetration_m:
+                    colliding.append((pen.links_m + pen.tips_m, c))
+                    continue
             feasible.append(c)
+        if not feasible and colliding:
+            feasible = [min(colliding, key=lambda pc: pc[0])[1]]
         if not feasible:
             return None
         arr = np.stack(feasible)
@@ -321,9 +356,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 arrays = history.arrays()
                 forces = self.force.plan(arrays, target)
                 plan = self.policy.predict(arrays, target, forces, seed=cfg.seed + run.chunks)
+                if plan.expert is not None and self.recorder is not None and hasattr(self.recorder, "label"):
+                    self.recorder.label(plan.expert, forces)
                 run.chunks += 1
                 k = 0
-            rig.hand.command_positions(plan.a_hand[k])
+            rig.hand.command_positions(self._hand_command(plan.a_hand[k]))
             quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
             rig.arm.command_wrist_pose(Pose3D(plan.wrist_pos[k].astype(float), quat))
             k += 1
@@ -331,6 +368,15 @@ class MoveObjectToPose(Skill[MoveGoal]):
             ctx.step(obj=[float(v) for v in obs.obj_pose], force_mm=(obs.force * 1e3).round(2).tolist(),
                      in_contact=obs.in_contact.tolist(), error_m=err)
         return "timeout"
+
+    def _hand_command(self, a_hand: np.ndarray) -> np.ndarray:
+        """``a_hand`` (16,) rad through the self-collision filter (unless it is disabled)."""
+        margin = self.config.self_collision_margin_m
+        if margin <= 0:
+            return np.asarray(a_hand, float)
+        from dexmove_app.synthesis.self_collision import self_collision_guard
+
+        return self_collision_guard().filter(a_hand, margin)
 
     def _failure(self, obs: Observation) -> str:
         if math.degrees(obs.obj_tilt_rad) > self.config.topple_tilt_deg:
@@ -348,6 +394,9 @@ class PushRecorder(Protocol):
 
     def step(self, obs: Observation) -> None:
         """One observation of the push phase (before this step's command)."""
+
+    # Optional: ``label(plan: HandPlan, forces (T_f, 4))`` - the expert's plan for the state of the last
+    # ``step`` (planners that carry one, :mod:`skills.dagger`), the training label of that frame.
 
     def end(self, outcome: str) -> None:
         """The push segment ended: ``success``, ``lost_contact``, ``slipped``, ``stalled``, ``timeout``..."""

@@ -32,6 +32,9 @@ class HandPlan:
     wrist_rot6d: np.ndarray
     finished: bool = False
     """The planner has nothing after this chunk (a replayed trajectory ends): the push phase ends."""
+    expert: HandPlan | None = None
+    """What an expert planner would do from this state (``skills.dagger``): stored as the training label
+    by a recorder; the skill executes this plan, not the expert's."""
 
     def __post_init__(self) -> None:
         t = self.a_hand.shape[0]

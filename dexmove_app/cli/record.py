@@ -117,24 +117,32 @@ def rollouts(
     seed: Annotated[int, typer.Option(help="Trial seed (the benchmark `dexmove eval` uses 0).")] = 1,
     keep: Annotated[str, typer.Option(help="Push segments to store: 'success' or 'all'.")] = "success",
     max_recoveries: Annotated[int, typer.Option(help="Recoveries (re-contacts) per trial.")] = 5,
+    expert_share: Annotated[float, typer.Option(help="--method dagger: share of chunks the expert executes "
+                                                     "(DAgger's beta; 0: the learned policy drives).")] = 0.0,
     workers: Annotated[int, typer.Option(help="Worker processes.")] = 1,
     resume: Annotated[bool, typer.Option(help="Continue an existing store made with the same settings.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
     """Closed-loop rollouts of a planner in the simulator, stored as 'rollout' episodes (one per push
-    segment) that `dexmove train policy` reads beside synthesis episodes.
+    segment) that `dexmove train policy` reads beside synthesis episodes. With `--method dagger` the
+    learned DexMove-Policy drives and the replan expert labels every planned chunk ('relabel' episodes:
+    DAgger; store every segment with `--keep all`).
 
     Examples:
       dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2
       dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2 --resume
+      dexmove record rollouts --out /work/datasets/dagger_v1 --method dagger --keep all --seed 3 --workers 2
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from ..evaluation.rollouts import RolloutConfig, record_rollouts
     from .eval import SkillsBackend
 
+    options: dict = {"max_recoveries": max_recoveries}
+    if expert_share:
+        options["expert_share"] = expert_share
     cfg = RolloutConfig(method=method, scene=scene, trials_per_object=trials, seed=seed, keep=keep,  # type: ignore[arg-type]
-                        method_options={"max_recoveries": max_recoveries})
+                        method_options=options)
     ok = [0, 0]
     with Progress(TextColumn("rollouts"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[last]}"), console=err_console, transient=json_out) as bar:

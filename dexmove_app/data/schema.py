@@ -42,10 +42,16 @@ POINT_CLOUD_SIZE = 1024
 """N: points of the stored object point cloud at contact time."""
 SCHEMA_VERSION = 1
 
-EpisodeKind = Literal["synthesis", "sim_demo", "human_demo", "rollout"]
-EPISODE_KINDS: tuple[str, ...] = ("synthesis", "sim_demo", "human_demo", "rollout")
+LABEL_HORIZON = 5
+"""H: frames of an expert label (``*_label`` arrays), the policy's T_f."""
+
+EpisodeKind = Literal["synthesis", "sim_demo", "human_demo", "rollout", "relabel"]
+EPISODE_KINDS: tuple[str, ...] = ("synthesis", "sim_demo", "human_demo", "rollout", "relabel")
 """``rollout``: one push segment of a planner running the skill in closed loop in simulation
-(``dexmove record rollouts``); its ``_plan`` arrays are the commands being tracked at each frame."""
+(``dexmove record rollouts``); its ``_plan`` arrays are the commands being tracked at each frame.
+``relabel``: a push segment driven (partly) by a learned policy, with the expert's plan for the states
+it visited stored as ``*_label`` arrays at the frames where the expert was asked (DAgger,
+``dexmove record rollouts --method dagger``)."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +86,7 @@ class ArraySpec:
 
 _J, _F, _V, _C = NUM_JOINTS, NUM_FINGERS, NUM_MARKERS, NUM_CHANNELS
 
-STEP_ARRAYS: tuple[ArraySpec, ...] = (
+_CORE_STEP_ARRAYS: tuple[ArraySpec, ...] = (
     ArraySpec("a_hand", "step", (_J,), "float32", "rad", "joint", "A_hand",
               "measured hand joint angles"),
     ArraySpec("p_hand", "step", (_J, 3), "float32", "m", "table", "P_hand",
@@ -112,6 +118,26 @@ STEP_ARRAYS: tuple[ArraySpec, ...] = (
     ArraySpec("force_plan", "step", (_F,), "float32", "m", "-", "G (eq. 4-5)",
               "planned indentation surrogate"),
 )
+
+_H = LABEL_HORIZON
+LABEL_ARRAYS: tuple[ArraySpec, ...] = (
+    ArraySpec("has_label", "step", (), "bool", "1", "-", "-",
+              "the expert was asked at this frame: the *_label arrays hold its plan"),
+    ArraySpec("a_hand_label", "step", (_H, _J), "float32", "rad", "joint", "A_hand (eq. 10 X_1)",
+              "expert's planned joint commands for the next H frames"),
+    ArraySpec("wrist_pos_label", "step", (_H, 3), "float32", "m", "table", "T_wrist",
+              "expert's planned wrist positions for the next H frames"),
+    ArraySpec("wrist_rot6d_label", "step", (_H, 6), "float32", "1", "table", "R_wrist",
+              "expert's planned wrist rotations for the next H frames"),
+    ArraySpec("p_hand_label", "step", (_H, _J, 3), "float32", "m", "table", "P_hand",
+              "joint anchors of the expert's plan (forward kinematics)"),
+    ArraySpec("force_label", "step", (_H, _F), "float32", "m", "-", "G_{1:T_f}",
+              "the force plan the expert was given (the policy's G input for this label)"),
+)
+"""Expert labels of ``relabel`` episodes. Stores created before they existed lack them; reading one
+gives zeros (no label)."""
+STEP_ARRAYS: tuple[ArraySpec, ...] = _CORE_STEP_ARRAYS + LABEL_ARRAYS
+LABEL_NAMES = frozenset(a.name for a in LABEL_ARRAYS)
 
 EPISODE_ARRAYS: tuple[ArraySpec, ...] = (
     ArraySpec("target", "episode", (3,), "float32", "m, m, rad", "table", "P_target, omega_target",
@@ -145,6 +171,7 @@ REQUIRED: dict[str, tuple[str, ...]] = {
     "rollout": _MEASURED + ("a_hand_plan", "wrist_pos_plan", "wrist_rot6d_plan", "target", "obj_init",
                             "contact_hand", "point_cloud", "final_error", "success", "unit_id"),
 }
+REQUIRED["relabel"] = REQUIRED["rollout"] + tuple(a.name for a in LABEL_ARRAYS)
 """Arrays each episode kind must provide; the others are stored as zeros and flagged absent."""
 
 

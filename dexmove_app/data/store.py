@@ -105,6 +105,7 @@ class EpisodeStore:
         self._ends = ends
         self._pending: list[tuple[dict[str, np.ndarray], dict]] = []
         self._pending_units: list[dict] = []
+        self._present: dict[str, bool] = {}
 
     # ------------------------------------------------------------------ lifecycle
     @classmethod
@@ -205,9 +206,16 @@ class EpisodeStore:
             n0 = self.num_episodes
             lengths = [int(a[STEP_ARRAYS[0].name].shape[0]) for a, _ in self._pending]
             total = start_frame + sum(lengths)
+            absent = [spec.name for spec in STEP_ARRAYS if not self.has_array(spec.name)]
+            for name in absent:  # a store older than the label arrays: checked before anything is written
+                if any(a[name].any() for a, _ in self._pending):
+                    raise ConfigError(f"{self.path}: this store predates array {name!r} and cannot hold "
+                                      f"labelled ('relabel') episodes; record them into a new store")
             for spec in STEP_ARRAYS:
-                arr = self._root[f"steps/{spec.name}"]
+                if spec.name in absent:
+                    continue
                 block = np.concatenate([a[spec.name] for a, _ in self._pending], axis=0)
+                arr = self._root[f"steps/{spec.name}"]
                 arr.resize((total, *spec.shape))
                 arr[start_frame:total] = block
             for spec in EPISODE_ARRAYS:
@@ -230,6 +238,18 @@ class EpisodeStore:
             self._pending_units.clear()
 
     # ------------------------------------------------------------------ reading
+    def has_array(self, name: str) -> bool:
+        """Whether the store holds array ``name`` (stores made before the ``*_label`` arrays lack them)."""
+        spec = _spec(name)
+        key = ("steps/" if spec.per == "step" else "episodes/") + name
+        if key not in self._present:
+            try:
+                self._root[key]
+                self._present[key] = True
+            except KeyError:
+                self._present[key] = False
+        return self._present[key]
+
     @property
     def attrs(self) -> dict:
         return dict(self._root.attrs)
@@ -257,6 +277,11 @@ class EpisodeStore:
         self._check_index(index)
         return dict(self._meta[index])
 
+    def kind(self, index: int) -> str:
+        """Episode kind of episode ``index`` (no copy of its meta)."""
+        self._check_index(index)
+        return str(self._meta[index].get("kind", ""))
+
     @property
     def metas(self) -> list[dict]:
         return [dict(m) for m in self._meta]
@@ -278,7 +303,9 @@ class EpisodeStore:
         out = {}
         for name in names or ALL_ARRAYS:
             spec = _spec(name)
-            if spec.per == "step":
+            if spec.per == "step" and not self.has_array(name):
+                out[name] = np.zeros((end - start, *spec.shape), spec.dtype)
+            elif spec.per == "step":
                 out[name] = np.asarray(self._root[f"steps/{name}"][start:end])
             else:
                 out[name] = np.asarray(self._root[f"episodes/{name}"][index])
@@ -289,6 +316,9 @@ class EpisodeStore:
         if _spec(name).per != "step":
             raise ValueError(f"{name!r} is an episode-array, not a step-array")
         end = min(end, self.num_frames)
+        if not self.has_array(name):
+            spec = _spec(name)
+            return np.zeros((max(0, end - start), *spec.shape), spec.dtype)
         return np.asarray(self._root[f"steps/{name}"][start:end])
 
     def episode_array(self, name: str) -> np.ndarray:

@@ -17,6 +17,11 @@ at least one real future frame) has
   ``fut_mask`` (T_f,) bool;
 * ``ep.<name>``: the episode's episode-arrays.
 
+**Expert labels** (``WindowSpec.labels``, DAgger): in episodes of kind ``relabel`` only the frames
+where the expert was asked (``has_label``) are samples, and for each pair ``(array, label)`` the
+sample's ``fut.<array>`` is the expert's plan ``<label>`` stored at that frame instead of the frames
+that followed (what the learned policy did); its ``fut_mask`` is all True.
+
 **Episodes** (``t_p == 0``): one sample per episode, ``ep.<name>`` only.
 
 **Splits.** Per store, the last ``val_fraction`` of the selected episodes (at least one when there are
@@ -36,7 +41,7 @@ import numpy as np
 
 from hardware.errors import ConfigError
 
-from .schema import ALL_ARRAYS, EPISODE_KINDS
+from .schema import ALL_ARRAYS, EPISODE_KINDS, LABEL_HORIZON, LABEL_NAMES
 from .store import EpisodeStore
 
 Batch = dict[str, np.ndarray]
@@ -51,8 +56,16 @@ class WindowSpec:
     step_arrays: tuple[str, ...]
     episode_arrays: tuple[str, ...]
     kinds: tuple[str, ...] = EPISODE_KINDS
+    labels: tuple[tuple[str, str], ...] = ()
+    """(step array, label array) pairs: in ``relabel`` episodes ``fut.<array>`` is the label (module doc)."""
 
     def __post_init__(self) -> None:
+        for fut_name, lab in self.labels:
+            if fut_name not in self.step_arrays or lab not in LABEL_NAMES:
+                raise ConfigError(f"WindowSpec: label pair ({fut_name!r}, {lab!r}) needs a step array of the "
+                                  f"spec and one of the label arrays {sorted(LABEL_NAMES)}")
+        if self.labels and self.t_f != LABEL_HORIZON:
+            raise ConfigError(f"WindowSpec: expert labels cover {LABEL_HORIZON} frames; t_f={self.t_f}")
         for name in self.step_arrays + self.episode_arrays:
             if name not in ALL_ARRAYS:
                 raise ConfigError(f"WindowSpec: unknown array {name!r}; the schema has {sorted(ALL_ARRAYS)}")
@@ -138,7 +151,16 @@ class WindowReader:
             s, e = int(starts[i]) - block.start, int(ends[i]) - block.start
             ep_start[s:e], ep_end[s:e], ep_of[s:e] = s, e, k
         data.update(ep_start=ep_start, ep_end=ep_end, ep_of=ep_of)
-        data["samples"] = np.nonzero(np.arange(len(ep_start)) < ep_end - 1)[0]
+        ok = np.arange(len(ep_start)) < ep_end - 1
+        relabel = np.array([store.kind(i) == "relabel" for i in range(e0, e1)]) if self.spec.labels \
+            else np.zeros(e1 - e0, bool)
+        if relabel.any():
+            labelled = relabel[ep_of]
+            has = store.step_slice("has_label", block.start, block.end).astype(bool)
+            ok = np.where(labelled, has, ok)
+            data["labelled"] = labelled
+            data["labels"] = {lab: store.step_slice(lab, block.start, block.end) for _, lab in self.spec.labels}
+        data["samples"] = np.nonzero(ok)[0]
         return data
 
     def _assemble(self, data: dict, frames: np.ndarray) -> Batch:
@@ -155,6 +177,11 @@ class WindowReader:
             out[f"fut.{n}"] = arr[fut]
         for n, v in data["ep"].items():
             out[f"ep.{n}"] = v[data["ep_of"][frames]]
+        if "labelled" in data:
+            lab = data["labelled"][frames]
+            for fut_name, lab_name in spec.labels:
+                out[f"fut.{fut_name}"][lab] = data["labels"][lab_name][frames[lab]]
+            out["fut_mask"][lab] = True
         return out
 
     # ------------------------------------------------------------------ iteration

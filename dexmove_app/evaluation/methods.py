@@ -81,6 +81,9 @@ for _name, _desc in (
                "every chunk instead of DexMove-Policy: the model-based expert of `dexmove record rollouts`"),
     ("replan_wrist_only", "replan with the finger joints locked at the contact posture (the wrist-only "
                           "ablation's expert)"),
+    ("dagger", "DexMove with the replan expert's plan attached to every chunk (DAgger collection, "
+               "`dexmove record rollouts --method dagger`; option expert_share executes the expert's)"),
+    ("dagger_wrist_only", "the wrist-only ablation with the replan_wrist_only expert labelling (DAgger)"),
 ):
     register_method(_name, skill="move_object_to_pose", module="skills.move_object_to_pose",
                     options={"method": _name}, description=_desc)

@@ -61,7 +61,7 @@ class RolloutConfig:
 
 
 class _SegmentRecorder:
-    """The skill's ``PushRecorder``: buffers each push segment's observations."""
+    """The skill's ``PushRecorder``: buffers each push segment's observations (and expert labels)."""
 
     def __init__(self) -> None:
         self.segments: list[dict[str, Any]] = []
@@ -69,11 +69,17 @@ class _SegmentRecorder:
 
     def contact(self, cloud_m, contact_hand) -> None:
         self._cur = {"cloud": np.asarray(cloud_m, np.float32), "contact_hand": np.asarray(contact_hand, np.float32),
-                     "obs": []}
+                     "obs": [], "labels": {}}
 
     def step(self, obs) -> None:
         if self._cur is not None:
             self._cur["obs"].append(obs)
+
+    def label(self, plan, forces) -> None:
+        """The expert's plan (``skills.planners.HandPlan``) and the force plan (T_f, 4) it was given, for
+        the state of the last observation."""
+        if self._cur is not None and self._cur["obs"]:
+            self._cur["labels"][len(self._cur["obs"]) - 1] = (plan, np.asarray(forces, np.float32))
 
     def end(self, outcome: str) -> None:
         if self._cur is not None:
@@ -95,7 +101,38 @@ def segment_arrays(seg: dict[str, Any], target: np.ndarray) -> dict[str, np.ndar
                   point_cloud=_fixed_cloud(seg["cloud"]),
                   final_error=np.array([np.hypot(*(final[:2] - tgt[:2])), abs(final[2] - tgt[2])]),
                   success=np.bool_(seg["outcome"] == "success"))
+    if seg.get("labels"):
+        arrays.update(label_arrays(seg["labels"], len(per)))
     return arrays
+
+
+def label_arrays(labels: dict[int, tuple[Any, np.ndarray]], num_frames: int) -> dict[str, np.ndarray]:
+    """The ``*_label`` step-arrays (schema ``LABEL_ARRAYS``) of a segment of ``num_frames`` frames from
+    ``labels`` {frame: (expert HandPlan, force plan (T_f, 4) m)}; plans longer than the label horizon H
+    are cut, shorter ones repeat their last frame."""
+    from hardware.geometry import mat_to_quat, rot6d_to_mat
+
+    from ..data.schema import LABEL_HORIZON as H
+    from ..synthesis.hand_clearance import kinematic_hand
+
+    hand = kinematic_hand()
+    out = {"has_label": np.zeros(num_frames, bool), "a_hand_label": np.zeros((num_frames, H, 16), np.float32),
+           "wrist_pos_label": np.zeros((num_frames, H, 3), np.float32),
+           "wrist_rot6d_label": np.zeros((num_frames, H, 6), np.float32),
+           "p_hand_label": np.zeros((num_frames, H, 16, 3), np.float32),
+           "force_label": np.zeros((num_frames, H, 4), np.float32)}
+    for t, (plan, forces) in labels.items():
+        idx = np.minimum(np.arange(H), plan.horizon - 1)
+        g = np.asarray(forces, np.float32).reshape(-1, 4)
+        out["has_label"][t] = True
+        out["a_hand_label"][t] = plan.a_hand[idx]
+        out["wrist_pos_label"][t] = plan.wrist_pos[idx]
+        out["wrist_rot6d_label"][t] = plan.wrist_rot6d[idx]
+        out["force_label"][t] = g[np.minimum(np.arange(H), len(g) - 1)]
+        for k, i in enumerate(idx):
+            q = np.concatenate([plan.wrist_pos[i], mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[i])), plan.a_hand[i]])
+            out["p_hand_label"][t, k] = hand.anchors(q)
+    return out
 
 
 def _fixed_cloud(cloud: np.ndarray) -> np.ndarray:
@@ -167,7 +204,8 @@ def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, 
     try:
         for res in _results(todo, cfg, backend, workers):
             for k, (arrays, meta) in enumerate(res["episodes"]):
-                store.append(Episode("rollout", arrays, meta),
+                kind = "relabel" if "has_label" in arrays else "rollout"
+                store.append(Episode(kind, arrays, meta),
                              res["stats"] if k == len(res["episodes"]) - 1 else None)
                 summary["frames"] += int(arrays["obj_pose"].shape[0])
             if not res["episodes"]:

@@ -99,7 +99,18 @@ class PolicyConfig:
     the measured motion, so executing a prediction reproduces it instead of lagging behind it; trains on
     synthesis episodes only) or ``measured`` - the measured future states (eq. 10 literally; synthesis and
     simulated demonstrations). P_hand is always the measured one."""
+    command_input: bool = False
+    """With ``future_source="plan"``: every history frame also carries the command's offset from the
+    measurement (A_hand, T_wrist, R_wrist: 25 values). X_1 is made of command increments, and without
+    this input a command that drifted from the hand is invisible. Off by default: trained on the expert's
+    rollouts (rollouts_v4) it fitted them a little better offline (1.9 against 2.3 mm wrist error per
+    chunk) but succeeded less in closed loop (51 % against 67 % on the 180 benchmark trials)."""
     train: TrainConfig = field(default_factory=TrainConfig)
+
+    @property
+    def uses_command(self) -> bool:
+        """The history features include the command offset (``command_input`` with plan futures)."""
+        return self.command_input and self.future_source == "plan"
 
     def __post_init__(self) -> None:
         if self.future_source not in ("plan", "measured"):

@@ -28,6 +28,9 @@ POLICY_HIST_DIM = (J * 3 + J + 6 + 3 + 3 + F * 3 + F + F) + (J * 3 + J + 3 + 3)
 contact points C (12, fingertip frames), force G (4), in-contact flags (4), all canonical (96); then the
 same frame relative to the current one, which makes velocities explicit: P_hand, A_hand, T_wrist and
 object pose minus their current values (70) = 166."""
+POLICY_CMD_DIM = J + 3 + 6
+"""With ``PolicyConfig.command_input``, per history frame: the command minus the measurement, A_hand (16),
+T_wrist (3, canonical), and R_wrist^T R_wrist_cmd (6) = 25 (appended after the 166)."""
 POLICY_OUT_DIM = J * 3 + J + 6 + 3
 """Per future frame of X_1 (eq. 10), relative to the current hand state: P_hand - P_hand_0 (48, canonical),
 A_hand - A_hand_0 (16), R_wrist_0^T R_wrist (6), T_wrist - T_wrist_0 (3, canonical) = 73."""
@@ -47,8 +50,11 @@ def current_frame(obj_pose_now: torch.Tensor) -> tuple[torch.Tensor, torch.Tenso
 
 
 # ---------------------------------------------------------------------- DexMove-Policy
-def policy_history(h: dict[str, torch.Tensor], origin: torch.Tensor, yaw: torch.Tensor) -> torch.Tensor:
-    """History arrays ``h[name]`` (B, T_p, ...) in the table frame -> (B, T_p, POLICY_HIST_DIM) canonical."""
+def policy_history(h: dict[str, torch.Tensor], origin: torch.Tensor, yaw: torch.Tensor,
+                   cmd: dict[str, torch.Tensor] | None = None) -> torch.Tensor:
+    """History arrays ``h[name]`` (B, T_p, ...) in the table frame -> (B, T_p, POLICY_HIST_DIM) canonical;
+    with ``cmd`` (the ``*_plan`` commands of the same frames, keyed by :data:`POLICY_PLAN_ARRAYS`) another
+    :data:`POLICY_CMD_DIM` values of command offset per frame."""
     b, tp = h["a_hand"].shape[:2]
     p_c = points_to_canon(h["p_hand"], origin, yaw).reshape(b, tp, J * 3)
     w_c = points_to_canon(h["wrist_pos"], origin, yaw)
@@ -67,7 +73,15 @@ def policy_history(h: dict[str, torch.Tensor], origin: torch.Tensor, yaw: torch.
         w_c - w_c[:, -1:],
         o_c - o_c[:, -1:],
     ]
+    if cmd is not None:
+        parts += [cmd["a_hand_plan"] - h["a_hand"],
+                  points_to_canon(cmd["wrist_pos_plan"], origin, yaw) - w_c,
+                  relative_rot6d(h["wrist_rot6d"], cmd["wrist_rot6d_plan"])]
     return torch.cat(parts, dim=-1)
+
+
+def policy_hist_dim(command_input: bool) -> int:
+    return POLICY_HIST_DIM + (POLICY_CMD_DIM if command_input else 0)
 
 
 def policy_encode_future(fut: dict[str, torch.Tensor], cur: dict[str, torch.Tensor], origin: torch.Tensor,
@@ -99,7 +113,7 @@ def policy_decode_future(x1: torch.Tensor, cur: dict[str, torch.Tensor], origin:
     }
 
 
-def policy_fields(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+def policy_fields(batch: dict[str, torch.Tensor], command_input: bool = False) -> dict[str, torch.Tensor]:
     """A window batch -> the policy's raw (unnormalised) canonical fields: ``hist`` (B, T_p, 166),
     ``hist_mask`` (B, T_p) float, ``target`` (B, 3), ``force_plan`` (B, T_f, F) = the measured future force
     (m, the G_{1:T_f} input in training) and ``x1`` (B, T_f, 73). When the batch carries
@@ -107,8 +121,11 @@ def policy_fields(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     commands relative to the *current command* (``hist.<name>_plan`` at the current frame): increments of
     the plan, free of the steady tracking offset between command and measurement, which would otherwise be
     re-applied, and integrate, every chunk. Decoding (:func:`policy_decode_future`) adds them to the state
-    it is given; a controller adds the increments to its own last command (``skills.move_object_to_pose``)."""
+    it is given; a controller adds the increments to its own last command (``skills.move_object_to_pose``).
+    ``command_input``: ``hist`` also carries the command offsets (``hist.<name>_plan``, see
+    :func:`policy_history`)."""
     h = {n: batch[f"hist.{n}"] for n in POLICY_ARRAYS}
+    cmd = {n: batch[f"hist.{n}"] for n in POLICY_PLAN_ARRAYS} if command_input else None
     origin, yaw = current_frame(h["obj_pose"][:, -1])
     cur = {n: h[n][:, -1] for n in POLICY_HAND_ARRAYS}
     fut = {n: batch[f"fut.{n}"] for n in POLICY_HAND_ARRAYS}
@@ -118,7 +135,7 @@ def policy_fields(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
             if f"hist.{n}_plan" in batch:
                 cur[n] = batch[f"hist.{n}_plan"][:, -1]
     return {
-        "hist": policy_history(h, origin, yaw),
+        "hist": policy_history(h, origin, yaw, cmd),
         "hist_mask": batch["hist_mask"].to(h["force"].dtype),
         "target": pose2d_to_canon(batch["ep.target"], origin, yaw),
         "force_plan": batch["fut.force"],

@@ -24,12 +24,13 @@ from .configs import PolicyConfig
 from .features import (
     POLICY_ARRAYS,
     POLICY_HAND_ARRAYS,
-    POLICY_HIST_DIM,
     POLICY_OUT_DIM,
+    POLICY_PLAN_ARRAYS,
     F,
     current_frame,
     policy_decode_future,
     policy_fields,
+    policy_hist_dim,
     policy_history,
 )
 from .flow import FlowNet
@@ -47,9 +48,10 @@ class DexMovePolicy(FlowNet, Traceable):
         self.cfg = cfg
         d = cfg.d_model
         self.sample_shape = (cfg.t_f, POLICY_OUT_DIM)
-        self.norm = Normalizer({"hist": (POLICY_HIST_DIM,), "target": (3,), "force_plan": (F,),
+        hist_dim = policy_hist_dim(cfg.uses_command)
+        self.norm = Normalizer({"hist": (hist_dim,), "target": (3,), "force_plan": (F,),
                                 "x1": (cfg.t_f, POLICY_OUT_DIM)})
-        self.hist_proj = nn.Linear(POLICY_HIST_DIM + 1, d)
+        self.hist_proj = nn.Linear(hist_dim + 1, d)
         self.hist_pos = nn.Parameter(torch.randn(cfg.t_p, d) * 0.02)
         self.target_proj = nn.Linear(3, d)
         self.type_emb = nn.Parameter(torch.randn(3, d) * 0.02)  # past, target, time
@@ -122,7 +124,7 @@ class DexMovePolicy(FlowNet, Traceable):
     # ------------------------------------------------------------------ data
     def prepare(self, batch: dict[str, torch.Tensor]) -> tuple[dict[str, torch.Tensor], torch.Tensor | None]:
         """A window batch -> (normalised condition, normalised X_1)."""
-        f = policy_fields(batch)
+        f = policy_fields(batch, self.cfg.uses_command)
         cond = {"hist": self.norm.norm("hist", f["hist"]), "hist_mask": f["hist_mask"],
                 "target": self.norm.norm("target", f["target"]),
                 "force_plan": self.norm.norm("force_plan", f["force_plan"])}
@@ -133,9 +135,15 @@ class DexMovePolicy(FlowNet, Traceable):
         return self.flow_loss(x1, cond, generator=generator)
 
     # ------------------------------------------------------------------ inference
+    def _history(self, history: dict) -> dict[str, torch.Tensor]:
+        """The history tensors the network reads: :data:`POLICY_ARRAYS`, and with ``cfg.uses_command`` the
+        commands (``*_plan``; a history without them is taken as commanded exactly where measured)."""
+        names = POLICY_ARRAYS + (POLICY_PLAN_ARRAYS if self.cfg.uses_command else ())
+        return {n: _t(history[n] if n in history else history[n[: -len("_plan")]]) for n in names}
+
     def condition(self, history: dict, target, force_plan, hist_mask=None) -> tuple[dict, dict, tuple]:
         """Table-frame inputs -> (normalised condition, current hand state, canonical frame)."""
-        h = {n: _t(history[n]) for n in POLICY_ARRAYS}
+        h = self._history(history)
         if h["a_hand"].dim() == 2:
             h = {n: v.unsqueeze(0) for n, v in h.items()}
         b, tp = h["a_hand"].shape[:2]
@@ -165,7 +173,7 @@ class DexMovePolicy(FlowNet, Traceable):
         (B, T_f, 3). The encoder runs once; ``steps`` Euler steps (default ``cfg.sample_steps``) reuse its
         memory. With ``trace`` the whole chunk runs as a cached TorchScript trace (same numbers)."""
         steps = steps or self.cfg.sample_steps
-        h = {n: _t(history[n]) for n in POLICY_ARRAYS}
+        h = self._history(history)
         if h["a_hand"].dim() == 2:
             h = {n: v.unsqueeze(0) for n, v in h.items()}
         b, tp = h["a_hand"].shape[:2]
@@ -176,7 +184,8 @@ class DexMovePolicy(FlowNet, Traceable):
         tgt = _t(target).reshape(-1, 3).expand(b, 3).contiguous()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
         x0 = torch.randn((b, *self.sample_shape), generator=gen)
-        args = (*(h[n].float() for n in POLICY_ARRAYS), mask, tgt, g, x0)
+        args = (*(h[n].float() for n in POLICY_ARRAYS), mask, tgt, g, x0,
+                *(h[n].float() for n in POLICY_PLAN_ARRAYS if n in h))
         if trace and not self.training:
             fn = self.traces.get(("chunk", b, steps), lambda: _Chunk(self, steps), args)
         else:
@@ -193,12 +202,15 @@ class _Chunk(nn.Module):
         self.policy, self.steps = policy, steps
 
     def forward(self, p_hand, a_hand, wrist_rot6d, wrist_pos, obj_pose, contact_pos, force, in_contact, mask,
-                target, force_plan, x0):
+                target, force_plan, x0, *commands):
+        """``commands``: ``a_hand_plan``, ``wrist_rot6d_plan``, ``wrist_pos_plan`` (B, T_p, ...) when the
+        policy reads them (``cfg.uses_command``)."""
         p = self.policy
         h = dict(zip(POLICY_ARRAYS, (p_hand, a_hand, wrist_rot6d, wrist_pos, obj_pose, contact_pos, force,
                                      in_contact), strict=True))
+        cmd = dict(zip(POLICY_PLAN_ARRAYS, commands, strict=True)) if commands else None
         origin, yaw = current_frame(obj_pose[:, -1])
-        cond = {"hist": p.norm.norm("hist", policy_history(h, origin, yaw)), "hist_mask": mask,
+        cond = {"hist": p.norm.norm("hist", policy_history(h, origin, yaw, cmd)), "hist_mask": mask,
                 "target": p.norm.norm("target", pose2d_to_canon(target, origin, yaw)),
                 "force_plan": p.norm.norm("force_plan", force_plan)}
         x = p.sample(cond, self.steps, x0=x0)

@@ -80,7 +80,7 @@ def fit_normalizer(network: str, net: nn.Module, reader: WindowReader, batches: 
             break
         tb = to_torch(b, torch.device("cpu"))
         if network == "policy":
-            f = features.policy_fields(tb)
+            f = features.policy_fields(tb, net.cfg.uses_command)
             acc.add("hist", f["hist"], 1)
             acc.add("target", f["target"], 1)
             acc.add("force_plan", f["force_plan"], 1)

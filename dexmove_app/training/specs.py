@@ -12,6 +12,11 @@ from ..data.windows import WindowSpec
 from ..nets.configs import NetConfig
 from ..nets.features import POLICY_ARRAYS, POLICY_PLAN_ARRAYS, TAFO_ARRAYS
 
+POLICY_LABELS = (("a_hand_plan", "a_hand_label"), ("wrist_pos_plan", "wrist_pos_label"),
+                 ("wrist_rot6d_plan", "wrist_rot6d_label"), ("p_hand", "p_hand_label"), ("force", "force_label"))
+"""DAgger: in ``relabel`` episodes DexMove-Policy's future commands, hand anchors and force input G are
+the expert's plan for the visited state (``dexmove_app.data.windows``)."""
+
 
 def window_spec(network: str, cfg: NetConfig) -> WindowSpec:
     """The windows (or episodes) network ``network`` trains on."""
@@ -20,7 +25,7 @@ def window_spec(network: str, cfg: NetConfig) -> WindowSpec:
     if network == "policy":
         if getattr(cfg, "future_source", "measured") == "plan":
             return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS + POLICY_PLAN_ARRAYS, ("target",),
-                              kinds=("synthesis", "rollout"))
+                              kinds=("synthesis", "rollout", "relabel"), labels=POLICY_LABELS)
         return WindowSpec(cfg.t_p, cfg.t_f, POLICY_ARRAYS, ("target",), kinds=("synthesis", "sim_demo"))
     if network == "tafonet":
         return WindowSpec(cfg.t_p, cfg.t_f, TAFO_ARRAYS, ("target",))

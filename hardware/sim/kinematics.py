@@ -61,6 +61,7 @@ class KinematicHand:
         self.dip_site_ids = np.array([m.site(n).id for n in DIP_SITES])
         self.root_body_id = m.body("hand_root").id
         jids = [m.joint(n).id for n in allegro.JOINT_NAMES]
+        self.joint_ids = np.array(jids)
         if list(m.jnt_qposadr[jids]) != list(range(HAND_QADR.start, HAND_QADR.stop)):
             raise RuntimeError("kinematic hand: unexpected joint layout (hand joints must follow the wrist)")
 
@@ -91,6 +92,12 @@ class KinematicHand:
         if qpos is not None:
             self.forward(qpos)
         return self.data.site_xpos[self.dip_site_ids].copy()
+
+    def anchors(self, qpos: np.ndarray | None = None) -> np.ndarray:
+        """P_hand (16, 3) m: the hand joints' anchor points, as the simulated world measures them."""
+        if qpos is not None:
+            self.forward(qpos)
+        return self.data.xanchor[self.joint_ids].copy()
 
     def tip_directions(self, qpos: np.ndarray | None = None) -> np.ndarray:
         """Unit d_TIP = (P_TIP - P_DIP) / |.| (4, 3) (eq. 2)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from dexmove_app.data import EpisodeStore
 from dexmove_app.data.schema import REQUIRED
@@ -72,3 +73,62 @@ def test_rollouts_cli_rejects_bad_options_before_any_work(tmp_path):
     r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--method", "single_contact_push"])
     assert r.exit_code == 2 and "does not report its push segments" in r.output
     assert not (out / "zarr.json").exists()  # nothing was created for a rejected command
+
+
+class DaggerBackend(ScriptedBackend):
+    """A slow replan drives (the 'learner'), the default replan labels every chunk."""
+
+    def make_skill(self, method, options):
+        from skills import get_skill
+        from skills.dagger import DaggerPolicy
+        from skills.replan import ReplanConfig, ReplanPolicy
+        from tests.skills.test_move_object_to_pose import BehindContact, HoldForce
+
+        policy = DaggerPolicy(ReplanPolicy(ReplanConfig(speed_m_s=0.02)), ReplanPolicy())
+        return get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(), policy=policy,
+                         **options)
+
+
+def test_dagger_rollouts_store_the_experts_plan_as_label_at_every_planned_chunk(tmp_path):
+    out = tmp_path / "dag"
+    record_rollouts(out, CFG, DaggerBackend(), max_trials=1)
+    store = EpisodeStore.open(out)
+    assert {m["kind"] for m in store.metas} == {"relabel"}
+    ep = store.episode(0)
+    T = ep["obj_pose"].shape[0]
+    labelled = np.flatnonzero(ep["has_label"])
+    # one label per planned chunk (execute_steps 5), up to the chunk before the segment ended
+    np.testing.assert_array_equal(labelled, 5 * np.arange(len(labelled)))
+    assert labelled[-1] >= T - 6
+    t = int(labelled[1])
+    # the expert plans a faster push than the slow learner executes
+    assert np.abs(ep["wrist_pos_label"][t] - ep["wrist_pos_plan"][t + 1:t + 6]).max() > 1e-4
+    # p_hand_label is the forward kinematics of the label: its anchors sit near the measured hand
+    assert np.linalg.norm(ep["p_hand_label"][t, 0] - ep["p_hand"][t], axis=-1).max() < 0.02
+    reader = WindowReader([out], window_spec("policy", PolicyConfig()), batch_size=4096, split="all")
+    b = next(reader.batches(epochs=1))
+    eps = [store.episode(i) for i in range(store.num_episodes)]
+    assert len(b["fut_mask"]) == sum(int(e["has_label"].sum()) for e in eps)  # only labelled frames
+    labels = {tuple(np.round(v, 5)) for e in eps for v in e["wrist_pos_label"][e["has_label"], 0]}
+    assert {tuple(np.round(v, 5)) for v in b["fut.wrist_pos_plan"][:, 0]} == labels
+
+
+def test_dagger_policy_executes_the_learner_or_the_expert_and_checks_its_share():
+    from hardware.errors import ConfigError
+    from skills.dagger import DaggerPolicy
+    from skills.planners import HandPlan
+
+    def const(v):
+        class P:
+            def predict(self, history, target, forces, seed):
+                return HandPlan(np.full((5, 16), v), np.full((5, 3), v), np.tile([1.0, 0, 0, 0, 1, 0], (5, 1)))
+        return P()
+
+    learner, expert = const(1.0), const(2.0)
+    p = DaggerPolicy(learner, expert, 0.0).predict({}, np.zeros(3), np.zeros((5, 4)), 0)
+    assert p.a_hand[0, 0] == 1.0 and p.expert is not None and p.expert.a_hand[0, 0] == 2.0
+    mixed = DaggerPolicy(learner, expert, 0.5, seed=1)
+    acts = [mixed.predict({}, np.zeros(3), np.zeros((5, 4)), 0).a_hand[0, 0] for _ in range(40)]
+    assert 10 < acts.count(2.0) < 30 and mixed.expert_chunks + mixed.learner_chunks == 40
+    with pytest.raises(ConfigError, match="expert_share"):
+        DaggerPolicy(learner, expert, 1.5)

@@ -10,6 +10,7 @@ import torch
 from dexmove_app.nets import build_net, load_checkpoint, preset, save_checkpoint
 from dexmove_app.nets.checkpoint import WEIGHTS, load_train_state, save_train_state
 from dexmove_app.nets.configs import config_from_dict, config_to_dict
+from dexmove_app.nets.features import policy_hist_dim
 from hardware.errors import ConfigError, RegistryError
 
 
@@ -86,7 +87,7 @@ def test_weights_file_holds_no_pickle(tmp_path):
 def test_train_state_round_trip(tmp_path):
     net = build_net("policy", preset("policy", "small"))
     opt = torch.optim.AdamW(net.parameters(), lr=1e-3)
-    cond = {"hist": torch.randn(2, 5, 166), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
+    cond = {"hist": torch.randn(2, 5, policy_hist_dim(net.cfg.uses_command)), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
             "force_plan": torch.randn(2, 5, 4)}
     net.flow_loss(torch.randn(2, 5, 73), cond).backward()
     opt.step()

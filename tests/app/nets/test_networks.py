@@ -11,6 +11,7 @@ import torch
 
 from dexmove_app.nets import build_net, euler_integrate, preset
 from dexmove_app.nets.configs import SetAbstractionConfig
+from dexmove_app.nets.features import policy_hist_dim
 from dexmove_app.nets.frames import rot6d_to_matrix
 from dexmove_app.nets.tafonet import force_from_field, mean_marker_gap_m, temporal_causal_mask
 
@@ -91,8 +92,8 @@ def test_policy_dropout_only_in_training():
     cfg = preset("policy", "small")
     cfg.dropout = 0.3
     net = build_net("policy", cfg)
-    cond = {"hist": torch.randn(2, 5, 166), "hist_mask": torch.ones(2, 5), "target": torch.randn(2, 3),
-            "force_plan": torch.randn(2, 5, 4)}
+    cond = {"hist": torch.randn(2, 5, policy_hist_dim(cfg.uses_command)), "hist_mask": torch.ones(2, 5),
+            "target": torch.randn(2, 3), "force_plan": torch.randn(2, 5, 4)}
     x, t = torch.randn(2, 5, 73), torch.rand(2)
     net.eval()
     assert torch.equal(net(x, t, cond), net(x, t, cond))
@@ -118,9 +119,11 @@ def _rigid(history, target, dx, dy, dyaw):
     t = np.array([dx, dy, 0.0])
     h = dict(history)
     h["p_hand"] = history["p_hand"] @ R.T + t
-    h["wrist_pos"] = history["wrist_pos"] @ R.T + t
-    r6 = history["wrist_rot6d"]
-    h["wrist_rot6d"] = np.concatenate([r6[..., :3] @ R.T, r6[..., 3:] @ R.T], axis=-1)
+    for sfx in ("", "_plan"):  # the commands move with the scene too
+        if "wrist_pos" + sfx in history:
+            h["wrist_pos" + sfx] = history["wrist_pos" + sfx] @ R.T + t
+            r6 = history["wrist_rot6d" + sfx]
+            h["wrist_rot6d" + sfx] = np.concatenate([r6[..., :3] @ R.T, r6[..., 3:] @ R.T], axis=-1)
     op = history["obj_pose"]
     h["obj_pose"] = np.concatenate([op[..., :2] @ R[:2, :2].T + t[:2], op[..., 2:] + dyaw], axis=-1)
     tg = np.concatenate([R[:2, :2] @ target[:2] + t[:2], [target[2] + dyaw]])
@@ -207,3 +210,28 @@ def test_contact_predictions_move_with_the_object(fitted):
     b = net.predict(pc @ R.T + t, move(obj), move(tgt), num_samples=2, seed=0)
     assert np.allclose(b[..., :16], a[..., :16], atol=1e-4)
     assert np.allclose(b[..., 22:], a[..., 22:] @ R.T + t, atol=1e-4)
+
+
+def test_policy_with_command_input_reads_the_command_offset(fitted):
+    from dexmove_app.nets.configs import config_from_dict, config_to_dict
+
+    net, batch = fitted("policy", command_input=True)
+    net = net.eval()
+    assert net.cfg.uses_command
+    history = {k[5:]: v[0].numpy() for k, v in batch.items() if k.startswith("hist.")}
+    target, g = batch["ep.target"][0].numpy(), batch["fut.force"][0].numpy()
+    a = net.predict(history, target, g, seed=3)
+    lagging = dict(history, wrist_pos_plan=history["wrist_pos"] + np.array([0.0, 0.0, -0.01]))
+    b = net.predict(lagging, target, g, seed=3)
+    assert not np.allclose(a["wrist_pos"], b["wrist_pos"], atol=1e-5)  # the command is an input
+    no_cmd = {k: v for k, v in history.items() if not k.endswith("_plan")}
+    exact = dict(history, **{f"{n}_plan": history[n] for n in ("a_hand", "wrist_pos", "wrist_rot6d")})
+    # a history without commands reads as commanded exactly where measured
+    np.testing.assert_allclose(net.predict(no_cmd, target, g, seed=3)["wrist_pos"],
+                               net.predict(exact, target, g, seed=3)["wrist_pos"], atol=1e-6)
+    # checkpoints written before the field existed (their JSON lacks it) are rebuilt without it
+    old = config_to_dict(net.cfg)
+    del old["command_input"]
+    assert not config_from_dict("policy", old).uses_command
+    assert config_from_dict("policy", config_to_dict(net.cfg)).uses_command
+    assert fitted("policy")[0].cfg.uses_command is False

@@ -70,6 +70,10 @@ class MoveConfig:
     disables the check."""
     max_tip_penetration_m: float = 0.01
     """Fingertips may press into the cloud this far (the contact itself, plus perception noise)."""
+    table_clearance_m: float | None = None
+    """If set, the palm and finger links (not the fingertips) of a contact candidate must stay this far
+    above the table top (a link on the table drags and is deflected into the next finger); None: not
+    checked."""
     self_collision_margin_m: float = 0.006
     """Every hand command (contact posture, push) keeps links of different fingers this far apart by
     moving their abduction joints apart (:mod:`dexmove_app.synthesis.self_collision`); 0 disables the filter."""
@@ -151,7 +155,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 from .dagger import DaggerPolicy
                 from .replan import ReplanConfig, ReplanPolicy
 
-                expert = ReplanPolicy(ReplanConfig(wrist_only=base == "wrist_only"))
+                expert = ReplanPolicy(ReplanConfig(wrist_only=base == "wrist_only", markov=True))
                 p = DaggerPolicy(p, expert, expert_share, seed=self.config.seed)
             contact, force, policy = contact or c, force or f, policy or p
         self.contact, self.force, self.policy = contact, force, policy
@@ -281,9 +285,12 @@ class MoveObjectToPose(Skill[MoveGoal]):
             if check:
                 from dexmove_app.synthesis.hand_clearance import hand_clearance
 
-                pen = hand_clearance().penetration(np.concatenate([pos, mat_to_quat(R), c[:16]]), cloud)
-                if pen.links_m > cfg.max_link_penetration_m or pen.tips_m > cfg.max_tip_penetration_m:
-                    colliding.append((pen.links_m + pen.tips_m, c))
+                table = cfg.table_clearance_m
+                pen = hand_clearance().penetration(np.concatenate([pos, mat_to_quat(R), c[:16]]), cloud,
+                                                   -np.inf if table is None else table)
+                if (pen.links_m > cfg.max_link_penetration_m or pen.tips_m > cfg.max_tip_penetration_m
+                        or pen.table_m > 0.0):
+                    colliding.append((pen.links_m + pen.tips_m + pen.table_m, c))
                     continue
             feasible.append(c)
         if not feasible and colliding:

@@ -73,6 +73,12 @@ class ReplanConfig:
     hold_tip_height: bool = True
     """Plan the fingertips at the height they had at the first chunk after contact (no sinking or creeping
     up the object through repeated re-planning from measured tips)."""
+    markov: bool = False
+    """Plan from the current state alone (the DAgger labeller, ``skills.dagger``): fingertip heights and
+    the IK's posture reference are the current ones instead of those latched at the first chunk. The
+    latches are state a learned policy cannot see: a latched expert labelling the policy's states asks for
+    6-9 mm height jumps and, through the posture reference, joint jumps of 0.13 rad median (1.6 rad at
+    worst) that no history explains."""
     abduction_cost: float = 1.0
     """IK posture cost holding the fingers' side-to-side joints (``*_j0``) and the thumb's rotation at
     the contact posture: adjacent fingers squeezed sideways collide."""
@@ -163,7 +169,7 @@ class ReplanPolicy:
             g = np.concatenate([g, np.repeat(g[-1:], max(0, c.horizon - len(g)), axis=0)])[:c.horizon]
         g = np.clip(g, *c.depth_range_m) * in_contact[None]
         centre = np.array([obj[0], obj[1], 0.0])
-        if self._tip_z is None:
+        if self._tip_z is None or c.markov:
             self._tip_z = surface[:, 2].copy()
         if c.hold_tip_height:
             surface[:, 2] = self._tip_z
@@ -172,7 +178,7 @@ class ReplanPolicy:
             R = rot_z(dyaw)
             plan[k] = (surface - centre) @ R.T + centre + np.array([dx, dy, 0.0])
             plan[k] -= (normals_out @ R.T) * g[k][:, None]
-        if self._posture is None:
+        if self._posture is None or c.markov:
             self._posture = q_cmd.copy()
         if c.wrist_only:
             q_cmd = q_cmd.copy()

@@ -98,3 +98,41 @@ def library(
     else:
         console.print(f"wrote {out}: {summary['episodes']} trajectories ({summary['frames']} frames) of "
                       f"{', '.join(summary['objects'])}")
+
+
+@app.command("relabel")
+@run_cli
+def relabel(
+    path: Annotated[Path, typer.Argument(help="Store with 'relabel' episodes (`dexmove record rollouts --method dagger`).")],
+    out: Annotated[Path, typer.Option(help="Store to write (created; --resume continues it).")],
+    max_jump: Annotated[float, typer.Option(help="Drop labels that move a joint more than this from the current command (rad).")] = 0.3,
+    min_contacts: Annotated[int, typer.Option(help="Drop labels of frames with fewer fingers in contact.")] = 1,
+    resume: Annotated[bool, typer.Option(help="Continue a partial copy made with the same settings.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
+) -> None:
+    """Recompute DAgger labels with the memoryless replan expert (ReplanConfig(markov=True)) from each
+    labelled frame's recorded state, dropping labels the expert has no sound answer for.
+
+    Examples:
+      dexmove data relabel /work/datasets/dagger_v2 --out /work/datasets/dagger_v2f
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from skills.replan import ReplanConfig, ReplanPolicy
+
+    from ..evaluation.rollouts import relabel_store
+    from ._common import err_console
+
+    if max_jump <= 0 or min_contacts < 0:
+        raise typer.BadParameter(f"--max-jump must be > 0 and --min-contacts >= 0, got {max_jump}, {min_contacts}")
+    with Progress(TextColumn("relabel"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  console=err_console, transient=json_out) as bar:
+        task = bar.add_task("relabel", total=None)
+        summary = relabel_store(path, out, lambda: ReplanPolicy(ReplanConfig(markov=True)), "replan(markov)",
+                                max_jump_rad=max_jump, min_contacts=min_contacts, resume=resume,
+                                progress=lambda n, total: bar.update(task, completed=n, total=total))
+    if json_out:
+        print_json(summary)
+    else:
+        console.print(f"wrote {out}: {summary['episodes']} episodes, {summary['labels']} labels kept, "
+                      f"{summary['dropped']} dropped")

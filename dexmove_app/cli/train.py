@@ -42,7 +42,7 @@ CkptEveryOpt = Annotated[int | None, typer.Option(help="Steps between checkpoint
 
 def _run(network: str, data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
          reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full,
-         channel_weights: tuple[float, ...] | None = None) -> None:
+         channel_weights: tuple[float, ...] | None = None, net_fields: dict | None = None) -> None:
     from ..training import train
 
     overrides = {"batch_size": batch_size, "seed": seed, "val_every": val_every, "ckpt_every": ckpt_every}
@@ -60,6 +60,7 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
                     .get(variant.value, {}))
     if channel_weights is not None:
         net_over["channel_weights"] = list(channel_weights)
+    net_over.update(net_fields or {})
     res = train(network, data, out, config.value, steps=steps, reflow_steps=reflow_steps, resume=resume,
                 overrides=overrides, device=device, threads=threads, log=log, variant=net_over or None)
     if json_out:
@@ -93,14 +94,17 @@ def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: 
            threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
            reflow_steps: ReflowOpt = None,
            val_every: ValEveryOpt = None,
-           ckpt_every: CkptEveryOpt = None) -> None:
-    """DexMove-Policy on 'synthesis' and 'rollout' windows (X_1 = plan / command increments). The wrist-only ablation is this command on a
+           ckpt_every: CkptEveryOpt = None,
+           command_input: Annotated[bool, typer.Option(
+               help="History features include the command's offset from the measurement (PolicyConfig.command_input).")] = False,
+           ) -> None:
+    """DexMove-Policy on 'synthesis', 'rollout' and 'relabel' windows (X_1 = plan / command increments). The wrist-only ablation is this command on a
     wrist-only dataset.
 
     Example: dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000
     """
     _run("policy", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         reflow_steps, val_every, ckpt_every)
+         reflow_steps, val_every, ckpt_every, net_fields={"command_input": True} if command_input else None)
 
 
 @app.command("tafonet")

@@ -29,6 +29,7 @@ from hardware.geometry import wrap_angle
 from hardware.scene import Scene
 
 from ..data import Episode, EpisodeStore
+from ..data.schema import LABEL_NAMES as LABEL_NAMES_SET
 from .runner import WORKER_TRIALS, SkillBackend
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
@@ -232,4 +233,65 @@ def _results(todo: list[tuple[TrialSpec, int]], cfg: RolloutConfig, backend: Ski
         yield from pool.imap(_work, jobs)  # ordered: the store commits in trial order
 
 
-__all__ = ["RolloutConfig", "record_rollouts", "run_rollout", "segment_arrays"]
+
+
+def relabel_store(src: str | Path, out: str | Path, expert_factory: Callable[[], Any], expert_name: str,
+                  max_jump_rad: float = 0.3, min_contacts: int = 1, resume: bool = False,
+                  progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+    """A copy of the ``relabel`` episodes of ``src`` whose labels a fresh expert recomputes from each
+    labelled frame's recorded state (``dexmove data relabel``): the states a learned policy visited are
+    kept, the expert (``expert_factory()``, a :class:`skills.planners.MotionPolicy` with ``set_object``)
+    can be changed without rolling out again. Each episode's expert sees the stored cloud at ``obj_init``,
+    the T_p frames up to the labelled one (padded by repeating the first), the episode's target and the
+    force plan the original expert was given (``force_label``). A label is dropped (``has_label`` False)
+    where fewer than ``min_contacts`` fingers touch the object or the label moves a joint more than
+    ``max_jump_rad`` from the current command: states the expert has no sound answer for (after a lost
+    contact its IK swings the fingers by up to 1.6 rad; 10 % of the labels of dagger_v2 jumped > 0.3 rad).
+    ``resume`` continues a partial copy (the source order is fixed, so the episodes already copied are
+    skipped)."""
+    from ..data.schema import LABEL_HORIZON
+
+    source = EpisodeStore.open(src)
+    cfg = {"producer": "relabel", "source": str(Path(src).resolve()), "source_hash": source.attrs.get("config_hash"),
+           "expert": expert_name, "max_jump_rad": max_jump_rad, "min_contacts": min_contacts}
+    dst = EpisodeStore.create(out, cfg, exist_ok=resume)
+    todo = [i for i in range(source.num_episodes) if source.kind(i) == "relabel"]
+    skip = dst.num_episodes
+    summary = {"episodes": 0, "labels": 0, "dropped": 0, "skipped_done": skip}
+    try:
+        for n, i in enumerate(todo):
+            if n < skip:
+                continue
+            ep = source.episode(i)
+            expert = expert_factory()
+            expert.set_object(ep["point_cloud"], ep["obj_init"])
+            labels = {}
+            for t in np.flatnonzero(ep["has_label"]):
+                idx = np.clip(np.arange(t - LABEL_HORIZON + 1, t + 1), 0, None)
+                hist = {k: ep[k][idx] for k in ("obj_pose", "a_hand", "wrist_pos", "wrist_rot6d", "a_hand_plan",
+                                                "wrist_pos_plan", "wrist_rot6d_plan", "in_contact", "contact_pos",
+                                                "force")}
+                forces = ep["force_label"][t]
+                plan = expert.predict(hist, ep["target"], forces, seed=0)
+                jump = float(np.abs(plan.a_hand - ep["a_hand_plan"][t]).max())
+                if int(ep["in_contact"][t].sum()) < min_contacts or jump > max_jump_rad:
+                    summary["dropped"] += 1
+                    continue
+                labels[int(t)] = (plan, forces)
+            arrays = {k: v for k, v in ep.items() if k not in LABEL_NAMES_SET}
+            if labels:
+                arrays.update(label_arrays(labels, int(ep["obj_pose"].shape[0])))
+            else:  # every label dropped: the episode is kept (its history) with has_label all False
+                arrays.update({k: np.zeros_like(ep[k]) for k in LABEL_NAMES_SET})
+            dst.append(Episode("relabel", arrays, {**source.meta(i), "relabelled_by": expert_name, "source_episode": i}),
+                       {"source_episode": i})
+            summary["episodes"] += 1
+            summary["labels"] += len(labels)
+            if progress is not None:
+                progress(n + 1, len(todo))
+    finally:
+        dst.close()
+    return summary
+
+
+__all__ = ["RolloutConfig", "label_arrays", "record_rollouts", "relabel_store", "run_rollout", "segment_arrays"]

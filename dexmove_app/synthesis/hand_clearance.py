@@ -24,10 +24,13 @@ from hardware.sim.hand import TIP_GEOMS
 
 @dataclass(frozen=True)
 class Penetration:
-    """Deepest penetration (m, >= 0) of the object's points into the hand's link geoms and fingertips."""
+    """Deepest penetration (m, >= 0) of the object's points into the hand's link geoms and fingertips, and
+    how far the lowest link (palm, flange, finger links; not the fingertips) reaches below the table top
+    plus ``table_margin_m`` (0: clear)."""
 
     links_m: float
     tips_m: float
+    table_m: float = 0.0
 
 
 class HandClearance:
@@ -50,8 +53,9 @@ class HandClearance:
         tip_ids = {m.geom(n).id for n in TIP_GEOMS}
         self.is_tip = np.array([g in tip_ids for g in geoms])
 
-    def penetration(self, qpos: np.ndarray, cloud_m: np.ndarray) -> Penetration:
-        """``qpos`` (23,) wrist position, quaternion (w, x, y, z), A_hand; ``cloud_m`` (N, 3) table frame."""
+    def penetration(self, qpos: np.ndarray, cloud_m: np.ndarray, table_margin_m: float = 0.0) -> Penetration:
+        """``qpos`` (23,) wrist position, quaternion (w, x, y, z), A_hand; ``cloud_m`` (N, 3) table frame
+        (the table top is z = 0)."""
         self.hand.forward(qpos)
         d = self.hand.data
         m = self.hand.model
@@ -61,7 +65,23 @@ class HandClearance:
             local = (pts - d.geom_xpos[g]) @ d.geom_xmat[g].reshape(3, 3)
             sdf = _sdf(int(m.geom_type[g]), m.geom_size[g], local)
             depth[k] = max(0.0, -float(sdf.min()))
-        return Penetration(float(depth[~self.is_tip].max(initial=0.0)), float(depth[self.is_tip].max(initial=0.0)))
+        low = min(_lowest_z(int(m.geom_type[g]), m.geom_size[g], d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3))
+                  for g in self.geoms[~self.is_tip])
+        return Penetration(float(depth[~self.is_tip].max(initial=0.0)), float(depth[self.is_tip].max(initial=0.0)),
+                           max(0.0, table_margin_m - low))
+
+
+def _lowest_z(kind: int, size: np.ndarray, pos: np.ndarray, R: np.ndarray) -> float:
+    """Lowest world z (m) of a box, capsule, cylinder or sphere at ``pos`` with rotation ``R``."""
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(pos[2] - np.abs(R[2, :]) @ size[:3])
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return float(pos[2] - abs(R[2, 2]) * size[1] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return float(pos[2] - abs(R[2, 2]) * size[1] - size[0] * np.hypot(R[2, 0], R[2, 1]))
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(pos[2] - size[0])
+    raise ValueError(f"hand geom type {kind} has no extent function here")
 
 
 def _sdf(kind: int, size: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from dexmove_app.rig import SimRigSettings, build_sim_rig
 from dexmove_app.synthesis.hand_clearance import HandClearance, Penetration
@@ -74,3 +75,14 @@ def test_self_collision_filter_spreads_touching_fingers_and_leaves_clear_posture
     flexion = [j for j in range(16) if j not in (0, 4, 8, 12, 13)]
     np.testing.assert_array_equal(out[flexion], touching[flexion])  # only the abduction joints move
     assert np.abs(out - touching).max() <= 0.3 + 1e-9
+
+
+def test_clearance_reports_links_below_the_table_top():
+    hc = HandClearance()
+    far = _box_cloud(np.array([0.5, 0.5, 0.03]), np.array([0.05, 0.05, 0.03]))
+    high, low = _qpos(np.array([0.0, 0.0, 0.35])), _qpos(np.array([0.0, 0.0, 0.15]))
+    assert hc.penetration(high, far, table_margin_m=0.005).table_m == 0.0
+    below = hc.penetration(low, far, table_margin_m=0.005).table_m
+    assert below > 0.02  # the fingers reach about 20 cm below the wrist
+    assert hc.penetration(low, far, table_margin_m=0.015).table_m == pytest.approx(below + 0.01)
+    assert hc.penetration(low, far, table_margin_m=-np.inf).table_m == 0.0  # not checked

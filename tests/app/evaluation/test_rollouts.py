@@ -132,3 +132,33 @@ def test_dagger_policy_executes_the_learner_or_the_expert_and_checks_its_share()
     assert 10 < acts.count(2.0) < 30 and mixed.expert_chunks + mixed.learner_chunks == 40
     with pytest.raises(ConfigError, match="expert_share"):
         DaggerPolicy(learner, expert, 1.5)
+
+
+def test_relabel_recomputes_labels_from_the_recorded_states_and_drops_unsound_ones(tmp_path):
+    from dexmove_app.evaluation.rollouts import relabel_store
+    from skills.replan import ReplanConfig, ReplanPolicy
+
+    src = tmp_path / "dag"
+    record_rollouts(src, CFG, DaggerBackend(), max_trials=1)
+    before = EpisodeStore.open(src)
+    n_before = sum(int(before.episode(i)["has_label"].sum()) for i in range(before.num_episodes))
+    out = tmp_path / "re"
+    # (the scripted push touches the object with no tactile contact: min_contacts 0 keeps those states)
+    s = relabel_store(src, out, lambda: ReplanPolicy(ReplanConfig(markov=True)), "replan(markov)",
+                      max_jump_rad=10.0, min_contacts=0)
+    after = EpisodeStore.open(out)
+    assert after.num_episodes == before.num_episodes == s["episodes"]
+    assert s["labels"] == n_before and s["dropped"] == 0
+    e0, e1 = before.episode(0), after.episode(0)
+    np.testing.assert_array_equal(e0["obj_pose"], e1["obj_pose"])  # the states are kept
+    np.testing.assert_array_equal(e1["has_label"], e0["has_label"])
+    t = int(np.flatnonzero(e1["has_label"])[1])
+    # the recomputed labels start next to the command of their frame
+    assert np.abs(e1["wrist_pos_label"][t, 0] - e1["wrist_pos_plan"][t]).max() < 0.02
+    for name, kw in (("jump", {"max_jump_rad": 1e-4, "min_contacts": 0}), ("contact", {"min_contacts": 5})):
+        none = relabel_store(src, tmp_path / name, lambda: ReplanPolicy(ReplanConfig(markov=True)), "x", **kw)
+        assert none["labels"] == 0 and none["dropped"] == n_before
+        assert not EpisodeStore.open(tmp_path / name).episode(0)["has_label"].any()
+    again = relabel_store(src, out, lambda: ReplanPolicy(ReplanConfig(markov=True)), "replan(markov)",
+                          max_jump_rad=10.0, min_contacts=0, resume=True)
+    assert again["skipped_done"] == after.num_episodes and again["episodes"] == 0

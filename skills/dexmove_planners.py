@@ -127,14 +127,15 @@ class NetForcePlanner:
 class NetMotionPolicy:
     """DexMove-Policy (Sec. 4.2) with the ReFlow-distilled 10-step sampler."""
 
-    def __init__(self, net, lock_fingers: bool = False, steps: int = POLICY_STEPS):
+    def __init__(self, net, lock_fingers: bool = False, steps: int = POLICY_STEPS, noise_scale: float = 1.0):
         self.net = net
         self.lock_fingers = lock_fingers
         self.steps = steps
+        self.noise_scale = noise_scale
 
     def predict(self, history, target, forces, seed):
         out = self.net.predict(history, np.asarray(target, np.float32), np.asarray(forces, np.float32),
-                               steps=self.steps, seed=int(seed))
+                               steps=self.steps, seed=int(seed), noise_scale=self.noise_scale)
         a_hand = np.asarray(out["a_hand"])[0].astype(float)
         wrist_pos = np.asarray(out["wrist_pos"])[0].astype(float)
         wrist_r6 = np.asarray(out["wrist_rot6d"])[0].astype(float)

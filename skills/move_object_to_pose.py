@@ -127,7 +127,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
     def __init__(self, method: str = "dexmove", config: MoveConfig | None = None,
                  contact: ContactPlanner | None = None, force: ForcePlanner | None = None,
                  policy: MotionPolicy | None = None, checkpoint_dir: str | None = None,
-                 recorder: PushRecorder | None = None, expert_share: float = 0.0, **config_overrides):
+                 recorder: PushRecorder | None = None, expert_share: float = 0.0, policy_noise_scale: float = 1.0,
+                 **config_overrides):
         self.config = replace(config or MoveConfig(), **config_overrides)
         self.recorder = recorder
         if self.config.execute_steps < 1:
@@ -147,6 +148,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
             base = "dexmove" if method in REPLAN_METHODS else DAGGER_METHODS.get(method, method)
             c, f, p = load_planners(base, checkpoint_dir)
+            if hasattr(p, "noise_scale"):  # DexMove-Policy's start noise X_0: 1 samples as trained, 0 starts
+                p.noise_scale = float(policy_noise_scale)  # every chunk at the mean (docs/evaluation.md)
             if method in REPLAN_METHODS:  # the learned contact and force planners, the model-based motion planner
                 from .replan import ReplanConfig, ReplanPolicy
 

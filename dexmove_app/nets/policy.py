@@ -161,7 +161,7 @@ class DexMovePolicy(FlowNet, Traceable):
 
     @torch.inference_mode()
     def predict(self, history: dict, target, force_plan, hist_mask=None, steps: int | None = None,
-                seed: int | None = None, trace: bool = True) -> dict[str, np.ndarray]:
+                seed: int | None = None, trace: bool = True, noise_scale: float = 1.0) -> dict[str, np.ndarray]:
         """The next T_f hand states in the table frame.
 
         ``history``: the T_p most recent frames of ``p_hand`` (T_p, 16, 3), ``a_hand`` (T_p, 16),
@@ -171,7 +171,9 @@ class DexMovePolicy(FlowNet, Traceable):
         from TaFo-Net or the heuristic planner); ``hist_mask`` (T_p,) False for padded frames. Returns
         ``p_hand`` (B, T_f, 16, 3), ``a_hand`` (B, T_f, 16), ``wrist_rot6d`` (B, T_f, 6), ``wrist_pos``
         (B, T_f, 3). The encoder runs once; ``steps`` Euler steps (default ``cfg.sample_steps``) reuse its
-        memory. With ``trace`` the whole chunk runs as a cached TorchScript trace (same numbers)."""
+        memory. With ``trace`` the whole chunk runs as a cached TorchScript trace (same numbers).
+        ``noise_scale`` scales the flow's start noise X_0 (1: sampling as trained; 0: every seed starts at
+        the noise mean, one deterministic chunk)."""
         steps = steps or self.cfg.sample_steps
         h = self._history(history)
         if h["a_hand"].dim() == 2:
@@ -183,7 +185,7 @@ class DexMovePolicy(FlowNet, Traceable):
         g = _t(force_plan).reshape(b, self.cfg.t_f, F)
         tgt = _t(target).reshape(-1, 3).expand(b, 3).contiguous()
         gen = torch.Generator().manual_seed(seed) if seed is not None else None
-        x0 = torch.randn((b, *self.sample_shape), generator=gen)
+        x0 = torch.randn((b, *self.sample_shape), generator=gen) * float(noise_scale)
         args = (*(h[n].float() for n in POLICY_ARRAYS), mask, tgt, g, x0,
                 *(h[n].float() for n in POLICY_PLAN_ARRAYS if n in h))
         if trace and not self.training:

@@ -235,3 +235,14 @@ def test_policy_with_command_input_reads_the_command_offset(fitted):
     assert not config_from_dict("policy", old).uses_command
     assert config_from_dict("policy", config_to_dict(net.cfg)).uses_command
     assert fitted("policy")[0].cfg.uses_command is False
+
+
+def test_policy_noise_scale_zero_samples_from_the_mean_start(fitted):
+    net, batch = fitted("policy")
+    net = net.eval()
+    history = {k[5:]: v[0].numpy() for k, v in batch.items() if k.startswith("hist.")}
+    args = (history, batch["ep.target"][0].numpy(), batch["fut.force"][0].numpy())
+    a, b = net.predict(*args, seed=1, noise_scale=0.0), net.predict(*args, seed=2, noise_scale=0.0)
+    np.testing.assert_allclose(a["wrist_pos"], b["wrist_pos"], atol=1e-6)  # no start noise: seed-free
+    c, d = net.predict(*args, seed=1), net.predict(*args, seed=2)
+    assert not np.allclose(c["wrist_pos"], d["wrist_pos"], atol=1e-6)

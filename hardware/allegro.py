@@ -35,6 +35,10 @@ JOINT_LOWER_RAD = np.array(_FINGER_LOWER * 3 + _THUMB_LOWER)
 JOINT_UPPER_RAD = np.array(_FINGER_UPPER * 3 + _THUMB_UPPER)
 """(16,) upper joint limits (rad)."""
 
+ABDUCTION_JOINTS: tuple[tuple[int, ...], ...] = ((0,), (4,), (8,), (12, 13))
+"""Per finger (index, middle, ring, thumb): the A_hand indices that move it sideways (``*_j0``; the
+thumb's rotation ``th_j0`` and ``th_j1``), the joints that bring adjacent fingers together."""
+
 MAX_JOINT_SPEED_RAD_S = 7.0
 """URDF velocity limit (rad/s), the same for every joint."""
 

@@ -170,8 +170,11 @@ def load_library(checkpoint_dir: str | Path | None = None):
     return TrajectoryLibrary.load(root / "library")
 
 
-def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = None):
-    """(contact, force, policy) planners of ``method``; RegistryError listing the methods otherwise."""
+def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = None,
+                  policy_noise_scale: float = 1.0):
+    """(contact, force, policy) planners of ``method``; RegistryError listing the methods otherwise.
+    ``policy_noise_scale``: DexMove-Policy's start noise X_0 (1 samples as trained, 0 starts every chunk
+    at the mean)."""
     if method not in METHODS:
         raise RegistryError(f"unknown method {method!r}; known methods: {sorted(METHODS)}")
     spec = METHODS[method]
@@ -185,5 +188,6 @@ def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = N
         from dexmove_app.nets import TafoForcePlanner
 
         force = NetForcePlanner(TafoForcePlanner(_load(root, spec.force, "tafonet")))
-    policy = NetMotionPolicy(_load(root, spec.policy, "policy"), lock_fingers=method == "wrist_only")
+    policy = NetMotionPolicy(_load(root, spec.policy, "policy"), lock_fingers=method == "wrist_only",
+                             noise_scale=policy_noise_scale)
     return contact, force, policy

@@ -147,9 +147,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             from .dexmove_planners import load_planners
 
             base = "dexmove" if method in REPLAN_METHODS else DAGGER_METHODS.get(method, method)
-            c, f, p = load_planners(base, checkpoint_dir)
-            if hasattr(p, "noise_scale"):  # DexMove-Policy's start noise X_0: 1 samples as trained, 0 starts
-                p.noise_scale = float(policy_noise_scale)  # every chunk at the mean (docs/evaluation.md)
+            c, f, p = load_planners(base, checkpoint_dir, policy_noise_scale=float(policy_noise_scale))
             if method in REPLAN_METHODS:  # the learned contact and force planners, the model-based motion planner
                 from .replan import ReplanConfig, ReplanPolicy
 
@@ -273,6 +271,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
         cfg = self.config
         ws = rig.arm.workspace
         check = cloud is not None and len(cloud) and math.isfinite(cfg.max_link_penetration_m)
+        if check:
+            from dexmove_app.synthesis.hand_clearance import hand_clearance
+
+            clearance = hand_clearance()
+            table = -np.inf if cfg.table_clearance_m is None else cfg.table_clearance_m
         feasible, colliding = [], []
         for c in np.asarray(cands, dtype=float):
             if not np.all(np.isfinite(c)):
@@ -286,11 +289,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             if lowest_tip_z < cfg.min_tip_height_m - 0.06:
                 continue
             if check:
-                from dexmove_app.synthesis.hand_clearance import hand_clearance
-
-                table = cfg.table_clearance_m
-                pen = hand_clearance().penetration(np.concatenate([pos, mat_to_quat(R), c[:16]]), cloud,
-                                                   -np.inf if table is None else table)
+                pen = clearance.penetration(np.concatenate([pos, mat_to_quat(R), c[:16]]), cloud, table)
                 if (pen.links_m > cfg.max_link_penetration_m or pen.tips_m > cfg.max_tip_penetration_m
                         or pen.table_m > 0.0):
                     colliding.append((pen.links_m + pen.tips_m + pen.table_m, c))

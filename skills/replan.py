@@ -98,7 +98,7 @@ class ReplanPolicy:
         self._posture: np.ndarray | None = None
         self._tip_z: np.ndarray | None = None
         cost = np.full(16, self.config.posture_cost)
-        cost[[0, 4, 8, 12, 13]] = self.config.abduction_cost
+        cost[[j for finger in allegro.ABDUCTION_JOINTS for j in finger]] = self.config.abduction_cost
         self._posture_cost = cost
         self.ik = HandIK()
         self.ik_cfg = TrajectoryIKConfig(first_iterations=6, iterations=self.config.ik_iterations,

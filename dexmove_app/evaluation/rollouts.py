@@ -236,21 +236,19 @@ def _results(todo: list[tuple[TrialSpec, int]], cfg: RolloutConfig, backend: Ski
 
 
 def relabel_store(src: str | Path, out: str | Path, expert_factory: Callable[[], Any], expert_name: str,
-                  max_jump_rad: float = 0.3, min_contacts: int = 1, resume: bool = False,
-                  progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+                  max_jump_rad: float = 0.3, min_contacts: int = 1, history_frames: int = 5,
+                  resume: bool = False, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """A copy of the ``relabel`` episodes of ``src`` whose labels a fresh expert recomputes from each
     labelled frame's recorded state (``dexmove data relabel``): the states a learned policy visited are
     kept, the expert (``expert_factory()``, a :class:`skills.planners.MotionPolicy` with ``set_object``)
     can be changed without rolling out again. Each episode's expert sees the stored cloud at ``obj_init``,
-    the T_p frames up to the labelled one (padded by repeating the first), the episode's target and the
+    the ``history_frames`` (T_p) frames up to the labelled one (padded by repeating the first), the episode's target and the
     force plan the original expert was given (``force_label``). A label is dropped (``has_label`` False)
     where fewer than ``min_contacts`` fingers touch the object or the label moves a joint more than
     ``max_jump_rad`` from the current command: states the expert has no sound answer for (after a lost
     contact its IK swings the fingers by up to 1.6 rad; 10 % of the labels of dagger_v2 jumped > 0.3 rad).
     ``resume`` continues a partial copy (the source order is fixed, so the episodes already copied are
     skipped)."""
-    from ..data.schema import LABEL_HORIZON
-
     source = EpisodeStore.open(src)
     cfg = {"producer": "relabel", "source": str(Path(src).resolve()), "source_hash": source.attrs.get("config_hash"),
            "expert": expert_name, "max_jump_rad": max_jump_rad, "min_contacts": min_contacts}
@@ -267,7 +265,7 @@ def relabel_store(src: str | Path, out: str | Path, expert_factory: Callable[[],
             expert.set_object(ep["point_cloud"], ep["obj_init"])
             labels = {}
             for t in np.flatnonzero(ep["has_label"]):
-                idx = np.clip(np.arange(t - LABEL_HORIZON + 1, t + 1), 0, None)
+                idx = np.clip(np.arange(t - history_frames + 1, t + 1), 0, None)
                 hist = {k: ep[k][idx] for k in ("obj_pose", "a_hand", "wrist_pos", "wrist_rot6d", "a_hand_plan",
                                                 "wrist_pos_plan", "wrist_rot6d_plan", "in_contact", "contact_pos",
                                                 "force")}

@@ -37,9 +37,7 @@ class HandClearance:
     """Signed distances from object points to the hand's geoms at a wrist pose and joint angles."""
 
     def __init__(self) -> None:
-        from hardware.sim.kinematics import KinematicHand
-
-        self.hand = KinematicHand.build()
+        self.hand = kinematic_hand()  # shared; posed by every call before it is read
         m = self.hand.model
         body_of_root = self.hand.root_body_id
         geoms = []
@@ -108,7 +106,8 @@ def hand_clearance() -> HandClearance:
 
 @lru_cache(maxsize=1)
 def kinematic_hand():
-    """A :class:`hardware.sim.kinematics.KinematicHand` for forward kinematics, one per process."""
+    """A :class:`hardware.sim.kinematics.KinematicHand` for forward kinematics, one per process (shared by
+    :class:`HandClearance`, the self-collision guard and the label recorder; each poses it before reading)."""
     from hardware.sim.kinematics import KinematicHand
 
     return KinematicHand.build()

@@ -23,8 +23,6 @@ import numpy as np
 from hardware import allegro
 
 _FINGER_OF_PREFIX = {"ff": 0, "mf": 1, "rf": 2, "th": 3}
-ABDUCTION_JOINTS = ((0,), (4,), (8,), (12, 13))
-"""Per finger (index, middle, ring, thumb): the A_hand indices the guard may change."""
 
 
 @dataclass(frozen=True)
@@ -42,10 +40,10 @@ class SelfCollisionGuard:
     """``filter(a_hand)`` -> a posture whose fingers keep ``margin_m`` apart (or as far as it could get)."""
 
     def __init__(self, config: SelfCollisionConfig | None = None):
-        from hardware.sim.kinematics import KinematicHand
+        from .hand_clearance import kinematic_hand
 
         self.config = config or SelfCollisionConfig()
-        self.hand = KinematicHand.build()
+        self.hand = kinematic_hand()
         m = self.hand.model
         finger_geoms: list[tuple[int, int]] = []
         for g in range(m.ngeom):
@@ -61,11 +59,21 @@ class SelfCollisionGuard:
     def distances(self, a_hand: np.ndarray) -> np.ndarray:
         """(P,) distance (m, negative when overlapping, capped at 5 cm) of every pair of different fingers'
         links at posture ``a_hand`` (16,) rad."""
+        self._pose(a_hand)
+        return np.array([self._distance(k) for k in range(len(self.pairs))])
+
+    def pair_distance(self, a_hand: np.ndarray, k: int) -> float:
+        """Distance (m) of pair ``k`` alone at posture ``a_hand``."""
+        self._pose(a_hand)
+        return self._distance(k)
+
+    def _pose(self, a_hand: np.ndarray) -> None:
         self._q[7:] = a_hand
-        self.hand.forward(self._q)
-        m, d = self.hand.model, self.hand.data
-        return np.array([mujoco.mj_geomDistance(m, d, int(a), int(b), 0.05, self._fromto)
-                         for a, b, _, _ in self.pairs])
+        self.hand.forward(self._q)  # the hand model may be shared: always posed before it is read
+
+    def _distance(self, k: int) -> float:
+        a, b = int(self.pairs[k, 0]), int(self.pairs[k, 1])
+        return mujoco.mj_geomDistance(self.hand.model, self.hand.data, a, b, 0.05, self._fromto)
 
     def clearance(self, a_hand: np.ndarray) -> float:
         """Smallest distance between links of different fingers (m)."""
@@ -84,7 +92,7 @@ class SelfCollisionGuard:
             if dist[worst] >= margin:
                 break
             _, _, fa, fb = self.pairs[worst]
-            joints = list(ABDUCTION_JOINTS[fa] + ABDUCTION_JOINTS[fb])
+            joints = list(allegro.ABDUCTION_JOINTS[fa] + allegro.ABDUCTION_JOINTS[fb])
             grad = np.zeros(16)
             h = 0.01
             for j in joints:
@@ -93,7 +101,7 @@ class SelfCollisionGuard:
                 qm = q.copy()
                 qm[j] = max(qm[j] - h, allegro.JOINT_LOWER_RAD[j])
                 if qp[j] > qm[j]:
-                    grad[j] = (self.distances(qp)[worst] - self.distances(qm)[worst]) / (qp[j] - qm[j])
+                    grad[j] = (self.pair_distance(qp, worst) - self.pair_distance(qm, worst)) / (qp[j] - qm[j])
             norm = float(np.abs(grad).max())
             if norm < 1e-6:
                 break
@@ -110,4 +118,4 @@ def self_collision_guard() -> SelfCollisionGuard:
     return SelfCollisionGuard()
 
 
-__all__ = ["ABDUCTION_JOINTS", "SelfCollisionConfig", "SelfCollisionGuard", "self_collision_guard"]
+__all__ = ["SelfCollisionConfig", "SelfCollisionGuard", "self_collision_guard"]

@@ -35,13 +35,16 @@ from hardware.rig import Rig
 from .base import Skill, SkillContext, SkillResult, register_skill
 from .motion import CONTROL_DT_S, lift_wrist, move_wrist, settle
 from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance, wrap_angle
-from .observation import History, Observation, Observer, SensorDataError
+from .observation import History, Observation, Observer, PoseAverage, SensorDataError
 from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
 
 WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above
 the table, with the fingers pointing down, would drive the fingertips into it."""
 
+
+REFLEX_MAX_RAD = 0.3
+"""Largest offset the self-collision reflex adds to one abduction joint (rad)."""
 
 REPLAN_METHODS = ("replan", "replan_wrist_only")
 """Methods whose motion planner is :class:`skills.replan.ReplanPolicy` (the fingers locked in the second)."""
@@ -63,6 +66,11 @@ class MoveConfig:
     """K: contact poses sampled from the contact policy."""
     approach_clearance_m: float = 0.08
     """Height of the waypoint above the contact wrist pose."""
+    transit_clearance_m: float | None = 0.03
+    """The wrist crosses over to the waypoint no lower than the perceived object's top plus the finger
+    length (``WRIST_TO_TIP_M``) plus this, rising first where it is lower: a straight move from the
+    previous pose would sweep the fingers through a tall object (cans were knocked over on the way to a
+    re-contact). None: straight to the waypoint."""
     min_tip_height_m: float = 0.004
     max_link_penetration_m: float = 0.004
     """A contact candidate whose palm or finger links reach this deep into the perceived cloud is not
@@ -77,9 +85,20 @@ class MoveConfig:
     self_collision_margin_m: float = 0.006
     """Every hand command (contact posture, push) keeps links of different fingers this far apart by
     moving their abduction joints apart (:mod:`dexmove_app.synthesis.self_collision`); 0 disables the filter."""
+    self_collision_reflex_m: float = 0.0025
+    """Contact with the object or the table deflects fingers sideways, past what the filter keeps clear on
+    the commands: when the *measured* posture brings two fingers' links closer than this, the abduction
+    joints are moved apart (to ``self_collision_margin_m`` in the measured posture) for the rest of the
+    push segment. 0 disables the reflex."""
     lost_contact_s: float = 1.0
     """No finger in contact for this long ends the push (and triggers a recovery)."""
     topple_tilt_deg: float = 25.0
+    """An object tilted this far after the hand has backed off has toppled: the run fails."""
+    tilt_backoff_deg: float = 10.0
+    """An object tilting this far during the push (a tall can pushed too high or pressed too hard) ends
+    the push: the hand lifts off so that it falls back upright, and a recovery re-establishes contact
+    (unless it stays tilted past ``topple_tilt_deg``). Well before the tipping point of the benchmark's
+    cans (about 35-40 deg); >= ``topple_tilt_deg`` disables the back-off."""
     object_lost_s: float = 0.5
     """Pose estimates may drop out (a markerless tracker, an occluded marker): the skill goes on with the
     last pose for up to this long, and only then stops ("object_lost")."""
@@ -93,6 +112,16 @@ class MoveConfig:
     """The push stops once the object is within this fraction of the success tolerances (releasing the
     hand disturbs the object a little), or has been within the full tolerances for ``hold_s``."""
     hold_s: float = 1.0
+    pose_filter_frames: int = 8
+    """The success decisions of the push use the mean of the last this many tracked poses: one reading's
+    noise (a markerless tracker, the benchmark's 5 mm / 2 deg) is as large as the tolerance floors
+    (1 cm / 3 deg), so a single lucky reading would end the push early. 1 uses each reading alone."""
+    verify_frames: int = 12
+    """After the release the object's pose is the mean of this many readings (the hand is clear of it)."""
+    max_corrections: int = 2
+    """When that verification finds the object outside the tolerances (released early, or disturbed by
+    the release), contact is re-established and the push resumed, at most this many times, within the
+    push time-out."""
     max_recoveries: int = 5
     target_yaw_lookahead_rad: float = math.inf
     """The yaw of the target shown to the networks is at most this far from the object's current yaw (a
@@ -111,6 +140,7 @@ class _Run:
     first_contact_s: float | None = None
     success_s: float | None = None
     recoveries: int = 0
+    corrections: int = 0
     steps: int = 0
     chunks: int = 0
     reason: str = ""
@@ -188,6 +218,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         t_deadline = rig.clock.now() + cfg.max_time_s
         success = False
         while True:
+            final_pose: Pose2D | None = None
             if not self._establish_contact(rig, ctx, name, observer, goal, run):
                 run.reason = run.reason or "no feasible contact pose"
                 break
@@ -198,29 +229,43 @@ class MoveObjectToPose(Skill[MoveGoal]):
             if self.recorder is not None:
                 self.recorder.end(outcome)
             if outcome == "success":
-                success = True
+                final_pose = self._verify(rig, ctx, observer)
+                if is_success(run.start, target, final_pose, rule=cfg.success_rule):
+                    success = True
+                    break
+                if run.corrections < cfg.max_corrections and rig.clock.now() < t_deadline:
+                    run.corrections += 1
+                    pe, ye = pose_errors(final_pose, target)
+                    ctx.emit("warning", message=f"released outside tolerance ({pe * 100:.1f} cm / "
+                             f"{math.degrees(ye):.1f} deg): correcting ({run.corrections}/{cfg.max_corrections})")
+                    continue
+                run.reason = "outside tolerance after release"
                 break
-            if outcome in ("lost_contact", "stalled", "slipped") and run.recoveries < cfg.max_recoveries:
+            if outcome == "tilting":
+                lift_wrist(rig, ctx, cfg.approach_clearance_m)
+                settle(rig, ctx, cfg.settle_s)
+                if math.degrees(observer.read().obj_tilt_rad) > cfg.topple_tilt_deg:
+                    outcome = "toppled"
+            if outcome in ("lost_contact", "stalled", "slipped", "tilting") and run.recoveries < cfg.max_recoveries:
                 run.recoveries += 1
                 ctx.emit("warning", message=f"{outcome}: recovering ({run.recoveries}/{cfg.max_recoveries})")
-                lift_wrist(rig, ctx, cfg.approach_clearance_m)
+                if outcome != "tilting":
+                    lift_wrist(rig, ctx, cfg.approach_clearance_m)
                 continue
             run.reason = outcome
             break
         ctx.phase("verify")
-        lift_wrist(rig, ctx, cfg.approach_clearance_m, timeout_s=2.0)
-        settle(rig, ctx, cfg.settle_s)
-        final = observer.read()
-        pos_err, yaw_err = pose_errors(final.obj_pose2d, target)
-        ok = is_success(run.start, target, final.obj_pose2d, rule=cfg.success_rule)
+        final_pose = self._verify(rig, ctx, observer) if final_pose is None else final_pose
+        pos_err, yaw_err = pose_errors(final_pose, target)
+        ok = is_success(run.start, target, final_pose, rule=cfg.success_rule)
         t_contact = run.first_contact_s if run.first_contact_s is not None else rig.clock.now()
         t_end = run.success_s if (ok and run.success_s is not None) else rig.clock.now()
         metrics = {
             "object": name, "method": self.method, "pos_err_m": pos_err, "yaw_err_rad": yaw_err,
             "yaw_err_deg": math.degrees(yaw_err), "time_s": t_end - t_contact,
             "contact_time_s": t_contact - run.t0,
-            "retries": run.recoveries, "chunks": run.chunks, "steps": run.steps, "self_collision": False,
-            "final": [final.obj_pose2d.x, final.obj_pose2d.y, final.obj_pose2d.yaw],
+            "retries": run.recoveries, "corrections": run.corrections, "chunks": run.chunks, "steps": run.steps, "self_collision": False,
+            "final": [final_pose.x, final_pose.y, final_pose.yaw],
             "start": [run.start.x, run.start.y, run.start.yaw], "target": [target.x, target.y, target.yaw],
             "contact_fraction": (run.contact_frames / max(1, run.steps)).round(3).tolist(),
             "reason": "" if ok else (run.reason or "outside tolerance"),
@@ -230,6 +275,23 @@ class MoveObjectToPose(Skill[MoveGoal]):
         if ok and not success:
             metrics["reason"] = "settled within tolerance after the push"
         return SkillResult(ok, msg, metrics=metrics)
+
+    def _verify(self, rig: Rig, ctx: SkillContext, observer: Observer) -> Pose2D:
+        """Release (lift the hand clear), let the object settle, and measure its pose as the mean of
+        ``verify_frames`` readings (the last pose when the tracker sees none of them)."""
+        cfg = self.config
+        ctx.phase("verify")
+        lift_wrist(rig, ctx, cfg.approach_clearance_m, timeout_s=2.0)
+        settle(rig, ctx, cfg.settle_s)
+        poses = PoseAverage(max(1, cfg.verify_frames))
+        last = observer.read()
+        for i in range(max(1, cfg.verify_frames)):
+            if i:
+                rig.clock.sleep(CONTROL_DT_S)
+                ctx.step()
+                last = observer.read()
+            poses.push(last)
+        return poses.mean(require_latest=False) or last.obj_pose2d
 
     # ------------------------------------------------------------------ contact
     def _establish_contact(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal,
@@ -257,10 +319,25 @@ class MoveObjectToPose(Skill[MoveGoal]):
         if self.recorder is not None:
             self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
+        if cfg.transit_clearance_m is not None and len(cloud):
+            self._transit(rig, ctx, above, float(np.max(cloud[:, 2])) + WRIST_TO_TIP_M + cfg.transit_clearance_m)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
         move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004)
         return True
+
+    def _transit(self, rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float) -> None:
+        """Reach the point ``clear_z_m`` (m, wrist height, clamped to the workspace top) over ``above``:
+        straight up from here where the wrist is lower, then across at that height."""
+        here = rig.arm.read_state().wrist_pose
+        z = min(clear_z_m, rig.arm.workspace.upper_m[2] - 1e-3)
+        if z <= above.position[2] + 1e-3:
+            return  # the waypoint itself is high enough; the straight move stays above the object
+        if here.position[2] < z - 0.005:
+            move_wrist(rig, ctx, Pose3D(np.array([here.position[0], here.position[1], z]), here.quat), timeout_s=3.0,
+                       tol_m=0.01)
+        move_wrist(rig, ctx, Pose3D(np.array([above.position[0], above.position[1], z]), above.quat), timeout_s=8.0,
+                   tol_m=0.01)
 
     def _pick_feasible(self, rig: Rig, cands: np.ndarray,
                        cloud: np.ndarray | None = None) -> tuple[np.ndarray, Pose3D] | None:
@@ -321,8 +398,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
         lost_s = 0.0
         tol = tolerance(run.start, run.target, cfg.success_rule)
         within_since: float | None = None
+        recent = PoseAverage(max(1, cfg.pose_filter_frames))
+        abduction = np.zeros(16)  # the self-collision reflex's offset of the hand commands (rad)
         while rig.clock.now() < t_deadline:
             obs = observer.read()
+            abduction = self._reflex(obs.a_hand, abduction)
             history.push(obs)
             if self.recorder is not None:
                 self.recorder.step(obs)
@@ -340,9 +420,10 @@ class MoveObjectToPose(Skill[MoveGoal]):
             failure = self._failure(obs)
             if failure:
                 return failure
-            pos_err, yaw_err = pose_errors(obs.obj_pose2d, run.target)
-            if obs.object_lost:  # a held, stale pose proves nothing
-                pos_err = yaw_err = math.inf
+            recent.push(obs)
+            mean_pose = recent.mean()
+            # a held, stale pose proves nothing
+            pos_err, yaw_err = (math.inf, math.inf) if mean_pose is None else pose_errors(mean_pose, run.target)
             if pos_err <= tol.pos_m and yaw_err <= tol.yaw_rad:
                 if within_since is None:
                     within_since, run.success_s = rig.clock.now(), rig.clock.now()
@@ -369,7 +450,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
                     self.recorder.label(plan.expert, forces)
                 run.chunks += 1
                 k = 0
-            rig.hand.command_positions(self._hand_command(plan.a_hand[k]))
+            rig.hand.command_positions(self._hand_command(plan.a_hand[k] + abduction))
             quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
             rig.arm.command_wrist_pose(Pose3D(plan.wrist_pos[k].astype(float), quat))
             k += 1
@@ -387,9 +468,26 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
         return self_collision_guard().filter(a_hand, margin)
 
+    def _reflex(self, measured_rad: np.ndarray, offset_rad: np.ndarray) -> np.ndarray:
+        """The abduction offset (16,) rad after seeing the measured posture ``measured_rad`` (16,)."""
+        cfg = self.config
+        if cfg.self_collision_reflex_m <= 0 or cfg.self_collision_margin_m <= 0:
+            return offset_rad
+        from dexmove_app.synthesis.self_collision import self_collision_guard
+
+        guard = self_collision_guard()
+        q = np.asarray(measured_rad, float)
+        if guard.clearance(q) >= cfg.self_collision_reflex_m:
+            return offset_rad
+        apart = guard.filter(q, cfg.self_collision_margin_m) - q  # only abduction joints change
+        return np.clip(offset_rad + apart, -REFLEX_MAX_RAD, REFLEX_MAX_RAD)
+
     def _failure(self, obs: Observation) -> str:
-        if math.degrees(obs.obj_tilt_rad) > self.config.topple_tilt_deg:
+        tilt = math.degrees(obs.obj_tilt_rad)
+        if tilt > self.config.topple_tilt_deg:
             return "toppled"
+        if tilt > self.config.tilt_backoff_deg:
+            return "tilting"
         return ""
 
 

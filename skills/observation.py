@@ -153,3 +153,29 @@ class History:
         frames = list(self._frames)
         per = [f.arrays() for f in [frames[0]] * (self.length - len(frames)) + frames]
         return {k: np.stack([p[k] for p in per]) for k in per[0]}
+
+
+class PoseAverage:
+    """The mean object pose (x, y, unwrapped yaw) of the last ``length`` observations in which the
+    tracker saw the object; frames with a lost (held) pose are skipped, not counted twice."""
+
+    def __init__(self, length: int):
+        if length < 1:
+            raise ValueError(f"pose average length must be >= 1, got {length}")
+        self._poses: deque[np.ndarray] = deque(maxlen=length)
+        self._lost_streak = 0
+
+    def push(self, obs: Observation) -> None:
+        if obs.object_lost:
+            self._lost_streak += 1
+            return
+        self._lost_streak = 0
+        self._poses.append(np.asarray(obs.obj_pose, dtype=float))
+
+    def mean(self, require_latest: bool = True) -> Pose2D | None:
+        """The mean pose; None before any seen frame or, with ``require_latest``, while the latest
+        frame's pose is lost."""
+        if not self._poses or (require_latest and self._lost_streak):
+            return None
+        m = np.mean(np.stack(self._poses), axis=0)
+        return Pose2D(float(m[0]), float(m[1]), float(m[2]))

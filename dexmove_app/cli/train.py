@@ -38,6 +38,28 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print the summary as JSON
 ReflowOpt = Annotated[int | None, typer.Option(help="ReFlow steps after --steps.")]
 ValEveryOpt = Annotated[int | None, typer.Option(help="Steps between validations.")]
 CkptEveryOpt = Annotated[int | None, typer.Option(help="Steps between checkpoints.")]
+SetOpt = Annotated[list[str] | None, typer.Option(
+    "--set", help="Network config field FIELD=VALUE on top of the preset (repeatable), e.g. --set d_model=128 "
+                  "--set enc_layers=3; the fields are those in the checkpoint.json 'config'.")]
+
+
+def parse_sets(items: list[str] | None) -> dict:
+    """``["d_model=128", "dropout=0.1"]`` -> ``{"d_model": 128, "dropout": 0.1}`` (values read as JSON,
+    else kept as text); the network config checks the field names and types."""
+    import json
+
+    from hardware.errors import ConfigError
+
+    out: dict = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r}: expected FIELD=VALUE, e.g. --set d_model=128")
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value
+    return out
 
 
 def _run(network: str, data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
@@ -97,14 +119,18 @@ def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: 
            ckpt_every: CkptEveryOpt = None,
            command_input: Annotated[bool, typer.Option(
                help="History features include the command's offset from the measurement (PolicyConfig.command_input).")] = False,
+           set_fields: SetOpt = None,
            ) -> None:
     """DexMove-Policy on 'synthesis', 'rollout' and 'relabel' windows (X_1 = plan / command increments). The wrist-only ablation is this command on a
     wrist-only dataset.
 
     Example: dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000
     """
+    fields = parse_sets(set_fields)
+    if command_input:
+        fields["command_input"] = True
     _run("policy", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         reflow_steps, val_every, ckpt_every, net_fields={"command_input": True} if command_input else None)
+         reflow_steps, val_every, ckpt_every, net_fields=fields or None)
 
 
 @app.command("tafonet")

@@ -86,3 +86,71 @@ def test_clearance_reports_links_below_the_table_top():
     assert below > 0.02  # the fingers reach about 20 cm below the wrist
     assert hc.penetration(low, far, table_margin_m=0.015).table_m == pytest.approx(below + 0.01)
     assert hc.penetration(low, far, table_margin_m=-np.inf).table_m == 0.0  # not checked
+
+
+def _touching():
+    q = POSTURE.copy()  # middle and ring flexed differently, ring abducted towards the middle
+    q[0], q[1:4] = -0.2, [1.0, 0.35, 0.74]
+    q[4], q[5:8] = -0.01, [1.0, 0.35, 0.74]
+    q[8], q[9:12] = 0.2, [1.28, 0.16, 0.44]
+    return q
+
+
+def test_the_reflex_spreads_fingers_that_the_contact_deflected_together():
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    g = SelfCollisionGuard()
+    none = np.zeros(16)
+    np.testing.assert_array_equal(sk._reflex(POSTURE, none), none)  # measured clear: no offset
+    measured = _touching()
+    offset = sk._reflex(measured, none)
+    flexion = [j for j in range(16) if j not in (0, 4, 8, 12, 13)]
+    assert np.abs(offset).max() > 0.01 and np.all(offset[flexion] == 0)
+    assert g.clearance(measured + offset) > g.clearance(measured) + 0.005
+    # the offset accumulates while the fingers stay deflected, and is bounded
+    again = sk._reflex(measured, offset)
+    assert np.abs(again).sum() > np.abs(offset).sum() and np.abs(again).max() <= 0.3 + 1e-9
+    off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                    self_collision_reflex_m=0.0)
+    np.testing.assert_array_equal(off._reflex(measured, none), none)
+
+
+def test_a_tilting_object_ends_the_push_before_it_topples():
+    from dataclasses import replace as dc_replace
+
+    from skills.observation import Observer
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        obs = Observer(rig, "large can").read()
+        assert sk._failure(obs) == ""
+        assert sk._failure(dc_replace(obs, obj_tilt_rad=np.radians(15.0))) == "tilting"
+        assert sk._failure(dc_replace(obs, obj_tilt_rad=np.radians(30.0))) == "toppled"
+
+
+def test_the_wrist_crosses_over_a_tall_object_above_its_top():
+    from hardware.geometry import Pose3D
+    from skills.base import SkillContext
+    from skills.motion import move_wrist
+    from skills.move_object_to_pose import WRIST_TO_TIP_M
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        trail = []
+        ctx = SkillContext("test", rig, lambda e: trail.append(rig.arm.read_state().wrist_pose.position.copy())
+                           if e.kind == "step" else None, None)
+        quat = mat_to_quat(DOWN)
+        assert move_wrist(rig, ctx, Pose3D(np.array([-0.3, 0.0, 0.2]), quat), timeout_s=4.0, tol_m=0.01)
+        trail.clear()
+        clear_z = 0.12 + WRIST_TO_TIP_M + 0.03  # a 12 cm can's top, the fingers, the margin
+        above = Pose3D(np.array([0.2, 0.1, 0.3]), quat)  # the waypoint on the far side of the can
+        sk._transit(rig, ctx, above, clear_z)
+        trail = np.array(trail)
+        end = rig.arm.read_state().wrist_pose.position
+        assert np.linalg.norm(end[:2] - above.position[:2]) < 0.01 and end[2] > clear_z - 0.01
+        crossing = np.linalg.norm(trail[:, :2] - [-0.3, 0.0], axis=1) > 0.02
+        assert crossing.any() and trail[crossing, 2].min() > clear_z - 0.015  # rose first, then across
+        start = rig.arm.read_state().wrist_pose.position.copy()
+        sk._transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
+        np.testing.assert_allclose(rig.arm.read_state().wrist_pose.position, start, atol=1e-3)

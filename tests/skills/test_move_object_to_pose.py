@@ -186,3 +186,38 @@ def test_a_long_pose_dropout_stops_the_push(sim, monkeypatch):
     _drop_book_reads(rig, monkeypatch, 30, 10**6)  # lost for good once the push is under way
     res = skill(max_recoveries=0).run(rig, MoveGoal(object="book", x=float(x0) + 0.15, y=float(y0), yaw=0.0))
     assert not res.success and res.metrics["reason"] == "object_lost"
+
+
+def test_a_release_outside_tolerance_is_corrected_by_a_new_push(sim, monkeypatch):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    contact = BehindContact(0.1)
+    calls = {"propose": 0, "verify": 0}
+    propose = contact.propose
+
+    def counting_propose(*a, **kw):
+        calls["propose"] += 1
+        return propose(*a, **kw)
+
+    contact.propose = counting_propose
+    sk = get_skill("move_object_to_pose", contact=contact, force=HoldForce(), policy=PushAlongX(), max_time_s=10.0)
+    verify = sk._verify
+
+    def disturbed_verify(*a, **kw):  # the first release knocks the object 4 cm back (as a sticky finger would)
+        calls["verify"] += 1
+        pose = verify(*a, **kw)
+        return type(pose)(pose.x - 0.04, pose.y, pose.yaw) if calls["verify"] == 1 else pose
+
+    monkeypatch.setattr(sk, "_verify", disturbed_verify)
+    events = []
+    res = sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0), events.append)
+    assert res.success, res.message
+    assert res.metrics["corrections"] == 1 and calls["propose"] == 2 and calls["verify"] == 2
+    assert any(e.kind == "warning" and "correcting (1/2)" in e.data["message"] for e in events)
+
+    world.reset()
+    calls.update(propose=0, verify=0)
+    sk.config = type(sk.config)(**{**sk.config.__dict__, "max_corrections": 0})
+    res = sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0))
+    assert not res.success and res.metrics["reason"] == "outside tolerance after release"
+    assert res.metrics["corrections"] == 0 and calls["propose"] == 1

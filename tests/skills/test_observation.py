@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,7 +12,7 @@ from dexmove_app.data.schema import ALL_ARRAYS
 from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.errors import StaleSensorError
 from hardware.geometry import Pose2D
-from skills.observation import COMMAND_FIELDS, STEP_FIELDS, History, Observer
+from skills.observation import COMMAND_FIELDS, STEP_FIELDS, History, Observer, PoseAverage
 
 
 @pytest.fixture()
@@ -65,3 +66,25 @@ def test_stale_tracker_raises(sim):
     rig.clock.sleep(0.5)
     with pytest.raises(StaleSensorError, match="ms old"):
         observer.read()
+
+
+def test_pose_average_over_seen_frames(sim):
+    world, rig = sim
+    obs = Observer(rig, "book").read()
+
+    def at(x, yaw, lost=False):
+        return dataclasses.replace(obs, obj_pose=np.array([x, 0.2, yaw], np.float32), object_lost=lost)
+
+    avg = PoseAverage(3)
+    assert avg.mean() is None
+    for x, yaw in ((0.0, 0.0), (0.1, 0.3), (0.2, 0.6), (0.3, 0.9)):  # only the last 3 count
+        avg.push(at(x, yaw))
+    m = avg.mean()
+    assert m.x == pytest.approx(0.2) and m.y == pytest.approx(0.2) and m.yaw == pytest.approx(0.6)
+    avg.push(at(9.0, 9.0, lost=True))  # a held pose is not a measurement
+    assert avg.mean() is None
+    assert avg.mean(require_latest=False).x == pytest.approx(0.2)
+    avg.push(at(0.4, 1.2))
+    assert avg.mean().x == pytest.approx(0.3)
+    with pytest.raises(ValueError, match="length"):
+        PoseAverage(0)

@@ -96,3 +96,17 @@ def test_ddp_with_two_gloo_processes(data, tmp_path):
     assert res[0]["world"] == res[1]["world"] == 2
     assert res[0]["checksum"] == res[1]["checksum"]
     assert load_checkpoint(tmp_path / "ddp")[1]["progress"]["step"] == 4
+
+
+def test_set_overrides_network_fields_and_names_unknown_ones(data, tmp_path):
+    out = tmp_path / "wide"
+    r = _cli("policy", "--data", data, "--out", out, "--batch-size", 16, "--steps", 4, "--reflow-steps", 0,
+             "--set", "d_model=32", "--set", "enc_layers=1", "--json")
+    assert r.exit_code == 0, r.output
+    net, meta = load_checkpoint(out, "policy")
+    assert meta["config"]["d_model"] == 32 and meta["config"]["enc_layers"] == 1
+    assert net.cfg.d_model == 32
+    r = _cli("policy", "--data", data, "--out", tmp_path / "bad", "--steps", 4, "--set", "d_modle=32")
+    assert r.exit_code == 2 and "d_modle" in r.output and "d_model" in r.output
+    r = _cli("policy", "--data", data, "--out", tmp_path / "bad2", "--steps", 4, "--set", "d_model")
+    assert r.exit_code == 2 and "FIELD=VALUE" in r.output

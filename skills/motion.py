@@ -18,9 +18,10 @@ CONTROL_DT_S = 1.0 / 30.0
 
 
 def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, tol_m: float = 0.004,
-               hand_targets_rad: np.ndarray | None = None) -> bool:
+               hand_targets_rad: np.ndarray | None = None, stop: bool = True) -> bool:
     """Drive the wrist to ``target`` (one servo target; the arm's speed limits shape the motion) and
-    wait until it arrives within ``tol_m`` or ``timeout_s`` passes. Returns whether it arrived."""
+    wait until it arrives within ``tol_m`` (and, with ``stop``, has stopped; without, the next move
+    blends in) or ``timeout_s`` passes. Returns whether it arrived."""
     if hand_targets_rad is not None:
         rig.hand.command_positions(hand_targets_rad)
     rig.arm.command_wrist_pose(target)
@@ -29,7 +30,7 @@ def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, to
         rig.clock.sleep(CONTROL_DT_S)
         state = rig.arm.read_state()
         ctx.step(wrist_pos=state.wrist_pose.position.tolist())
-        if not state.moving and np.linalg.norm(state.wrist_pose.position - target.position) <= tol_m:
+        if (not stop or not state.moving) and np.linalg.norm(state.wrist_pose.position - target.position) <= tol_m:
             return True
     return False
 

@@ -122,11 +122,16 @@ class MoveConfig:
     """When that verification finds the object outside the tolerances (released early, or disturbed by
     the release), contact is re-established and the push resumed, at most this many times, within the
     push time-out."""
-    max_recoveries: int = 5
-    target_yaw_lookahead_rad: float = math.inf
+    max_recoveries: int = 8
+    """Re-contacts after a slip, a lost contact, a stall or a tilt back-off (each costs 1.5-2.5 s). 8 rather
+    than 5: 86.7 against 85.8 % (Fric. A, seed 0) and 80.8 against 75.8 % (seed 5) for dexmove, mean
+    time 8.6-9.1 s."""
+    target_yaw_lookahead_rad: float = 0.6
     """The yaw of the target shown to the networks is at most this far from the object's current yaw (a
     carrot that advances as the object turns), keeping large turns inside what the training data covers;
-    inf shows the real target."""
+    inf shows the real target. 0.6 rad against inf (max_recoveries 8, 120 trials each, Fric. A): 87.5
+    against 86.7 % (seed 0), 83.3 against 80.8 % (seed 5); keyboard 80 / 55 against 65 / 40 %, book 70 /
+    80 against 85 / 85 %."""
     settle_s: float = 0.4
     success_rule: SuccessRule = "paper"
     seed: int = 0
@@ -333,11 +338,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
         z = min(clear_z_m, rig.arm.workspace.upper_m[2] - 1e-3)
         if z <= above.position[2] + 1e-3:
             return  # the waypoint itself is high enough; the straight move stays above the object
-        if here.position[2] < z - 0.005:
+        if here.position[2] < z - 0.005:  # the corners of the path blend: no stop until the waypoint
             move_wrist(rig, ctx, Pose3D(np.array([here.position[0], here.position[1], z]), here.quat), timeout_s=3.0,
-                       tol_m=0.01)
+                       tol_m=0.015, stop=False)
         move_wrist(rig, ctx, Pose3D(np.array([above.position[0], above.position[1], z]), above.quat), timeout_s=8.0,
-                   tol_m=0.01)
+                   tol_m=0.02, stop=False)
 
     def _pick_feasible(self, rig: Rig, cands: np.ndarray,
                        cloud: np.ndarray | None = None) -> tuple[np.ndarray, Pose3D] | None:
@@ -400,6 +405,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
         within_since: float | None = None
         recent = PoseAverage(max(1, cfg.pose_filter_frames))
         abduction = np.zeros(16)  # the self-collision reflex's offset of the hand commands (rad)
+        ws_lo = np.asarray(rig.arm.workspace.lower_m, float) + 1e-3
+        ws_hi = np.asarray(rig.arm.workspace.upper_m, float) - 1e-3
         while rig.clock.now() < t_deadline:
             obs = observer.read()
             abduction = self._reflex(obs.a_hand, abduction)
@@ -452,7 +459,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 k = 0
             rig.hand.command_positions(self._hand_command(plan.a_hand[k] + abduction))
             quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
-            rig.arm.command_wrist_pose(Pose3D(plan.wrist_pos[k].astype(float), quat))
+            # a prediction past the workspace is held 1 mm inside it (the arm would refuse it and stop)
+            rig.arm.command_wrist_pose(Pose3D(np.clip(plan.wrist_pos[k].astype(float), ws_lo, ws_hi), quat))
             k += 1
             rig.clock.sleep(CONTROL_DT_S)
             ctx.step(obj=[float(v) for v in obs.obj_pose], force_mm=(obs.force * 1e3).round(2).tolist(),

@@ -148,7 +148,7 @@ def test_the_wrist_crosses_over_a_tall_object_above_its_top():
         sk._transit(rig, ctx, above, clear_z)
         trail = np.array(trail)
         end = rig.arm.read_state().wrist_pose.position
-        assert np.linalg.norm(end[:2] - above.position[:2]) < 0.01 and end[2] > clear_z - 0.01
+        assert np.linalg.norm(end[:2] - above.position[:2]) < 0.025 and end[2] > clear_z - 0.02
         crossing = np.linalg.norm(trail[:, :2] - [-0.3, 0.0], axis=1) > 0.02
         assert crossing.any() and trail[crossing, 2].min() > clear_z - 0.015  # rose first, then across
         start = rig.arm.read_state().wrist_pose.position.copy()

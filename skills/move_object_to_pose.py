@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Protocol
 
 import numpy as np
@@ -164,6 +164,12 @@ class MoveObjectToPose(Skill[MoveGoal]):
                  policy: MotionPolicy | None = None, checkpoint_dir: str | None = None,
                  recorder: PushRecorder | None = None, expert_share: float = 0.0, policy_noise_scale: float = 1.0,
                  **config_overrides):
+        if "timeout_s" in config_overrides:  # every skill's name for its time-out (``dexmove eval --timeout-s``)
+            config_overrides["max_time_s"] = config_overrides.pop("timeout_s")
+        known = {f.name for f in fields(MoveConfig)}
+        unknown = sorted(set(config_overrides) - known)
+        if unknown:
+            raise ConfigError(f"move_object_to_pose: unknown option(s) {unknown}; known: {sorted(known | {'timeout_s'})}")
         self.config = replace(config or MoveConfig(), **config_overrides)
         self.recorder = recorder
         if self.config.execute_steps < 1:

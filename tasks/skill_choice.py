@@ -18,9 +18,12 @@ __all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "make_skill"]
 
 DEFAULT_SKILL = "single_contact_push"
 """The skill tasks use unless told otherwise: the planner-based single-contact pusher. The learned DexMove
-skill (``move_object_to_pose``, ``--skill move_object_to_pose``) succeeds less or about as often in sim
-(48.9 % / 62.2 % against 64.4 % / 64.4 % on the suite's Table 1 trials, Fric. A / B) and faster (8-12 s against
-14-17 s), but is below its own 85 % benchmark; tasks switch to it once it is clearly ahead."""
+skill (``move_object_to_pose``, ``--skill move_object_to_pose``) is ahead of it on single moves in sim
+(87.5 % on 120 benchmark trials per friction, against 63.3 % for the pusher in the suite's Table 1;
+6-9 s against 12-17 s), but in the
+six-object desk tidy its four-finger hand disturbs objects already placed and the tidy ends with no
+collision-free order left (3 of 3 seeds; the single-contact pusher finishes them): tasks switch once
+the task planner or the skill keeps clear of the neighbours."""
 SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "move_object_to_pose")
 """Tried in order when no skill is named."""
 

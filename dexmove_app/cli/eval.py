@@ -46,7 +46,7 @@ def _objects(value: str | None) -> tuple[str, ...] | None:
 @run_cli
 def eval_cmd(
     ctx: typer.Context,
-    method: Annotated[str, typer.Option(help="Method to evaluate (see `dexmove eval methods`).")] = "single_contact_push",
+    method: Annotated[str, typer.Option(help="Method to evaluate (see `dexmove eval methods`).")] = "dexmove",
     scene: Annotated[str | None, typer.Option(help="Builtin scene name or YAML path (instead of --friction).")] = None,
     friction: Annotated[str, typer.Option(help="A: bare table (builtin 'default'); B: tape strips ('fric_b').")] = "A",
     trials: Annotated[int, typer.Option(help="Trials per object.")] = 3,

@@ -221,3 +221,30 @@ def test_a_release_outside_tolerance_is_corrected_by_a_new_push(sim, monkeypatch
     res = sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0))
     assert not res.success and res.metrics["reason"] == "outside tolerance after release"
     assert res.metrics["corrections"] == 0 and calls["propose"] == 1
+
+
+class RunAway(PushAlongX):
+    """Asks for wrist positions past the workspace's x limit after a few chunks."""
+
+    def predict(self, history, target, forces, seed):
+        plan = super().predict(history, target, forces, seed)
+        if self.calls > 3:
+            plan.wrist_pos[:, 0] = 0.9
+        return plan
+
+
+def test_a_prediction_past_the_workspace_is_held_inside_it(sim):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    res = skill(policy=RunAway(), max_recoveries=0, max_time_s=3.0).run(
+        rig, MoveGoal(object="book", x=float(x0) + 0.1, y=float(y0), yaw=0.0))
+    assert "SafetyError" not in res.message and "outside the workspace" not in res.message
+    hi = rig.arm.workspace.upper_m[0]
+    assert rig.arm.read_state().target_pose.position[0] <= hi - 1e-3 + 1e-9
+
+
+def test_options_timeout_alias_and_unknown_names():
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(), timeout_s=7.5)
+    assert sk.config.max_time_s == 7.5
+    with pytest.raises(ConfigError, match="max_tmie_s.*known"):
+        get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(), max_tmie_s=3.0)

@@ -265,8 +265,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 continue
             run.reason = outcome
             break
-        ctx.phase("verify")
-        final_pose = self._verify(rig, ctx, observer) if final_pose is None else final_pose
+        if final_pose is None:  # the push ended without success: verify what it left
+            final_pose = self._verify(rig, ctx, observer)
         pos_err, yaw_err = pose_errors(final_pose, target)
         ok = is_success(run.start, target, final_pose, rule=cfg.success_rule)
         t_contact = run.first_contact_s if run.first_contact_s is not None else rig.clock.now()

@@ -294,13 +294,13 @@ class MoveObjectToPose(Skill[MoveGoal]):
         ctx.phase("verify")
         lift_wrist(rig, ctx, cfg.approach_clearance_m, timeout_s=2.0)
         settle(rig, ctx, cfg.settle_s)
-        poses = PoseAverage(max(1, cfg.verify_frames))
-        last = observer.read()
-        for i in range(max(1, cfg.verify_frames)):
+        frames = max(1, cfg.verify_frames)
+        poses = PoseAverage(frames)
+        for i in range(frames):
             if i:
                 rig.clock.sleep(CONTROL_DT_S)
                 ctx.step()
-                last = observer.read()
+            last = observer.read()
             poses.push(last)
         return poses.mean(require_latest=False) or last.obj_pose2d
 

@@ -3,6 +3,7 @@ with the shipped checkpoints in test_move_object_to_pose_nets.py)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -217,7 +218,7 @@ def test_a_release_outside_tolerance_is_corrected_by_a_new_push(sim, monkeypatch
 
     world.reset()
     calls.update(propose=0, verify=0)
-    sk.config = type(sk.config)(**{**sk.config.__dict__, "max_corrections": 0})
+    sk.config = dataclasses.replace(sk.config, max_corrections=0)
     res = sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0))
     assert not res.success and res.metrics["reason"] == "outside tolerance after release"
     assert res.metrics["corrections"] == 0 and calls["propose"] == 1

@@ -7,6 +7,8 @@ cancellable and emit telemetry.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from hardware.geometry import Pose3D
@@ -18,10 +20,12 @@ CONTROL_DT_S = 1.0 / 30.0
 
 
 def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, tol_m: float = 0.004,
-               hand_targets_rad: np.ndarray | None = None, stop: bool = True) -> bool:
+               hand_targets_rad: np.ndarray | None = None, stop: bool = True,
+               abort: Callable[[], bool] | None = None) -> bool:
     """Drive the wrist to ``target`` (one servo target; the arm's speed limits shape the motion) and
     wait until it arrives within ``tol_m`` (and, with ``stop``, has stopped; without, the next move
-    blends in) or ``timeout_s`` passes. Returns whether it arrived."""
+    blends in) or ``timeout_s`` passes. Returns whether it arrived. ``abort`` is asked every control
+    step; when it says so, the wrist holds where it is and the move ends (not arrived)."""
     if hand_targets_rad is not None:
         rig.hand.command_positions(hand_targets_rad)
     rig.arm.command_wrist_pose(target)
@@ -30,6 +34,9 @@ def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, to
         rig.clock.sleep(CONTROL_DT_S)
         state = rig.arm.read_state()
         ctx.step(wrist_pos=state.wrist_pose.position.tolist())
+        if abort is not None and abort():
+            rig.arm.command_wrist_pose(state.wrist_pose)
+            return False
         if (not stop or not state.moving) and np.linalg.norm(state.wrist_pose.position - target.position) <= tol_m:
             return True
     return False

@@ -36,6 +36,8 @@ class MoveGoal(SkillGoal):
     x: float = Field(allow_inf_nan=False, description="target x, m, table frame")
     y: float = Field(allow_inf_nan=False, description="target y, m, table frame")
     yaw: float = Field(0.0, allow_inf_nan=False, description="target yaw, rad")
+    yaw_free: bool = Field(False, description="the final yaw does not matter (an upright cylinder in a task): "
+                           "only the position counts, and the skill does not turn the object on purpose")
 
     @field_validator("yaw")
     @classmethod

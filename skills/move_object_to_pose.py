@@ -38,6 +38,8 @@ from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_
 from .observation import History, Observation, Observer, PoseAverage, SensorDataError
 from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
 
+NEIGHBOUR_REACH_M = 0.15
+"""A neighbour this close to the wrist's transit path (horizontally, m) is under the spread hand."""
 WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above
 the table, with the fingers pointing down, would drive the fingertips into it."""
@@ -71,6 +73,18 @@ class MoveConfig:
     length (``WRIST_TO_TIP_M``) plus this, rising first where it is lower: a straight move from the
     previous pose would sweep the fingers through a tall object (cans were knocked over on the way to a
     re-contact). None: straight to the waypoint."""
+    neighbour_clearance_m: float | None = 0.01
+    """Other objects on the table (the rig's scene model at their tracked poses): a contact candidate
+    whose hand comes this close to one (m) is used only when no candidate keeps clear, and the transit
+    crosses above the neighbours near its path as well as the object. None: only the object counts (the
+    benchmark's trials have one object on the table, so it changes nothing there)."""
+    guarded_approach_m: float = 0.03
+    """When no finger touches the object after the descent (the object is a little farther than perceived,
+    or moved since), the hand closes in on it horizontally - the fingertip nearest the perceived cloud
+    towards its nearest point - in ``guarded_step_m`` steps until a finger touches, at most this far (m).
+    A push begun without contact only spends a second and a recovery before "lost_contact" (a third of
+    the keyboard's recoveries in traced failures). 0 disables it."""
+    guarded_step_m: float = 0.005
     min_tip_height_m: float = 0.004
     max_link_penetration_m: float = 0.004
     """A contact candidate whose palm or finger links reach this deep into the perceived cloud is not
@@ -151,6 +165,12 @@ class _Run:
     reason: str = ""
     contact_frames: np.ndarray = field(default_factory=lambda: np.zeros(4))
     trace: list[list[float]] = field(default_factory=list)
+    yaw_free: bool = False
+
+    def aim(self, yaw_now: float) -> Pose2D:
+        """The target to measure against: with ``yaw_free`` (the goal's yaw does not matter) its position
+        at the object's current yaw ``yaw_now`` (rad)."""
+        return Pose2D(self.target.x, self.target.y, yaw_now) if self.yaw_free else self.target
 
 
 @register_skill("move_object_to_pose")
@@ -222,7 +242,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             obs = observer.read()
         if obs.object_lost:
             raise SensorDataError(f"the tracker cannot see {name!r}")
-        run = _Run(start=obs.obj_pose2d, target=target, t0=rig.clock.now())
+        run = _Run(start=obs.obj_pose2d, target=target, t0=rig.clock.now(), yaw_free=goal.yaw_free)
         tol = tolerance(run.start, target, cfg.success_rule)
         ctx.emit("info", start=[run.start.x, run.start.y, run.start.yaw], target=[target.x, target.y, target.yaw],
                  tolerance_m=tol.pos_m, tolerance_rad=tol.yaw_rad)
@@ -230,23 +250,25 @@ class MoveObjectToPose(Skill[MoveGoal]):
         success = False
         while True:
             final_pose: Pose2D | None = None
-            if not self._establish_contact(rig, ctx, name, observer, goal, run):
+            contact = self._establish_contact(rig, ctx, name, observer, goal, run)
+            if contact == "none":
                 run.reason = run.reason or "no feasible contact pose"
                 break
             if run.first_contact_s is None:
                 run.first_contact_s = rig.clock.now()
                 t_deadline = rig.clock.now() + cfg.max_time_s
-            outcome = self._push(rig, ctx, observer, goal, run, t_deadline)
+            # a descent that tips the object over ends like a push that does: back off, re-contact
+            outcome = self._push(rig, ctx, observer, goal, run, t_deadline) if contact == "ok" else contact
             if self.recorder is not None:
                 self.recorder.end(outcome)
             if outcome == "success":
                 final_pose = self._verify(rig, ctx, observer)
-                if is_success(run.start, target, final_pose, rule=cfg.success_rule):
+                if is_success(run.start, run.aim(final_pose.yaw), final_pose, rule=cfg.success_rule):
                     success = True
                     break
                 if run.corrections < cfg.max_corrections and rig.clock.now() < t_deadline:
                     run.corrections += 1
-                    pe, ye = pose_errors(final_pose, target)
+                    pe, ye = pose_errors(final_pose, run.aim(final_pose.yaw))
                     ctx.emit("warning", message=f"released outside tolerance ({pe * 100:.1f} cm / "
                              f"{math.degrees(ye):.1f} deg): correcting ({run.corrections}/{cfg.max_corrections})")
                     continue
@@ -267,8 +289,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
             break
         if final_pose is None:  # the push ended without success: verify what it left
             final_pose = self._verify(rig, ctx, observer)
-        pos_err, yaw_err = pose_errors(final_pose, target)
-        ok = is_success(run.start, target, final_pose, rule=cfg.success_rule)
+        pos_err, yaw_err = pose_errors(final_pose, run.aim(final_pose.yaw))
+        ok = is_success(run.start, run.aim(final_pose.yaw), final_pose, rule=cfg.success_rule)
         t_contact = run.first_contact_s if run.first_contact_s is not None else rig.clock.now()
         t_end = run.success_s if (ok and run.success_s is not None) else rig.clock.now()
         metrics = {
@@ -306,7 +328,9 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
     # ------------------------------------------------------------------ contact
     def _establish_contact(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal,
-                           run: _Run) -> bool:
+                           run: _Run) -> str:
+        """Perceive, pick a contact, go there: "ok", "none" (no feasible contact pose) or "tilting" (the
+        descent tipped the object past ``tilt_backoff_deg``: the hand came down on it)."""
         from .perception_source import object_cloud
 
         cfg = self.config
@@ -314,28 +338,77 @@ class MoveObjectToPose(Skill[MoveGoal]):
         obs = observer.read()
         cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
         target = np.array([goal.x, goal.y, goal.yaw], dtype=np.float32)
-        target[2] = obs.obj_pose[2] + wrap_angle(goal.yaw - float(obs.obj_pose[2]))
+        target[2] = obs.obj_pose[2] + (0.0 if goal.yaw_free else wrap_angle(goal.yaw - float(obs.obj_pose[2])))
         ctx.phase("contact")
         cands = self.contact.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
                                      seed=cfg.seed + 101 * run.recoveries)
         bind = getattr(self.policy, "set_object", None)
         if bind is not None:  # planners that use the object's shape (skills.replan) get the cloud
             bind(cloud, obs.obj_pose.astype(np.float32))
-        choice = self._pick_feasible(rig, cands, cloud)
+        neighbours = None
+        if cfg.neighbour_clearance_m is not None:
+            from .perception_source import neighbour_cloud
+
+            neighbours = neighbour_cloud(rig, name, seed=cfg.seed + run.recoveries)
+        choice = self._pick_feasible(rig, cands, cloud, neighbours)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
-            return False
+            return "none"
         a_hand, pose = choice
         a_hand = self._hand_command(a_hand)
         if self.recorder is not None:
             self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
         if cfg.transit_clearance_m is not None and len(cloud):
-            self._transit(rig, ctx, above, float(np.max(cloud[:, 2])) + WRIST_TO_TIP_M + cfg.transit_clearance_m)
+            top = float(np.max(cloud[:, 2]))
+            if neighbours is not None and len(neighbours):
+                here = rig.arm.read_state().wrist_pose.position
+                near = _near_segment(neighbours[:, :2], here[:2], above.position[:2], NEIGHBOUR_REACH_M)
+                top = max(top, float(np.max(neighbours[near, 2], initial=0.0)))
+            self._transit(rig, ctx, above, top + WRIST_TO_TIP_M + cfg.transit_clearance_m)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
-        move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004)
-        return True
+        def tipping() -> bool:
+            return math.degrees(observer.read().obj_tilt_rad) > cfg.tilt_backoff_deg
+
+        move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004, abort=tipping)
+        if tipping():
+            return "tilting"
+        if cfg.guarded_approach_m > 0 and len(cloud):
+            self._close_in(rig, ctx, observer, cloud)
+        return "ok"
+
+    def _close_in(self, rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray) -> bool:
+        """The guarded approach (``guarded_approach_m``): whether a finger touches the object at the end."""
+        from dexmove_app.synthesis.hand_clearance import kinematic_hand
+
+        cfg = self.config
+        obs = observer.read()
+        if obs.in_contact.any():
+            return True
+        here = rig.arm.read_state().wrist_pose
+        hand = kinematic_hand()
+        tips = hand.tips(hand.qpos_of(here, obs.a_hand))  # (4, 3)
+        pts = np.asarray(cloud, float)
+        gaps = np.linalg.norm(pts[None] - tips[:, None], axis=2)  # (4, N)
+        f, j = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+        nearest = pts[j, :2] - tips[f, :2]  # the fingertip nearest the object towards its nearest point
+        dist = float(np.linalg.norm(nearest))
+        if dist < 0.01:  # the fingertips are over the object, not beside it: moving sideways would not help
+            return False
+        ctx.emit("info", message=f"no finger touches the object after the descent: closing in (up to "
+                 f"{cfg.guarded_approach_m * 100:.0f} cm)")
+        unit, moved = nearest / dist, 0.0
+        while moved < cfg.guarded_approach_m - 1e-9:
+            moved = min(moved + cfg.guarded_step_m, cfg.guarded_approach_m)
+            pos = here.position.copy()
+            pos[:2] += unit * moved
+            if not rig.arm.workspace.contains(pos):
+                return False
+            move_wrist(rig, ctx, Pose3D(pos, here.quat), timeout_s=1.0, tol_m=0.002)
+            if observer.read().in_contact.any():
+                return True
+        return False
 
     def _transit(self, rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float) -> None:
         """Reach the point ``clear_z_m`` (m, wrist height, clamped to the workspace top) over ``above``:
@@ -350,12 +423,13 @@ class MoveObjectToPose(Skill[MoveGoal]):
         move_wrist(rig, ctx, Pose3D(np.array([above.position[0], above.position[1], z]), above.quat), timeout_s=8.0,
                    tol_m=0.02, stop=False)
 
-    def _pick_feasible(self, rig: Rig, cands: np.ndarray,
-                       cloud: np.ndarray | None = None) -> tuple[np.ndarray, Pose3D] | None:
+    def _pick_feasible(self, rig: Rig, cands: np.ndarray, cloud: np.ndarray | None = None,
+                       neighbours: np.ndarray | None = None) -> tuple[np.ndarray, Pose3D] | None:
         """The candidate to use among ``cands`` (K, 25): reachable (workspace), fingertips above the table,
         and, given the object ``cloud`` (N, 3), collision free - or, when no reachable one is, the one
         least deep in the object (flat objects often leave no candidate clear of their top surface's
-        noisy points); None when none is reachable."""
+        noisy points); None when none is reachable. Given ``neighbours`` (M, 3), the other objects'
+        points, the candidates whose hand keeps ``neighbour_clearance_m`` from them come first."""
         cfg = self.config
         ws = rig.arm.workspace
         check = cloud is not None and len(cloud) and math.isfinite(cfg.max_link_penetration_m)
@@ -387,6 +461,15 @@ class MoveObjectToPose(Skill[MoveGoal]):
             feasible = [min(colliding, key=lambda pc: pc[0])[1]]
         if not feasible:
             return None
+        if neighbours is not None and len(neighbours) and cfg.neighbour_clearance_m is not None:
+            from dexmove_app.synthesis.hand_clearance import hand_clearance
+
+            def keeps_clear(c: np.ndarray) -> bool:
+                q = np.concatenate([c[22:25], mat_to_quat(rot6d_to_mat(c[16:22])), c[:16]])
+                pen = hand_clearance().penetration(q, neighbours, margin_m=cfg.neighbour_clearance_m)
+                return pen.links_m <= 0.0 and pen.tips_m <= 0.0
+
+            feasible = [c for c in feasible if keeps_clear(c)] or feasible
         arr = np.stack(feasible)
         # the candidate closest to the feasible set's median: a mode of the policy's distribution
         med = np.median(arr, axis=0)
@@ -422,7 +505,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             window.append(np.concatenate([obs.wrist_pos[:2], obs.obj_pose]))
             if _slipping(np.asarray(window), cfg):
                 return "slipped"
-            dyaw = wrap_angle(goal.yaw - float(obs.obj_pose[2]))
+            dyaw = 0.0 if goal.yaw_free else wrap_angle(goal.yaw - float(obs.obj_pose[2]))
             look = cfg.target_yaw_lookahead_rad
             target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
             run.steps += 1
@@ -436,7 +519,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
             recent.push(obs)
             mean_pose = recent.mean()
             # a held, stale pose proves nothing
-            pos_err, yaw_err = (math.inf, math.inf) if mean_pose is None else pose_errors(mean_pose, run.target)
+            pos_err, yaw_err = ((math.inf, math.inf) if mean_pose is None
+                                else pose_errors(mean_pose, run.aim(mean_pose.yaw)))
             if pos_err <= tol.pos_m and yaw_err <= tol.yaw_rad:
                 if within_since is None:
                     within_since, run.success_s = rig.clock.now(), rig.clock.now()
@@ -448,7 +532,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             no_contact_s = 0.0 if obs.in_contact.any() else no_contact_s + CONTROL_DT_S
             if no_contact_s >= cfg.lost_contact_s:
                 return "lost_contact"
-            err = _goal_distance(obs, run.target)
+            err = _goal_distance(obs, run.aim(float(obs.obj_pose[2])))
             if err < best_err - 0.003:
                 best_err, last_progress_s = err, rig.clock.now()
             elif rig.clock.now() - last_progress_s > 4.0:
@@ -521,6 +605,13 @@ class PushRecorder(Protocol):
 
     def end(self, outcome: str) -> None:
         """The push segment ended: ``success``, ``lost_contact``, ``slipped``, ``stalled``, ``timeout``..."""
+
+
+def _near_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray, reach_m: float) -> np.ndarray:
+    """(N,) bool: which of ``points`` (N, 2) lie within ``reach_m`` of the segment from ``a`` to ``b``."""
+    ab = np.asarray(b, float) - np.asarray(a, float)
+    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1) <= reach_m
 
 
 def _slipping(window: np.ndarray, cfg: MoveConfig) -> bool:

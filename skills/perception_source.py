@@ -36,3 +36,26 @@ def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
     xy = Pose2D(pose.x, pose.y, pose.yaw).transform_points(local[:, :2])
     z = local[:, 2] + obj.rest_height()
     return np.column_stack([xy, z]).astype(np.float32)
+
+
+def neighbour_cloud(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> np.ndarray:
+    """(M, 3) float32 points on the *other* objects of the rig's scene model (table frame, m), each placed
+    at its tracked pose: what the hand must keep clear of while it works on ``name`` (``(0, 3)`` without
+    a scene model or other tracked objects). An object the tracker has lost is placed at its last pose,
+    the best guess of where it still is."""
+    if rig.scene is None:
+        return np.zeros((0, 3), np.float32)
+    from hardware.scene.surface import ObjectGeometry
+
+    frame = rig.tracker.read()
+    rng = np.random.default_rng([seed, 11])
+    parts = []
+    for obj in rig.scene.objects:
+        tracked = frame.objects.get(obj.name)
+        if obj.name == name or tracked is None:
+            continue
+        pose = tracked.pose2d
+        local = ObjectGeometry.of(obj).sample_surface(rng, points_per_object)
+        xy = Pose2D(pose.x, pose.y, pose.yaw).transform_points(local[:, :2])
+        parts.append(np.column_stack([xy, local[:, 2] + obj.rest_height()]))
+    return (np.concatenate(parts) if parts else np.zeros((0, 3))).astype(np.float32)

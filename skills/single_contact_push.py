@@ -258,6 +258,8 @@ class SingleContactPush(Skill[MoveGoal]):
     """Push an object to ``(x, y, yaw)`` with the index fingertip alone (see the module docstring)."""
 
     goal_type = MoveGoal
+    _yaw_free = False
+    _target_yaw = 0.0
 
     def __init__(self, config: SingleContactPushConfig | None = None, **overrides):
         base = config or SingleContactPushConfig()
@@ -346,7 +348,7 @@ class SingleContactPush(Skill[MoveGoal]):
     def _plan(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, tol_pos: float, tol_yaw: float) -> _Stroke | None:
         cfg = self.config
         pos_err, _ = pose_errors(pose, target)
-        dyaw = wrap_angle(target.yaw - pose.yaw)
+        dyaw = 0.0 if self._yaw_free else wrap_angle(target.yaw - pose.yaw)
         if abs(dyaw) > cfg.rotate_above_frac * tol_yaw:
             stroke = self._plan_rotation(obj, pose, target, dyaw)
             if stroke is not None:
@@ -398,6 +400,8 @@ class SingleContactPush(Skill[MoveGoal]):
         obj = rig.scene.object(name)
         target = goal.pose
         self._target_yaw = target.yaw
+        self._yaw_free = goal.yaw_free
+        sym = 360 if goal.yaw_free else 1  # yaw_free: only the position counts
         st = _TrialState(rig.clock.now())
         ctx.phase("perceive")
         rig.tactile.reset_reference()
@@ -422,7 +426,7 @@ class SingleContactPush(Skill[MoveGoal]):
                     ctx.phase("verify")
                     self._back_off(rig, ctx, st, z_safe)
                     pose = self._read_object(rig, name, st).pose2d
-                    if is_success(start, target, pose, st.self_collision, cfg.success_rule):
+                    if is_success(start, target, pose, st.self_collision, cfg.success_rule, sym):
                         message = "reached the target pose"
                         break
                     stroke = self._plan(obj, pose, target, tol.pos_m, tol.yaw_rad)
@@ -448,7 +452,7 @@ class SingleContactPush(Skill[MoveGoal]):
             message = str(e)
         st.end_s = rig.clock.now()
         final = self._final_pose(rig, name, st, pose)
-        ok = is_success(start, target, final, st.self_collision, cfg.success_rule) and not message.startswith(
+        ok = is_success(start, target, final, st.self_collision, cfg.success_rule, sym) and not message.startswith(
             ("the tracker", "tactile"))
         return self._result(ok, message, final, target, st, strokes, max(0, approaches - 1), start)
 
@@ -505,7 +509,7 @@ class SingleContactPush(Skill[MoveGoal]):
             return pose.transform_points(stroke.contact_local)[0]
         poly = obj.footprint(pose)
         c = polygon_centroid(poly)
-        contact, _ = self._translation_contact(poly, c, u, stroke, wrap_angle(self._target_yaw - pose.yaw))
+        contact, _ = self._translation_contact(poly, c, u, stroke, 0.0 if self._yaw_free else wrap_angle(self._target_yaw - pose.yaw))
         return contact
 
     def _translation_contact(self, poly: np.ndarray, c: np.ndarray, u_des: np.ndarray, stroke: _Stroke,

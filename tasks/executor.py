@@ -283,7 +283,7 @@ class TaskExecutor:
         def forward(e: SkillEvent) -> None:
             self.emit("skill", step, e)
 
-        goal = MoveGoal(object=name, x=target.x, y=target.y, yaw=target.yaw)
+        goal = MoveGoal(object=name, x=target.x, y=target.y, yaw=target.yaw, yaw_free=yaw_symmetric(self.scene, name))
         try:
             res: SkillResult = self.skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving

@@ -66,6 +66,23 @@ def blockers(outline: np.ndarray, others: Mapping[str, np.ndarray], gap_m: float
     return hits
 
 
+def path_blockers(path: np.ndarray, start: np.ndarray, others: Mapping[str, np.ndarray], gap_m: float = 0.0,
+                  tol_m: float = 1e-3) -> list[str]:
+    """Names of the obstacles that the swept outline ``path`` comes within ``gap_m`` of - except one that
+    ``start`` (the moving object's outline now, part of ``path``) is already that close to and that the
+    move brings no closer (its overlap with the obstacle grown by ``gap_m`` deepens by at most ``tol_m``).
+    An object left next to another by a move (pushes land within a centimetre or so, and a neighbour's
+    push can nudge it) may still move away from it or along it; it may not move into it."""
+    hits = []
+    for name in blockers(path, others, gap_m):
+        grown = _inflate(others[name], gap_m)
+        before = overlap_depth(start, grown)
+        if before > 1e-4 and overlap_depth(path, grown) <= before + tol_m:
+            continue
+        hits.append(name)
+    return hits
+
+
 def is_free(scene: Scene, outline: np.ndarray, others: Mapping[str, np.ndarray], cfg: PlacementConfig) -> bool:
     return on_table(scene, outline, cfg.table_margin_m) and not blockers(outline, others, cfg.gap_m / 2)
 

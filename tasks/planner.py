@@ -4,8 +4,11 @@ Given the current poses and a target per object, :func:`next_move` picks what to
 
 1. a **direct** move of a pending object whose *swept corridor* (the convex hull of its outline at the
    start, at the target and at intermediate poses, grown by ``clearance_m``) touches no other object
-   where it is now; among those, the first in the targets' order. Occupied targets are thereby freed first:
-   an object whose target is covered by another waits until that one has left.
+   where it is now (an object that already stands that close to another - pushes land within a
+   centimetre, and a neighbour's push can nudge it - may move away from it or along it, not into it:
+   :func:`~tasks.placement.path_blockers`); among those, the first in the targets' order. Occupied
+   targets are thereby freed first: an object whose target is covered by another waits until that one
+   has left.
 2. otherwise a **via** move: the first leg of a detour found by a grid search around the objects in the
    way (:mod:`tasks.routing`), when the target itself is free;
 3. otherwise a **park** move: an object goes to a temporary spot - free, on the table, off every other
@@ -38,7 +41,7 @@ from hardware.scene.polygon import convex_hull_2d
 from hardware.scene.schema import CylinderObject
 from skills.move_goal import wrap_angle as wrap
 
-from .placement import PlacementConfig, _offsets, blockers, on_table
+from .placement import PlacementConfig, _offsets, blockers, on_table, path_blockers
 from .routing import route
 
 __all__ = ["Move", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all"]
@@ -120,8 +123,8 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
         return None
     blocked: dict[str, list[str]] = {}
     for name in pending:
-        hit = blockers(corridor(scene, name, poses[name], targets[name]), _outlines(scene, poses, name),
-                       cfg.clearance_m)
+        hit = path_blockers(corridor(scene, name, poses[name], targets[name]),
+                            scene.object(name).footprint(poses[name]), _outlines(scene, poses, name), cfg.clearance_m)
         if not hit:
             return Move(name, targets[name], "place", "path clear")
         blocked[name] = hit
@@ -186,7 +189,7 @@ def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets:
             continue
         if blockers(outline, others_paths, cfg.clearance_m):
             continue
-        if blockers(corridor(scene, name, start, spot), others_now, cfg.clearance_m):
+        if path_blockers(corridor(scene, name, start, spot), obj.footprint(start), others_now, cfg.clearance_m):
             continue
         onward = corridor(scene, name, spot, targets[name])
         onward_clear = not blockers(onward, fixed, cfg.clearance_m)

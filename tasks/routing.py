@@ -19,7 +19,7 @@ import numpy as np
 from hardware.geometry import Pose2D
 from hardware.scene import Scene
 
-from .placement import blockers, on_table
+from .placement import blockers, on_table, path_blockers
 
 __all__ = ["route"]
 
@@ -33,7 +33,7 @@ def route(scene: Scene, name: str, start: Pose2D, target: Pose2D, others: Mappin
     local = scene.object(name).local_footprint()
 
     def clear(a: Pose2D, b: Pose2D) -> bool:
-        return not blockers(corridor_fn(name, a, b), others, clearance_m)
+        return not path_blockers(corridor_fn(name, a, b), a.transform_points(local), others, clearance_m)
 
     free_cache: dict[tuple[int, int], bool] = {}
 

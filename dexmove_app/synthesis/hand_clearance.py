@@ -51,9 +51,11 @@ class HandClearance:
         tip_ids = {m.geom(n).id for n in TIP_GEOMS}
         self.is_tip = np.array([g in tip_ids for g in geoms])
 
-    def penetration(self, qpos: np.ndarray, cloud_m: np.ndarray, table_margin_m: float = 0.0) -> Penetration:
+    def penetration(self, qpos: np.ndarray, cloud_m: np.ndarray, table_margin_m: float = 0.0,
+                    margin_m: float = 0.0) -> Penetration:
         """``qpos`` (23,) wrist position, quaternion (w, x, y, z), A_hand; ``cloud_m`` (N, 3) table frame
-        (the table top is z = 0)."""
+        (the table top is z = 0). With ``margin_m`` the geoms are grown by that much (m): a point that
+        close to a link counts as ``margin_m - distance`` deep."""
         self.hand.forward(qpos)
         d = self.hand.data
         m = self.hand.model
@@ -62,7 +64,7 @@ class HandClearance:
         for k, g in enumerate(self.geoms):
             local = (pts - d.geom_xpos[g]) @ d.geom_xmat[g].reshape(3, 3)
             sdf = _sdf(int(m.geom_type[g]), m.geom_size[g], local)
-            depth[k] = max(0.0, -float(sdf.min()))
+            depth[k] = max(0.0, margin_m - float(sdf.min()))
         low = min(_lowest_z(int(m.geom_type[g]), m.geom_size[g], d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3))
                   for g in self.geoms[~self.is_tip])
         return Penetration(float(depth[~self.is_tip].max(initial=0.0)), float(depth[self.is_tip].max(initial=0.0)),

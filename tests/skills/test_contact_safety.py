@@ -154,3 +154,128 @@ def test_the_wrist_crosses_over_a_tall_object_above_its_top():
         start = rig.arm.read_state().wrist_pose.position.copy()
         sk._transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
         np.testing.assert_allclose(rig.arm.read_state().wrist_pose.position, start, atol=1e-3)
+
+
+def _beside_the_large_can(rig, ctx, gap_m):
+    """Put the middle fingertip ``gap_m`` from the large can's side at mid height; returns the wrist
+    position, the observer and the can's cloud (N, 3)."""
+    from dexmove_app.synthesis.hand_clearance import kinematic_hand
+    from hardware.allegro import FINGERTIP_RADIUS_M
+    from hardware.geometry import Pose3D
+    from skills.motion import move_wrist
+    from skills.observation import Observer
+
+    quat = mat_to_quat(DOWN)
+    hand = kinematic_hand()
+    middle = hand.tips(hand.qpos_of(Pose3D(np.zeros(3), quat), POSTURE))[1]
+    wrist = np.array([0.19 - 0.05 - FINGERTIP_RADIUS_M - gap_m, -0.2, 0.06]) - middle
+    rig.hand.command_positions(POSTURE)
+    move_wrist(rig, ctx, Pose3D(wrist + [0.0, 0.0, 0.15], quat), timeout_s=6.0, tol_m=0.005)
+    move_wrist(rig, ctx, Pose3D(wrist, quat), timeout_s=4.0, tol_m=0.002)
+    rng = np.random.default_rng(0)
+    a, z = rng.uniform(0, 2 * np.pi, 800), rng.uniform(0.0, 0.12, 800)
+    cloud = np.column_stack([0.19 + 0.05 * np.cos(a), -0.2 + 0.05 * np.sin(a), z])
+    return rig.arm.read_state().wrist_pose.position.copy(), Observer(rig, "large can"), cloud
+
+
+def test_the_hand_closes_in_on_an_object_that_no_finger_touches_after_the_descent():
+    from skills.base import SkillContext
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        ctx = SkillContext("test", rig, lambda e: None, None)
+        start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
+        can = observer.read().obj_pose.copy()
+        assert not observer.read().in_contact.any()
+        assert sk._close_in(rig, ctx, observer, cloud)
+        assert observer.read().in_contact.any()
+        moved = rig.arm.read_state().wrist_pose.position - start
+        assert 0.01 < moved[0] <= 0.03 + 0.003 and abs(moved[1]) < 0.005 and abs(moved[2]) < 0.005  # towards it
+        assert np.linalg.norm(observer.read().obj_pose[:2] - can[:2]) < 0.005  # touched, not shoved
+
+
+def test_the_guarded_approach_gives_up_after_its_distance():
+    from skills.base import SkillContext
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                       guarded_approach_m=0.02)
+        ctx = SkillContext("test", rig, lambda e: None, None)
+        start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.06)
+        assert not sk._close_in(rig, ctx, observer, cloud)
+        assert not observer.read().in_contact.any()
+        moved = rig.arm.read_state().wrist_pose.position - start
+        assert 0.015 < moved[0] < 0.02 + 0.003  # went the whole 2 cm, no farther
+
+
+def test_the_neighbour_cloud_covers_the_other_objects_at_their_tracked_poses():
+    from skills.perception_source import neighbour_cloud
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        pts = neighbour_cloud(rig, "large can", points_per_object=50)
+        others = [o for o in rig.scene.objects if o.name != "large can"]
+        assert pts.shape == (50 * len(others), 3) and np.all(pts[:, 2] >= -1e-6)
+        frame = rig.tracker.read()
+        can = frame["large can"].pose2d
+        assert np.linalg.norm(pts[:, :2] - [can.x, can.y], axis=1).min() > 0.05  # nothing on the can itself
+        for o in others:  # every neighbour has points within its own extent of its tracked position
+            p = frame[o.name].pose2d
+            assert np.linalg.norm(pts[:, :2] - [p.x, p.y], axis=1).min() < 0.05, o.name
+
+
+def test_a_candidate_clear_of_the_neighbours_is_preferred():
+    from skills.move_object_to_pose import _near_segment
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
+        near, far = row(0.0), row(0.1)
+        # a neighbour's points 5 mm beside the fingertips of the first candidate
+        hc = HandClearance()
+        hc.hand.forward(_qpos(np.array([0.0, 0.0, 0.30])))
+        neighbour = hc.hand.tips()[1] + np.array([-0.02, 0.0, 0.0])
+        pen = hc.penetration(_qpos(np.array([0.0, 0.0, 0.30])), neighbour[None], margin_m=0.01)
+        assert pen.links_m == 0.0 and 0.0 < pen.tips_m < 0.01  # within the margin, not inside
+        _, pose = sk._pick_feasible(rig, np.stack([near, far]), None, neighbour[None])
+        assert abs(pose.position[0] - 0.1) < 1e-9  # the one that keeps clear
+        _, pose = sk._pick_feasible(rig, np.stack([near]), None, neighbour[None])
+        assert abs(pose.position[0]) < 1e-9  # no clear one: the neighbour does not veto the only one
+        off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                        neighbour_clearance_m=None)
+        _, pose = off._pick_feasible(rig, np.stack([near, far]), None, neighbour[None])
+        assert abs(pose.position[0]) < 1e-9  # neighbours ignored: the first of two equally typical ones
+    pts = np.array([[0.0, 0.1], [0.5, 0.05], [0.5, 0.3], [-0.2, 0.0]])
+    np.testing.assert_array_equal(_near_segment(pts, np.zeros(2), np.array([1.0, 0.0]), 0.15),
+                                  [True, True, False, False])
+
+
+def test_an_aborted_move_holds_the_wrist_where_it_is():
+    from hardware.geometry import Pose3D
+    from skills.base import SkillContext
+    from skills.motion import move_wrist
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        ctx = SkillContext("test", rig, lambda e: None, None)
+        start = rig.arm.read_state().wrist_pose
+        calls = []
+        far = Pose3D(start.position + np.array([0.3, 0.0, 0.0]), start.quat)
+        assert not move_wrist(rig, ctx, far, timeout_s=5.0, abort=lambda: calls.append(1) or len(calls) >= 6)
+        stopped = rig.arm.read_state().wrist_pose.position.copy()
+        assert 0.005 < stopped[0] - start.position[0] < 0.15  # on its way, far from the target
+        for _ in range(30):
+            rig.clock.sleep(1 / 30)
+        assert np.linalg.norm(rig.arm.read_state().wrist_pose.position - stopped) < 0.03  # and it stays
+
+
+def test_a_yaw_free_goal_is_measured_at_the_objects_own_yaw():
+    from hardware.geometry import Pose2D
+    from skills.move_object_to_pose import _Run
+
+    start, target = Pose2D(0.0, 0.0, 0.0), Pose2D(0.1, 0.0, 0.5)
+    assert _Run(start, target, 0.0).aim(1.2) == target
+    assert _Run(start, target, 0.0, yaw_free=True).aim(1.2) == Pose2D(0.1, 0.0, 1.2)

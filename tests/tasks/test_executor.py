@@ -88,3 +88,32 @@ def test_default_skill_falls_back_in_order():
     assert "move_object_to_pose" in SKILL_PREFERENCE
     skill = make_skill()
     assert skill.name in SKILL_PREFERENCE
+
+
+GOALS_SEEN: list[MoveGoal] = []
+
+
+@register_skill("test_tasks_record_goal")
+class RecordGoal(Skill[MoveGoal]):
+    """Records the goal it is given and moves nothing."""
+
+    goal_type = MoveGoal
+
+    def check_goal(self, rig, goal):
+        check_move_goal(rig, goal)
+
+    def execute(self, rig, goal, ctx):
+        GOALS_SEEN.append(goal)
+        return SkillResult(False, "recorded", metrics={"time_s": 0.0})
+
+
+def test_a_cylinders_goal_leaves_its_yaw_free_and_a_box_goal_does_not(rig):
+    world, r = rig
+    GOALS_SEEN.clear()
+    ex = TaskExecutor(r, ExecutorConfig(skill="test_tasks_record_goal", max_attempts=1))
+    ex.run([Goal(object="large can", x=0.25, y=-0.2, yaw=0.7)])
+    ex.run([Goal(object="book", x=-0.05, y=-0.22, yaw=0.2)])
+    can, book = GOALS_SEEN
+    assert can.yaw_free and not book.yaw_free
+    assert book.yaw == pytest.approx(0.2)
+    assert MoveGoal(object="book", x=0.0, y=0.0).yaw_free is False  # the default: the yaw counts

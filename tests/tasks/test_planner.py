@@ -94,3 +94,21 @@ def test_a_bystander_in_a_gap_is_parked_and_put_back():
     _check_collision_free(scene, poses, moves, 0.01)
     with pytest.raises(PlanningError):
         plan_all(scene, poses, {"a": Pose2D(0.3, 0.0, 0.0)}, PlannerConfig(move_bystanders=False))
+
+
+def test_an_object_left_close_to_another_may_move_away_but_not_into_it(scene):
+    from tasks.placement import path_blockers
+
+    poses = {**_poses(scene), "a": Pose2D(-0.0855, 0.0, 0.0)}  # 5 mm from b, inside the 1 cm clearance
+    away = {"a": Pose2D(-0.3, 0.0, 0.0)}
+    assert [(m.object, m.kind) for m in plan_all(scene, poses, away)] == [("a", "place")]
+    along = {"a": Pose2D(-0.0855, 0.25, 0.0)}  # sideways: the gap never shrinks
+    assert [(m.object, m.kind) for m in plan_all(scene, poses, along)] == [("a", "place")]
+    others = {"b": scene.object("b").footprint(poses["b"])}
+    start = scene.object("a").footprint(poses["a"])
+    towards = corridor(scene, "a", poses["a"], Pose2D(-0.083, 0.0, 0.0))  # 2.5 mm closer
+    assert path_blockers(towards, start, others, 0.01) == ["b"]
+    assert path_blockers(corridor(scene, "a", poses["a"], away["a"]), start, others, 0.01) == []
+    far = {"a": Pose2D(-0.2, 0.0, 0.0)}  # where the object stood clear, nothing changes
+    assert path_blockers(corridor(scene, "a", far["a"], Pose2D(-0.087, 0.0, 0.0)),
+                         scene.object("a").footprint(far["a"]), others, 0.01) == ["b"]

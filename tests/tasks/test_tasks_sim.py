@@ -1,4 +1,4 @@
-"""Each task end to end in simulation on the default scene, with the single-contact pushing skill.
+"""Each task end to end in simulation on the default scene with the single-contact pushing skill, and the desk tidy with DexMove.
 
 Kept short: small moves; the full six-object tidy runs too (about 45 s simulated, a few seconds here)."""
 
@@ -90,3 +90,16 @@ def test_execution_benchmark_runs_commands_end_to_end():
     res = run_execution_bench(lambda scene: _rig(scene)[1], config=SKILL, limit=2)
     assert res["n"] == 2 and res["success_rate"] == 1.0 and res["sim_s"] > 1.0
     assert res["by_kind"] == {"displacement": 1.0} and res["failures"] == []
+
+
+def test_the_dexmove_skill_tidies_the_desk_without_disturbing_what_it_placed():
+    """The shipped DexMove networks on the six-object tidy: the hand's contact choice and transit keep clear
+    of the neighbours, and an object left next to another may still leave it (before: no collision-free
+    order was left after a neighbour was nudged)."""
+    layout = load_layout(DESK_TIDY)
+    world, rig = _rig(layout.scene)
+    with rig:
+        report = tidy(rig, layout, ExecutorConfig(skill="move_object_to_pose"))
+    assert report.success, json.dumps(report.to_dict(), indent=1)
+    assert all(v["reached"] for v in report.final.values()) and len(report.final) == 6
+    assert sum(not r.success for r in report.results) <= 1  # at most one move needed a second try

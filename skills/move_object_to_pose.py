@@ -368,7 +368,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
             self._transit(rig, ctx, above, top + WRIST_TO_TIP_M + cfg.transit_clearance_m)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
-        def tipping() -> bool:
+
+        def tipping() -> bool:  # the hand is coming down on the object
             return math.degrees(observer.read().obj_tilt_rad) > cfg.tilt_backoff_deg
 
         move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004, abort=tipping)

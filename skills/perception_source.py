@@ -27,15 +27,16 @@ def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
         return perceive_object(rig, name, config=ObjectCloudConfig(num_points=num_points, seed=seed)).points
     if rig.scene is None:
         raise ConfigError("the rig has neither depth cameras nor a scene model: cannot perceive the object")
+    return _model_points(rig.scene.object(name), obs.obj_pose2d, np.random.default_rng([seed, 7]), num_points)
+
+
+def _model_points(obj, pose: Pose2D, rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n, 3) float32 points on the scene model ``obj`` standing upright at ``pose`` (table frame, m)."""
     from hardware.scene.surface import ObjectGeometry
 
-    obj = rig.scene.object(name)
-    pose = obs.obj_pose2d
-    rng = np.random.default_rng([seed, 7])
-    local = ObjectGeometry.of(obj).sample_surface(rng, num_points)
+    local = ObjectGeometry.of(obj).sample_surface(rng, n)
     xy = Pose2D(pose.x, pose.y, pose.yaw).transform_points(local[:, :2])
-    z = local[:, 2] + obj.rest_height()
-    return np.column_stack([xy, z]).astype(np.float32)
+    return np.column_stack([xy, local[:, 2] + obj.rest_height()]).astype(np.float32)
 
 
 def neighbour_cloud(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> np.ndarray:
@@ -45,17 +46,8 @@ def neighbour_cloud(rig: Rig, name: str, seed: int = 0, points_per_object: int =
     the best guess of where it still is."""
     if rig.scene is None:
         return np.zeros((0, 3), np.float32)
-    from hardware.scene.surface import ObjectGeometry
-
     frame = rig.tracker.read()
     rng = np.random.default_rng([seed, 11])
-    parts = []
-    for obj in rig.scene.objects:
-        tracked = frame.objects.get(obj.name)
-        if obj.name == name or tracked is None:
-            continue
-        pose = tracked.pose2d
-        local = ObjectGeometry.of(obj).sample_surface(rng, points_per_object)
-        xy = Pose2D(pose.x, pose.y, pose.yaw).transform_points(local[:, :2])
-        parts.append(np.column_stack([xy, local[:, 2] + obj.rest_height()]))
-    return (np.concatenate(parts) if parts else np.zeros((0, 3))).astype(np.float32)
+    parts = [_model_points(obj, frame.objects[obj.name].pose2d, rng, points_per_object)
+             for obj in rig.scene.objects if obj.name != name and obj.name in frame.objects]
+    return np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)

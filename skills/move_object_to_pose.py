@@ -73,11 +73,12 @@ class MoveConfig:
     length (``WRIST_TO_TIP_M``) plus this, rising first where it is lower: a straight move from the
     previous pose would sweep the fingers through a tall object (cans were knocked over on the way to a
     re-contact). None: straight to the waypoint."""
-    neighbour_clearance_m: float | None = 0.01
-    """Other objects on the table (the rig's scene model at their tracked poses): a contact candidate
-    whose hand comes this close to one (m) is used only when no candidate keeps clear, and the transit
-    crosses above the neighbours near its path as well as the object. None: only the object counts (the
-    benchmark's trials have one object on the table, so it changes nothing there)."""
+    neighbour_clearance_m: float | None = None
+    """If set, other objects on the table (the rig's scene model at their tracked poses) also rule the
+    contact choice: a candidate whose hand comes this close to one (m) is used only when no candidate
+    keeps clear. Off by default: at 1 cm it cost the book's in-place turns on the crowded desk (2 of 6
+    task commands against 4 of 6 without it) and the desk tidy succeeds without it (4 of 4 seeds). The
+    transit crosses above the neighbours near its path either way."""
     guarded_approach_m: float = 0.03
     """When no finger touches the object after the descent (the object is a little farther than perceived,
     or moved since), the hand closes in on it horizontally - the fingertip nearest the perceived cloud
@@ -331,7 +332,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
                            run: _Run) -> str:
         """Perceive, pick a contact, go there: "ok", "none" (no feasible contact pose) or "tilting" (the
         descent tipped the object past ``tilt_backoff_deg``: the hand came down on it)."""
-        from .perception_source import object_cloud
+        from .perception_source import neighbour_cloud, object_cloud
 
         cfg = self.config
         ctx.phase("perceive")
@@ -345,11 +346,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         bind = getattr(self.policy, "set_object", None)
         if bind is not None:  # planners that use the object's shape (skills.replan) get the cloud
             bind(cloud, obs.obj_pose.astype(np.float32))
-        neighbours = None
-        if cfg.neighbour_clearance_m is not None:
-            from .perception_source import neighbour_cloud
-
-            neighbours = neighbour_cloud(rig, name, seed=cfg.seed + run.recoveries)
+        neighbours = neighbour_cloud(rig, name, seed=cfg.seed + run.recoveries)
         choice = self._pick_feasible(rig, cands, cloud, neighbours)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
@@ -361,7 +358,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
         if cfg.transit_clearance_m is not None and len(cloud):
             top = float(np.max(cloud[:, 2]))
-            if neighbours is not None and len(neighbours):
+            if len(neighbours):
                 here = rig.arm.read_state().wrist_pose.position
                 near = _near_segment(neighbours[:, :2], here[:2], above.position[:2], NEIGHBOUR_REACH_M)
                 top = max(top, float(np.max(neighbours[near, 2], initial=0.0)))

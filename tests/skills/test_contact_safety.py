@@ -226,12 +226,13 @@ def test_the_neighbour_cloud_covers_the_other_objects_at_their_tracked_poses():
             assert np.linalg.norm(pts[:, :2] - [p.x, p.y], axis=1).min() < 0.05, o.name
 
 
-def test_a_candidate_clear_of_the_neighbours_is_preferred():
+def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_preferred():
     from skills.move_object_to_pose import _near_segment
 
     world, rig = build_sim_rig(SimRigSettings(cameras=False))
     with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                       neighbour_clearance_m=0.01)
         row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
         near, far = row(0.0), row(0.1)
         # a neighbour's points 5 mm beside the fingertips of the first candidate
@@ -244,8 +245,7 @@ def test_a_candidate_clear_of_the_neighbours_is_preferred():
         assert abs(pose.position[0] - 0.1) < 1e-9  # the one that keeps clear
         _, pose = sk._pick_feasible(rig, np.stack([near]), None, neighbour[None])
         assert abs(pose.position[0]) < 1e-9  # no clear one: the neighbour does not veto the only one
-        off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
-                        neighbour_clearance_m=None)
+        off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # the default
         _, pose = off._pick_feasible(rig, np.stack([near, far]), None, neighbour[None])
         assert abs(pose.position[0]) < 1e-9  # neighbours ignored: the first of two equally typical ones
     pts = np.array([[0.0, 0.1], [0.5, 0.05], [0.5, 0.3], [-0.2, 0.0]])

@@ -93,9 +93,9 @@ def test_execution_benchmark_runs_commands_end_to_end():
 
 
 def test_the_dexmove_skill_tidies_the_desk_without_disturbing_what_it_placed():
-    """The shipped DexMove networks on the six-object tidy: the hand's contact choice and transit keep clear
-    of the neighbours, and an object left next to another may still leave it (before: no collision-free
-    order was left after a neighbour was nudged)."""
+    """The shipped DexMove networks on the six-object tidy: an object left next to another may still leave it
+    (before: no collision-free order was left after a neighbour was nudged), and the transit crosses above
+    the neighbours."""
     layout = load_layout(DESK_TIDY)
     world, rig = _rig(layout.scene)
     with rig:

@@ -275,7 +275,8 @@ class TaskExecutor:
               attempt: int) -> tuple[StepResult, dict[str, Pose2D]]:
         """Run and verify one move; returns the result and every object's pose at verification."""
         name, target = move.object, move.target
-        if yaw_symmetric(self.scene, name):
+        sym = yaw_symmetric(self.scene, name)  # an upright cylinder: its yaw does not count
+        if sym:
             target = Pose2D(target.x, target.y, poses[name].yaw)
         self.emit("step_start", step, object=name, move_kind=move.kind, attempt=attempt, reason=move.reason,
                   target={"x": target.x, "y": target.y, "yaw_deg": math.degrees(target.yaw)})
@@ -283,7 +284,7 @@ class TaskExecutor:
         def forward(e: SkillEvent) -> None:
             self.emit("skill", step, e)
 
-        goal = MoveGoal(object=name, x=target.x, y=target.y, yaw=target.yaw, yaw_free=yaw_symmetric(self.scene, name))
+        goal = MoveGoal(object=name, x=target.x, y=target.y, yaw=target.yaw, yaw_free=sym)
         try:
             res: SkillResult = self.skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
@@ -291,7 +292,6 @@ class TaskExecutor:
         after = self.poses()
         final = after[name]
         pos_err, yaw_err = pose_errors(final, target)
-        sym = yaw_symmetric(self.scene, name)
         if sym:
             yaw_err = 0.0
         if move.kind in ("park", "via"):

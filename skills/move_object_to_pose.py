@@ -11,7 +11,8 @@ Phases (paper Sec. 4 and Appx. A.3):
    planner gives ``G_{1:T_f}`` and the motion policy T_f future hand states from the last T_p frames,
    which are executed one per step. Stops on success, time-out or failure: object lost or toppled,
    contact lost for too long (then a bounded recovery: lift, re-perceive, re-establish contact), stale
-   or NaN sensor data (the robot stops).
+   or NaN sensor data (the robot stops). A long object turned far over a short distance is steered
+   through a waypoint first (the swing detour, :mod:`skills.swing`).
 4. **verify** - release, settle and measure the final pose against the success rule.
 
 The learned components are passed in as :class:`~skills.planners.ContactPlanner`,
@@ -147,6 +148,24 @@ class MoveConfig:
     inf shows the real target. 0.6 rad against inf (max_recoveries 8, 120 trials each, Fric. A): 87.5
     against 86.7 % (seed 0), 83.3 against 80.8 % (seed 5); keyboard 80 / 55 against 65 / 40 %, book 70 /
     80 against 85 / 85 %."""
+    swing_min_turn_rad: float = math.radians(30.0)
+    """A goal that turns a long object (``swing_min_length_m``) at least this far (rad) while moving it
+    less than ``swing_max_distance_m`` is reached by way of a waypoint (:mod:`skills.swing`): out with
+    half the turn, then on to the target. Not where another object lies within half the object's length
+    plus 5 cm of the detour, or the waypoint is off the table or outside the workspace. inf: never.
+    The keyboard's and the book's 200 trials of seeds 0 (Fric. A and B), 3, 5 and 6 (Fric. A): 154
+    successes without, 172 with (keyboard 74 -> 77, book 80 -> 95); seed 0 overall 90.8 -> 94.2 % (A)
+    and 92.5 -> 94.2 % (B), mean time 8.0 -> 8.5 s and 7.3 -> 8.2 s."""
+    swing_max_distance_m: float = 0.25
+    swing_min_length_m: float = 0.16
+    """The perceived object's longest horizontal extent (m) from which a goal may swing (the keyboard
+    and the book, not the cans, the lego or the mouse)."""
+    swing_leg_m: float = 0.2
+    """Length of each leg of the detour (m). 0.15 (with ``swing_max_distance_m`` 0.15) gained 7 of the
+    keyboard and book trials on seeds 3, 5, 6; 0.2 with 0.25 gained 12."""
+    swing_reach_m: float = 0.04
+    """The waypoint counts as reached (the networks are shown the real target from then on) once the
+    object is this close to its position (m)."""
     settle_s: float = 0.4
     success_rule: SuccessRule = "paper"
     seed: int = 0
@@ -167,6 +186,15 @@ class _Run:
     contact_frames: np.ndarray = field(default_factory=lambda: np.zeros(4))
     trace: list[list[float]] = field(default_factory=list)
     yaw_free: bool = False
+    waypoint: Pose2D | None = None
+    """The swing detour's waypoint while it is still ahead (:mod:`skills.swing`), else None."""
+
+    def steer(self, pose: Pose2D, reach_m: float) -> Pose2D:
+        """The pose the networks are sent towards with the object at ``pose``: the waypoint until the
+        object comes within ``reach_m`` (m) of it (then it is dropped for good), else the target."""
+        if self.waypoint is not None and math.hypot(pose.x - self.waypoint.x, pose.y - self.waypoint.y) <= reach_m:
+            self.waypoint = None
+        return self.waypoint if self.waypoint is not None else self.target
 
     def aim(self, yaw_now: float) -> Pose2D:
         """The target to measure against: with ``yaw_free`` (the goal's yaw does not matter) its position
@@ -247,6 +275,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
         tol = tolerance(run.start, target, cfg.success_rule)
         ctx.emit("info", start=[run.start.x, run.start.y, run.start.yaw], target=[target.x, target.y, target.yaw],
                  tolerance_m=tol.pos_m, tolerance_rad=tol.yaw_rad)
+        run.waypoint = self._plan_swing(rig, name, obs, goal)
+        if run.waypoint is not None:
+            w = run.waypoint
+            ctx.emit("info", waypoint=[w.x, w.y, w.yaw], message=f"turning by way of ({w.x:.3f}, {w.y:.3f}) m, "
+                     f"{math.degrees(w.yaw):.0f} deg")
         t_deadline = rig.clock.now() + cfg.max_time_s
         success = False
         while True:
@@ -328,6 +361,40 @@ class MoveObjectToPose(Skill[MoveGoal]):
         return poses.mean(require_latest=False) or last.obj_pose2d
 
     # ------------------------------------------------------------------ contact
+    def _plan_swing(self, rig: Rig, name: str, obs: Observation, goal: MoveGoal) -> Pose2D | None:
+        """The swing detour's waypoint for this goal (see ``MoveConfig.swing_min_turn_rad``), or None."""
+        from .perception_source import neighbour_cloud, object_cloud
+        from .swing import swing_waypoints
+
+        cfg = self.config
+        start = obs.obj_pose2d
+        turn = abs(wrap_angle(goal.yaw - start.yaw))
+        if goal.yaw_free or turn < cfg.swing_min_turn_rad:
+            return None
+        if math.hypot(goal.x - start.x, goal.y - start.y) >= cfg.swing_max_distance_m:
+            return None
+        xy = object_cloud(rig, name, obs, seed=cfg.seed)[:, :2]
+        xy = xy - xy.mean(axis=0)
+        axis = np.linalg.svd(xy, full_matrices=False)[2][0]
+        length = float(np.ptp(xy @ axis))
+        if length < cfg.swing_min_length_m:
+            return None
+        ws = rig.arm.workspace
+        centre = (np.asarray(ws.lower_m, float)[:2] + np.asarray(ws.upper_m, float)[:2]) / 2
+        neighbours = neighbour_cloud(rig, name, seed=cfg.seed)[:, :2]
+        reach = length / 2 + 0.05
+        a, b = np.array([start.x, start.y]), np.array([goal.x, goal.y])
+        for w in swing_waypoints(start, goal.pose, cfg.swing_leg_m, toward=(float(centre[0]), float(centre[1]))):
+            try:
+                check_move_goal(rig, MoveGoal(object=name, x=w.x, y=w.y, yaw=w.yaw))
+            except ConfigError:
+                continue
+            p = np.array([w.x, w.y])
+            if len(neighbours) and (_near_segment(neighbours, a, p, reach).any() or _near_segment(neighbours, p, b, reach).any()):
+                continue
+            return w
+        return None
+
     def _establish_contact(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal,
                            run: _Run) -> str:
         """Perceive, pick a contact, go there: "ok", "none" (no feasible contact pose) or "tilting" (the
@@ -338,8 +405,9 @@ class MoveObjectToPose(Skill[MoveGoal]):
         ctx.phase("perceive")
         obs = observer.read()
         cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
-        target = np.array([goal.x, goal.y, goal.yaw], dtype=np.float32)
-        target[2] = obs.obj_pose[2] + (0.0 if goal.yaw_free else wrap_angle(goal.yaw - float(obs.obj_pose[2])))
+        aim = run.steer(obs.obj_pose2d, cfg.swing_reach_m)
+        target = np.array([aim.x, aim.y, aim.yaw], dtype=np.float32)
+        target[2] = obs.obj_pose[2] + (0.0 if goal.yaw_free else wrap_angle(aim.yaw - float(obs.obj_pose[2])))
         ctx.phase("contact")
         cands = self.contact.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
                                      seed=cfg.seed + 101 * run.recoveries)
@@ -486,6 +554,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         no_contact_s = 0.0
         best_err = math.inf
         last_progress_s = rig.clock.now()
+        aim_to = run.waypoint if run.waypoint is not None else run.target
         window: deque[np.ndarray] = deque(maxlen=max(2, int(round(cfg.slip_window_s / CONTROL_DT_S))))
         lost_s = 0.0
         tol = tolerance(run.start, run.target, cfg.success_rule)
@@ -503,7 +572,11 @@ class MoveObjectToPose(Skill[MoveGoal]):
             window.append(np.concatenate([obs.wrist_pos[:2], obs.obj_pose]))
             if _slipping(np.asarray(window), cfg):
                 return "slipped"
-            dyaw = 0.0 if goal.yaw_free else wrap_angle(goal.yaw - float(obs.obj_pose[2]))
+            steer_to = run.steer(obs.obj_pose2d, cfg.swing_reach_m)
+            if steer_to is not aim_to:  # the waypoint was reached: progress counts towards the target now
+                aim_to, best_err, last_progress_s = steer_to, math.inf, rig.clock.now()
+            target[:2] = (steer_to.x, steer_to.y)
+            dyaw = 0.0 if goal.yaw_free else wrap_angle(steer_to.yaw - float(obs.obj_pose[2]))
             look = cfg.target_yaw_lookahead_rad
             target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
             run.steps += 1
@@ -531,8 +604,9 @@ class MoveObjectToPose(Skill[MoveGoal]):
             if no_contact_s >= cfg.lost_contact_s:
                 return "lost_contact"
             err = _goal_distance(obs, run.aim(float(obs.obj_pose[2])))
-            if err < best_err - 0.003:
-                best_err, last_progress_s = err, rig.clock.now()
+            progress = err if aim_to is run.target else _goal_distance(obs, aim_to)
+            if progress < best_err - 0.003:
+                best_err, last_progress_s = progress, rig.clock.now()
             elif rig.clock.now() - last_progress_s > 4.0:
                 return "stalled"
             if plan is not None and plan.finished and k >= plan.horizon:

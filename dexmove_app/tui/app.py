@@ -395,6 +395,9 @@ class DexMoveApp(App[None]):
                 panel.set_phase(str(se.data.get("phase", "")))
             elif se.kind in ("warning", "info") and se.data.get("message"):
                 self.log_line(f"{se.skill}: {se.data['message']}", "yellow" if se.kind == "warning" else "")
+                if se.data.get("waypoint") and self._move is not None:  # the skill's own via point (a swing)
+                    wx, wy, wyaw = (float(v) for v in se.data["waypoint"])
+                    self._q("#map", MapView).show(active=self._move[0], waypoint=(self._move[0], Pose2D(wx, wy, wyaw)))
         elif e.kind == "step_done":
             r = e.data["result"]
             self._steps_done += 1

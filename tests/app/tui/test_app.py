@@ -159,3 +159,30 @@ def test_layout_and_tidy_from_the_ui(make_session, tmp_path):
             assert app.report.status == "succeeded" and app.report.final["large can"]["reached"]
 
     asyncio.run(scenario())
+
+
+def test_a_skills_own_waypoint_is_drawn_on_the_map(make_session):
+    from dexmove_app.tui.messages import TaskEventMessage
+    from hardware.geometry import Pose2D
+    from skills.base import SkillEvent
+    from tasks.executor import TaskEvent
+
+    session = make_session()
+
+    async def scenario():
+        app = DexMoveApp(session=session)
+        async with app.run_test(size=SIZE) as pilot:
+            await _until(pilot, lambda: app.state == "idle")
+            view = app.query_one("#map", MapView)
+            start = {"object": "book", "move_kind": "place", "attempt": 1,
+                     "target": {"x": -0.1, "y": -0.2, "yaw_deg": 60.0}}
+            app.post_message(TaskEventMessage(TaskEvent("step_start", 0.0, start, step=0)))
+            swing = SkillEvent("move_object_to_pose", "info", 0.1,
+                               {"waypoint": [0.0, -0.05, 0.5], "message": "turning by way of (0.000, -0.050) m, 29 deg"})
+            app.post_message(TaskEventMessage(TaskEvent("skill", 0.1, step=0, skill_event=swing)))
+            await _until(pilot, lambda: view.waypoint is not None)
+            assert view.waypoint == ("book", Pose2D(0.0, -0.05, 0.5))
+            assert "book" in view.targets  # the goal's outline stays
+            assert "turning by way of" in _log(app)
+
+    asyncio.run(scenario())

@@ -39,6 +39,8 @@ from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_
 from .observation import History, Observation, Observer, PoseAverage, SensorDataError
 from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
 
+SWING_NEIGHBOUR_MARGIN_M = 0.05
+"""The swing detour keeps other objects this far (m) beyond half the object's length from its legs."""
 NEIGHBOUR_REACH_M = 0.15
 """A neighbour this close to the wrist's transit path (horizontally, m) is under the spread hand."""
 WRIST_TO_TIP_M = 0.24
@@ -362,18 +364,22 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
     # ------------------------------------------------------------------ contact
     def _plan_swing(self, rig: Rig, name: str, obs: Observation, goal: MoveGoal) -> Pose2D | None:
-        """The swing detour's waypoint for this goal (see ``MoveConfig.swing_min_turn_rad``), or None."""
+        """The swing detour's waypoint for this goal (see ``MoveConfig.swing_min_turn_rad``), or None.
+        Never while a ``recorder`` is attached: recorded push segments are labelled with the goal's target
+        (``dexmove record rollouts``), and frames steered towards a waypoint would be mislabelled."""
         from .perception_source import neighbour_cloud, object_cloud
         from .swing import swing_waypoints
 
         cfg = self.config
         start = obs.obj_pose2d
         turn = abs(wrap_angle(goal.yaw - start.yaw))
-        if goal.yaw_free or turn < cfg.swing_min_turn_rad:
+        if self.recorder is not None or goal.yaw_free or turn < cfg.swing_min_turn_rad:
             return None
         if math.hypot(goal.x - start.x, goal.y - start.y) >= cfg.swing_max_distance_m:
             return None
         xy = object_cloud(rig, name, obs, seed=cfg.seed)[:, :2]
+        if len(xy) < 3:
+            return None
         xy = xy - xy.mean(axis=0)
         axis = np.linalg.svd(xy, full_matrices=False)[2][0]
         length = float(np.ptp(xy @ axis))
@@ -382,7 +388,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         ws = rig.arm.workspace
         centre = (np.asarray(ws.lower_m, float)[:2] + np.asarray(ws.upper_m, float)[:2]) / 2
         neighbours = neighbour_cloud(rig, name, seed=cfg.seed)[:, :2]
-        reach = length / 2 + 0.05
+        reach = length / 2 + SWING_NEIGHBOUR_MARGIN_M
         a, b = np.array([start.x, start.y]), np.array([goal.x, goal.y])
         for w in swing_waypoints(start, goal.pose, cfg.swing_leg_m, toward=(float(centre[0]), float(centre[1]))):
             try:

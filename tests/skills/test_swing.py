@@ -80,6 +80,13 @@ def test_no_swing_for_small_turns_short_objects_yaw_free_goals_or_a_crowded_tabl
     assert _plan(base, "keyboard", lambda p: (p.x + 0.05, p.y, p.yaw + 1.2))[1] is None
 
 
+def test_a_recording_run_never_swings():
+    """Rollout segments are labelled with the goal's target: a detour would mislabel them."""
+    base = load_scene_arg("default")
+    alone = base.model_copy(update={"objects": [base.object("keyboard")]})
+    assert _plan(alone, "keyboard", lambda p: (p.x + 0.05, p.y, p.yaw + 1.2), recorder=object())[1] is None
+
+
 def test_a_yaw_free_goal_never_swings():
     base = load_scene_arg("default")
     alone = base.model_copy(update={"objects": [base.object("keyboard")]})

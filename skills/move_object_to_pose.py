@@ -32,6 +32,7 @@ import numpy as np
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D, Pose3D, mat_to_quat, mat_to_rot6d, rot6d_to_mat
 from hardware.rig import Rig
+from hardware.scene.polygon import point_segment_distance
 
 from .base import Skill, SkillContext, SkillResult, register_skill
 from .motion import CONTROL_DT_S, lift_wrist, move_wrist, settle
@@ -395,8 +396,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 check_move_goal(rig, MoveGoal(object=name, x=w.x, y=w.y, yaw=w.yaw))
             except ConfigError:
                 continue
-            p = np.array([w.x, w.y])
-            if len(neighbours) and (_near_segment(neighbours, a, p, reach).any() or _near_segment(neighbours, p, b, reach).any()):
+            if len(neighbours) and _near_path(neighbours, np.array([a, [w.x, w.y], b]), reach).any():
                 continue
             return w
         return None
@@ -687,9 +687,13 @@ class PushRecorder(Protocol):
 
 def _near_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray, reach_m: float) -> np.ndarray:
     """(N,) bool: which of ``points`` (N, 2) lie within ``reach_m`` of the segment from ``a`` to ``b``."""
-    ab = np.asarray(b, float) - np.asarray(a, float)
-    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1) <= reach_m
+    return _near_path(points, np.stack([np.asarray(a, float), np.asarray(b, float)]), reach_m)
+
+
+def _near_path(points: np.ndarray, vertices: np.ndarray, reach_m: float) -> np.ndarray:
+    """(N,) bool: which of ``points`` (N, 2) lie within ``reach_m`` of the polyline ``vertices`` (K, 2)."""
+    d = point_segment_distance(np.asarray(points, float), vertices[:-1], vertices[1:])
+    return d.min(axis=1) <= reach_m
 
 
 def _slipping(window: np.ndarray, cfg: MoveConfig) -> bool:

@@ -14,6 +14,7 @@ __all__ = [
     "overlap_depth",
     "polygon_distance",
     "polygon_area",
+    "point_segment_distance",
 ]
 
 #: Number of vertices used to approximate a circle (vertices lie on the circle).
@@ -79,7 +80,7 @@ def overlap_depth(a: np.ndarray, b: np.ndarray) -> float:
     return float(overlap.min())
 
 
-def _point_segment_distance(p: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+def point_segment_distance(p: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     """Distances (N, M) from points p (N, 2) to segments s0->s1 (M, 2)."""
     d = s1 - s0
     denom = np.maximum((d * d).sum(1), 1e-30)
@@ -92,8 +93,8 @@ def polygon_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Smallest distance (m) between convex polygons ``a`` and ``b``; 0 if they touch or overlap."""
     if overlap_depth(a, b) >= 0.0:
         return 0.0
-    da = _point_segment_distance(a, b, np.roll(b, -1, axis=0)).min()
-    db = _point_segment_distance(b, a, np.roll(a, -1, axis=0)).min()
+    da = point_segment_distance(a, b, np.roll(b, -1, axis=0)).min()
+    db = point_segment_distance(b, a, np.roll(a, -1, axis=0)).min()
     return float(min(da, db))
 
 

@@ -8,7 +8,8 @@ Given the current poses and a target per object, :func:`next_move` picks what to
    centimetre, and a neighbour's push can nudge it - may move away from it or along it, not into it:
    :func:`~tasks.placement.path_blockers`); among those, the first in the targets' order. Occupied
    targets are thereby freed first: an object whose target is covered by another waits until that one
-   has left.
+   has left. A long object turned far over a short distance is instead sent to a **turn via** point
+   first (:func:`turn_via_spot`): it turns half-way while travelling there and the rest on its way back.
 2. otherwise a **via** move: the first leg of a detour found by a grid search around the objects in the
    way (:mod:`tasks.routing`), when the target itself is free;
 3. otherwise a **park** move: an object goes to a temporary spot - free, on the table, off every other
@@ -37,14 +38,15 @@ from scipy.spatial import ConvexHull, QhullError
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import Scene
-from hardware.scene.polygon import convex_hull_2d
+from hardware.scene.polygon import convex_hull_2d, polygon_distance
 from hardware.scene.schema import CylinderObject
 from skills.move_goal import wrap_angle as wrap
 
 from .placement import PlacementConfig, _offsets, blockers, on_table, path_blockers
 from .routing import route
 
-__all__ = ["Move", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all"]
+__all__ = ["Move", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all",
+           "turn_via_spot"]
 
 
 class PlanningError(ConfigError):
@@ -66,6 +68,17 @@ class PlannerConfig:
     """Route around objects in the way with a grid search (:mod:`tasks.routing`) before parking anything."""
     move_bystanders: bool = True
     """When nothing else works, park an object without a target that is in the way, and put it back after."""
+    turn_via: bool = True
+    """Turn a long object on the way (:func:`turn_via_spot`) instead of in place."""
+    turn_via_min_rad: float = math.radians(30.0)
+    """A turn at least this large (rad) over less than ``turn_via_max_distance_m`` counts as in place."""
+    turn_via_max_distance_m: float = 0.1
+    turn_via_min_length_m: float = 0.16
+    """Only objects whose footprint is at least this long (m) turn on the way."""
+    turn_via_legs_m: tuple[float, ...] = (0.2, 0.15)
+    """Distances (m) from the start tried for the via point, longest first."""
+    turn_via_clearance_m: float = 0.03
+    """Gap (m) the two legs' corridors keep from the other objects (room for the fingers)."""
 
 
 @dataclass(frozen=True)
@@ -126,6 +139,10 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
         hit = path_blockers(corridor(scene, name, poses[name], targets[name]),
                             scene.object(name).footprint(poses[name]), _outlines(scene, poses, name), cfg.clearance_m)
         if not hit:
+            via = turn_via_spot(scene, name, poses, targets[name], cfg) if cfg.turn_via else None
+            if via is not None:
+                turn = math.degrees(abs(wrap(targets[name].yaw - poses[name].yaw)))
+                return Move(name, via, "via", f"turning {turn:.0f} deg on the way rather than in place")
             return Move(name, targets[name], "place", "path clear")
         blocked[name] = hit
     target_outlines = {n: scene.object(n).footprint(targets[n]) for n in pending}
@@ -164,6 +181,48 @@ def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, P
                                 "back afterwards", home=poses[other])
     detail = "; ".join(f"{n} blocked by {', '.join(b)}" for n, b in blocked.items())
     raise PlanningError(f"no collision-free order of moves found: {detail}")
+
+
+def turn_via_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], target: Pose2D,
+                  cfg: PlannerConfig) -> Pose2D | None:
+    """A via point for turning a long object on the way, or None when its move is not an in-place turn or
+    no via point is clear.
+
+    A long object (keyboard, book) turned far over a short distance must be orbited by the fingers and
+    slips off (on the benchmark's lone-object trials of the keyboard and book, 30-90 deg turns over
+    < 15 cm succeeded 19 of 48 times, over 30-45 cm 25 of 25); the DexMove skill swings such goals out
+    itself (``skills.swing``) but not when other objects lie near its two legs, as on a crowded desk. The
+    planner then looks further: a point ``turn_via_legs_m`` from the start in one of 24 directions, at
+    the start's yaw plus half the turn, on the table, whose two legs (start to it, it to the target)
+    sweep corridors ``turn_via_clearance_m`` clear of every other object. Among the clear points of the
+    longest leg that has any, the one farthest from the other objects."""
+    obj = scene.object(name)
+    start = poses[name]
+    dyaw = wrap(target.yaw - start.yaw)
+    if yaw_symmetric(scene, name) or abs(dyaw) < cfg.turn_via_min_rad or \
+            start.distance_to(target) >= cfg.turn_via_max_distance_m:
+        return None
+    local = obj.local_footprint()
+    if float(np.ptp(local, axis=0).max()) < cfg.turn_via_min_length_m:
+        return None
+    others = _outlines(scene, poses, name)
+    here = obj.footprint(start)
+    for leg in cfg.turn_via_legs_m:
+        best: tuple[float, Pose2D] | None = None
+        for a in np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False):
+            spot = Pose2D(start.x + leg * math.cos(a), start.y + leg * math.sin(a), start.yaw + dyaw / 2.0)
+            outline = obj.footprint(spot)
+            if not on_table(scene, outline, cfg.placement.table_margin_m):
+                continue
+            if path_blockers(corridor(scene, name, start, spot), here, others, cfg.turn_via_clearance_m) or \
+                    path_blockers(corridor(scene, name, spot, target), outline, others, cfg.turn_via_clearance_m):
+                continue
+            room = min((polygon_distance(outline, o) for o in others.values()), default=math.inf)
+            if best is None or room > best[0] + 1e-9:
+                best = (room, spot)
+        if best is not None:
+            return best[1]
+    return None
 
 
 def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],

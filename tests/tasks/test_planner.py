@@ -112,3 +112,41 @@ def test_an_object_left_close_to_another_may_move_away_but_not_into_it(scene):
     far = {"a": Pose2D(-0.2, 0.0, 0.0)}  # where the object stood clear, nothing changes
     assert path_blockers(corridor(scene, "a", far["a"], Pose2D(-0.087, 0.0, 0.0)),
                          scene.object("a").footprint(far["a"]), others, 0.01) == ["b"]
+
+
+def test_a_long_object_turned_in_place_turns_on_the_way():
+    import math
+
+    import numpy as np
+
+    from hardware.scene import load_scene, resolve_scene
+    from tasks.placement import path_blockers
+    from tasks.planner import turn_via_spot
+
+    desk = load_scene(resolve_scene("default"))
+    poses = _poses(desk)
+    book = poses["book"]
+    target = Pose2D(book.x, book.y, book.yaw + math.pi)  # "spin the book around" on the crowded desk
+    cfg = PlannerConfig()
+    moves = plan_all(desk, poses, {"book": target}, cfg)
+    assert [m.kind for m in moves] == ["via", "place"]
+    via = moves[0].target
+    assert math.hypot(via.x - book.x, via.y - book.y) == pytest.approx(0.2, abs=1e-9)  # the longer leg fits
+    assert abs(via.yaw - (book.yaw + math.pi / 2)) < 1e-9  # half the turn on each leg
+    others = {n: desk.object(n).footprint(p) for n, p in poses.items() if n != "book"}
+    for a, b in ((book, via), (via, target)):
+        assert not path_blockers(corridor(desk, "book", a, b), desk.object("book").footprint(a), others,
+                                 cfg.turn_via_clearance_m)
+    _check_collision_free(desk, poses, moves, 0.0)
+    # not for a small turn, a far goal, a short object, or with the option off
+    assert turn_via_spot(desk, "book", poses, Pose2D(book.x, book.y, book.yaw + math.radians(20)), cfg) is None
+    assert turn_via_spot(desk, "book", poses, Pose2D(book.x, book.y + 0.12, book.yaw + 1.0), cfg) is None
+    lego = poses["lego"]
+    assert turn_via_spot(desk, "lego", poses, Pose2D(lego.x, lego.y, lego.yaw + 1.5), cfg) is None
+    off = PlannerConfig(turn_via=False)
+    assert [m.kind for m in plan_all(desk, poses, {"book": target}, off)] == ["place"]
+    # boxed in: no leg is clear, so it turns in place as before
+    walls = PlannerConfig(turn_via_clearance_m=0.5)
+    assert turn_via_spot(desk, "book", poses, target, walls) is None
+    assert [m.kind for m in plan_all(desk, poses, {"book": target}, walls)] == ["place"]
+    assert np.isfinite(via.x) and desk.table.contains((via.x, via.y))

@@ -118,6 +118,14 @@ class MoveConfig:
     the push: the hand lifts off so that it falls back upright, and a recovery re-establishes contact
     (unless it stays tilted past ``topple_tilt_deg``). Well before the tipping point of the benchmark's
     cans (about 35-40 deg); >= ``topple_tilt_deg`` disables the back-off."""
+    descent_block_rad: float = 0.3
+    """The descent onto the contact pose stops where a finger joint has fallen behind its target by this
+    much more (rad) than when the descent began: the object is pressing the fingers back, so they are on
+    it already, and going further down bends adjacent fingers into each other. The push starts from
+    there. On the large can (seed 0, Fric. B) a normal descent deflected the joints by at most 0.17 rad,
+    the descents that ended in a self-collision by 0.58-1.0 rad. Backing off and re-contacting instead,
+    as for a tip, used up the recoveries (seed 0: 88.3 / 90.8 % against 95.0 / 95.8 % for stopping).
+    ``inf`` disables it."""
     object_lost_s: float = 0.5
     """Pose estimates may drop out (a markerless tracker, an occluded marker): the skill goes on with the
     last pose for up to this long, and only then stops ("object_lost")."""
@@ -404,7 +412,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
     def _establish_contact(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal,
                            run: _Run) -> str:
         """Perceive, pick a contact, go there: "ok", "none" (no feasible contact pose) or "tilting" (the
-        descent tipped the object past ``tilt_backoff_deg``: the hand came down on it)."""
+        descent tipped the object past ``tilt_backoff_deg``: the hand came down on it). A descent whose
+        fingers meet the object early (``descent_block_rad``) stops there and counts as "ok"."""
         from .perception_source import neighbour_cloud, object_cloud
 
         cfg = self.config
@@ -443,9 +452,18 @@ class MoveObjectToPose(Skill[MoveGoal]):
         def tipping() -> bool:  # the hand is coming down on the object
             return math.degrees(observer.read().obj_tilt_rad) > cfg.tilt_backoff_deg
 
-        move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004, abort=tipping)
+        lag0 = _joint_lag(rig)
+
+        def pressed_back() -> bool:  # the fingers have met the object on the way down
+            return float(np.max(_joint_lag(rig) - lag0)) > cfg.descent_block_rad
+
+        move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004, abort=lambda: tipping() or pressed_back())
         if tipping():
             return "tilting"
+        if pressed_back():
+            short = float(rig.arm.read_state().wrist_pose.position[2] - pose.position[2])
+            ctx.emit("info", message=f"the fingers met the object {short * 100:.1f} cm above the contact pose: "
+                     "the descent stops there")
         if cfg.guarded_approach_m > 0 and len(cloud):
             self._close_in(rig, ctx, observer, cloud)
         return "ok"
@@ -694,6 +712,12 @@ def _near_path(points: np.ndarray, vertices: np.ndarray, reach_m: float) -> np.n
     """(N,) bool: which of ``points`` (N, 2) lie within ``reach_m`` of the polyline ``vertices`` (K, 2)."""
     d = point_segment_distance(np.asarray(points, float), vertices[:-1], vertices[1:])
     return d.min(axis=1) <= reach_m
+
+
+def _joint_lag(rig: Rig) -> np.ndarray:
+    """(16,) rad: how far each measured hand joint is from its target."""
+    state = rig.hand.read_state()
+    return np.abs(np.asarray(state.positions_rad, float) - np.asarray(state.targets_rad, float))
 
 
 def _slipping(window: np.ndarray, cfg: MoveConfig) -> bool:

@@ -249,3 +249,43 @@ def test_options_timeout_alias_and_unknown_names():
     assert sk.config.max_time_s == 7.5
     with pytest.raises(ConfigError, match="max_tmie_s.*known"):
         get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(), max_tmie_s=3.0)
+
+
+class OnTopContact:
+    """The contact pose puts the fingertips 2 cm *into* the book from above (fingers down over its
+    middle): a bad candidate that brings the hand down on the object."""
+
+    def propose(self, cloud_m, obj_pose, target, k, seed):
+        top = float(np.max(cloud_m[:, 2]))
+        pos = np.array([float(obj_pose[0]) - TIP_FORWARD_M, float(obj_pose[1]), top - 0.02 + WRIST_TO_TIP_M])
+        row = np.concatenate([PUSH_POSTURE_RAD, mat_to_rot6d(quat_to_mat(DOWN_QUAT)), pos])
+        return np.repeat(row[None], k, axis=0)
+
+
+def _descend_on_top(descent_block_rad):
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        x0, y0 = world.object_pose("book").position[:2]
+        events, lowest = [], []
+
+        def watch(e):
+            events.append(e)
+            if e.kind == "step" and e.data.get("phase") == "contact" and "wrist_pos" in e.data:
+                lowest.append(e.data["wrist_pos"][2])
+
+        # max_*_penetration_m=inf: the candidate is not screened out as colliding with the object
+        sk = get_skill("move_object_to_pose", contact=OnTopContact(), force=HoldForce(),
+                       policy=PushAlongX(stop_after=0), max_time_s=1.0, max_recoveries=0,
+                       max_link_penetration_m=math.inf, max_tip_penetration_m=math.inf,
+                       descent_block_rad=descent_block_rad)
+        sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.05, y=float(y0), yaw=0.0), watch)
+    stops = [e for e in events if e.kind == "info" and "the descent stops there" in e.data.get("message", "")]
+    return min(lowest), stops
+
+
+def test_a_descent_whose_fingers_meet_the_object_stops_there():
+    low, stops = _descend_on_top(0.3)
+    assert len(stops) == 1
+    low_off, none = _descend_on_top(math.inf)  # the guard off: the hand goes on down on the book
+    assert not none
+    assert low > low_off + 0.002  # the wrist stopped where the fingers met the book

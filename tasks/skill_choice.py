@@ -22,9 +22,10 @@ skill (``move_object_to_pose``, ``--skill move_object_to_pose``) is ahead of it 
 (90-94 % on 120 benchmark trials per friction against 63.3 % for the pusher in the suite's Table 1; 7-9 s
 against 12-17 s) and finishes the six-object desk tidy (4 of 4 seeds), but on the task benchmark
 (``dexmove bench tasks``: the 99 goal-producing commands run end to end) it reaches 93 of 99 against the
-pusher's 95. Besides the three commands the planner refuses for both, it ends the keyboard's 5 degree turn
-1.4 cm off, the book's 30 degree turn after a 5 cm push 4.1 degrees off and the screwdriver 1.1 cm off:
-small corrections near the goal are its weak point. Tasks switch when it is ahead there too."""
+pusher's 95. Besides the three commands the planner refuses for both, it misses three small turns or
+corrections by a few millimetres or degrees (which three changes with each change to the loop: the
+keyboard's 5 or 10 degree turn, the book's 14.5 degree or 30 degree turn, a screwdriver move): small
+corrections near the goal are its weak point. Tasks switch when it is ahead there too."""
 SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "move_object_to_pose")
 """Tried in order when no skill is named."""
 

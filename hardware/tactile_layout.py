@@ -32,6 +32,9 @@ RING_POLAR_DEG = (0.0, 22.5, 45.0, 67.5)
 RING_COUNTS = (1, 8, 12, 12)
 SENSOR_TILT_DEG = 30.0
 """Tilt (deg) of the marker pattern's axis from the fingertip +z towards the palmar +x."""
+GEL_POLAR_MAX_DEG = 78.0
+"""Polar angle (deg, about the sensor axis) where the elastomer ends and the rigid shell begins: the
+sensor's camera sees indentation only inside this cap."""
 
 
 @dataclass(frozen=True)

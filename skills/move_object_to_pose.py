@@ -90,6 +90,11 @@ class MoveConfig:
     A push begun without contact only spends a second and a recovery before "lost_contact" (a third of
     the keyboard's recoveries in traced failures). 0 disables it."""
     guarded_step_m: float = 0.005
+    guarded_stop_moved_m: float = 0.002
+    """The guarded approach also stops once the tracked object has moved this far (m) from where it was when
+    the approach began: a fingertip touching it with the rigid shell (the back or side of the cap, outside
+    the gel the sensor sees) reports no contact, and going on would shove the object. inf: tactile contact
+    only."""
     min_tip_height_m: float = 0.004
     max_link_penetration_m: float = 0.004
     """A contact candidate whose palm or finger links reach this deep into the perceived cloud is not
@@ -489,6 +494,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         ctx.emit("info", message=f"no finger touches the object after the descent: closing in (up to "
                  f"{cfg.guarded_approach_m * 100:.0f} cm)")
         unit, moved = nearest / dist, 0.0
+        start_xy = obs.obj_pose[:2].astype(float)
         while moved < cfg.guarded_approach_m - 1e-9:
             moved = min(moved + cfg.guarded_step_m, cfg.guarded_approach_m)
             pos = here.position.copy()
@@ -496,7 +502,12 @@ class MoveObjectToPose(Skill[MoveGoal]):
             if not rig.arm.workspace.contains(pos):
                 return False
             move_wrist(rig, ctx, Pose3D(pos, here.quat), timeout_s=1.0, tol_m=0.002)
-            if observer.read().in_contact.any():
+            now = observer.read()
+            if now.in_contact.any():
+                return True
+            if not now.object_lost and float(np.linalg.norm(now.obj_pose[:2] - start_xy)) >= cfg.guarded_stop_moved_m:
+                ctx.emit("info", message="the object moved while closing in: a finger touches it outside the "
+                         "sensor's gel; the approach stops")
                 return True
         return False
 
@@ -587,12 +598,15 @@ class MoveObjectToPose(Skill[MoveGoal]):
         abduction = np.zeros(16)  # the self-collision reflex's offset of the hand commands (rad)
         ws_lo = np.asarray(rig.arm.workspace.lower_m, float) + 1e-3
         ws_hi = np.asarray(rig.arm.workspace.upper_m, float) - 1e-3
+        planned_cmd: np.ndarray | None = None  # the last hand command as planned, before the safety layers
         while rig.clock.now() < t_deadline:
             obs = observer.read()
             abduction = self._reflex(obs.a_hand, abduction)
             history.push(obs)
             if self.recorder is not None:
-                self.recorder.step(obs)
+                # the training label is the planner's command: the self-collision filter and reflex are
+                # applied on top at execution, for the learned policy as for the expert
+                self.recorder.step(obs if planned_cmd is None else replace(obs, a_hand_cmd=planned_cmd))
             window.append(np.concatenate([obs.wrist_pos[:2], obs.obj_pose]))
             if _slipping(np.asarray(window), cfg):
                 return "slipped"
@@ -644,6 +658,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
                 run.chunks += 1
                 k = 0
             rig.hand.command_positions(self._hand_command(plan.a_hand[k] + abduction))
+            planned_cmd = np.asarray(plan.a_hand[k], np.float32)
             quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
             # a prediction past the workspace is held 1 mm inside it (the arm would refuse it and stop)
             rig.arm.command_wrist_pose(Pose3D(np.clip(plan.wrist_pos[k].astype(float), ws_lo, ws_hi), quat))

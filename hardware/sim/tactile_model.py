@@ -11,17 +11,30 @@ sphere of radius r about P_TIP) at direction ``u`` from the cap centre:
   in ``theta`` whose width is the contact patch's angular radius ``sqrt(2 r delta) / r`` plus
   ``base_spread_rad``, projected on each marker's tangent basis, over ``shear_force_scale_n``.
 
+**What the camera sees.** The elastomer covers the cap only out to ``gel_polar_max_rad`` about the
+sensor axis (``GEL_POLAR_MAX_DEG``, the rigid shell beyond it); a real sensor's indentation G is the peak
+of its depth image over that gel (:mod:`hardware.tactile_vision.processor`). So the reported ``depth_m``
+is, per contact, the indentation the gel shows: ``delta`` where the contact lies on the gel, else what
+reaches the gel's edge, ``max(0, delta - r (1 - cos(theta_c - theta_gel)))`` for a contact ``theta_c``
+from the axis; ``in_contact``, ``contact_point`` (on the gel, at its edge for a contact beyond it) and
+``normal_force_n`` (contacts the gel shows at all) follow from that. Before this limit, a fingertip
+pushing with the side of its cap reported 1-2 mm that no real sensor could measure (9-38 % of the
+in-contact frames per object in closed loop); ``gel_polar_max_rad = inf`` restores that. The field's
+markers (all on the gel) are computed as before; the shear of a contact on the shell still reaches the
+outer markers through its spread (an approximation kept so that recorded fields stay comparable).
+
 Noise (Gaussian on each normalised channel) and marker dropout are configurable and seeded.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..allegro import FINGERTIP_RADIUS_M, NUM_FINGERS
-from ..tactile_layout import NUM_MARKERS, TactileScales, encode_field, marker_layout
+from ..tactile_layout import GEL_POLAR_MAX_DEG, NUM_MARKERS, TactileScales, encode_field, marker_layout
 from ..types import TactileReading
 
 
@@ -38,6 +51,13 @@ class TactileModelConfig:
     """Probability that a marker is reported invalid (occluded/untracked) in a frame."""
     contact_threshold_m: float = 1e-4
     """Minimum indentation (m) for a finger to report contact."""
+    gel_polar_max_rad: float = float(np.deg2rad(GEL_POLAR_MAX_DEG))
+    """Polar angle (rad, about the sensor axis) out to which the sensor sees indentation (the gel's edge);
+    inf: the whole cap, as if the shell were gel too."""
+
+    def __post_init__(self) -> None:
+        if not self.gel_polar_max_rad > 0:
+            raise ValueError(f"TactileModelConfig.gel_polar_max_rad must be > 0 rad, got {self.gel_polar_max_rad}")
 
 
 @dataclass
@@ -80,6 +100,7 @@ class SimTactileModel:
                 if n_p < 1e-9:
                     continue
                 u = p_loc / n_p
+                seen = self._seen(u, delta)
                 F_loc = R.T @ (sign * c.force_world)  # force the object exerts on the fingertip
                 cos_t = np.clip(self.layout.normals @ u, -1.0, 1.0)
                 theta = np.arccos(cos_t)
@@ -90,11 +111,28 @@ class SimTactileModel:
                 sigma = np.sqrt(2.0 * r * delta) / r + self.config.base_spread_rad
                 wgt = np.exp(-0.5 * (theta / sigma) ** 2)
                 raw.shear_n += wgt[:, None] * np.stack([self.layout.e1 @ F_t, self.layout.e2 @ F_t], axis=1)
+                if seen[0] <= 0.0 < delta:  # beyond the gel, and none of it reaches the gel
+                    continue
                 raw.normal_force_n += max(0.0, -(F_loc @ u))
-                if delta >= raw.depth_m:
-                    raw.depth_m = delta
-                    raw.contact_point = u * r
+                if seen[0] >= raw.depth_m:
+                    raw.depth_m = seen[0]
+                    raw.contact_point = seen[1] * r
         return out
+
+    def _seen(self, u: np.ndarray, delta_m: float) -> tuple[float, np.ndarray]:
+        """What the gel shows of a contact at unit direction ``u`` (3,) (fingertip frame) pressed
+        ``delta_m`` deep: (indentation (m), unit direction (3,) of where it shows)."""
+        axis = self.layout.axis
+        cos_c = float(np.clip(u @ axis, -1.0, 1.0))
+        beyond = math.acos(cos_c) - self.config.gel_polar_max_rad
+        if beyond <= 0.0:
+            return delta_m, u
+        side = u - cos_c * axis
+        n = float(np.linalg.norm(side))
+        side = side / n if n > 1e-12 else np.cross(axis, [1.0, 0.0, 0.0])
+        g = self.config.gel_polar_max_rad
+        edge = math.cos(g) * axis + math.sin(g) * side
+        return max(0.0, delta_m - self.layout.radius_m * (1.0 - math.cos(beyond))), edge
 
     def reset_reference(self) -> None:
         """Record the current state as the zero (subtracted from later readings)."""

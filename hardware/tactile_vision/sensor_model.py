@@ -29,7 +29,7 @@ from functools import cached_property
 import numpy as np
 
 from ..allegro import FINGERTIP_RADIUS_M
-from ..tactile_layout import NUM_MARKERS, SENSOR_TILT_DEG, MarkerLayout, marker_layout
+from ..tactile_layout import GEL_POLAR_MAX_DEG, NUM_MARKERS, SENSOR_TILT_DEG, MarkerLayout, marker_layout
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class SensorModelConfig:
     cy_px: float | None = None
     radius_m: float = FINGERTIP_RADIUS_M
     """Radius of the elastomer cap (m)."""
-    cap_polar_max_rad: float = float(np.deg2rad(78.0))
+    cap_polar_max_rad: float = float(np.deg2rad(GEL_POLAR_MAX_DEG))
     """Polar angle (rad, about the sensor axis) where the elastomer ends and the shell begins."""
     marker_radius_m: float = 0.0006
     """Radius of the painted marker dots (m)."""

@@ -179,20 +179,42 @@ def _beside_the_large_can(rig, ctx, gap_m):
 
 
 def test_the_hand_closes_in_on_an_object_that_no_finger_touches_after_the_descent():
+    """Here the middle fingertip meets the can with the back of its cap (120 deg from the sensor axis,
+    outside the gel): the sensor reports nothing, and the approach stops because the can starts to move."""
     from skills.base import SkillContext
 
     world, rig = build_sim_rig(SimRigSettings(cameras=False))
     with rig:
         sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
-        ctx = SkillContext("test", rig, lambda e: None, None)
+        events = []
+        ctx = SkillContext("test", rig, events.append, None)
         start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
         can = observer.read().obj_pose.copy()
         assert not observer.read().in_contact.any()
         assert sk._close_in(rig, ctx, observer, cloud)
-        assert observer.read().in_contact.any()
         moved = rig.arm.read_state().wrist_pose.position - start
         assert 0.01 < moved[0] <= 0.03 + 0.003 and abs(moved[1]) < 0.005 and abs(moved[2]) < 0.005  # towards it
-        assert np.linalg.norm(observer.read().obj_pose[:2] - can[:2]) < 0.005  # touched, not shoved
+        shift = np.linalg.norm(observer.read().obj_pose[:2] - can[:2])
+        assert 0.002 <= shift < 0.005  # touched, not shoved
+        assert any("outside the sensor's gel" in str(e.data.get("message", "")) for e in events)
+        tips = {int(g) for g in world.tip_geom_ids}
+        assert any(c.geom1 in tips or c.geom2 in tips for c in world.contacts())  # it does touch
+
+
+def test_without_the_motion_stop_a_contact_the_sensor_cannot_see_shoves_the_object():
+    from dataclasses import replace
+
+    from skills.base import SkillContext
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        sk.config = replace(sk.config, guarded_stop_moved_m=float("inf"))
+        ctx = SkillContext("test", rig, lambda e: None, None)
+        _, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
+        can = observer.read().obj_pose.copy()
+        assert not sk._close_in(rig, ctx, observer, cloud)  # it never feels the can
+        assert np.linalg.norm(observer.read().obj_pose[:2] - can[:2]) > 0.005
 
 
 def test_the_guarded_approach_gives_up_after_its_distance():

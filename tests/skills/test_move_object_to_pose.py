@@ -289,3 +289,49 @@ def test_a_descent_whose_fingers_meet_the_object_stops_there():
     low_off, none = _descend_on_top(math.inf)  # the guard off: the hand goes on down on the book
     assert not none
     assert low > low_off + 0.002  # the wrist stopped where the fingers met the book
+
+
+class _Recorder:
+    def __init__(self):
+        self.steps = []
+
+    def contact(self, cloud_m, contact_hand):
+        pass
+
+    def step(self, obs):
+        self.steps.append(obs)
+
+    def end(self, outcome):
+        pass
+
+
+class CloseFingersPush(PushAlongX):
+    """PushAlongX with the index and middle fingers abducted towards each other (4.9 mm apart, inside the
+    self-collision filter's 6 mm margin)."""
+
+    POSTURE = PUSH_POSTURE_RAD.copy()
+    POSTURE[0], POSTURE[4] = -0.3, 0.3
+
+    def predict(self, history, target, forces, seed):
+        plan = super().predict(history, target, forces, seed)
+        return dataclasses.replace(plan, a_hand=np.repeat(self.POSTURE[None], 5, 0))
+
+
+def test_recorded_commands_are_the_planners_not_the_safety_layers(sim):
+    """Rollout labels (``a_hand_cmd`` -> the dataset's ``a_hand_plan``) are what the planner commanded;
+    the self-collision filter's change is applied at execution, for the learned policy as for the expert."""
+    from dexmove_app.synthesis.self_collision import self_collision_guard
+
+    world, rig = sim
+    filtered = self_collision_guard().filter(CloseFingersPush.POSTURE, 0.006)
+    assert np.abs(filtered - CloseFingersPush.POSTURE).max() > 0.01  # the filter does change this posture
+    sk = skill(policy=CloseFingersPush(stop_after=20), max_time_s=2.0)
+    rec = _Recorder()
+    sk.recorder = rec
+    x0, y0 = world.object_pose("book").position[:2]
+    sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0))
+    assert len(rec.steps) > 10
+    for obs in rec.steps[1:]:
+        np.testing.assert_allclose(obs.a_hand_cmd, CloseFingersPush.POSTURE, atol=1e-6)
+    executed = rig.hand.read_state().targets_rad
+    assert np.abs(executed - CloseFingersPush.POSTURE).max() > 0.01  # what the hand was told differs

@@ -127,3 +127,79 @@ def test_elastomer_force_indentation_curve_is_calibrated(heavy_scene):
     assert 1.6e-3 < d2 < 2.2e-3 and 2.5 < f2 < 10.0, curve
     assert 2.3e-3 < d3 < 3.1e-3 and 7.0 < f3 < 25.0, curve
     assert d1 < d2 < d3 and f1 < f2 < f3
+
+
+class _OneContactWorld:
+    """A stand-in world: the four fingertips at the origin with identity frames, and one contact of
+    finger 0's tip geom (id 10) with an object (id 99) at unit direction ``u`` (fingertip frame),
+    ``delta_m`` deep, pressed with ``force_n`` along -u."""
+
+    tip_geom_ids = (10, 11, 12, 13)
+
+    def __init__(self, u, delta_m, force_n=2.0):
+        from hardware.sim.world import ContactInfo
+
+        u = np.asarray(u, float) / np.linalg.norm(u)
+        r = marker_layout().radius_m
+        # geom1 = object, geom2 = fingertip: force_world is the force the object exerts on the tip
+        self._contacts = [ContactInfo(99, 10, u * r, -u, -delta_m, -u * force_n)]
+
+    def tip_positions(self):
+        return np.zeros((4, 3))
+
+    def tip_frames(self):
+        return np.repeat(np.eye(3)[None], 4, axis=0)
+
+    def contacts(self):
+        return self._contacts
+
+
+def _polar_dir(polar_deg):
+    """Unit direction (fingertip frame) at ``polar_deg`` from the sensor axis, away from the palmar pad."""
+    axis = marker_layout().axis
+    away = np.cross(axis, [0.0, 1.0, 0.0])
+    away /= np.linalg.norm(away)
+    a = np.deg2rad(polar_deg)
+    return np.cos(a) * axis + np.sin(a) * away
+
+
+def test_a_contact_on_the_gel_reads_its_full_depth():
+    world = _OneContactWorld(_polar_dir(40.0), 0.0015)
+    r = SimTactileModel(world).readings()[0]
+    assert r.in_contact and abs(r.depth_m - 0.0015) < 1e-9
+    assert r.normal_force_n == pytest.approx(2.0)
+    np.testing.assert_allclose(r.contact_point, _polar_dir(40.0) * marker_layout().radius_m, atol=1e-9)
+    assert r.field[:, 3].max() > 0.3
+
+
+def test_the_sensor_does_not_see_a_contact_on_the_shell():
+    """The side of the cap, 120 deg from the sensor axis, is the rigid shell: the physics has a 1.5 mm
+    contact there, the camera sees nothing (the old model reported 1.5 mm)."""
+    world = _OneContactWorld(_polar_dir(120.0), 0.0015)
+    r = SimTactileModel(world).readings()[0]
+    assert r.depth_m == 0.0 and not r.in_contact and r.normal_force_n == 0.0
+    assert np.all(np.isnan(r.contact_point)) and np.all(r.field == 0.0)
+    whole_cap = SimTactileModel(world, TactileModelConfig(gel_polar_max_rad=np.inf)).readings()[0]
+    assert whole_cap.in_contact and abs(whole_cap.depth_m - 0.0015) < 1e-9
+
+
+def test_a_contact_just_beyond_the_gel_shows_what_reaches_its_edge():
+    from hardware.tactile_layout import GEL_POLAR_MAX_DEG
+
+    lay = marker_layout()
+    world = _OneContactWorld(_polar_dir(GEL_POLAR_MAX_DEG + 20.0), 0.0015)
+    r = SimTactileModel(world).readings()[0]
+    expected = 0.0015 - lay.radius_m * (1.0 - np.cos(np.deg2rad(20.0)))
+    assert r.in_contact and abs(r.depth_m - expected) < 1e-9 and r.depth_m < 0.0015
+    # it shows at the gel's edge, on the contact's side
+    edge = r.contact_point / lay.radius_m
+    assert np.degrees(np.arccos(edge @ lay.axis)) == pytest.approx(GEL_POLAR_MAX_DEG)
+    assert edge @ _polar_dir(GEL_POLAR_MAX_DEG) == pytest.approx(1.0)
+    # shallower than the gap to the edge: nothing
+    shallow = _OneContactWorld(_polar_dir(GEL_POLAR_MAX_DEG + 20.0), 0.0005)
+    assert not SimTactileModel(shallow).readings()[0].in_contact
+
+
+def test_gel_extent_must_be_positive():
+    with pytest.raises(ValueError, match="gel_polar_max_rad"):
+        TactileModelConfig(gel_polar_max_rad=0.0)

@@ -30,6 +30,9 @@ OutOpt = Annotated[Path, typer.Option("--out", help="Checkpoint directory to wri
 ConfigOpt = Annotated[Preset, typer.Option("--config", help="Size preset: small (this CPU) or paper.")]
 StepsOpt = Annotated[int | None, typer.Option("--steps", help="Main optimisation steps (default: the preset's).")]
 ResumeOpt = Annotated[bool, typer.Option("--resume", help="Continue the checkpoint in --out.")]
+InitOpt = Annotated[Path | None, typer.Option(
+    "--init", help="Fine-tune: start from this checkpoint directory's weights (its network config) instead of "
+                   "fresh ones, normalised anew on --data; e.g. the shipped dexmove_app/checkpoints/policy.")]
 BatchOpt = Annotated[int | None, typer.Option("--batch-size", help="Per-process batch size.")]
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Seed of weights, data order and noise.")]
 ThreadsOpt = Annotated[int | None, typer.Option("--threads", help="torch CPU threads per process.")]
@@ -64,7 +67,8 @@ def parse_sets(items: list[str] | None) -> dict:
 
 def _run(network: str, data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
          reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full,
-         channel_weights: tuple[float, ...] | None = None, net_fields: dict | None = None) -> None:
+         channel_weights: tuple[float, ...] | None = None, net_fields: dict | None = None,
+         init: Path | None = None) -> None:
     from ..training import train
 
     overrides = {"batch_size": batch_size, "seed": seed, "val_every": val_every, "ckpt_every": ckpt_every}
@@ -84,7 +88,7 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
         net_over["channel_weights"] = list(channel_weights)
     net_over.update(net_fields or {})
     res = train(network, data, out, config.value, steps=steps, reflow_steps=reflow_steps, resume=resume,
-                overrides=overrides, device=device, threads=threads, log=log, variant=net_over or None)
+                overrides=overrides, device=device, threads=threads, log=log, variant=net_over or None, init=init)
     if json_out:
         print_json({k: v for k, v in res.items() if k != "history"})
     else:
@@ -100,13 +104,14 @@ def contact(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps:
             threads: ThreadsOpt = None, device: DeviceOpt = "cpu", json_out: JsonOpt = False,
             reflow_steps: ReflowOpt = None,
             val_every: ValEveryOpt = None,
-            ckpt_every: CkptEveryOpt = None) -> None:
+            ckpt_every: CkptEveryOpt = None,
+            init: InitOpt = None) -> None:
     """The flow-matching contact policy on 'synthesis' episodes (point cloud, target -> contact hand pose).
 
     Example: dexmove train contact --data /work/datasets/synth_v1 --out runs/contact --steps 2000
     """
     _run("contact", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         reflow_steps, val_every, ckpt_every)
+         reflow_steps, val_every, ckpt_every, init=init)
 
 
 @app.command("policy")
@@ -120,17 +125,20 @@ def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: 
            command_input: Annotated[bool, typer.Option(
                help="History features include the command's offset from the measurement (PolicyConfig.command_input).")] = False,
            set_fields: SetOpt = None,
+           init: InitOpt = None,
            ) -> None:
     """DexMove-Policy on 'synthesis', 'rollout' and 'relabel' windows (X_1 = plan / command increments). The wrist-only ablation is this command on a
     wrist-only dataset.
 
-    Example: dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000
+    Examples:
+      dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000
+      dexmove train policy --data /work/datasets/my_rollouts --out runs/policy_ft --init dexmove_app/checkpoints/policy --steps 3000
     """
     fields = parse_sets(set_fields)
     if command_input:
         fields["command_input"] = True
     _run("policy", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         reflow_steps, val_every, ckpt_every, net_fields=fields or None)
+         reflow_steps, val_every, ckpt_every, net_fields=fields or None, init=init)
 
 
 @app.command("tafonet")
@@ -142,7 +150,8 @@ def tafonet(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps:
             channel_weights: Annotated[str | None, typer.Option(
                 help="Weights of V's 4 channels in eq. (11), e.g. 1,1,1,4 (default all 1).")] = None,
             val_every: ValEveryOpt = None,
-            ckpt_every: CkptEveryOpt = None) -> None:
+            ckpt_every: CkptEveryOpt = None,
+            init: InitOpt = None) -> None:
     """TaFo-Net on tactile windows of any episode kind.
 
     Example: dexmove train tafonet --data /work/datasets/demos_v1 --out runs/tafonet --variant no-shear
@@ -157,4 +166,4 @@ def tafonet(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps:
             raise typer.BadParameter(f"expected 4 non-negative numbers like 1,1,1,4, got {channel_weights!r}",
                                      param_hint="--channel-weights")
     _run("tafonet", data, out, config, steps, resume, batch_size, seed, threads, device, json_out,
-         None, val_every, ckpt_every, variant, weights)
+         None, val_every, ckpt_every, variant, weights, init=init)

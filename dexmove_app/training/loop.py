@@ -108,10 +108,14 @@ def lr_at(step: int, total: int, base: float, warmup: int) -> float:
 def train(network: str, data: list[str | Path], out: str | Path, config: str = "small",
           steps: int | None = None, reflow_steps: int | None = None, resume: bool = False,
           overrides: dict[str, Any] | None = None, device: str = "cpu", threads: int | None = None,
-          progress: bool = True, log=None, variant: dict[str, Any] | None = None) -> dict[str, Any]:
+          progress: bool = True, log=None, variant: dict[str, Any] | None = None,
+          init: str | Path | None = None) -> dict[str, Any]:
     """Train ``network`` on the stores ``data`` into the checkpoint directory ``out``; returns a summary
     (steps, seconds, final validation losses). ``variant`` overrides network fields (the TaFo-Net
-    ablations ``{"cross_finger": False}``, ``{"use_shear": False}``). See the module docstring."""
+    ablations ``{"cross_finger": False}``, ``{"use_shear": False}``). ``init``: fine-tune - start from
+    that checkpoint's weights (its network config; ``variant`` must agree with it) instead of fresh ones;
+    the normalisation is fitted on ``data`` (a checkpoint's statistics can be far narrower than new data:
+    a dimension nearly constant in its training set), the optimiser, schedule and step count start anew. See the module docstring."""
     out = Path(out)
     torch.set_flush_denormal(True)  # denormal optimiser moments slow CPU arithmetic by orders of magnitude
     if threads:
@@ -119,7 +123,7 @@ def train(network: str, data: list[str | Path], out: str | Path, config: str = "
     ctx = setup(device)
     try:
         return _train(network, [Path(d) for d in data], out, config, steps, reflow_steps, resume,
-                      overrides or {}, variant or {}, ctx, progress, log)
+                      overrides or {}, variant or {}, ctx, progress, log, Path(init) if init else None)
     finally:
         teardown(ctx)
 
@@ -128,7 +132,27 @@ def _plain(v):
     return list(v) if isinstance(v, tuple | list) else v
 
 
-def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides, variant) -> NetConfig:
+def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides, variant,
+                    init: Path | None = None) -> NetConfig:
+    if init is not None and resume:
+        raise ConfigError(f"{out}: --init starts a new run from {init}; --resume continues {out}: pass one of them")
+    if init is not None:
+        if (out / META).exists():
+            raise ConfigError(f"{out}: a checkpoint already exists here; choose another --out to fine-tune {init}")
+        meta = read_meta(init)
+        if meta["network"] != network:
+            raise ConfigError(f"{init}: holds a {meta['network']!r} checkpoint, cannot fine-tune it as {network!r}")
+        d = config_to_dict(config_from_dict(network, meta["config"], where=f"{init / META}: config"))
+        clash = {k: (d.get(k), v) for k, v in variant.items() if _plain(d.get(k)) != _plain(v)}
+        if clash:
+            raise ConfigError(f"{init}: fine-tuning keeps the checkpoint's network; these fields differ from it "
+                              f"(checkpoint, requested): {clash}")
+        d["train"].update({k: v for k, v in overrides.items() if v is not None})
+        if steps is not None:
+            d["train"]["steps"] = steps
+        if reflow_steps is not None:
+            d["train"]["reflow_steps"] = reflow_steps
+        return config_from_dict(network, d, where="train options")
     if resume:
         meta = read_meta(out)
         if meta["network"] != network:
@@ -153,8 +177,8 @@ def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides
 
 
 def _train(network, data, out, config, steps, reflow_steps, resume, overrides, variant, ctx: DistContext,
-           progress, log):
-    cfg = _resolve_config(network, out, config, steps, reflow_steps, resume, overrides, variant)
+           progress, log, init: Path | None = None):
+    cfg = _resolve_config(network, out, config, steps, reflow_steps, resume, overrides, variant, init)
     tc = cfg.train
     spec = window_spec(network, cfg)
     fingerprint = dataset_fingerprint(data)
@@ -177,6 +201,8 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
         load_weights(ema.module, out / "weights.safetensors", meta.get("weights_sha256"))
         ema.updates = int(state.get("ema_updates", start))
     else:
+        if init is not None:  # fine-tune: the checkpoint's weights, normalised anew on this data
+            load_weights(net, init / "weights.safetensors", read_meta(init).get("weights_sha256"))
         norm_reader = WindowReader(data, spec, tc.batch_size, "train", seed=tc.seed + 3,
                                    shuffle_buffer=tc.shuffle_buffer)
         fit_normalizer(network, net, norm_reader, tc.norm_batches)
@@ -215,6 +241,8 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
         if not ctx.is_main:
             return
         prog = {"step": step, "total_steps": total, "history": history[-50:]}
+        if init is not None:
+            prog["init"] = {"path": str(init), "weights_sha256": read_meta(init).get("weights_sha256")}
         save_train_state(out, net, opt, {"step": step, "ema_updates": ema.updates, "history": history})
         save_checkpoint(out, network, ema.module, cfg, fingerprint, prog)
 

@@ -110,3 +110,48 @@ def test_set_overrides_network_fields_and_names_unknown_ones(data, tmp_path):
     assert r.exit_code == 2 and "d_modle" in r.output and "d_model" in r.output
     r = _cli("policy", "--data", data, "--out", tmp_path / "bad2", "--steps", 4, "--set", "d_model")
     assert r.exit_code == 2 and "FIELD=VALUE" in r.output
+
+
+def test_init_fine_tunes_a_checkpoint_and_refuses_what_does_not_fit(data, tmp_path):
+    from safetensors.torch import load_file
+
+    base = tmp_path / "base"
+    r = _cli("policy", "--data", data, "--out", base, "--batch-size", 16, "--steps", 40, "--reflow-steps", 0,
+             "--val-every", 40, "--set", "d_model=32", "--set", "enc_layers=1", "--json")
+    assert r.exit_code == 0, r.output
+    base_val = json.loads(r.stdout)["final"]["val_loss"]
+    other = make_store(tmp_path / "other", episodes=6, frames=20, seed=5)
+    ft = tmp_path / "ft"
+    # no --set: the network config is the checkpoint's (d_model 32, one encoder layer), not the preset's
+    r = _cli("policy", "--data", other, "--out", ft, "--init", base, "--batch-size", 16, "--steps", 2,
+             "--reflow-steps", 0, "--val-every", 1, "--json")
+    assert r.exit_code == 0, r.output
+    net, meta = load_checkpoint(ft, "policy")
+    assert net.cfg.d_model == 32 and net.cfg.enc_layers == 1
+    assert meta["progress"]["init"]["path"] == str(base)
+    assert meta["progress"]["init"]["weights_sha256"] == load_checkpoint(base)[1]["weights_sha256"]
+    assert meta["dataset"]["stores"][0]["episodes"] == 6
+    # it starts from the checkpoint: after one step the weights are near the base's, far from a fresh net's
+    w0, w1 = load_file(str(base / "weights.safetensors")), load_file(str(ft / "weights.safetensors"))
+    fresh = tmp_path / "fresh"
+    assert _cli("policy", "--data", other, "--out", fresh, "--batch-size", 16, "--steps", 2, "--reflow-steps", 0,
+                "--set", "d_model=32", "--set", "enc_layers=1").exit_code == 0
+    w2 = load_file(str(fresh / "weights.safetensors"))
+    weights = [k for k in w0 if k.endswith(".weight") and w0[k].ndim == 2]
+
+    def dist(a, b):
+        return sum(float((a[k] - b[k]).norm()) for k in weights)
+
+    assert dist(w1, w0) < 0.2 * dist(w2, w0)
+    assert meta["progress"]["history"][0]["val_loss"] < 10 * max(base_val, 1.0)
+    # a network field that differs from the checkpoint, another network, --resume with --init, an existing --out
+    r = _cli("policy", "--data", other, "--out", tmp_path / "x1", "--init", base, "--set", "d_model=64")
+    assert r.exit_code == 2 and "d_model" in r.output and "differ" in r.output
+    r = _cli("tafonet", "--data", other, "--out", tmp_path / "x2", "--init", base)
+    assert r.exit_code == 2 and "holds a 'policy' checkpoint" in r.output
+    r = _cli("policy", "--data", other, "--out", ft, "--init", base, "--resume")
+    assert r.exit_code == 2 and "--init" in r.output and "--resume" in r.output
+    r = _cli("policy", "--data", other, "--out", ft, "--init", base)
+    assert r.exit_code == 2 and "already exists" in r.output
+    r = _cli("policy", "--data", other, "--out", tmp_path / "x3", "--init", tmp_path / "nothing")
+    assert r.exit_code == 2 and "not a DexMove checkpoint" in r.output

@@ -136,35 +136,26 @@ def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides
                     init: Path | None = None) -> NetConfig:
     if init is not None and resume:
         raise ConfigError(f"{out}: --init starts a new run from {init}; --resume continues {out}: pass one of them")
-    if init is not None:
-        if (out / META).exists():
+    if resume or init is not None:
+        src = out if resume else init
+        if init is not None and (out / META).exists():
             raise ConfigError(f"{out}: a checkpoint already exists here; choose another --out to fine-tune {init}")
-        meta = read_meta(init)
+        meta = read_meta(src)
         if meta["network"] != network:
-            raise ConfigError(f"{init}: holds a {meta['network']!r} checkpoint, cannot fine-tune it as {network!r}")
-        d = config_to_dict(config_from_dict(network, meta["config"], where=f"{init / META}: config"))
-        clash = {k: (d.get(k), v) for k, v in variant.items() if _plain(d.get(k)) != _plain(v)}
-        if clash:
-            raise ConfigError(f"{init}: fine-tuning keeps the checkpoint's network; these fields differ from it "
-                              f"(checkpoint, requested): {clash}")
-        d["train"].update({k: v for k, v in overrides.items() if v is not None})
-        if steps is not None:
-            d["train"]["steps"] = steps
-        if reflow_steps is not None:
-            d["train"]["reflow_steps"] = reflow_steps
-        return config_from_dict(network, d, where="train options")
-    if resume:
-        meta = read_meta(out)
-        if meta["network"] != network:
-            raise ConfigError(f"{out}: holds a {meta['network']!r} checkpoint, cannot resume it as {network!r}")
-        cfg = config_from_dict(network, meta["config"], where=f"{out / META}: config")
+            verb = "resume" if resume else "fine-tune"
+            raise ConfigError(f"{src}: holds a {meta['network']!r} checkpoint, cannot {verb} it as {network!r}")
+        cfg = config_from_dict(network, meta["config"], where=f"{src / META}: config")
     else:
         if (out / META).exists():
             raise ConfigError(f"{out}: a checkpoint already exists here; pass --resume to continue it or "
                               f"choose another --out")
         cfg = preset(network, config)
     d = config_to_dict(cfg)
-    if variant and resume and any(_plain(d.get(k)) != _plain(v) for k, v in variant.items()):
+    clash = {k: (d.get(k), v) for k, v in variant.items() if _plain(d.get(k)) != _plain(v)}
+    if clash and init is not None:
+        raise ConfigError(f"{init}: fine-tuning keeps the checkpoint's network; these fields differ from it "
+                          f"(checkpoint, requested): {clash}")
+    if clash and resume:
         raise ConfigError(f"{out}: the checkpoint is not the {variant} variant; resume without --variant")
     d.update(variant)
     train_over = {k: v for k, v in overrides.items() if v is not None}
@@ -179,6 +170,7 @@ def _resolve_config(network, out, config, steps, reflow_steps, resume, overrides
 def _train(network, data, out, config, steps, reflow_steps, resume, overrides, variant, ctx: DistContext,
            progress, log, init: Path | None = None):
     cfg = _resolve_config(network, out, config, steps, reflow_steps, resume, overrides, variant, init)
+    init_sha = read_meta(init).get("weights_sha256") if init is not None else None
     tc = cfg.train
     spec = window_spec(network, cfg)
     fingerprint = dataset_fingerprint(data)
@@ -202,7 +194,7 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
         ema.updates = int(state.get("ema_updates", start))
     else:
         if init is not None:  # fine-tune: the checkpoint's weights, normalised anew on this data
-            load_weights(net, init / "weights.safetensors", read_meta(init).get("weights_sha256"))
+            load_weights(net, init / "weights.safetensors", init_sha)
         norm_reader = WindowReader(data, spec, tc.batch_size, "train", seed=tc.seed + 3,
                                    shuffle_buffer=tc.shuffle_buffer)
         fit_normalizer(network, net, norm_reader, tc.norm_batches)
@@ -242,7 +234,7 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
             return
         prog = {"step": step, "total_steps": total, "history": history[-50:]}
         if init is not None:
-            prog["init"] = {"path": str(init), "weights_sha256": read_meta(init).get("weights_sha256")}
+            prog["init"] = {"path": str(init), "weights_sha256": init_sha}
         save_train_state(out, net, opt, {"step": step, "ema_updates": ema.updates, "history": history})
         save_checkpoint(out, network, ema.module, cfg, fingerprint, prog)
 

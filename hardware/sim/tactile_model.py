@@ -129,7 +129,10 @@ class SimTactileModel:
             return delta_m, u
         side = u - cos_c * axis
         n = float(np.linalg.norm(side))
-        side = side / n if n > 1e-12 else np.cross(axis, [1.0, 0.0, 0.0])
+        if n < 1e-12:  # opposite the axis: every direction of the edge is as near
+            side = np.cross(axis, [1.0, 0.0, 0.0])
+            n = float(np.linalg.norm(side))
+        side = side / n
         g = self.config.gel_polar_max_rad
         edge = math.cos(g) * axis + math.sin(g) * side
         return max(0.0, delta_m - self.layout.radius_m * (1.0 - math.cos(beyond))), edge

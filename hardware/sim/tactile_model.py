@@ -19,7 +19,7 @@ reaches the gel's edge, ``max(0, delta - r (1 - cos(theta_c - theta_gel)))`` for
 from the axis; ``in_contact``, ``contact_point`` (on the gel, at its edge for a contact beyond it) and
 ``normal_force_n`` (contacts the gel shows at all) follow from that. Before this limit, a fingertip
 pushing with the side of its cap reported 1-2 mm that no real sensor could measure (9-38 % of the
-in-contact frames per object in closed loop); ``gel_polar_max_rad = inf`` restores that. The field's
+in-contact finger-chunks per object in closed loop); ``gel_polar_max_rad = inf`` restores that. The field's
 markers (all on the gel) are computed as before; the shear of a contact on the shell still reaches the
 outer markers through its spread (an approximation kept so that recorded fields stay comparable).
 
@@ -100,7 +100,7 @@ class SimTactileModel:
                 if n_p < 1e-9:
                     continue
                 u = p_loc / n_p
-                seen = self._seen(u, delta)
+                shown_m, where = self._seen(u, delta)
                 F_loc = R.T @ (sign * c.force_world)  # force the object exerts on the fingertip
                 cos_t = np.clip(self.layout.normals @ u, -1.0, 1.0)
                 theta = np.arccos(cos_t)
@@ -111,12 +111,12 @@ class SimTactileModel:
                 sigma = np.sqrt(2.0 * r * delta) / r + self.config.base_spread_rad
                 wgt = np.exp(-0.5 * (theta / sigma) ** 2)
                 raw.shear_n += wgt[:, None] * np.stack([self.layout.e1 @ F_t, self.layout.e2 @ F_t], axis=1)
-                if seen[0] <= 0.0 < delta:  # beyond the gel, and none of it reaches the gel
+                if shown_m <= 0.0 < delta:  # beyond the gel, and none of it reaches the gel
                     continue
                 raw.normal_force_n += max(0.0, -(F_loc @ u))
-                if seen[0] >= raw.depth_m:
-                    raw.depth_m = seen[0]
-                    raw.contact_point = seen[1] * r
+                if shown_m >= raw.depth_m:
+                    raw.depth_m = shown_m
+                    raw.contact_point = where * r
         return out
 
     def _seen(self, u: np.ndarray, delta_m: float) -> tuple[float, np.ndarray]:

@@ -164,6 +164,18 @@ class MoveConfig:
     inf shows the real target. 0.6 rad against inf (max_recoveries 8, 120 trials each, Fric. A): 87.5
     against 86.7 % (seed 0), 83.3 against 80.8 % (seed 5); keyboard 80 / 55 against 65 / 40 %, book 70 /
     80 against 85 / 85 %."""
+    min_shown_residual_m: float = 0.045
+    """Residual floor: near the goal the networks are shown a target at least this far (m) from the
+    object, along the true residual, while its position is still outside ``success_margin`` of the
+    tolerance (a finished component is shown as it is). The success checks use the true target. The
+    learned motion shrinks with the distance left, so the last centimetre or degrees were often never
+    made up (half of the failures ended within 2.5 cm and 8 deg of the goal). Off while a
+    ``recorder`` is attached (recorded segments are labelled with the goal's target). 0: the true
+    position. With ``min_shown_turn_rad`` 0.15, on 720 trials (seeds 0 A and B, 3, 5, 6 A, 7 B): 671
+    successes against 646 without the floors (51 trials won, 26 lost, p 0.005); keyboard 67 against 60
+    of 80 on the first four sets (``docs/evaluation.md``)."""
+    min_shown_turn_rad: float = 0.15
+    """The same floor for the yaw shown to the networks (rad); 0: the true yaw."""
     swing_min_turn_rad: float = math.radians(30.0)
     """A goal that turns a long object (``swing_min_length_m``) at least this far (rad) while moving it
     less than ``swing_max_distance_m`` is reached by way of a waypoint (:mod:`skills.swing`): out with
@@ -216,6 +228,25 @@ class _Run:
         """The target to measure against: with ``yaw_free`` (the goal's yaw does not matter) its position
         at the object's current yaw ``yaw_now`` (rad)."""
         return Pose2D(self.target.x, self.target.y, yaw_now) if self.yaw_free else self.target
+
+
+def shown_target(pose: np.ndarray, aim: Pose2D, yaw_free: bool, tol, cfg: MoveConfig,
+                 yaw_lookahead_rad: float = math.inf) -> np.ndarray:
+    """(3,) float32: the target (x, y, yaw) shown to the networks with the object at ``pose`` (x, y, yaw)
+    and the true aim ``aim``: the yaw at most ``yaw_lookahead_rad`` ahead, and a residual that is still
+    outside ``success_margin`` of the tolerance ``tol`` at least ``min_shown_residual_m`` /
+    ``min_shown_turn_rad`` (see :class:`MoveConfig`)."""
+    x, y, yaw = (float(v) for v in pose[:3])
+    dx, dy = aim.x - x, aim.y - y
+    dist = math.hypot(dx, dy)
+    if cfg.success_margin * tol.pos_m < dist < cfg.min_shown_residual_m:
+        dx, dy = dx * cfg.min_shown_residual_m / dist, dy * cfg.min_shown_residual_m / dist
+    dyaw = 0.0 if yaw_free else wrap_angle(aim.yaw - yaw)
+    if cfg.success_margin * tol.yaw_rad < abs(dyaw) < cfg.min_shown_turn_rad:
+        dyaw = math.copysign(cfg.min_shown_turn_rad, dyaw)
+    if math.isfinite(yaw_lookahead_rad):
+        dyaw = max(-yaw_lookahead_rad, min(yaw_lookahead_rad, dyaw))
+    return np.array([x + dx, y + dy, yaw + dyaw], dtype=np.float32)
 
 
 @register_skill("move_object_to_pose")
@@ -426,8 +457,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
         obs = observer.read()
         cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
         aim = run.steer(obs.obj_pose2d, cfg.swing_reach_m)
-        target = np.array([aim.x, aim.y, aim.yaw], dtype=np.float32)
-        target[2] = obs.obj_pose[2] + (0.0 if goal.yaw_free else wrap_angle(aim.yaw - float(obs.obj_pose[2])))
+        tol = tolerance(run.start, run.target, cfg.success_rule)
+        target = self._shown_target(obs, aim, goal, tol)
         ctx.phase("contact")
         cands = self.contact.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
                                      seed=cfg.seed + 101 * run.recoveries)
@@ -583,7 +614,6 @@ class MoveObjectToPose(Skill[MoveGoal]):
         cfg = self.config
         ctx.phase("push")
         history = History(cfg.history)
-        target = np.array([goal.x, goal.y, goal.yaw], dtype=np.float32)
         plan: HandPlan | None = None
         k = 0
         no_contact_s = 0.0
@@ -613,10 +643,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             steer_to = run.steer(obs.obj_pose2d, cfg.swing_reach_m)
             if steer_to is not aim_to:  # the waypoint was reached: progress counts towards the target now
                 aim_to, best_err, last_progress_s = steer_to, math.inf, rig.clock.now()
-            target[:2] = (steer_to.x, steer_to.y)
-            dyaw = 0.0 if goal.yaw_free else wrap_angle(steer_to.yaw - float(obs.obj_pose[2]))
-            look = cfg.target_yaw_lookahead_rad
-            target[2] = obs.obj_pose[2] + (max(-look, min(look, dyaw)) if math.isfinite(look) else dyaw)
+            target = self._shown_target(obs, steer_to, goal, tol, cfg.target_yaw_lookahead_rad)
             run.steps += 1
             run.contact_frames += obs.in_contact
             lost_s = lost_s + CONTROL_DT_S if obs.object_lost else 0.0
@@ -667,6 +694,15 @@ class MoveObjectToPose(Skill[MoveGoal]):
             ctx.step(obj=[float(v) for v in obs.obj_pose], force_mm=(obs.force * 1e3).round(2).tolist(),
                      in_contact=obs.in_contact.tolist(), error_m=err)
         return "timeout"
+
+    def _shown_target(self, obs: Observation, aim: Pose2D, goal: MoveGoal, tol, yaw_lookahead_rad: float = math.inf
+                      ) -> np.ndarray:
+        """(3,) the target shown to the networks (:func:`shown_target`). Without the residual floors while a
+        ``recorder`` is attached: a recorded segment is labelled with the goal's target."""
+        cfg = self.config
+        if self.recorder is not None:
+            cfg = replace(cfg, min_shown_residual_m=0.0, min_shown_turn_rad=0.0)
+        return shown_target(obs.obj_pose, aim, goal.yaw_free, tol, cfg, yaw_lookahead_rad)
 
     def _hand_command(self, a_hand: np.ndarray) -> np.ndarray:
         """``a_hand`` (16,) rad through the self-collision filter (unless it is disabled)."""

@@ -16,17 +16,15 @@ from skills import Skill, available_skills, get_skill
 
 __all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "make_skill"]
 
-DEFAULT_SKILL = "single_contact_push"
-"""The skill tasks use unless told otherwise: the planner-based single-contact pusher. The learned DexMove
-skill (``move_object_to_pose``, ``--skill move_object_to_pose``) is ahead of it on single moves in sim
-(90-94 % on 120 benchmark trials per friction against 63.3 % for the pusher in the suite's Table 1; 7-9 s
-against 12-17 s) and finishes the six-object desk tidy (4 of 4 seeds), but on the task benchmark
-(``dexmove bench tasks``: the 99 goal-producing commands run end to end) it reaches 93 of 99 against the
-pusher's 95. Besides the three commands the planner refuses for both, it misses three small turns or
-corrections by a few millimetres or degrees (which three changes with each change to the loop: the
-keyboard's 5 or 10 degree turn, the book's 14.5 degree or 30 degree turn, a screwdriver move): small
-corrections near the goal are its weak point. Tasks switch when it is ahead there too."""
-SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "move_object_to_pose")
+DEFAULT_SKILL = "move_object_to_pose"
+"""The skill tasks use unless told otherwise: the learned DexMove skill. In sim it is ahead of the
+planner-based single-contact pusher (``single_contact_push``) on single moves (93.2 % over 720 benchmark
+trials, 7.6-7.9 s on seed 0, against 63.3 % for the pusher in the suite's Table 1 in 12-16 s) and on
+the task benchmark (``dexmove bench tasks``, the 99 goal-producing commands end to end: 96 of 99 against
+the pusher's 95; DexMove fails only the three commands the planner refuses for both). The pusher is
+faster there (about half the wall time) and needs no checkpoints: ``--skill single_contact_push``, and
+the fallback when the DexMove checkpoints cannot be loaded."""
+SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "single_contact_push")
 """Tried in order when no skill is named."""
 
 

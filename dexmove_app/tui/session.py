@@ -60,7 +60,7 @@ class SessionConfig:
     """Hardware configuration file: the real robot (``scene`` then describes the real table). None: simulation."""
     seed: int = 0
     skill: str | None = None
-    """Skill that moves objects (None: the task layer's DEFAULT_SKILL, single_contact_push; move_object_to_pose for DexMove)."""
+    """Skill that moves objects (None: the task layer's DEFAULT_SKILL, move_object_to_pose (DexMove); single_contact_push for the pusher)."""
     max_attempts: int = 3
     parser: str = "offline"
     parser_options: dict[str, Any] = field(default_factory=dict)

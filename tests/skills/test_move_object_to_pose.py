@@ -335,3 +335,29 @@ def test_recorded_commands_are_the_planners_not_the_safety_layers(sim):
         np.testing.assert_allclose(obs.a_hand_cmd, CloseFingersPush.POSTURE, atol=1e-6)
     executed = rig.hand.read_state().targets_rad
     assert np.abs(executed - CloseFingersPush.POSTURE).max() > 0.01  # what the hand was told differs
+
+
+def test_the_target_shown_near_the_goal_has_a_residual_floor():
+    from hardware.geometry import Pose2D
+    from skills.move_goal import Tolerance
+    from skills.move_object_to_pose import MoveConfig, shown_target
+
+    cfg = MoveConfig(min_shown_residual_m=0.04, min_shown_turn_rad=0.1)
+    tol = Tolerance(0.01, math.radians(3.0))
+    pose = np.array([0.10, 0.20, 0.5])
+    # 2 cm and 4 deg to go, both outside 0.7 of the tolerance: stretched along the residual to 4 cm / 0.1 rad
+    shown = shown_target(pose, Pose2D(0.10 + 0.012, 0.20 - 0.016, 0.5 - math.radians(4.0)), False, tol, cfg)
+    assert shown.dtype == np.float32
+    np.testing.assert_allclose(shown, [0.10 + 0.024, 0.20 - 0.032, 0.4], atol=1e-6)
+    # inside the success margin (5 mm, 1 deg): the true target, so a finished component is not pushed on
+    near = Pose2D(0.105, 0.20, 0.5 + math.radians(1.0))
+    np.testing.assert_allclose(shown_target(pose, near, False, tol, cfg), [near.x, near.y, near.yaw], atol=1e-6)
+    # beyond the floor: the true target; the yaw look-ahead still clips
+    far = Pose2D(0.30, 0.20, 0.5 + 1.0)
+    np.testing.assert_allclose(shown_target(pose, far, False, tol, cfg, yaw_lookahead_rad=0.6), [0.30, 0.20, 1.1],
+                               atol=1e-6)
+    # a free yaw is shown as the current one; with the floors at 0 the true target is shown
+    assert shown_target(pose, far, True, tol, cfg)[2] == pytest.approx(0.5)
+    off = MoveConfig(min_shown_residual_m=0.0, min_shown_turn_rad=0.0)
+    np.testing.assert_allclose(shown_target(pose, near, False, Tolerance(0.001, 0.001), off),
+                               [near.x, near.y, near.yaw], atol=1e-6)

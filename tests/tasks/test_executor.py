@@ -84,8 +84,8 @@ def test_bad_goals_and_skills_are_rejected_before_motion(rig):
 
 
 def test_default_skill_falls_back_in_order():
-    assert SKILL_PREFERENCE[0] == DEFAULT_SKILL == "single_contact_push"
-    assert "move_object_to_pose" in SKILL_PREFERENCE
+    assert SKILL_PREFERENCE[0] == DEFAULT_SKILL == "move_object_to_pose"
+    assert "single_contact_push" in SKILL_PREFERENCE
     skill = make_skill()
     assert skill.name in SKILL_PREFERENCE
 

@@ -105,10 +105,14 @@ class TaskReport:
     message: str = ""
     final: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per goal object: the final position error (m) and yaw error (deg) against its last goal."""
+    skill: str = ""
+    """The registered name of the skill that moved the objects (the default may fall back, see
+    :data:`tasks.skill_choice.SKILL_PREFERENCE`)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {"goals": [g.to_dict() for g in self.goals], "results": [r.to_dict() for r in self.results],
-                "success": self.success, "status": self.status, "message": self.message, "final": self.final}
+                "success": self.success, "status": self.status, "message": self.message, "final": self.final,
+                "skill": self.skill}
 
 
 def stages(goals: list[Goal]) -> list[dict[str, Goal]]:
@@ -181,7 +185,9 @@ class TaskExecutor:
         report = TaskReport(list(goals))
         if not goals:
             raise ConfigError("nothing to do: no goals")
-        self.emit("plan", moves=[m.to_dict() for m in self.plan(goals)])
+        moves = [m.to_dict() for m in self.plan(goals)]
+        report.skill = self.skill.name  # built (checkpoints loaded) before anything moves
+        self.emit("plan", moves=moves, skill=report.skill)
         wall0 = time.perf_counter()
         self._task_start = self.poses()
         try:

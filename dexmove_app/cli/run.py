@@ -56,6 +56,8 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
 def print_event(e: Any) -> None:
     """Human-readable progress on stderr."""
     if e.kind == "plan":
+        if e.data.get("skill"):
+            err_console.print(f"[dim]skill: {e.data['skill']}[/]")
         for i, m in enumerate(e.data["moves"]):
             err_console.print(f"[dim]plan {i + 1}: {m['kind']} {m['object']} -> ({m['x']:+.3f}, {m['y']:+.3f}) m, "
                               f"{m['yaw_deg']:+.0f} deg[/]")
@@ -75,7 +77,8 @@ def print_event(e: Any) -> None:
 
 def report_and_exit(goals: list, report: Any, json_out: bool) -> None:
     out = {"goals": [g.to_dict() for g in goals], "results": [r.to_dict() for r in report.results],
-           "success": report.success, "status": report.status, "final": report.final, "message": report.message}
+           "success": report.success, "status": report.status, "final": report.final, "message": report.message,
+           "skill": report.skill}
     if json_out:
         print_json(out)
     else:

@@ -53,6 +53,8 @@ def test_verification_catches_a_skill_that_claims_success(rig):
     skill_events = [e.skill_event.kind for e in events if e.kind == "skill"]
     assert skill_events.count("start") == 2 and "step" in skill_events  # skill phases reach the UI
     assert report.to_dict()["results"][0]["object"] == "book"
+    # the report and the plan event name the skill that moved the object
+    assert report.skill == report.to_dict()["skill"] == events[0].data["skill"] == "test_tasks_wiggle"
 
 
 def test_stop_leaves_a_clean_cancelled_report(rig):

@@ -36,7 +36,16 @@ from hardware.scene.polygon import point_segment_distance
 
 from .base import Skill, SkillContext, SkillResult, register_skill
 from .motion import CONTROL_DT_S, lift_wrist, move_wrist, settle
-from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance, wrap_angle
+from .move_goal import (
+    MoveGoal,
+    SuccessRule,
+    Tolerance,
+    check_move_goal,
+    is_success,
+    pose_errors,
+    tolerance,
+    wrap_angle,
+)
 from .observation import History, Observation, Observer, PoseAverage, SensorDataError
 from .planners import ContactPlanner, ForcePlanner, HandPlan, MotionPolicy
 
@@ -230,7 +239,7 @@ class _Run:
         return Pose2D(self.target.x, self.target.y, yaw_now) if self.yaw_free else self.target
 
 
-def shown_target(pose: np.ndarray, aim: Pose2D, yaw_free: bool, tol, cfg: MoveConfig,
+def shown_target(pose: np.ndarray, aim: Pose2D, yaw_free: bool, tol: Tolerance, cfg: MoveConfig,
                  yaw_lookahead_rad: float = math.inf) -> np.ndarray:
     """(3,) float32: the target (x, y, yaw) shown to the networks with the object at ``pose`` (x, y, yaw)
     and the true aim ``aim``: the yaw at most ``yaw_lookahead_rad`` ahead, and a residual that is still
@@ -695,8 +704,8 @@ class MoveObjectToPose(Skill[MoveGoal]):
                      in_contact=obs.in_contact.tolist(), error_m=err)
         return "timeout"
 
-    def _shown_target(self, obs: Observation, aim: Pose2D, goal: MoveGoal, tol, yaw_lookahead_rad: float = math.inf
-                      ) -> np.ndarray:
+    def _shown_target(self, obs: Observation, aim: Pose2D, goal: MoveGoal, tol: Tolerance,
+                      yaw_lookahead_rad: float = math.inf) -> np.ndarray:
         """(3,) the target shown to the networks (:func:`shown_target`). Without the residual floors while a
         ``recorder`` is attached: a recorded segment is labelled with the goal's target."""
         cfg = self.config

@@ -361,3 +361,30 @@ def test_the_target_shown_near_the_goal_has_a_residual_floor():
     off = MoveConfig(min_shown_residual_m=0.0, min_shown_turn_rad=0.0)
     np.testing.assert_allclose(shown_target(pose, near, False, Tolerance(0.001, 0.001), off),
                                [near.x, near.y, near.yaw], atol=1e-6)
+
+
+class HoldStill(PushAlongX):
+    """Records the targets it is shown and keeps the wrist where it is."""
+
+    def __init__(self):
+        super().__init__(stop_after=0)
+        self.targets = []
+
+    def predict(self, history, target, forces, seed):
+        self.targets.append((np.asarray(target, float).copy(), history["obj_pose"][-1].astype(float).copy()))
+        return super().predict(history, target, forces, seed)
+
+
+@pytest.mark.parametrize("recording", [False, True])
+def test_the_networks_see_the_floored_target_unless_recording(sim, recording):
+    world, rig = sim
+    pose = world.object_pose("book").to_pose2d()
+    policy = HoldStill()
+    sk = skill(policy=policy, max_time_s=1.0, max_recoveries=0, min_shown_residual_m=0.045)
+    if recording:
+        sk.recorder = _Recorder()
+    sk.run(rig, MoveGoal(object="book", x=pose.x + 0.02, y=pose.y, yaw=pose.yaw))  # 2 cm: tolerance 1 cm
+    assert policy.targets
+    shown, obj = policy.targets[0]
+    want = 0.02 if recording else 0.045  # recorded segments are labelled with the goal's own target
+    assert math.hypot(shown[0] - obj[0], shown[1] - obj[1]) == pytest.approx(want, abs=0.004)

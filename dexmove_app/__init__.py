@@ -1,4 +1,7 @@
-"""DexMove application layer: the DexMove stack (synthesis, tactile processing, networks) and the
-application shell (CLI, TUI, rig construction from configs)."""
+"""The DexMove application shell (above the tasks): the ``dexmove`` CLI, the Textual TUI, evaluation and
+its reports, ``dexmove doctor``, the dry run and the construction of rigs from configs. The DexMove stack
+itself is the :mod:`dexmove` package."""
 
-__version__ = "0.1.0"
+from dexmove import __version__
+
+__all__ = ["__version__"]

@@ -20,15 +20,6 @@ from hardware.geometry import Pose3D
 from hardware.rig import Rig
 from hardware.scene.schema import Scene
 
-FINGERS_DOWN_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
-"""Fingers pointing down, palmar side facing +x (the push direction)."""
-PUSH_POSTURE_RAD = allegro.clip_to_limits(np.deg2rad([0, 10, 10, 5] * 3 + [40, 10, 10, 10]))
-"""Nearly straight fingers, thumb tucked: the fingertip pads face +x."""
-WRIST_TO_TIP_M = 0.226
-"""Vertical distance from the wrist down to the fingertip cap centres in the push posture, fingers down."""
-TIP_FORWARD_M = 0.035
-"""How far (+x) the fingertip cap centres sit ahead of the wrist in that posture."""
-
 
 @dataclass(frozen=True)
 class DryRunConfig:
@@ -114,29 +105,29 @@ def run_dryrun(rig: Rig, scene: Scene, config: DryRunConfig | None = None, on_ev
     shift = p0.xy - np.array(obj.pose2d.xy)
     back_x = float(np.min(foot[:, 0])) + float(shift[0])
     tip_x = back_x - cfg.standoff_m - allegro.FINGERTIP_RADIUS_M
-    wrist_x = tip_x - TIP_FORWARD_M
-    z_push = cfg.tip_height_m + WRIST_TO_TIP_M
-    z_above = cfg.approach_height_m + max(0.0, float(obj.local_bounds()[1][2] - obj.local_bounds()[0][2])) + WRIST_TO_TIP_M
+    wrist_x = tip_x - allegro.PUSH_POSTURE_TIP_FORWARD_M
+    z_push = cfg.tip_height_m + allegro.PUSH_POSTURE_TIP_DROP_M
+    z_above = cfg.approach_height_m + max(0.0, float(obj.local_bounds()[1][2] - obj.local_bounds()[0][2])) + allegro.PUSH_POSTURE_TIP_DROP_M
 
     emit("approach", {"object": cfg.object, "start": p0.as_array().tolist()})
-    rig.hand.command_positions(PUSH_POSTURE_RAD)
-    rig.arm.command_wrist_pose(Pose3D(np.array([wrist_x, p0.y, z_above]), FINGERS_DOWN_QUAT))
+    rig.hand.command_positions(allegro.PUSH_POSTURE_RAD)
+    rig.arm.command_wrist_pose(Pose3D(np.array([wrist_x, p0.y, z_above]), allegro.FINGERS_DOWN_QUAT))
     wait_until_reached(6.0)
     emit("descend", {})
-    rig.arm.command_wrist_pose(Pose3D(np.array([wrist_x, p0.y, z_push]), FINGERS_DOWN_QUAT))
+    rig.arm.command_wrist_pose(Pose3D(np.array([wrist_x, p0.y, z_push]), allegro.FINGERS_DOWN_QUAT))
     wait_until_reached(3.0)
     emit("push", {"distance_m": cfg.push_m})
     x = wrist_x
     x_goal = wrist_x + cfg.standoff_m + cfg.push_m
     while x < x_goal:
         x = min(x_goal, x + cfg.push_speed_m_s * dt)
-        rig.arm.command_wrist_pose(Pose3D(np.array([x, p0.y, z_push]), FINGERS_DOWN_QUAT))
+        rig.arm.command_wrist_pose(Pose3D(np.array([x, p0.y, z_push]), allegro.FINGERS_DOWN_QUAT))
         clock.sleep(dt)
         steps += 1
         _sense()
     push_steps = steps
     emit("retreat", {})
-    rig.arm.command_wrist_pose(Pose3D(np.array([x - 0.05, p0.y, z_above]), FINGERS_DOWN_QUAT))
+    rig.arm.command_wrist_pose(Pose3D(np.array([x - 0.05, p0.y, z_above]), allegro.FINGERS_DOWN_QUAT))
     wait_until_reached(4.0)
     clock.sleep(0.3)
     end = rig.tracker.read()[cfg.object].pose2d

@@ -51,6 +51,17 @@ ZERO_POSE_RAD = np.clip(np.zeros(NUM_JOINTS), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
 FINGERTIP_RADIUS_M = 0.012
 """r in eq. (4): radius of the tactile fingertip's curved elastomer (m)."""
 
+FINGERS_DOWN_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
+"""Wrist orientation (w, x, y, z), table frame: fingers pointing down (-z), palmar side facing +x
+(180 deg about x). Rotate it about z to face another heading."""
+PUSH_POSTURE_RAD = np.clip(np.deg2rad([0, 10, 10, 5] * 3 + [40, 10, 10, 10]), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
+"""(16,) rad: nearly straight fingers, thumb tucked: with the fingers down, the fingertip pads face the
+palmar side (the scripted pushes of the dry run and the demonstration expert)."""
+PUSH_POSTURE_TIP_DROP_M = 0.226
+"""In :data:`PUSH_POSTURE_RAD` with the fingers down: how far (m) the fingertip cap centres hang below the wrist."""
+PUSH_POSTURE_TIP_FORWARD_M = 0.035
+"""... and how far (m) they sit ahead of the wrist, on the palmar side."""
+
 
 def finger_joint_slice(finger: str | int) -> slice:
     """Slice of the 16-vector holding one finger's 4 joints."""

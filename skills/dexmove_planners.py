@@ -15,7 +15,7 @@ Checkpoints are read from a directory holding one sub-directory per network (``c
 ``policy``, the ablations' ``tafonet_no_cross_finger``, ``tafonet_no_shear``, ``policy_wrist_only``, and
 the open-loop baseline's trajectory ``library``),
 each as written by ``dexmove train`` (safetensors + JSON, never pickle). The default directory is the
-checkpoints shipped in the package (``dexmove_app/checkpoints``), overridable with ``$DEXMOVE_CHECKPOINTS``.
+checkpoints shipped in the package (``dexmove/checkpoints``), overridable with ``$DEXMOVE_CHECKPOINTS``.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dexmove import SHIPPED_CHECKPOINTS
 from hardware.errors import ConfigError, RegistryError
 
 from .planners import HandPlan
@@ -57,9 +58,7 @@ def default_checkpoint_dir() -> Path:
     env = os.environ.get("DEXMOVE_CHECKPOINTS")
     if env:
         return Path(env)
-    import dexmove_app
-
-    return Path(dexmove_app.__file__).resolve().parent / "checkpoints"
+    return SHIPPED_CHECKPOINTS
 
 
 def inference_threads() -> int:
@@ -91,7 +90,7 @@ def _load_cached(path: str, network: str, stamp: int):
     """One network per (checkpoint, file version) and process: a skill is made per trial, and re-loading
     re-traces the TorchScript inference paths, whose compiled code torch keeps for the process's life
     (about 40 MB per evaluation trial before this cache). The networks are only read at inference."""
-    from dexmove_app.nets import load_checkpoint
+    from dexmove.nets import load_checkpoint
 
     model, _meta = load_checkpoint(Path(path), network)
     return model.eval()
@@ -164,7 +163,7 @@ def _onto_command(history, a_hand, wrist_pos, wrist_r6):
 
 def load_library(checkpoint_dir: str | Path | None = None):
     """The open-loop baseline's trajectory library (``library`` in the checkpoint directory)."""
-    from dexmove_app.data.library import TrajectoryLibrary
+    from dexmove.data.library import TrajectoryLibrary
 
     root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
     return TrajectoryLibrary.load(root / "library")
@@ -181,11 +180,11 @@ def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = N
     root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
     contact = NetContactPlanner(_load(root, spec.contact, "contact"))
     if spec.force == "heuristic":
-        from dexmove_app.nets import HeuristicForcePlanner
+        from dexmove.nets import HeuristicForcePlanner
 
         force = NetForcePlanner(HeuristicForcePlanner())
     else:
-        from dexmove_app.nets import TafoForcePlanner
+        from dexmove.nets import TafoForcePlanner
 
         force = NetForcePlanner(TafoForcePlanner(_load(root, spec.force, "tafonet")))
     policy = NetMotionPolicy(_load(root, spec.policy, "policy"), lock_fingers=method == "wrist_only",

@@ -107,7 +107,7 @@ class MoveConfig:
     min_tip_height_m: float = 0.004
     max_link_penetration_m: float = 0.004
     """A contact candidate whose palm or finger links reach this deep into the perceived cloud is not
-    collision free (it would knock the object while descending; :mod:`dexmove_app.synthesis.hand_clearance`); inf
+    collision free (it would knock the object while descending; :mod:`dexmove.hand_model`); inf
     disables the check."""
     max_tip_penetration_m: float = 0.01
     """Fingertips may press into the cloud this far (the contact itself, plus perception noise)."""
@@ -117,7 +117,7 @@ class MoveConfig:
     checked."""
     self_collision_margin_m: float = 0.006
     """Every hand command (contact posture, push) keeps links of different fingers this far apart by
-    moving their abduction joints apart (:mod:`dexmove_app.synthesis.self_collision`); 0 disables the filter."""
+    moving their abduction joints apart (:mod:`dexmove.hand_model`); 0 disables the filter."""
     self_collision_reflex_m: float = 0.0025
     """Contact with the object or the table deflects fingers sideways, past what the filter keeps clear on
     the commands: when the *measured* posture brings two fingers' links closer than this, the abduction
@@ -515,7 +515,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
 
     def _close_in(self, rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray) -> bool:
         """The guarded approach (``guarded_approach_m``): whether a finger touches the object at the end."""
-        from dexmove_app.synthesis.hand_clearance import kinematic_hand
+        from dexmove.hand_model import kinematic_hand
 
         cfg = self.config
         obs = observer.read()
@@ -575,7 +575,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         ws = rig.arm.workspace
         check = cloud is not None and len(cloud) and math.isfinite(cfg.max_link_penetration_m)
         if check:
-            from dexmove_app.synthesis.hand_clearance import hand_clearance
+            from dexmove.hand_model import hand_clearance
 
             clearance = hand_clearance()
             table = -np.inf if cfg.table_clearance_m is None else cfg.table_clearance_m
@@ -603,7 +603,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         if not feasible:
             return None
         if neighbours is not None and len(neighbours) and cfg.neighbour_clearance_m is not None:
-            from dexmove_app.synthesis.hand_clearance import hand_clearance
+            from dexmove.hand_model import hand_clearance
 
             def keeps_clear(c: np.ndarray) -> bool:
                 q = np.concatenate([c[22:25], mat_to_quat(rot6d_to_mat(c[16:22])), c[:16]])
@@ -718,7 +718,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         margin = self.config.self_collision_margin_m
         if margin <= 0:
             return np.asarray(a_hand, float)
-        from dexmove_app.synthesis.self_collision import self_collision_guard
+        from dexmove.hand_model import self_collision_guard
 
         return self_collision_guard().filter(a_hand, margin)
 
@@ -727,7 +727,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
         cfg = self.config
         if cfg.self_collision_reflex_m <= 0 or cfg.self_collision_margin_m <= 0:
             return offset_rad
-        from dexmove_app.synthesis.self_collision import self_collision_guard
+        from dexmove.hand_model import self_collision_guard
 
         guard = self_collision_guard()
         q = np.asarray(measured_rad, float)

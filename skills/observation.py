@@ -2,7 +2,7 @@
 
 :class:`Observer` reads the arm, hand, tactile sensors and object tracker once per control step and
 returns a :class:`Observation` whose fields carry the names of the dataset's step-arrays
-(:mod:`dexmove_app.data.schema`): ``a_hand`` (16,), ``p_hand`` (16, 3), ``wrist_pos`` (3,), ``wrist_rot6d``
+(:mod:`dexmove.data.schema`): ``a_hand`` (16,), ``p_hand`` (16, 3), ``wrist_pos`` (3,), ``wrist_rot6d``
 (6,), ``obj_pose`` (3,) = (x, y, yaw) with yaw unwrapped over the run, ``contact_pos`` (4, 3) in fingertip
 frames (zeros without contact), ``in_contact`` (4,), ``force`` (4,) indentation depth in metres and
 ``tactile`` (4, 33, 4); and the commands being tracked (the arm's and hand's current targets, after

@@ -1,6 +1,6 @@
 """The open-loop baseline (paper Sec. 5.1): replay a previously successful trajectory without feedback.
 
-For a trial, the library episode (:mod:`dexmove_app.data.library`) whose target - expressed in its
+For a trial, the library episode (:mod:`dexmove.data.library`) whose target - expressed in its
 object's start frame - is nearest to the trial's is chosen (same object preferred), moved into the
 trial object's start frame, and played back at 30 Hz: its contact pose through the skill's normal
 approach, then its planned hand states frame by frame. The object's tracked pose is read only to place
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexmove_app.data.library import TrajectoryLibrary, from_frame, relative_target
+from dexmove.data.library import TrajectoryLibrary, from_frame, relative_target
 
 from .planners import HandPlan
 

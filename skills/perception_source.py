@@ -1,7 +1,7 @@
 """Where the skill's object point cloud comes from.
 
 With depth cameras on the rig (always on hardware, by default in sim): the multi-view fusion of
-:mod:`dexmove_app.perception` (masks, shape-from-silhouette, voxel grid, outlier removal, fixed N).
+:mod:`dexmove.perception` (masks, shape-from-silhouette, voxel grid, outlier removal, fixed N).
 A rig without cameras (fast simulated runs, ``cameras=False``) falls back to points sampled on the
 scene model of the object placed at its *tracked* pose - the same information a perfect camera gives.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexmove_app.data.schema import POINT_CLOUD_SIZE
+from dexmove.data.schema import POINT_CLOUD_SIZE
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
@@ -22,7 +22,7 @@ def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
                  num_points: int = POINT_CLOUD_SIZE) -> np.ndarray:
     """(num_points, 3) float32 object points in the table frame (m)."""
     if rig.cameras:
-        from dexmove_app.perception import ObjectCloudConfig, perceive_object
+        from dexmove.perception import ObjectCloudConfig, perceive_object
 
         return perceive_object(rig, name, config=ObjectCloudConfig(num_points=num_points, seed=seed)).points
     if rig.scene is None:

@@ -14,7 +14,7 @@ the same three steps to the *next chunk only*, from what the sensors say now:
   moved back onto the object's surface along the measured contact normal (tactile contact point to
   fingertip centre), carried rigidly with the object's planned motion, then pressed in by the force
   planner's ``G_{1:T_f}`` (TaFo-Net's plan, as eq. 5's ``g``);
-* **hand (eq. 7-8)** - :meth:`~dexmove_app.synthesis.ik.HandIK.solve_trajectory`, warm-started from
+* **hand (eq. 7-8)** - :meth:`~dexmove.hand_model.ik.HandIK.solve_trajectory`, warm-started from
   the current *command*.
 
 It serves as a planner baseline (``--method replan``: the DexMove pipeline without the learned motion
@@ -90,8 +90,7 @@ class ReplanPolicy:
     """A :class:`~skills.planners.MotionPolicy` re-planning eq. (3)-(8) from the measured state each chunk."""
 
     def __init__(self, config: ReplanConfig | None = None):
-        from dexmove_app.synthesis.config import TrajectoryIKConfig
-        from dexmove_app.synthesis.ik import HandIK
+        from dexmove.hand_model.ik import HandIK, TrajectoryIKConfig
 
         self.config = config or ReplanConfig()
         self._local_cloud: np.ndarray | None = None

@@ -47,7 +47,6 @@ from .base import Skill, SkillContext, SkillResult, register_skill
 from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance, wrap_angle
 
 __all__ = [
-    "FINGERS_DOWN_QUAT",
     "INDEX_TIP_IN_WRIST_M",
     "POKE_POSTURE_RAD",
     "SingleContactPush",
@@ -58,8 +57,6 @@ __all__ = [
     "ray_exit_distance",
 ]
 
-FINGERS_DOWN_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
-"""Wrist orientation at heading 0: fingers down (-z), palmar side facing +x (180 deg about x)."""
 POKE_POSTURE_RAD = allegro.clip_to_limits(np.deg2rad([0, 10, 10, 5] + [0, 90, 90, 60] * 2 + [40, 10, 10, 10]))
 """(16,) rad: index straight, middle and ring curled up (their tips ~16 cm above the index tip), thumb tucked."""
 INDEX_TIP_IN_WRIST_M = np.array([0.0348, 0.055, 0.2249])
@@ -212,7 +209,7 @@ def footprint_contacts(poly: np.ndarray, spacing_m: float = 0.01, smooth_m: floa
 
 def _heading_quat(psi: float) -> np.ndarray:
     """Wrist quaternion with the fingers down and the palmar side facing heading ``psi`` (rad)."""
-    return quat_mul(np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)]), FINGERS_DOWN_QUAT)
+    return quat_mul(np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)]), allegro.FINGERS_DOWN_QUAT)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ def sim(
       dexmove bench sim --json
       dexmove bench sim fric_b --seconds 10 --camera-frames 0
     """
-    from ..benchmarks import bench_sim
+    from ..benchmarks.sim import bench_sim
     from ..rig import load_scene_arg
 
     res = bench_sim(load_scene_arg(scene), seconds=seconds, camera_frames=camera_frames)
@@ -57,7 +57,7 @@ def synth(
       dexmove bench synth --json
       dexmove bench synth --units 24 --workers 1
     """
-    from ..synthesis.bench import bench_synth
+    from dexmove.synthesis.bench import bench_synth
 
     res = bench_synth(units=units, workers=workers, seed=seed)
     if json_out:
@@ -87,7 +87,7 @@ def latency(
       dexmove bench latency --json
       dexmove bench latency --config small --repeats 500
     """
-    from ..nets.latency import bench_latency
+    from dexmove.nets.latency import bench_latency
 
     res = bench_latency(tuple(config or ("small", "paper")), repeats=repeats, threads=threads)
     if json_out:
@@ -116,7 +116,7 @@ def tactile(
     Examples:
       dexmove bench tactile --json
     """
-    from ..tactile.bench import bench_tactile
+    from dexmove.tactile.bench import bench_tactile
 
     res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed, calib_presses=calib_presses)
     if json_out:
@@ -230,7 +230,7 @@ def perception_bench(
     Examples:
       dexmove bench perception --json
     """
-    from ..perception.bench import bench_perception
+    from ..benchmarks.perception import bench_perception
 
     res = bench_perception([o.strip() for o in objects.split(",") if o.strip()], repeats=repeats)
     if json_out:
@@ -258,10 +258,10 @@ def tasks_bench(
     """
     from rich.progress import Progress
 
+    from hardware.sim import SimRigSettings, build_sim_rig
     from tasks import ExecutorConfig
     from tasks.run_bench import run_execution_bench
 
-    from ..rig import SimRigSettings, build_sim_rig
     from ._common import err_console
 
     with Progress(console=err_console, transient=True) as bar:

@@ -28,7 +28,7 @@ def info(
       dexmove data info /work/datasets/synth_v1
       dexmove data info /work/datasets/synth_v1 --json
     """
-    from ..synthesis.inspect import dataset_info
+    from dexmove.synthesis.inspect import dataset_info
 
     res = dataset_info(path)
     if json_out:
@@ -48,7 +48,7 @@ def info(
         for lo, hi, c in zip(edges[:-1], edges[1:], counts, strict=True):
             console.print(f"  {lo:8.3g} .. {hi:<8.3g} {'#' * int(round(30 * c / top)):<30} {c}")
     if schema:
-        from ..data.schema import schema_table_markdown
+        from dexmove.data.schema import schema_table_markdown
 
         console.print(schema_table_markdown(), markup=False)
 
@@ -66,7 +66,7 @@ def show(
     Examples:
       dexmove data show /work/datasets/synth_v1 --episode 3 --out ep3.mp4
     """
-    from ..synthesis.inspect import render_episode
+    from dexmove.synthesis.inspect import render_episode
 
     console.print(f"wrote {render_episode(path, episode, out)}")
 
@@ -84,10 +84,10 @@ def library(
     """Build the open-loop baseline's trajectory library from successful episodes (``--method open_loop``).
 
     Examples:
-      dexmove data library /work/datasets/synth_v1 --out dexmove_app/checkpoints/library
+      dexmove data library /work/datasets/synth_v1 --out dexmove/checkpoints/library
     """
-    from ..data import EpisodeStore
-    from ..data.library import build_library
+    from dexmove.data import EpisodeStore
+    from dexmove.data.library import build_library
 
     lib = build_library(EpisodeStore.open(path), max_episodes=max_episodes, max_frames=max_frames, seed=seed)
     lib.save(out, source=str(path))

@@ -50,7 +50,8 @@ def demo(
 def _sim(out, scene, episodes, seed, objects, tactile_noise, resume, json_out) -> None:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from ..recording import SimDemoConfig, record_sim_demos
+    from dexmove.recording import SimDemoConfig, record_sim_demos
+
     from ..rig import load_scene_arg
 
     cfg = SimDemoConfig(episodes=episodes, seed=seed, tactile_noise_std=tactile_noise,
@@ -85,10 +86,9 @@ def _parse_target(text: str | None):
 
 
 def _hardware(out, rig_config, object_name, target, seconds, resume, json_out) -> None:
+    from dexmove.data import EpisodeStore
+    from dexmove.recording.human_demo import record_human_demo
     from hardware.drivers import build_hardware_rig, load_hardware_config
-
-    from ..data import EpisodeStore
-    from ..recording.human_demo import record_human_demo
 
     goal = _parse_target(target)
     if object_name is None:

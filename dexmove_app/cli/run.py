@@ -28,8 +28,9 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
                    cameras: bool = False):
     """A connected rig on ``scene`` (a Scene): simulated by default; with ``video`` the elbow camera records."""
     from hardware.errors import ConfigError
+    from hardware.sim import SimRigSettings, build_sim_rig
 
-    from ..rig import SimRigSettings, build_rig, build_sim_rig
+    from ..rig import build_rig
 
     if hardware is not None:
         rig = build_rig("hardware", hardware_config=hardware, scene=scene)
@@ -39,7 +40,7 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
         _, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=cameras or video is not None), scene=scene)
     recorder = None
     if video is not None:
-        from ..video import RecordingClock, VideoRecorder
+        from dexmove.recording.video import RecordingClock, VideoRecorder
 
         cam = rig.cameras["elbow"]
         recorder = VideoRecorder(video, 15.0, (cam.intrinsics.width, cam.intrinsics.height))

@@ -66,7 +66,7 @@ def view(
       dexmove sim view
       dexmove sim view fric_b --snapshot out/fric_b.png
     """
-    from ..rig import SimRigSettings, build_sim_rig
+    from hardware.sim import SimRigSettings, build_sim_rig
 
     has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     world, rig = build_sim_rig(SimRigSettings(scene=scene, cameras=True))
@@ -110,15 +110,15 @@ def dryrun(
       dexmove sim dryrun --video out/dryrun.mp4
     """
     from hardware.errors import ConfigError
+    from hardware.sim import SimRigSettings, build_sim_rig
 
     from ..dryrun import DryRunConfig, run_dryrun
-    from ..rig import SimRigSettings, build_sim_rig
 
     world, rig = build_sim_rig(SimRigSettings(scene=scene, seed=seed,
                                               cameras=snapshot_dir is not None or video is not None))
     recorder = None
     if video is not None:
-        from ..video import RecordingClock, VideoRecorder
+        from dexmove.recording.video import RecordingClock, VideoRecorder
 
         if video_camera not in rig.cameras:
             raise ConfigError(f"--video-camera {video_camera!r}: no such camera; cameras: {sorted(rig.cameras)}")

@@ -45,10 +45,9 @@ def synth(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+    from dexmove.synthesis import PRESETS, stored_settings, synthesize
+    from dexmove.synthesis.config import ObjectSourceConfig
     from hardware.errors import ConfigError
-
-    from ..synthesis import PRESETS, stored_settings, synthesize
-    from ..synthesis.config import ObjectSourceConfig
 
     if preset_name not in PRESETS:
         raise ConfigError(f"--preset {preset_name!r} is unknown; known: {sorted(PRESETS)}")

@@ -28,7 +28,7 @@ def calibrate(
     Examples:
       dexmove tactile calibrate --images calib/ --out lut.json
     """
-    from ..tactile.calibration import calibrate_from_dir
+    from dexmove.tactile.calibration import calibrate_from_dir
 
     lut = calibrate_from_dir(images)
     lut.save(out)
@@ -61,10 +61,9 @@ def view(
     """
     import cv2
 
+    from dexmove.tactile import DepthLUT, TactileProcessor
+    from dexmove.tactile.viz import overlay
     from hardware.drivers.tactile_usb import TactileCamera
-
-    from ..tactile import DepthLUT, TactileProcessor
-    from ..tactile.viz import overlay
 
     if (device is None) == (video is None):
         raise ConfigError("tactile view: give exactly one of --device N or --video FILE")
@@ -116,7 +115,7 @@ def synth(
     Examples:
       dexmove tactile synth /tmp/tactile && dexmove tactile calibrate --images /tmp/tactile/calib --out /tmp/tactile/lut.json
     """
-    from ..tactile.samples import write_sample_set
+    from dexmove.tactile.samples import write_sample_set
 
     if frames < 8 or presses < 3:
         raise ConfigError(f"tactile synth: need --frames >= 8 and --presses >= 3, got {frames} and {presses}")

@@ -32,7 +32,7 @@ StepsOpt = Annotated[int | None, typer.Option("--steps", help="Main optimisation
 ResumeOpt = Annotated[bool, typer.Option("--resume", help="Continue the checkpoint in --out.")]
 InitOpt = Annotated[Path | None, typer.Option(
     "--init", help="Fine-tune: start from this checkpoint directory's weights (its network config) instead of "
-                   "fresh ones, normalised anew on --data; e.g. the shipped dexmove_app/checkpoints/policy.")]
+                   "fresh ones, normalised anew on --data; e.g. the shipped dexmove/checkpoints/policy.")]
 BatchOpt = Annotated[int | None, typer.Option("--batch-size", help="Per-process batch size.")]
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Seed of weights, data order and noise.")]
 ThreadsOpt = Annotated[int | None, typer.Option("--threads", help="torch CPU threads per process.")]
@@ -69,7 +69,7 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
          reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full,
          channel_weights: tuple[float, ...] | None = None, net_fields: dict | None = None,
          init: Path | None = None) -> None:
-    from ..training import train
+    from dexmove.training import train
 
     overrides = {"batch_size": batch_size, "seed": seed, "val_every": val_every, "ckpt_every": ckpt_every}
 
@@ -132,7 +132,7 @@ def policy(data: DataOpt, out: OutOpt, config: ConfigOpt = Preset.small, steps: 
 
     Examples:
       dexmove train policy --data /work/datasets/synth_v1 --out runs/policy --steps 6000
-      dexmove train policy --data /work/datasets/my_rollouts --out runs/policy_ft --init dexmove_app/checkpoints/policy --steps 3000
+      dexmove train policy --data /work/datasets/my_rollouts --out runs/policy_ft --init dexmove/checkpoints/policy --steps 3000
     """
     fields = parse_sets(set_fields)
     if command_input:

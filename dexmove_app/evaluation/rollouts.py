@@ -24,12 +24,12 @@ from typing import Any, Literal
 
 import numpy as np
 
+from dexmove.data import Episode, EpisodeStore
+from dexmove.data.schema import LABEL_NAMES as LABEL_NAMES_SET
 from hardware.errors import ConfigError
 from hardware.geometry import wrap_angle
 from hardware.scene import Scene
 
-from ..data import Episode, EpisodeStore
-from ..data.schema import LABEL_NAMES as LABEL_NAMES_SET
 from .runner import WORKER_TRIALS, SkillBackend
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
@@ -111,10 +111,9 @@ def label_arrays(labels: dict[int, tuple[Any, np.ndarray]], num_frames: int) -> 
     """The ``*_label`` step-arrays (schema ``LABEL_ARRAYS``) of a segment of ``num_frames`` frames from
     ``labels`` {frame: (expert HandPlan, force plan (T_f, 4) m)}; plans longer than the label horizon H
     are cut, shorter ones repeat their last frame."""
+    from dexmove.data.schema import LABEL_HORIZON as H
+    from dexmove.hand_model import kinematic_hand
     from hardware.geometry import mat_to_quat, rot6d_to_mat
-
-    from ..data.schema import LABEL_HORIZON as H
-    from ..synthesis.hand_clearance import kinematic_hand
 
     hand = kinematic_hand()
     out = {"has_label": np.zeros(num_frames, bool), "a_hand_label": np.zeros((num_frames, H, 16), np.float32),
@@ -137,7 +136,7 @@ def label_arrays(labels: dict[int, tuple[Any, np.ndarray]], num_frames: int) -> 
 
 
 def _fixed_cloud(cloud: np.ndarray) -> np.ndarray:
-    from ..data.schema import POINT_CLOUD_SIZE
+    from dexmove.data.schema import POINT_CLOUD_SIZE
 
     if len(cloud) == POINT_CLOUD_SIZE:
         return cloud
@@ -148,7 +147,8 @@ def _fixed_cloud(cloud: np.ndarray) -> np.ndarray:
 def run_rollout(trial: TrialSpec, unit_id: int, cfg: RolloutConfig, backend: SkillBackend,
                 scene: Scene) -> dict[str, Any]:
     """One trial on a fresh simulated rig: its storable segments and statistics."""
-    from ..rig import SimRigSettings, build_sim_rig
+    from hardware.sim import SimRigSettings, build_sim_rig
+
     from .methods import get_method
 
     method = get_method(cfg.method)

@@ -37,8 +37,9 @@ from typing import Any, Literal, Protocol
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import CylinderObject, Scene
+from hardware.sim import SimRigSettings, build_sim_rig
 
-from ..rig import SimRigSettings, build_sim_rig, load_scene_arg
+from ..rig import load_scene_arg
 from .methods import MethodSpec, get_method
 from .results import ResultsFile
 from .stats import summarize

@@ -8,14 +8,14 @@ whose object is the book or the large can (the object name in the episode's meta
   sigma^2) per channel, clipped to the channel ranges (shear direction [-1, 1], shear magnitude and
   normal [0, 1]); the noise is drawn from ``default_rng([seed, round(1000 sigma), episode, frame])``
   so every sigma sees the same windows and the same noise pattern, scaled;
-* TaFo-Net predicts the next T_f fields and their forces G (:func:`dexmove_app.nets.force_from_field`);
+* TaFo-Net predicts the next T_f fields and their forces G (:func:`dexmove.nets.force_from_field`);
 * the target is the force of the *clean* future fields, G(V_{t+1..t+T_f}).
 
 ``force_mse`` is the mean over windows, T_f frames and 4 fingers of ((G_pred - G_clean) / 3 mm)^2:
 G in units of the normal channel's full scale (``TactileScales.depth_scale_m``), so 1.0 is an error of
 the whole range, like the paper's normalised field. ``field_mse`` is the mean squared error of the
 predicted fields themselves. Held-out windows are those of the validation split that training uses
-(the last 10 % of each store's episodes, :class:`~dexmove_app.data.windows.WindowReader`); future
+(the last 10 % of each store's episodes, :class:`~dexmove.data.windows.WindowReader`); future
 frames past the end of an episode are left out.
 
 Without a checkpoint or a dataset, or with no held-out windows of an object, the result says why
@@ -37,7 +37,7 @@ from hardware.tactile_layout import TactileScales
 __all__ = ["add_field_noise", "episode_object", "heldout_episodes", "tafo_noise_mse"]
 
 VAL_FRACTION = 0.1
-"""As :class:`~dexmove_app.data.windows.WindowReader`'s default: the held-out split."""
+"""As :class:`~dexmove.data.windows.WindowReader`'s default: the held-out split."""
 
 
 def add_field_noise(v: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
@@ -91,9 +91,9 @@ def tafo_noise_mse(checkpoint: str | Path | None, datasets: Sequence[str | Path]
     try:
         import torch
 
-        from ..data.store import EpisodeStore
-        from ..nets import load_checkpoint
-        from ..nets.tafonet import force_from_field
+        from dexmove.data.store import EpisodeStore
+        from dexmove.nets import load_checkpoint
+        from dexmove.nets.tafonet import force_from_field
 
         net, _ = load_checkpoint(checkpoint, "tafonet")
         stores = [EpisodeStore.open(d) for d in datasets]

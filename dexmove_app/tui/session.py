@@ -108,7 +108,9 @@ class TuiSession:
     """See the module docstring. ``rig`` (already built, not connected) replaces building one from ``config``."""
 
     def __init__(self, config: SessionConfig | None = None, rig: Rig | None = None):
-        from ..rig import SimRigSettings, build_rig, build_sim_rig, load_scene_arg
+        from hardware.sim import SimRigSettings, build_sim_rig
+
+        from ..rig import build_rig, load_scene_arg
 
         self.config = config or SessionConfig()
         if rig is None:

@@ -7,6 +7,7 @@ from .render import ensure_backend
 
 ensure_backend()
 
+from ..models.allegro_hand import HandModelConfig  # noqa: E402
 from .config import CameraSpec, WorldConfig, default_cameras  # noqa: E402
 from .devices import (  # noqa: E402
     SimArm,
@@ -18,8 +19,7 @@ from .devices import (  # noqa: E402
     SimTactileSensor,
     TrackerNoiseConfig,
 )
-from .factory import build_sim, make_sim_rig  # noqa: E402
-from .hand import HandModelConfig  # noqa: E402
+from .factory import SimRigSettings, build_sim, build_sim_rig, make_sim_rig  # noqa: E402
 from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
 from .world import ContactInfo, SimWorld  # noqa: E402
 
@@ -32,6 +32,7 @@ __all__ = [
     "SimDepthCamera",
     "SimHand",
     "SimObjectTracker",
+    "SimRigSettings",
     "SimSensorsConfig",
     "SimTactileModel",
     "SimTactileSensor",
@@ -40,6 +41,7 @@ __all__ = [
     "TrackerNoiseConfig",
     "WorldConfig",
     "build_sim",
+    "build_sim_rig",
     "default_cameras",
     "make_sim_rig",
 ]

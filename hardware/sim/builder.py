@@ -2,7 +2,7 @@
 
 Element names (unique): table surface geoms ``table_<i>`` / ``patch_<name>_<i>``, object bodies
 ``obj_<name>`` with free joints ``obj_<name>_free`` and geoms ``obj_<name>_<k>``, the commanded wrist
-``wrist_target`` (mocap), the hand (see :mod:`hardware.sim.hand`) welded to it, cameras by name.
+``wrist_target`` (mocap), the hand (see :mod:`hardware.models.allegro_hand`) welded to it, cameras by name.
 
 **Surfaces and friction.** The table top is tiled into box geoms so that each friction patch (the
 paper's Fric. B tape strips) is its own geom, flush with the top (z = 0), with no second surface under
@@ -20,9 +20,15 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from ..models.allegro_hand import (
+    COLLIDE_HAND,
+    COLLIDE_OBJECT,
+    COLLIDE_SELF,
+    COLLIDE_SURFACE,
+    add_allegro_hand,
+)
 from ..scene.schema import combine_friction
 from .config import CameraSpec, WorldConfig, default_cameras
-from .hand import COLLIDE_HAND, COLLIDE_OBJECT, COLLIDE_SELF, COLLIDE_SURFACE, add_allegro_hand
 
 if TYPE_CHECKING:
     from ..scene import Scene

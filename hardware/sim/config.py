@@ -9,11 +9,7 @@ import numpy as np
 from .. import allegro
 from ..geometry import Pose3D
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
-from .hand import HandModelConfig
-
-FINGERS_DOWN_QUAT = (0.0, 1.0, 0.0, 0.0)
-"""Wrist orientation with the fingers pointing down (-z) and the palmar side facing +x (away from the
-robot): 180 deg about x."""
+from ..models.allegro_hand import HandModelConfig
 
 
 @dataclass(frozen=True)
@@ -56,7 +52,7 @@ class WorldConfig:
     arm_limits: ArmLimits = field(default_factory=ArmLimits)
     workspace: WorkspaceBounds = field(default_factory=WorkspaceBounds)
     home_wrist_pose: Pose3D = field(
-        default_factory=lambda: Pose3D(np.array([-0.35, 0.0, 0.30]), np.array(FINGERS_DOWN_QUAT))
+        default_factory=lambda: Pose3D(np.array([-0.35, 0.0, 0.30]), allegro.FINGERS_DOWN_QUAT.copy())
     )
     home_hand_rad: tuple[float, ...] = tuple(allegro.HOME_POSE_RAD)
     max_hand_speed_rad_s: float = allegro.MAX_JOINT_SPEED_RAD_S

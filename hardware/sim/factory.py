@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..rig import Rig
+from ..scene import Scene, load_scene, resolve_scene
 from .config import WorldConfig
 from .devices import (
     SimArm,
@@ -16,11 +18,23 @@ from .devices import (
     SimObjectTracker,
     SimSensorsConfig,
     SimTactileSensor,
+    TrackerNoiseConfig,
 )
+from .tactile_model import TactileModelConfig
 from .world import SimWorld
 
-if TYPE_CHECKING:
-    from ..scene import Scene
+
+@dataclass(frozen=True)
+class SimRigSettings:
+    """Simulated (dry-run) rig: a scene (builtin name or YAML path; None = default) and sensor noise."""
+
+    scene: str | None = None
+    seed: int = 0
+    cameras: bool = True
+    tactile_noise_std: float = 0.0
+    tracker_position_noise_m: float = 0.0
+    tracker_yaw_noise_rad: float = 0.0
+    tracker_dropout_prob: float = 0.0
 
 
 def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, cameras: bool = True) -> Rig:
@@ -44,3 +58,20 @@ def build_sim(scene: Scene, config: WorldConfig | None = None, sensors: SimSenso
     """World and rig in one call."""
     world = SimWorld(scene, config, seed)
     return world, make_sim_rig(world, sensors, cameras)
+
+
+def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = None) -> tuple[SimWorld, Rig]:
+    """(SimWorld, Rig) for a simulated dry run: ``scene``, else the settings' scene (builtin name or path)."""
+    settings = settings or SimRigSettings()
+    scene = scene or load_scene(resolve_scene(settings.scene))
+    for field_name in ("tactile_noise_std", "tracker_position_noise_m", "tracker_yaw_noise_rad"):
+        if getattr(settings, field_name) < 0:
+            raise ConfigError(f"SimRigSettings.{field_name} must be >= 0, got {getattr(settings, field_name)}")
+    if not 0 <= settings.tracker_dropout_prob <= 1:
+        raise ConfigError(f"SimRigSettings.tracker_dropout_prob must be in [0, 1], got {settings.tracker_dropout_prob}")
+    sensors = SimSensorsConfig(
+        tactile=TactileModelConfig(noise_std=settings.tactile_noise_std),
+        tracker=TrackerNoiseConfig(settings.tracker_position_noise_m, settings.tracker_yaw_noise_rad,
+                                   settings.tracker_dropout_prob),
+    )
+    return build_sim(scene, sensors=sensors, seed=settings.seed, cameras=settings.cameras)

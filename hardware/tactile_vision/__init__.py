@@ -3,7 +3,7 @@
 The core that a real sensor driver needs (:mod:`hardware.drivers.tactile_usb`), kept in ``hardware`` so
 that drivers never import the application: the sensor model, frame checks, marker segmentation,
 marker tracking (sparse Lucas-Kanade and Farneback), depth from the calibrated lookup table, the field
-V and the per-finger :class:`TactileProcessor`. ``dexmove_app.tactile`` re-exports it and adds the
+V and the per-finger :class:`TactileProcessor`. ``dexmove.tactile`` re-exports it and adds the
 synthetic renderer, the calibration routine, the viewer and the benchmark.
 """
 

@@ -1,19 +1,17 @@
 import numpy as np
 import pytest
 
-from dexmove_app.dryrun import (
+from dexmove_app.dryrun import DryRunConfig, run_dryrun
+from hardware.allegro import (
     FINGERS_DOWN_QUAT,
     PUSH_POSTURE_RAD,
-    TIP_FORWARD_M,
-    WRIST_TO_TIP_M,
-    DryRunConfig,
-    run_dryrun,
+    PUSH_POSTURE_TIP_DROP_M,
+    PUSH_POSTURE_TIP_FORWARD_M,
 )
-from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
 from hardware.scene import load_default_scene
-from hardware.sim import SimWorld, WorldConfig
+from hardware.sim import SimRigSettings, SimWorld, WorldConfig, build_sim_rig
 
 
 def test_push_posture_offsets_match_the_hand_model():
@@ -21,8 +19,8 @@ def test_push_posture_offsets_match_the_hand_model():
     w.teleport_wrist(Pose3D(np.array([0.0, 0.0, 0.5]), FINGERS_DOWN_QUAT))
     w.advance(0.5)
     rel = w.tip_positions()[:3] - w.wrist_pose().position
-    assert np.allclose(rel[:, 0], TIP_FORWARD_M, atol=0.003)
-    assert np.allclose(-rel[:, 2], WRIST_TO_TIP_M, atol=0.003)
+    assert np.allclose(rel[:, 0], PUSH_POSTURE_TIP_FORWARD_M, atol=0.003)
+    assert np.allclose(-rel[:, 2], PUSH_POSTURE_TIP_DROP_M, atol=0.003)
 
 
 def test_dryrun_pushes_the_book_about_the_commanded_distance():

@@ -182,8 +182,8 @@ def test_passive_watch_stops_only_while_commanding(scene):
 
 
 def test_safe_rig_keeps_the_scene():
-    from dexmove_app.rig import SimRigSettings, build_sim_rig
     from hardware.safety import make_safe_rig
+    from hardware.sim import SimRigSettings, build_sim_rig
 
     _, rig = build_sim_rig(SimRigSettings(cameras=False))
     safe = make_safe_rig(rig)

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.errors import ConfigError, RegistryError, SafetyError
 from hardware.geometry import Pose2D, Pose3D
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import (
     CancelToken,
     MoveGoal,

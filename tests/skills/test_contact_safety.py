@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
-from dexmove_app.synthesis.hand_clearance import HandClearance, Penetration
-from dexmove_app.synthesis.self_collision import SelfCollisionGuard
+from dexmove.hand_model import HandClearance, Penetration, SelfCollisionGuard
 from hardware.geometry import mat_to_quat, mat_to_rot6d, quat_to_mat
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import get_skill
 
 DOWN = quat_to_mat(np.array([0.0, 1.0, 0.0, 0.0]))
@@ -159,7 +158,7 @@ def test_the_wrist_crosses_over_a_tall_object_above_its_top():
 def _beside_the_large_can(rig, ctx, gap_m):
     """Put the middle fingertip ``gap_m`` from the large can's side at mid height; returns the wrist
     position, the observer and the can's cloud (N, 3)."""
-    from dexmove_app.synthesis.hand_clearance import kinematic_hand
+    from dexmove.hand_model import kinematic_hand
     from hardware.allegro import FINGERTIP_RADIUS_M
     from hardware.geometry import Pose3D
     from skills.motion import move_wrist

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from dexmove_app.dryrun import PUSH_POSTURE_RAD, TIP_FORWARD_M, WRIST_TO_TIP_M
-from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.allegro import PUSH_POSTURE_RAD, PUSH_POSTURE_TIP_DROP_M, PUSH_POSTURE_TIP_FORWARD_M
 from hardware.errors import ConfigError
 from hardware.geometry import mat_to_rot6d, quat_to_mat
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.planners import HandPlan
 
@@ -26,8 +26,8 @@ class BehindContact:
         self.half_depth_m = half_depth_m
 
     def propose(self, cloud_m, obj_pose, target, k, seed):
-        x = float(np.min(cloud_m[:, 0])) - 0.02 - 0.012 - TIP_FORWARD_M
-        pos = np.array([x, float(obj_pose[1]), 0.015 + WRIST_TO_TIP_M])
+        x = float(np.min(cloud_m[:, 0])) - 0.02 - 0.012 - PUSH_POSTURE_TIP_FORWARD_M
+        pos = np.array([x, float(obj_pose[1]), 0.015 + PUSH_POSTURE_TIP_DROP_M])
         row = np.concatenate([PUSH_POSTURE_RAD, mat_to_rot6d(quat_to_mat(DOWN_QUAT)), pos])
         return np.repeat(row[None], k, axis=0)
 
@@ -257,7 +257,7 @@ class OnTopContact:
 
     def propose(self, cloud_m, obj_pose, target, k, seed):
         top = float(np.max(cloud_m[:, 2]))
-        pos = np.array([float(obj_pose[0]) - TIP_FORWARD_M, float(obj_pose[1]), top - 0.02 + WRIST_TO_TIP_M])
+        pos = np.array([float(obj_pose[0]) - PUSH_POSTURE_TIP_FORWARD_M, float(obj_pose[1]), top - 0.02 + PUSH_POSTURE_TIP_DROP_M])
         row = np.concatenate([PUSH_POSTURE_RAD, mat_to_rot6d(quat_to_mat(DOWN_QUAT)), pos])
         return np.repeat(row[None], k, axis=0)
 
@@ -320,7 +320,7 @@ class CloseFingersPush(PushAlongX):
 def test_recorded_commands_are_the_planners_not_the_safety_layers(sim):
     """Rollout labels (``a_hand_cmd`` -> the dataset's ``a_hand_plan``) are what the planner commanded;
     the self-collision filter's change is applied at execution, for the learned policy as for the expert."""
-    from dexmove_app.synthesis.self_collision import self_collision_guard
+    from dexmove.hand_model import self_collision_guard
 
     world, rig = sim
     filtered = self_collision_guard().filter(CloseFingersPush.POSTURE, 0.006)

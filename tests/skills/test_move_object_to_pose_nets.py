@@ -1,4 +1,4 @@
-"""The DexMove skill with the shipped checkpoints (dexmove_app/checkpoints): a short episode in sim."""
+"""The DexMove skill with the shipped checkpoints (dexmove/checkpoints): a short episode in sim."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import os
 
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.errors import ConfigError, RegistryError
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.dexmove_planners import METHODS, default_checkpoint_dir, load_planners
 

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from dexmove_app.data.schema import ALL_ARRAYS
-from dexmove_app.rig import SimRigSettings, build_sim_rig
+from dexmove.data.schema import ALL_ARRAYS
 from hardware.errors import StaleSensorError
 from hardware.geometry import Pose2D
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills.observation import COMMAND_FIELDS, STEP_FIELDS, History, Observer, PoseAverage
 
 

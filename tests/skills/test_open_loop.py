@@ -7,19 +7,19 @@ import math
 import numpy as np
 import pytest
 
-from dexmove_app.data.library import TrajectoryLibrary, from_frame, relative_target, to_frame
-from dexmove_app.dryrun import PUSH_POSTURE_RAD, TIP_FORWARD_M, WRIST_TO_TIP_M
-from dexmove_app.rig import SimRigSettings, build_sim_rig
+from dexmove.data.library import TrajectoryLibrary, from_frame, relative_target, to_frame
+from hardware.allegro import PUSH_POSTURE_RAD, PUSH_POSTURE_TIP_DROP_M, PUSH_POSTURE_TIP_FORWARD_M
 from hardware.errors import ConfigError
 from hardware.geometry import mat_to_rot6d, quat_to_mat
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 
 
 def push_library(half_length_m: float) -> TrajectoryLibrary:
     """Two trajectories in the start frame: push +x by 8 cm, and a decoy that pushes -y."""
     r6 = mat_to_rot6d(quat_to_mat(np.array([0.0, 1.0, 0.0, 0.0])))
-    x0 = -half_length_m - 0.02 - 0.012 - TIP_FORWARD_M
-    contact = np.concatenate([PUSH_POSTURE_RAD, r6, [x0, 0.0, 0.015 + WRIST_TO_TIP_M]])
+    x0 = -half_length_m - 0.02 - 0.012 - PUSH_POSTURE_TIP_FORWARD_M
+    contact = np.concatenate([PUSH_POSTURE_RAD, r6, [x0, 0.0, 0.015 + PUSH_POSTURE_TIP_DROP_M]])
     frames = 120
     plan = np.repeat(contact[None], frames, axis=0)
     plan[:, 22] = x0 + np.minimum(np.arange(frames) * 0.08 / 30, 0.10)

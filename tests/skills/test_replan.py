@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.move_object_to_pose import MoveConfig, _slipping
 from skills.replan import DT_S, ReplanConfig, ReplanPolicy

@@ -7,15 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
+from hardware import allegro
 from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
 from hardware.scene import load_default_scene
 from hardware.scene.polygon import rectangle
-from hardware.sim import SimWorld, WorldConfig
+from hardware.sim import SimRigSettings, SimWorld, WorldConfig, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.single_contact_push import (
-    FINGERS_DOWN_QUAT,
     INDEX_TIP_IN_WRIST_M,
     POKE_POSTURE_RAD,
     SingleContactPush,
@@ -30,7 +29,7 @@ from skills.single_contact_push import (
 
 def test_index_tip_offset_matches_the_hand_model():
     w = SimWorld(load_default_scene(), WorldConfig(home_hand_rad=tuple(POKE_POSTURE_RAD)))
-    w.teleport_wrist(Pose3D(np.array([0.0, 0.0, 0.5]), FINGERS_DOWN_QUAT))
+    w.teleport_wrist(Pose3D(np.array([0.0, 0.0, 0.5]), allegro.FINGERS_DOWN_QUAT))
     w.advance(0.5)
     wrist = w.wrist_pose()
     tip_in_wrist = wrist.rotation.T @ (w.tip_positions()[0] - wrist.position)

@@ -6,8 +6,9 @@ import math
 
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig, load_scene_arg
+from dexmove_app.rig import load_scene_arg
 from hardware.geometry import Pose2D
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.move_object_to_pose import _Run
 from skills.observation import Observer

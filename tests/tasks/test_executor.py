@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.errors import ConfigError, RegistryError
 from hardware.geometry import Pose3D
+from hardware.sim import SimRigSettings, build_sim_rig
 from skills import CancelToken, MoveGoal, Skill, SkillResult, check_move_goal, register_skill
 from tasks import DEFAULT_SKILL, SKILL_PREFERENCE, ExecutorConfig, Goal, TaskExecutor, make_skill
 

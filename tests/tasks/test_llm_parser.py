@@ -98,7 +98,7 @@ def test_run_command_gives_image_models_the_camera_image(desk):
     """An image-taking parser gets the elbow camera's frame; nothing moves when the reply clarifies."""
     import numpy as np
 
-    from dexmove_app.rig import SimRigSettings, build_sim_rig
+    from hardware.sim import SimRigSettings, build_sim_rig
     from tasks import run_command
 
     class StillCamera:  # stands in for the elbow camera (no offscreen rendering needed)

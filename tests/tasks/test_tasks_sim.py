@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from dexmove_app.rig import SimRigSettings, build_sim_rig
 from hardware.geometry import Pose2D
+from hardware.sim import SimRigSettings, build_sim_rig
 from tasks import ExecutorConfig, TaskExecutor, load_layout, run_command, tidy
 
 pytest.importorskip("skills.single_contact_push")

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dexmove_app.data import EpisodeStore
-from dexmove_app.data.schema import REQUIRED
-from dexmove_app.data.windows import WindowReader
+from dexmove.data import EpisodeStore
+from dexmove.data.schema import REQUIRED
+from dexmove.data.windows import WindowReader
+from dexmove.nets.configs import PolicyConfig
+from dexmove.training.specs import window_spec
 from dexmove_app.evaluation.rollouts import RolloutConfig, record_rollouts
 from dexmove_app.evaluation.trials import TrialConfig
-from dexmove_app.nets.configs import PolicyConfig
-from dexmove_app.training.specs import window_spec
 
 
 class ScriptedBackend:

@@ -10,12 +10,12 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from dexmove.data.store import Episode, EpisodeStore
+from dexmove.nets import build_net, preset, save_checkpoint
 from dexmove_app.cli.main import app
-from dexmove_app.data.store import Episode, EpisodeStore
 from dexmove_app.evaluation.stats import wilson_interval
 from dexmove_app.evaluation.suite_report import compare, render_markdown, write_report
 from dexmove_app.evaluation.suite_tafo import add_field_noise, episode_object, tafo_noise_mse
-from dexmove_app.nets import build_net, preset, save_checkpoint
 
 
 def _cell(table, method, k, n, time_s=None, **labels):

@@ -96,9 +96,9 @@ def test_config_is_validated():
 
 def test_stop_key_also_trips_the_safety_monitor():
     """Behind the safety layer (as on hardware) the stop also latches the monitor's emergency stop."""
-    from dexmove_app.rig import SimRigSettings, build_sim_rig
     from dexmove_app.tui import TuiSession
     from hardware.safety import make_safe_rig
+    from hardware.sim import SimRigSettings, build_sim_rig
 
     _, raw = build_sim_rig(SimRigSettings(cameras=False))
     safe = make_safe_rig(raw)

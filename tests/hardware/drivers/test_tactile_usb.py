@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from dexmove_app.tactile import DepthLUT, Indenter, Press, SensorRenderer
-from dexmove_app.tactile.samples import write_video
+from dexmove.tactile import DepthLUT, Indenter, Press, SensorRenderer
+from dexmove.tactile.samples import write_video
 from hardware.allegro import FINGERS
 from hardware.drivers.tactile_usb import (
     TactileCamera,

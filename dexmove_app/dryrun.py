@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from hardware import allegro
+from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
 from hardware.rig import Rig
@@ -72,7 +73,7 @@ def run_dryrun(rig: Rig, scene: Scene, config: DryRunConfig | None = None, on_ev
     if not 0 < cfg.push_m <= 0.4:
         raise ConfigError(f"dry run: push_m must be in (0, 0.4] m, got {cfg.push_m}")
     obj = scene.object(cfg.object)
-    dt = 1.0 / 30.0
+    dt = CONTROL_PERIOD_S
     clock = rig.clock
     t_start = clock.now()
     steps = 0

@@ -35,10 +35,11 @@ __all__ = [
 
 
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
-    """Wrap an angle (rad) to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi if isinstance(a, np.ndarray) else (
-        (a + math.pi) % (2 * math.pi) - math.pi
-    )
+    """An angle (rad) wrapped to [-pi, pi] as ``atan2(sin a, cos a)`` (element-wise for arrays): the one
+    angle wrap of the project."""
+    if isinstance(a, np.ndarray):
+        return np.arctan2(np.sin(a), np.cos(a))
+    return math.atan2(math.sin(a), math.cos(a))
 
 
 def rot_z(yaw: float) -> np.ndarray:
@@ -191,7 +192,7 @@ class Pose2D:
         return float(math.hypot(self.x - other.x, self.y - other.y))
 
     def yaw_error_to(self, other: Pose2D) -> float:
-        """Signed smallest yaw difference ``other.yaw - self.yaw`` (rad) in [-pi, pi)."""
+        """Signed smallest yaw difference ``other.yaw - self.yaw`` (rad) in [-pi, pi]."""
         return float(wrap_angle(other.yaw - self.yaw))
 
     def to_pose3d(self, z: float = 0.0) -> Pose3D:

@@ -35,6 +35,7 @@ from typing import Literal
 import numpy as np
 
 from . import allegro
+from .control import CONTROL_PERIOD_S
 from .errors import DexMoveError, SafetyError
 from .geometry import Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
 from .interfaces import Arm, Clock, Hand, ObjectTracker, TactileSensor
@@ -62,7 +63,7 @@ class SafetyConfig:
     poll_period_s: float = 0.01
     max_step_horizon_s: float = 0.1
     """A command after a longer pause may move as far as this much time at full speed allows."""
-    first_step_horizon_s: float = 1.0 / 30.0
+    first_step_horizon_s: float = CONTROL_PERIOD_S
     estop_file: Path | None = None
     """Latch file checked on every poll (``dexmove hw stop`` writes it); None: in-process stop only."""
 

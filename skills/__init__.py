@@ -26,4 +26,4 @@ __all__ = [
 ]
 
 # The built-in skills register themselves on import.
-from . import move_object_to_pose, single_contact_push  # noqa: E402, F401
+from . import dexmove, single_contact_push  # noqa: E402, F401

@@ -11,12 +11,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hardware.control import CONTROL_PERIOD_S
 from hardware.geometry import Pose3D
 from hardware.rig import Rig
 
 from .base import SkillContext
-
-CONTROL_DT_S = 1.0 / 30.0
 
 
 def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, tol_m: float = 0.004,
@@ -31,7 +30,7 @@ def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, to
     rig.arm.command_wrist_pose(target)
     t_end = rig.clock.now() + timeout_s
     while rig.clock.now() < t_end:
-        rig.clock.sleep(CONTROL_DT_S)
+        rig.clock.sleep(CONTROL_PERIOD_S)
         state = rig.arm.read_state()
         ctx.step(wrist_pos=state.wrist_pose.position.tolist())
         if abort is not None and abort():
@@ -54,5 +53,5 @@ def settle(rig: Rig, ctx: SkillContext, duration_s: float) -> None:
     """Hold still for ``duration_s`` (commands unchanged)."""
     t_end = rig.clock.now() + duration_s
     while rig.clock.now() < t_end - 1e-9:
-        rig.clock.sleep(CONTROL_DT_S)
+        rig.clock.sleep(CONTROL_PERIOD_S)
         ctx.step()

@@ -1,8 +1,11 @@
-"""The goal of every "move object to pose" skill, its pre-motion checks and the success rule.
+"""The goal of a move - from the language parser through the task planner to the skill - its pre-motion
+checks and the success rule.
 
-The goal is a planar pose ``(x, y, yaw)`` of a named object in the table frame (metres, radians).
-:func:`check_move_goal` rejects what cannot be attempted - an unknown object, a NaN, a target whose
-footprint leaves the table or whose pose leaves the arm's workspace - before anything moves.
+:class:`MoveGoal` is a planar pose ``(x, y, yaw)`` of a named object in the table frame (metres,
+radians) and ``yaw_free``: the one way to say that the final yaw does not matter (an upright cylinder
+in a task). Every comparison of a pose with a goal (:meth:`MoveGoal.errors`, :func:`is_success`) then
+ignores the yaw. :func:`check_move_goal` rejects what cannot be attempted - an unknown object, a NaN, a
+target whose footprint leaves the table or whose pose leaves the arm's workspace - before anything moves.
 
 **Success (paper Sec. 5.1).** With the commanded displacement ``d`` (m) and rotation ``|dyaw|`` (rad)
 between the start and the target, a run succeeds when the final position error is at most
@@ -14,23 +17,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from hardware.errors import ConfigError
-from hardware.geometry import Pose2D
+from hardware.geometry import Pose2D, wrap_angle
 from hardware.rig import Rig
 
 from .base import SkillGoal
 
+__all__ = ["MoveGoal", "SuccessRule", "Tolerance", "check_move_goal", "is_success", "pose_errors", "resolve_object",
+           "tolerance"]
+
 SuccessRule = Literal["paper", "corn"]
-SUCCESS_RULES: tuple[str, ...] = ("paper", "corn")
+SUCCESS_RULES: tuple[str, ...] = get_args(SuccessRule)
 
 
 class MoveGoal(SkillGoal):
-    """Move ``object`` to ``(x, y, yaw)``: table frame, metres and radians (yaw wraps to (-pi, pi])."""
+    """Move ``object`` to ``(x, y, yaw)``: table frame, metres and radians (yaw wraps to [-pi, pi])."""
 
     object: str = Field(min_length=1, description="object name or alias in the scene")
     x: float = Field(allow_inf_nan=False, description="target x, m, table frame")
@@ -38,11 +44,18 @@ class MoveGoal(SkillGoal):
     yaw: float = Field(0.0, allow_inf_nan=False, description="target yaw, rad")
     yaw_free: bool = Field(False, description="the final yaw does not matter (an upright cylinder in a task): "
                            "only the position counts, and the skill does not turn the object on purpose")
+    explanation: str = Field("", description="why this goal (the parser's or planner's words), for people")
 
     @field_validator("yaw")
     @classmethod
     def _wrap(cls, v: float) -> float:
-        return float(math.atan2(math.sin(v), math.cos(v)))
+        return float(wrap_angle(v))
+
+    @classmethod
+    def at(cls, obj: str, pose: Pose2D, explanation: str = "", yaw_free: bool = False) -> MoveGoal:
+        """The goal of moving ``obj`` to ``pose``."""
+        return cls(object=obj, x=float(pose.x), y=float(pose.y), yaw=float(pose.yaw), yaw_free=yaw_free,
+                   explanation=explanation)
 
     @classmethod
     def from_degrees(cls, object: str, x: float, y: float, yaw_deg: float) -> MoveGoal:
@@ -52,10 +65,20 @@ class MoveGoal(SkillGoal):
     def pose(self) -> Pose2D:
         return Pose2D(self.x, self.y, self.yaw)
 
+    @property
+    def yaw_deg(self) -> float:
+        return math.degrees(self.yaw)
 
-def wrap_angle(a: float) -> float:
-    """``a`` wrapped to (-pi, pi]."""
-    return float(math.atan2(math.sin(a), math.cos(a)))
+    def errors(self, pose: Pose2D) -> tuple[float, float]:
+        """Position error (m) and absolute yaw error (rad) of ``pose`` against this goal; the yaw error
+        is 0 when the yaw is free."""
+        pos, yaw = pose_errors(pose, self.pose)
+        return pos, 0.0 if self.yaw_free else yaw
+
+    def to_dict(self) -> dict[str, Any]:
+        """The CLI's JSON shape: object, x, y (m), yaw_deg, yaw_free, explanation."""
+        return {"object": self.object, "x": round(self.x, 4), "y": round(self.y, 4), "yaw_deg": round(self.yaw_deg, 2),
+                "yaw_free": self.yaw_free, "explanation": self.explanation}
 
 
 def resolve_object(rig: Rig, name: str) -> str:
@@ -95,10 +118,14 @@ def check_move_goal(rig: Rig, goal: MoveGoal, table_margin_m: float = 0.0) -> st
 
 @dataclass(frozen=True)
 class Tolerance:
-    """Position (m) and yaw (rad) tolerances of one trial."""
+    """Position (m) and yaw (rad) tolerances of one move."""
 
     pos_m: float
     yaw_rad: float
+
+    def holds(self, pos_err_m: float, yaw_err_rad: float, fraction: float = 1.0) -> bool:
+        """Whether both errors are within ``fraction`` of the tolerances."""
+        return pos_err_m <= fraction * self.pos_m and yaw_err_rad <= fraction * self.yaw_rad
 
 
 def tolerance(start: Pose2D, target: Pose2D, rule: SuccessRule = "paper") -> Tolerance:
@@ -113,17 +140,12 @@ def tolerance(start: Pose2D, target: Pose2D, rule: SuccessRule = "paper") -> Tol
 
 
 def pose_errors(final: Pose2D, target: Pose2D) -> tuple[float, float]:
-    """Position error (m) and absolute yaw error (rad) of ``final`` against ``target``."""
+    """Position error (m) and absolute yaw error (rad) of ``final`` against the pose ``target``."""
     return math.hypot(final.x - target.x, final.y - target.y), abs(wrap_angle(final.yaw - target.yaw))
 
 
-def is_success(start: Pose2D, target: Pose2D, final: Pose2D, self_collision: bool = False,
-               rule: SuccessRule = "paper", yaw_symmetry: int = 1) -> bool:
-    """Paper Sec. 5.1 (or CORN) success. ``yaw_symmetry`` n > 1 treats yaw modulo 2 pi / n (a cylinder
-    is symmetric: pass a large n, e.g. 360, and only its position counts)."""
-    tol = tolerance(start, target, rule)
-    pos_err, yaw_err = pose_errors(final, target)
-    if yaw_symmetry > 1:
-        period = 2 * math.pi / yaw_symmetry
-        yaw_err = abs((final.yaw - target.yaw + period / 2) % period - period / 2)
-    return (not self_collision) and pos_err <= tol.pos_m and yaw_err <= tol.yaw_rad
+def is_success(start: Pose2D, goal: MoveGoal, final: Pose2D, self_collision: bool = False,
+               rule: SuccessRule = "paper") -> bool:
+    """Paper Sec. 5.1 (or CORN) success of a move from ``start`` that ended at ``final``; only the position
+    counts for a goal whose yaw is free."""
+    return (not self_collision) and tolerance(start, goal.pose, rule).holds(*goal.errors(final))

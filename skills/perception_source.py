@@ -14,6 +14,7 @@ from dexmove.data.schema import POINT_CLOUD_SIZE
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
+from hardware.scene.surface import ObjectGeometry
 
 from .observation import Observation
 
@@ -22,7 +23,7 @@ def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
                  num_points: int = POINT_CLOUD_SIZE) -> np.ndarray:
     """(num_points, 3) float32 object points in the table frame (m)."""
     if rig.cameras:
-        from dexmove.perception import ObjectCloudConfig, perceive_object
+        from dexmove.perception import ObjectCloudConfig, perceive_object  # lazy: open3d, only with cameras
 
         return perceive_object(rig, name, config=ObjectCloudConfig(num_points=num_points, seed=seed)).points
     if rig.scene is None:
@@ -32,8 +33,6 @@ def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
 
 def _model_points(obj, pose: Pose2D, rng: np.random.Generator, n: int) -> np.ndarray:
     """(n, 3) float32 points on the scene model ``obj`` standing upright at ``pose`` (table frame, m)."""
-    from hardware.scene.surface import ObjectGeometry
-
     local = ObjectGeometry.of(obj).sample_surface(rng, n)
     xy = Pose2D(pose.x, pose.y, pose.yaw).transform_points(local[:, :2])
     return np.column_stack([xy, local[:, 2] + obj.rest_height()]).astype(np.float32)

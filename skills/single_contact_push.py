@@ -37,14 +37,15 @@ from typing import Literal
 import numpy as np
 
 from hardware import allegro
+from hardware.control import CONTROL_HZ, CONTROL_PERIOD_S
 from hardware.errors import ConfigError, DexMoveError
-from hardware.geometry import Pose2D, Pose3D, quat_mul
+from hardware.geometry import Pose2D, Pose3D, quat_mul, wrap_angle
 from hardware.rig import Rig
 from hardware.scene.schema import ObjectBase
 from hardware.types import TrackedObject
 
 from .base import Skill, SkillContext, SkillResult, register_skill
-from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance, wrap_angle
+from .move_goal import MoveGoal, SuccessRule, check_move_goal, is_success, pose_errors, tolerance
 
 __all__ = [
     "INDEX_TIP_IN_WRIST_M",
@@ -296,7 +297,7 @@ class SingleContactPush(Skill[MoveGoal]):
 
     def _tick(self, rig: Rig, ctx: SkillContext, st: _TrialState, **telemetry) -> bool:
         """Advance one 30 Hz period; read tactile (watchdog) and the hand (self-collision). Returns contact."""
-        rig.clock.sleep(1.0 / 30.0)
+        rig.clock.sleep(CONTROL_PERIOD_S)
         st.steps += 1
         now = rig.clock.now()
         tac = rig.tactile.read()
@@ -306,7 +307,7 @@ class SingleContactPush(Skill[MoveGoal]):
             raise _Abort("tactile data of the index fingertip is not finite")
         touching = bool(reading.in_contact)
         if touching:
-            st.contact_time_s += 1.0 / 30.0
+            st.contact_time_s += CONTROL_PERIOD_S
             if st.first_contact_s is None:
                 st.first_contact_s = now
         hand = rig.hand.read_state()
@@ -333,7 +334,7 @@ class SingleContactPush(Skill[MoveGoal]):
         """Move the fingertip in a straight line to ``goal`` (3,) at ``speed`` while turning to ``heading``."""
         start = self._tip(rig)
         dist = float(np.linalg.norm(goal - start))
-        n = max(1, math.ceil(dist / (speed / 30.0)))
+        n = max(1, math.ceil(dist / (speed / CONTROL_HZ)))
         for k in range(1, n + 1):
             self._command_tip(rig, start + (goal - start) * (k / n), heading)
             self._tick(rig, ctx, st, mode="move")
@@ -398,7 +399,6 @@ class SingleContactPush(Skill[MoveGoal]):
         target = goal.pose
         self._target_yaw = target.yaw
         self._yaw_free = goal.yaw_free
-        sym = 360 if goal.yaw_free else 1  # yaw_free: only the position counts
         st = _TrialState(rig.clock.now())
         ctx.phase("perceive")
         rig.tactile.reset_reference()
@@ -423,7 +423,7 @@ class SingleContactPush(Skill[MoveGoal]):
                     ctx.phase("verify")
                     self._back_off(rig, ctx, st, z_safe)
                     pose = self._read_object(rig, name, st).pose2d
-                    if is_success(start, target, pose, st.self_collision, cfg.success_rule, sym):
+                    if is_success(start, goal, pose, st.self_collision, cfg.success_rule):
                         message = "reached the target pose"
                         break
                     stroke = self._plan(obj, pose, target, tol.pos_m, tol.yaw_rad)
@@ -449,7 +449,7 @@ class SingleContactPush(Skill[MoveGoal]):
             message = str(e)
         st.end_s = rig.clock.now()
         final = self._final_pose(rig, name, st, pose)
-        ok = is_success(start, target, final, st.self_collision, cfg.success_rule, sym) and not message.startswith(
+        ok = is_success(start, goal, final, st.self_collision, cfg.success_rule) and not message.startswith(
             ("the tracker", "tactile"))
         return self._result(ok, message, final, target, st, strokes, max(0, approaches - 1), start)
 
@@ -589,7 +589,7 @@ class SingleContactPush(Skill[MoveGoal]):
             goal_xy = contact - u * r + u * depth
             step = goal_xy - cmd
             n = float(np.linalg.norm(step))
-            vmax = cfg.push_speed_m_s / 30.0
+            vmax = cfg.push_speed_m_s / CONTROL_HZ
             if n > vmax:
                 step *= vmax / n
             cmd = cmd + step

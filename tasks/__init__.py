@@ -6,7 +6,7 @@ Entry points: :func:`parse_command` (text -> goals), :func:`run_command` (parse 
 
 from .commands import run_command
 from .executor import ExecutorConfig, StepResult, TaskEvent, TaskExecutor, TaskReport
-from .goals import ClarificationError, Goal, GoalSet, SceneState
+from .goals import ClarificationError, GoalSet, SceneState
 from .handover import handover_goal
 from .layout import Layout, LayoutError, load_layout, load_layout_text
 from .parsing import available_parsers, get_parser, parse_command
@@ -16,7 +16,7 @@ from .sorting import assign_regions, sort_goals
 from .tidy import tidy
 
 __all__ = [
-    "DEFAULT_SKILL", "SKILL_PREFERENCE", "ClarificationError", "ExecutorConfig", "Goal", "GoalSet", "Layout",
+    "DEFAULT_SKILL", "SKILL_PREFERENCE", "ClarificationError", "ExecutorConfig", "GoalSet", "Layout",
     "LayoutError", "Move", "PlanningError", "SceneState", "StepResult", "TaskEvent", "TaskExecutor", "TaskReport",
     "assign_regions", "available_parsers", "get_parser", "handover_goal", "load_layout", "load_layout_text",
     "make_skill", "parse_command", "plan_all", "run_command", "sort_goals", "tidy",

@@ -32,9 +32,9 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
 from skills import CancelToken, Skill, SkillEvent, SkillResult
-from skills.move_goal import MoveGoal, is_success, pose_errors, tolerance
+from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
-from .goals import Goal, SceneState
+from .goals import SceneState
 from .planner import Move, PlannerConfig, PlanningError, is_done, next_move, plan_all, yaw_symmetric
 from .skill_choice import make_skill
 
@@ -51,7 +51,7 @@ class ExecutorConfig:
     drift_m: float = 0.01
     """An object not being moved that shifts more than this (m) or ``drift_rad`` counts as drifted."""
     drift_rad: float = math.radians(3.0)
-    success_rule: str = "paper"
+    success_rule: SuccessRule = "paper"
     park_tolerance_m: float = 0.03
     """A park move only needs to end this close (m) to its spot."""
     planner: PlannerConfig = field(default_factory=PlannerConfig)
@@ -97,7 +97,7 @@ class StepResult:
 class TaskReport:
     """The outcome of a task: its goals, every step, and whether every goal was reached."""
 
-    goals: list[Goal]
+    goals: list[MoveGoal]
     results: list[StepResult] = field(default_factory=list)
     success: bool = False
     status: str = "failed"
@@ -115,9 +115,9 @@ class TaskReport:
                 "skill": self.skill}
 
 
-def stages(goals: list[Goal]) -> list[dict[str, Goal]]:
+def stages(goals: list[MoveGoal]) -> list[dict[str, MoveGoal]]:
     """Consecutive goals for distinct objects, grouped (object -> goal)."""
-    out: list[dict[str, Goal]] = []
+    out: list[dict[str, MoveGoal]] = []
     for g in goals:
         if not out or g.object in out[-1]:
             out.append({})
@@ -166,7 +166,7 @@ class TaskExecutor:
         if self._events is not None:
             self._events(TaskEvent(kind, self.rig.clock.now(), data, step, skill_event))
 
-    def plan(self, goals: list[Goal]) -> list[Move]:
+    def plan(self, goals: list[MoveGoal]) -> list[Move]:
         """The whole plan from the tracked poses, assuming each move lands exactly (nothing moves)."""
         poses = self.poses()
         moves: list[Move] = []
@@ -178,7 +178,7 @@ class TaskExecutor:
         return moves
 
     # ------------------------------------------------------------------ run
-    def run(self, goals: list[Goal]) -> TaskReport:
+    def run(self, goals: list[MoveGoal]) -> TaskReport:
         """Execute ``goals`` (see the module docstring); returns the report, never raises for a failed move.
 
         A plan that cannot be found before anything moved raises PlanningError (a ConfigError)."""
@@ -203,11 +203,9 @@ class TaskExecutor:
         last = {g.object: g for g in report.goals}
         ok = True
         for name, g in last.items():
-            sym = yaw_symmetric(self.scene, name)
-            pos_err, yaw_err = pose_errors(poses[name], g.pose)
-            yaw_err = 0.0 if sym else yaw_err
-            reached = is_success(self._task_start[name], g.pose, poses[name], False, self.config.success_rule,  # type: ignore[arg-type]
-                                 360 if sym else 1)
+            g = self._with_symmetry(g)
+            pos_err, yaw_err = g.errors(poses[name])
+            reached = is_success(self._task_start[name], g, poses[name], False, self.config.success_rule)
             report.final[name] = {"pos_err_m": round(pos_err, 4), "yaw_err_deg": round(math.degrees(yaw_err), 2),
                                   "reached": reached}
             ok = ok and reached
@@ -220,7 +218,7 @@ class TaskExecutor:
             "every goal reached" if report.success else "some goals were not reached")
         self.emit("done", report=report.to_dict(), wall_s=time.perf_counter() - wall0)
 
-    def _run_stage(self, stage: dict[str, Goal], report: TaskReport) -> bool:
+    def _run_stage(self, stage: dict[str, MoveGoal], report: TaskReport) -> bool:
         """Run one stage; False when the task must stop (cancelled)."""
         targets = {n: g.pose for n, g in stage.items()}
         starts = self.poses()
@@ -274,40 +272,41 @@ class TaskExecutor:
         self.emit("info", message=f"stage stopped after {limit} steps")
         return True
 
+    def _with_symmetry(self, goal: MoveGoal) -> MoveGoal:
+        """``goal`` with a free yaw when its object is an upright cylinder (its yaw cannot be seen or matter)."""
+        if goal.yaw_free or not yaw_symmetric(self.scene, goal.object):
+            return goal
+        return goal.model_copy(update={"yaw_free": True})
+
     def _done(self, name: str, pose: Pose2D, target: Pose2D) -> bool:
         return is_done(self.scene, name, pose, target, self.config.planner)
 
     def _step(self, step: int, move: Move, poses: dict[str, Pose2D], start: Pose2D,
               attempt: int) -> tuple[StepResult, dict[str, Pose2D]]:
         """Run and verify one move; returns the result and every object's pose at verification."""
-        name, target = move.object, move.target
-        sym = yaw_symmetric(self.scene, name)  # an upright cylinder: its yaw does not count
-        if sym:
-            target = Pose2D(target.x, target.y, poses[name].yaw)
+        name = move.object
+        goal = self._with_symmetry(MoveGoal.at(name, move.target, move.reason))
+        target = goal.pose
         self.emit("step_start", step, object=name, move_kind=move.kind, attempt=attempt, reason=move.reason,
-                  target={"x": target.x, "y": target.y, "yaw_deg": math.degrees(target.yaw)})
+                  target={"x": target.x, "y": target.y, "yaw_deg": math.degrees(target.yaw), "yaw_free": goal.yaw_free})
 
         def forward(e: SkillEvent) -> None:
             self.emit("skill", step, e)
 
-        goal = MoveGoal(object=name, x=target.x, y=target.y, yaw=target.yaw, yaw_free=sym)
         try:
             res: SkillResult = self.skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
         after = self.poses()
         final = after[name]
-        pos_err, yaw_err = pose_errors(final, target)
-        if sym:
-            yaw_err = 0.0
+        pos_err, yaw_err = goal.errors(final)
         if move.kind in ("park", "via"):
             ok = pos_err <= self.config.park_tolerance_m
         else:
-            ok = is_success(start, target, final, bool(res.metrics.get("self_collision", False)),
-                            self.config.success_rule, 360 if sym else 1)  # type: ignore[arg-type]
+            ok = is_success(start, goal, final, bool(res.metrics.get("self_collision", False)), self.config.success_rule)
         if res.status == "cancelled":
             ok = False
-        tol = tolerance(start, target, self.config.success_rule)  # type: ignore[arg-type]
+        tol = tolerance(start, target, self.config.success_rule)
         if move.kind in ("park", "via"):
             msg = res.message if not ok else f"{move.kind} point reached within {self.config.park_tolerance_m * 100:.1f} cm"
         else:

@@ -1,7 +1,8 @@
 """Task goals: what a parser produces and the executor runs, plus the scene state parsers read.
 
-A :class:`Goal` is ``(object, x, y, yaw)`` in the table frame (metres, radians) with a short
-explanation; a :class:`GoalSet` is the ordered goals of one command. :class:`SceneState` is what a
+A goal is a :class:`skills.move_goal.MoveGoal` - ``(object, x, y, yaw)`` in the table frame (metres,
+radians), ``yaw_free`` and a short explanation - the same object from the parser to the skill; a
+:class:`GoalSet` is the ordered goals of one command. :class:`SceneState` is what a
 parser grounds language against: the scene file plus the current object poses (from the tracker when
 a rig runs), the pose of each object before its last move ("put it back") and the object the last
 command was about ("it").
@@ -12,19 +13,18 @@ exits 2 and nothing moves) naming the candidates.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field
 
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import Scene
 from hardware.scene.schema import ObjectBase
-from skills.move_goal import MoveGoal, wrap_angle
+from skills.move_goal import MoveGoal
 
-__all__ = ["ClarificationError", "Goal", "GoalSet", "SceneState"]
+__all__ = ["ClarificationError", "GoalSet", "SceneState"]
 
 
 class ClarificationError(ConfigError):
@@ -37,50 +37,12 @@ class ClarificationError(ConfigError):
         self.candidates = list(candidates or [])
 
 
-class Goal(BaseModel):
-    """Move ``object`` (its primary scene name) to ``(x, y, yaw)``: table frame, m and rad."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    object: str = Field(min_length=1)
-    x: float = Field(allow_inf_nan=False, description="m, table frame")
-    y: float = Field(allow_inf_nan=False, description="m, table frame")
-    yaw: float = Field(0.0, allow_inf_nan=False, description="rad, wrapped to (-pi, pi]")
-    explanation: str = ""
-
-    @field_validator("yaw")
-    @classmethod
-    def _wrap(cls, v: float) -> float:
-        return wrap_angle(v)
-
-    @classmethod
-    def at(cls, obj: str, pose: Pose2D, explanation: str = "") -> Goal:
-        return cls(object=obj, x=float(pose.x), y=float(pose.y), yaw=float(pose.yaw), explanation=explanation)
-
-    @property
-    def pose(self) -> Pose2D:
-        return Pose2D(self.x, self.y, self.yaw)
-
-    @property
-    def yaw_deg(self) -> float:
-        return math.degrees(self.yaw)
-
-    def move_goal(self) -> MoveGoal:
-        """The skill goal (``MoveGoal``) for this move."""
-        return MoveGoal(object=self.object, x=self.x, y=self.y, yaw=self.yaw)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The CLI's JSON shape: object, x, y (m), yaw_deg, explanation."""
-        return {"object": self.object, "x": round(self.x, 4), "y": round(self.y, 4),
-                "yaw_deg": round(self.yaw_deg, 2), "explanation": self.explanation}
-
-
 class GoalSet(BaseModel):
     """The goals of one command, in order, and why (one sentence per goal, or a summary)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    goals: list[Goal] = Field(min_length=1)
+    goals: list[MoveGoal] = Field(min_length=1)
     explanation: str = ""
     text: str = ""
 
@@ -127,7 +89,7 @@ class SceneState:
         self.poses[obj] = new_pose
         self.last_object = obj
 
-    def check_goal_names(self, goals: list[Goal]) -> None:
+    def check_goal_names(self, goals: list[MoveGoal]) -> None:
         known = self.scene.object_names
         for g in goals:
             if g.object not in known:

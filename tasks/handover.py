@@ -22,8 +22,9 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import Person
 from hardware.scene.schema import ObjectBase
+from skills.move_goal import MoveGoal
 
-from .goals import ClarificationError, Goal, SceneState
+from .goals import ClarificationError, SceneState
 from .placement import PlacementConfig, find_free_spot, on_table
 
 __all__ = ["HandoverConfig", "handover_goal"]
@@ -41,7 +42,7 @@ def _nearest_table_point(half: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def handover_goal(state: SceneState, obj: ObjectBase, person: Person, part: str | None = None,
-                  cfg: HandoverConfig | None = None, reserved: dict[str, np.ndarray] | None = None) -> Goal:
+                  cfg: HandoverConfig | None = None, reserved: dict[str, np.ndarray] | None = None) -> MoveGoal:
     """The goal that hands ``obj`` (by ``part``, a landmark name or alias) to ``person``."""
     cfg = cfg or HandoverConfig()
     scene = state.scene
@@ -86,5 +87,5 @@ def handover_goal(state: SceneState, obj: ObjectBase, person: Person, part: str 
     if spot is None:
         raise ConfigError(f"no free place at the table edge near {person.name!r} for {obj.name!r}")
     what = f"its {lm.name} " if lm is not None else ""
-    return Goal.at(obj.name, spot, f"hand {obj.name} to {person.name}: {what}towards {person.name}, at the "
+    return MoveGoal.at(obj.name, spot, f"hand {obj.name} to {person.name}: {what}towards {person.name}, at the "
                                    "table edge nearest them")

@@ -29,8 +29,9 @@ from hardware.scene import Scene, builtin_scenes, load_scene, load_scene_text
 from hardware.scene.diagnostics import locate
 from hardware.scene.loader import parse_yaml
 from hardware.scene.polygon import overlap_depth
+from skills.move_goal import MoveGoal
 
-from .goals import Goal, SceneState
+from .goals import SceneState
 from .placement import PlacementConfig, on_table, region_slot
 
 __all__ = ["Layout", "LayoutError", "RegionTarget", "load_layout", "load_layout_text"]
@@ -96,8 +97,8 @@ class Layout:
     source: str = "<string>"
     name: str = "layout"
 
-    def goals(self) -> list[Goal]:
-        return [Goal.at(n, p, f"{n} to its place in the layout") for n, p in self.targets.items()]
+    def goals(self) -> list[MoveGoal]:
+        return [MoveGoal.at(n, p, f"{n} to its place in the layout") for n, p in self.targets.items()]
 
 
 def _where(source: str, node: yaml.Node | None, loc: tuple) -> str:

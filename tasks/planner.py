@@ -191,7 +191,7 @@ def turn_via_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], target: 
     A long object (keyboard, book) turned far over a short distance must be orbited by the fingers and
     slips off (on the benchmark's lone-object trials of the keyboard and book, 30-90 deg turns over
     < 15 cm succeeded 19 of 48 times, over 30-45 cm 25 of 25); the DexMove skill swings such goals out
-    itself (``skills.swing``) but not when other objects lie near its two legs, as on a crowded desk. The
+    itself (``skills.dexmove.swing``) but not when other objects lie near its two legs, as on a crowded desk. The
     planner then looks further: a point ``turn_via_legs_m`` from the start in one of 24 directions, at
     the start's yaw plus half the turn, on the table, whose two legs (start to it, it to the target)
     sweep corridors ``turn_via_clearance_m`` clear of every other object. Among the clear points of the

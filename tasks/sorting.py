@@ -17,8 +17,9 @@ import numpy as np
 from hardware.errors import ConfigError
 from hardware.scene import Region
 from hardware.scene.schema import ObjectBase
+from skills.move_goal import MoveGoal
 
-from .goals import Goal, SceneState
+from .goals import SceneState
 from .parsing.grounding import _size
 from .placement import PlacementConfig, region_slot
 
@@ -51,7 +52,7 @@ def assign_regions(objects: list[ObjectBase], rule: SortRule, regions: list[Regi
 
 
 def sort_goals(state: SceneState, objects: list[ObjectBase], mapping: dict[str, Region],
-               cfg: PlacementConfig | None = None) -> list[Goal]:
+               cfg: PlacementConfig | None = None) -> list[MoveGoal]:
     """Goals that put each of ``objects`` into its region in ``mapping`` (skipping those already there)."""
     cfg = cfg or PlacementConfig()
     def inside(obj: ObjectBase) -> bool:
@@ -59,7 +60,7 @@ def sort_goals(state: SceneState, objects: list[ObjectBase], mapping: dict[str, 
 
     moving = {o.name for o in objects if not inside(o)}
     fixed = {n: state.footprint(n) for n in state.scene.object_names if n not in moving}
-    goals: list[Goal] = []
+    goals: list[MoveGoal] = []
     for obj in objects:
         region = mapping[obj.name]
         if obj.name not in moving:
@@ -68,5 +69,5 @@ def sort_goals(state: SceneState, objects: list[ObjectBase], mapping: dict[str, 
         if spot is None:
             raise ConfigError(f"region {region.name!r} has no free place left for {obj.name!r}")
         fixed[f"target of {obj.name}"] = obj.footprint(spot)
-        goals.append(Goal.at(obj.name, spot, f"{obj.name} to {region.name}"))
+        goals.append(MoveGoal.at(obj.name, spot, f"{obj.name} to {region.name}"))
     return goals

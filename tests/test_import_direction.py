@@ -44,6 +44,7 @@ HARDWARE_API = (
     "hardware.errors",
     "hardware.allegro",
     "hardware.tactile_layout",
+    "hardware.control",
     "hardware.scene",
     "hardware.rig",  # the Rig container skills and tasks receive; it holds interfaces only (checked below)
 )

@@ -28,18 +28,17 @@ import numpy as np
 from hardware.errors import ConfigError
 from hardware.geometry import rot_z
 
-HAND_DIM = 25
+from .schema import HAND_DIM, HAND_POS, HAND_ROT6D
 
 
 def to_frame(hand: np.ndarray, origin_xy: np.ndarray, yaw: float) -> np.ndarray:
     """(..., 25) hand states from the table frame into the frame at (origin, yaw)."""
     h = np.array(hand, dtype=np.float64)
     R = rot_z(-yaw)
-    r6 = h[..., 16:22]
-    h[..., 16:19] = r6[..., 0:3] @ R.T
-    h[..., 19:22] = r6[..., 3:6] @ R.T
-    p = h[..., 22:25] - np.array([origin_xy[0], origin_xy[1], 0.0])
-    h[..., 22:25] = p @ R.T
+    r6 = h[..., HAND_ROT6D]
+    h[..., HAND_ROT6D] = np.concatenate([r6[..., 0:3] @ R.T, r6[..., 3:6] @ R.T], axis=-1)
+    p = h[..., HAND_POS] - np.array([origin_xy[0], origin_xy[1], 0.0])
+    h[..., HAND_POS] = p @ R.T
     return h
 
 
@@ -47,10 +46,9 @@ def from_frame(hand: np.ndarray, origin_xy: np.ndarray, yaw: float) -> np.ndarra
     """Inverse of :func:`to_frame`."""
     h = np.array(hand, dtype=np.float64)
     R = rot_z(yaw)
-    r6 = h[..., 16:22]
-    h[..., 16:19] = r6[..., 0:3] @ R.T
-    h[..., 19:22] = r6[..., 3:6] @ R.T
-    h[..., 22:25] = h[..., 22:25] @ R.T + np.array([origin_xy[0], origin_xy[1], 0.0])
+    r6 = h[..., HAND_ROT6D]
+    h[..., HAND_ROT6D] = np.concatenate([r6[..., 0:3] @ R.T, r6[..., 3:6] @ R.T], axis=-1)
+    h[..., HAND_POS] = h[..., HAND_POS] @ R.T + np.array([origin_xy[0], origin_xy[1], 0.0])
     return h
 
 

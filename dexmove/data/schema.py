@@ -30,9 +30,10 @@ from typing import Literal
 
 import numpy as np
 
+from hardware.control import CONTROL_HZ
 from hardware.tactile_layout import NUM_CHANNELS, NUM_MARKERS
 
-FRAME_HZ = 30.0
+FRAME_HZ = CONTROL_HZ
 """Frame rate of every step-array (Hz)."""
 NUM_FINGERS = 4
 """F: fingers with a tactile sensor, in the order index, middle, ring, thumb."""
@@ -139,12 +140,21 @@ gives zeros (no label)."""
 STEP_ARRAYS: tuple[ArraySpec, ...] = _CORE_STEP_ARRAYS + LABEL_ARRAYS
 LABEL_NAMES = frozenset(a.name for a in LABEL_ARRAYS)
 
+HAND_A = slice(0, _J)
+"""A_hand (16,) rad in a hand vector (``contact_hand``, a library plan frame, the contact policy's X_1)."""
+HAND_ROT6D = slice(_J, _J + 6)
+"""R_wrist as the 6-D rotation (first two columns) in a hand vector."""
+HAND_POS = slice(_J + 6, _J + 9)
+"""T_wrist (3,) m in a hand vector."""
+HAND_DIM = _J + 9
+"""Length of a hand vector: (A_hand, R_wrist 6-D, T_wrist) = 25."""
+
 EPISODE_ARRAYS: tuple[ArraySpec, ...] = (
     ArraySpec("target", "episode", (3,), "float32", "m, m, rad", "table", "P_target, omega_target",
               "goal object pose (x, y, yaw); yaw relative turns are target[2] - obj_init[2]"),
     ArraySpec("obj_init", "episode", (3,), "float32", "m, m, rad", "table", "P_obj_0",
               "object pose at frame 0"),
-    ArraySpec("contact_hand", "episode", (_J + 6 + 3,), "float32", "rad | 1 | m", "table",
+    ArraySpec("contact_hand", "episode", (HAND_DIM,), "float32", "rad | 1 | m", "table",
               "(A_hand, R_wrist, T_wrist)_0",
               "contact hand pose: 16 joint angles, wrist rot6d, wrist position; the contact policy's X_1"),
     ArraySpec("point_cloud", "episode", (POINT_CLOUD_SIZE, 3), "float32", "m", "table", "D",

@@ -9,7 +9,7 @@ wrist pose does not matter) and, when a commanded posture brings a pair closer t
 the abduction joints (``*_j0``, the thumb's ``th_j0``/``th_j1``) of the two fingers apart along the
 finite-difference gradient of their distance, within the joint limits, until the pair is clear or
 ``max_change_rad`` is used up. Flexion is never changed, so the fingertips stay in their plane of
-motion. :class:`skills.move_object_to_pose.MoveObjectToPose` passes every hand command through it.
+motion. :class:`skills.dexmove.MoveObjectToPose` passes every hand command through it.
 """
 
 from __future__ import annotations

@@ -121,7 +121,7 @@ def policy_fields(batch: dict[str, torch.Tensor], command_input: bool = False) -
     commands relative to the *current command* (``hist.<name>_plan`` at the current frame): increments of
     the plan, free of the steady tracking offset between command and measurement, which would otherwise be
     re-applied, and integrate, every chunk. Decoding (:func:`policy_decode_future`) adds them to the state
-    it is given; a controller adds the increments to its own last command (``skills.move_object_to_pose``).
+    it is given; a controller adds the increments to its own last command (``skills.dexmove``).
     ``command_input``: ``hist`` also carries the command offsets (``hist.<name>_plan``, see
     :func:`policy_history`)."""
     h = {n: batch[f"hist.{n}"] for n in POLICY_ARRAYS}

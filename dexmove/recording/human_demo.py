@@ -7,14 +7,13 @@ four tactile streams, the object pose and the target at 30 FPS as a ``human_demo
 
 from __future__ import annotations
 
+from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.interfaces import Clock, ObjectTracker, TactileSensor
 
 from ..data import EpisodeStore
 from .recorder import DemoRecorder
-
-FRAME_DT_S = 1.0 / 30.0
 
 
 def record_human_demo(store: EpisodeStore, tactile: TactileSensor, tracker: ObjectTracker, clock: Clock,
@@ -31,10 +30,10 @@ def record_human_demo(store: EpisodeStore, tactile: TactileSensor, tracker: Obje
         tactile.reset_reference()
     rec.start(object_name)
     t_next = clock.now()
-    for _ in range(max(1, int(round(seconds / FRAME_DT_S)))):
+    for _ in range(max(1, int(round(seconds / CONTROL_PERIOD_S)))):
         clock.sleep_until(t_next)
         rec.capture()
-        t_next += FRAME_DT_S
+        t_next += CONTROL_PERIOD_S
     end = tracker.read()[object_name].pose2d
     err = (float(end.distance_to(target)), abs(float(end.yaw_error_to(target))))
     index = rec.finish(target, unit, err, success=True, meta={"source": "wearable device"})

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D, Pose3D
 from hardware.scene.schema import Scene
@@ -26,7 +27,6 @@ from ..data import EpisodeStore
 from .expert import PushPlan, push_geometry, sample_push
 from .recorder import DemoRecorder
 
-CONTROL_DT_S = 1.0 / 30.0
 HOLD_S = 0.3
 """Recorded time after the push ends (the object settles)."""
 
@@ -60,7 +60,7 @@ class SimDemoSummary:
 def _wait(rig, seconds: float) -> None:
     t_end = rig.clock.now() + seconds
     while rig.clock.now() < t_end:
-        rig.clock.sleep(CONTROL_DT_S)
+        rig.clock.sleep(CONTROL_PERIOD_S)
         if not rig.arm.read_state().moving:
             break
 
@@ -84,13 +84,13 @@ def record_push(world, rig, recorder: DemoRecorder, plan: PushPlan, unit_id: int
     rig.tactile.reset_reference()
     recorder.start(plan.object)
     a, b = geo["start"].position, geo["end"].position
-    n = max(2, int(np.ceil(np.linalg.norm(b - a) / (plan.speed_m_s * CONTROL_DT_S))))
+    n = max(2, int(np.ceil(np.linalg.norm(b - a) / (plan.speed_m_s * CONTROL_PERIOD_S))))
     for k in range(1, n + 1):
         rig.arm.command_wrist_pose(Pose3D(a + (b - a) * k / n, geo["start"].quat))
-        rig.clock.sleep(CONTROL_DT_S)
+        rig.clock.sleep(CONTROL_PERIOD_S)
         recorder.capture()
-    for _ in range(int(round(HOLD_S / CONTROL_DT_S))):
-        rig.clock.sleep(CONTROL_DT_S)
+    for _ in range(int(round(HOLD_S / CONTROL_PERIOD_S))):
+        rig.clock.sleep(CONTROL_PERIOD_S)
         recorder.capture()
     final = rig.tracker.read()[plan.object]
     end = final.pose2d

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hardware import allegro
+from hardware.control import CONTROL_PERIOD_S
 from hardware.geometry import Pose2D, Pose3D, mat_to_rot6d, quat_to_mat, rot_z
 from hardware.interfaces.arm import ArmLimits, WorkspaceBounds
 
@@ -33,7 +34,6 @@ from .contact import Contact, _to_object
 from .directions import Direction
 from .instances import TABLE_SIZE_M, ObjectInstance
 
-FRAME_DT_S = 1.0 / 30.0
 R_TIP = allegro.FINGERTIP_RADIUS_M
 
 
@@ -136,7 +136,7 @@ def object_path(inst: ObjectInstance, target: Target, cfg: TargetConfig, lever_m
     travel_s = target.distance_m / cfg.peak_speed_m_s + abs(target.yaw_change_rad) * lever_m / cfg.peak_rotation_speed_m_s
     move_s = MIN_JERK_PEAK * max(travel_s, abs(target.yaw_change_rad) / cfg.peak_yaw_rate_rad_s)
     move_s = max(move_s, 0.5)
-    n = int(math.ceil(move_s / FRAME_DT_S)) + 1
+    n = int(math.ceil(move_s / CONTROL_PERIOD_S)) + 1
     s = np.concatenate([min_jerk(n), np.ones(cfg.settle_frames)])
     u = np.array([math.cos(target.direction), math.sin(target.direction)])
     xy = s[:, None] * (target.distance_m * u)[None]
@@ -192,10 +192,10 @@ def within_limits(qpos: np.ndarray, workspace: WorkspaceBounds, limits: ArmLimit
         return False
     if len(pos) < 2:
         return True
-    v = np.linalg.norm(np.diff(pos, axis=0), axis=1) / FRAME_DT_S
+    v = np.linalg.norm(np.diff(pos, axis=0), axis=1) / CONTROL_PERIOD_S
     q = qpos[:, 3:7]
     dots = np.clip(np.abs(np.einsum("ij,ij->i", q[1:], q[:-1])), 0.0, 1.0)
-    w = 2 * np.arccos(dots) / FRAME_DT_S
+    w = 2 * np.arccos(dots) / CONTROL_PERIOD_S
     return bool(v.max() <= slack * limits.max_linear_speed_m_s and w.max() <= slack * limits.max_angular_speed_rad_s)
 
 

@@ -204,8 +204,8 @@ def eval_bench(
       dexmove bench eval --json
       dexmove bench eval --trials 1 --workers 1,2 --objects book,mouse
     """
+    from ..evaluation import SkillsBackend
     from ..evaluation.bench import bench_eval
-    from .eval import SkillsBackend
 
     counts = tuple(int(w) for w in workers.split(",") if w.strip())
     names = tuple(o.strip() for o in objects.split(",") if o.strip()) if objects else None

@@ -118,7 +118,7 @@ def relabel(
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from skills.replan import ReplanConfig, ReplanPolicy
+    from skills.dexmove.replan import ReplanConfig, ReplanPolicy
 
     from ..evaluation.rollouts import relabel_store
     from ._common import err_console

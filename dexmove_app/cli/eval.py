@@ -1,12 +1,10 @@
 """``dexmove eval``: success rate and time of a method on seeded trials in the simulator (paper Sec. 5.1).
 
-The command parses its options and calls :func:`dexmove_app.evaluation.run_eval` with
-:class:`SkillsBackend`, which supplies the skill layer (the evaluation core sits below it).
+The command parses its options and calls :func:`dexmove_app.evaluation.run_eval`.
 """
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -14,26 +12,9 @@ import typer
 
 from ._common import console, print_json, run_cli
 
-__all__ = ["SkillsBackend", "app"]
+__all__ = ["app"]
 
 app = typer.Typer(invoke_without_command=True)  # help: eval_cmd's docstring (a help= here would hide its examples)
-
-
-class SkillsBackend:
-    """The skill layer for the evaluation runner: registered skills and ``skills.move_goal.is_success``.
-
-    Module-level and stateless, so it pickles into ``spawn`` worker processes."""
-
-    def make_skill(self, method: Any, options: dict[str, Any]) -> Any:
-        importlib.import_module(method.module)  # registers the method's skill
-        from skills import get_skill
-
-        return get_skill(method.skill, **options)
-
-    def is_success(self, start, target, final, self_collision: bool, rule: str, yaw_symmetry: int) -> bool:
-        from skills.move_goal import is_success
-
-        return is_success(start, target, final, self_collision, rule, yaw_symmetry)
 
 
 def _objects(value: str | None) -> tuple[str, ...] | None:
@@ -84,7 +65,7 @@ def eval_cmd(
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,  # type: ignore[arg-type]
                      objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,  # type: ignore[arg-type]
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s})
-    report = run_eval(cfg, SkillsBackend(), workers=workers, out=out, progress=progress)
+    report = run_eval(cfg, workers=workers, out=out, progress=progress)
     if json_out:
         print_json(report)
         return
@@ -177,6 +158,7 @@ def suite_cmd(
       dexmove eval suite all --skip-unavailable --report runs/suite      # resumable: re-run to continue
       dexmove eval suite table4 --tafonet ckpt/tafonet --dataset data/synth --report runs/t4
     """
+    from ..evaluation import SkillsBackend
     from ..evaluation.suite import SuiteConfig
     from ..evaluation.suite_tables import plan, run_suite
 

@@ -135,8 +135,8 @@ def rollouts(
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from ..evaluation import SkillsBackend
     from ..evaluation.rollouts import RolloutConfig, record_rollouts
-    from .eval import SkillsBackend
 
     options: dict = {"max_recoveries": max_recoveries}
     if expert_share:

@@ -8,14 +8,15 @@ True
 [0.49, 0.943]
 """
 
+from .backend import SkillBackend, SkillsBackend
 from .methods import MethodSpec, available_methods, get_method, register_method
 from .results import ResultsFile
-from .runner import FRICTION_SCENES, EvalConfig, SkillBackend, run_eval, run_trial
+from .runner import FRICTION_SCENES, EvalConfig, run_eval, run_trial
 from .stats import summarize, wilson_interval
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_for, trial_scene
 
 __all__ = [
-    "FRICTION_SCENES", "EvalConfig", "MethodSpec", "ResultsFile", "SkillBackend", "TrialConfig", "TrialSpec",
+    "FRICTION_SCENES", "EvalConfig", "MethodSpec", "ResultsFile", "SkillBackend", "SkillsBackend", "TrialConfig", "TrialSpec",
     "available_methods", "generate_trials", "get_method", "register_method", "run_eval", "run_trial", "summarize",
     "trial_for", "trial_scene", "wilson_interval",
 ]

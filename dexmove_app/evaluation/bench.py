@@ -5,7 +5,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from .runner import EvalConfig, SkillBackend, run_eval
+from .backend import SkillBackend
+from .runner import EvalConfig, run_eval
 
 __all__ = ["bench_eval"]
 

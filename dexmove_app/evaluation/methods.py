@@ -69,7 +69,7 @@ register_method(
                 "the paper's single-contact gripper baselines CORN and DyWA)")
 
 # The DexMove skill and its ablations (paper Sec. 5.1-5.2): one skill, planners chosen by ``method``
-# (skills/dexmove_planners.py holds what each one loads).
+# (skills/dexmove/methods.py holds what each one loads).
 for _name, _desc in (
     ("dexmove", "contact policy + TaFo-Net + DexMove-Policy in a 30 Hz closed loop (paper Sec. 4)"),
     ("heuristic_force", "DexMove with TaFo-Net replaced by the slip rule: raise the force by a fixed increment"),
@@ -85,5 +85,5 @@ for _name, _desc in (
                "`dexmove record rollouts --method dagger`; option expert_share executes the expert's)"),
     ("dagger_wrist_only", "the wrist-only ablation with the replan_wrist_only expert labelling (DAgger)"),
 ):
-    register_method(_name, skill="move_object_to_pose", module="skills.move_object_to_pose",
+    register_method(_name, skill="move_object_to_pose", module="skills.dexmove",
                     options={"method": _name}, description=_desc)

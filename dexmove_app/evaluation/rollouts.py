@@ -3,7 +3,7 @@
 Trajectory synthesis (Sec. 3.1) produces open-loop episodes; a policy trained only on them never sees
 the states its own small errors lead to in closed loop, and those errors compound. Here a planner
 (by default ``replan``: the synthesis planner re-run on the measured state every chunk,
-:mod:`skills.replan`) runs the real skill in the simulator on seeded trials, and every push segment
+:mod:`skills.dexmove.replan`) runs the real skill in the simulator on seeded trials, and every push segment
 (contact, then the 30 Hz loop until success, slip, lost contact...) becomes an episode of kind
 ``rollout``: the measured arrays, the commands being tracked (the ``_plan`` arrays), the contact hand
 pose and the perceived cloud. By default only segments that ended in success are stored (a segment
@@ -30,7 +30,8 @@ from hardware.errors import ConfigError
 from hardware.geometry import wrap_angle
 from hardware.scene import Scene
 
-from .runner import WORKER_TRIALS, SkillBackend
+from .backend import SkillBackend
+from .runner import WORKER_TRIALS
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
 
@@ -77,7 +78,7 @@ class _SegmentRecorder:
             self._cur["obs"].append(obs)
 
     def label(self, plan, forces) -> None:
-        """The expert's plan (``skills.planners.HandPlan``) and the force plan (T_f, 4) it was given, for
+        """The expert's plan (``skills.dexmove.planners.HandPlan``) and the force plan (T_f, 4) it was given, for
         the state of the last observation."""
         if self._cur is not None and self._cur["obs"]:
             self._cur["labels"][len(self._cur["obs"]) - 1] = (plan, np.asarray(forces, np.float32))
@@ -240,7 +241,7 @@ def relabel_store(src: str | Path, out: str | Path, expert_factory: Callable[[],
                   resume: bool = False, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """A copy of the ``relabel`` episodes of ``src`` whose labels a fresh expert recomputes from each
     labelled frame's recorded state (``dexmove data relabel``): the states a learned policy visited are
-    kept, the expert (``expert_factory()``, a :class:`skills.planners.MotionPolicy` with ``set_object``)
+    kept, the expert (``expert_factory()``, a :class:`skills.dexmove.planners.MotionPolicy` with ``set_object``)
     can be changed without rolling out again. Each episode's expert sees the stored cloud at ``obj_init``,
     the ``history_frames`` (T_p) frames up to the labelled one (padded by repeating the first), the episode's target and the
     force plan the original expert was given (``force_label``). A label is dropped (``has_label`` False)

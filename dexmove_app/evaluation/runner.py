@@ -13,10 +13,8 @@ skill returns) against the target with the paper's rule (Sec. 5.1; ``success_rul
 thresholds), and a self-collision of the hand at any control step fails the trial. ``time_s`` is the
 skill's ``time_s`` metric (first contact to the end, as in the paper), else its duration.
 
-**The skill layer is injected.** The DexMove stack sits below the skills (``tests/test_import_direction.py``),
-so the runner does not import them: the caller passes a :class:`SkillBackend` that makes the skill of a
-:class:`~.methods.MethodSpec` and applies ``skills.move_goal.is_success``. ``dexmove eval`` passes
-:class:`dexmove_app.cli.eval.SkillsBackend`.
+**The skill** of a method comes from a :class:`~.backend.SkillBackend` (default: the registered skills,
+:class:`~.backend.SkillsBackend`; tests pass one with scripted planners).
 
 **Workers.** With ``workers > 1`` the trials run in a ``spawn`` process pool; each trial depends only
 on its spec (a fresh rig seeded by the trial), so the results are the same for any number of workers
@@ -32,37 +30,25 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any, Literal
 
 from hardware.errors import ConfigError
-from hardware.geometry import Pose2D
 from hardware.scene import CylinderObject, Scene
 from hardware.sim import SimRigSettings, build_sim_rig
+from skills.move_goal import MoveGoal, is_success
 
 from ..rig import load_scene_arg
-from .methods import MethodSpec, get_method
+from .backend import SkillBackend, SkillsBackend
+from .methods import get_method
 from .results import ResultsFile
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
-__all__ = ["FRICTION_SCENES", "EvalConfig", "SkillBackend", "run_eval", "run_trial"]
+__all__ = ["FRICTION_SCENES", "EvalConfig", "run_eval", "run_trial"]
 
 Friction = Literal["A", "B"]
 FRICTION_SCENES: dict[str, str] = {"A": "default", "B": "fric_b"}
 """Paper Sec. 5.1: Fric. A is the bare table, Fric. B the table crossed by tape strips of four frictions."""
-CYLINDER_YAW_SYMMETRY = 360
-"""``yaw_symmetry`` passed to the success rule for cylinders when ``yaw_symmetric_cylinders`` is on."""
-
-
-class SkillBackend(Protocol):
-    """What the runner needs from the skill layer. Must be picklable (module-level) for ``workers > 1``."""
-
-    def make_skill(self, method: MethodSpec, options: dict[str, Any]) -> Any:
-        """An object with ``run(rig, goal: dict, events=callback) -> SkillResult`` (``skills.Skill``)."""
-
-    def is_success(self, start: Pose2D, target: Pose2D, final: Pose2D, self_collision: bool, rule: str,
-                   yaw_symmetry: int) -> bool:
-        """``skills.move_goal.is_success``."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +66,8 @@ class EvalConfig:
     trial: TrialConfig = field(default_factory=TrialConfig)
     success_rule: Literal["paper", "corn"] = "paper"
     yaw_symmetric_cylinders: bool = False
-    """False (the paper's benchmark: cans carry markers and their yaw counts); True: only a cylinder's position."""
+    """False (the paper's benchmark: cans carry markers and their yaw counts); True: a cylinder's goal has a
+    free yaw (only its position counts)."""
     method_options: dict[str, Any] = field(default_factory=dict)
     """Extra skill options on top of the method's own (e.g. ``{"timeout_s": 30}``)."""
     tracker_position_noise_m: float = 0.0
@@ -114,12 +101,16 @@ native memory (MuJoCo / torch allocations not returned to the OS), which over a 
 would reach gigabytes per worker."""
 
 
-def _yaw_symmetry(scene: Scene, name: str, cfg: EvalConfig) -> int:
-    return CYLINDER_YAW_SYMMETRY if cfg.yaw_symmetric_cylinders and isinstance(scene.object(name), CylinderObject) else 1
+def trial_goal(trial: TrialSpec, scene: Scene, cfg: EvalConfig) -> MoveGoal:
+    """The goal of ``trial``: its target, with a free yaw for cylinders under ``yaw_symmetric_cylinders``."""
+    free = cfg.yaw_symmetric_cylinders and isinstance(scene.object(trial.object), CylinderObject)
+    return MoveGoal.at(trial.object, trial.target, yaw_free=free)
 
 
-def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend, scene: Scene | None = None) -> dict[str, Any]:
+def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = None,
+              scene: Scene | None = None) -> dict[str, Any]:
     """Run one trial on a fresh simulated rig; the JSON-ready record of its outcome."""
+    backend = backend or SkillsBackend()
     scene = scene or load_scene_arg(cfg.scene_arg)
     method = get_method(cfg.method)
     settings = SimRigSettings(seed=trial.sim_seed, cameras=False, tactile_noise_std=cfg.tactile_noise_std,
@@ -137,7 +128,7 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend, scene: S
                 hits = world.self_collisions(min_penetration_m=5e-4)
                 collided.extend(f"{a}/{b}" for a, b, _ in hits)
 
-    goal = {"object": trial.object, "x": trial.target.x, "y": trial.target.y, "yaw": trial.target.yaw}
+    goal = trial_goal(trial, scene, cfg)
     wall0 = time.perf_counter()
     with rig:
         skill = backend.make_skill(method, {**method.options, **cfg.method_options})
@@ -148,8 +139,7 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend, scene: S
             status, message, metrics, duration = "rejected", str(e), {}, 0.0
         final = world.object_pose(trial.object).to_pose2d()
     self_collision = bool(collided) or bool(metrics.get("self_collision"))
-    success = bool(backend.is_success(trial.start, trial.target, final, self_collision, cfg.success_rule,
-                                      _yaw_symmetry(scene, trial.object, cfg)))
+    success = is_success(trial.start, goal, final, self_collision, cfg.success_rule)
     pos_err = final.distance_to(trial.target)
     yaw_err = abs(final.yaw_error_to(trial.target))
     time_s = metrics.get("time_s")
@@ -176,9 +166,10 @@ def _work(job: tuple[TrialSpec, EvalConfig, SkillBackend]) -> dict[str, Any]:
     return run_trial(trial, cfg, backend, _WORKER_SCENE[cfg.scene_arg])
 
 
-def run_eval(cfg: EvalConfig, backend: SkillBackend, workers: int = 1, out: str | Path | None = None,
+def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int = 1, out: str | Path | None = None,
              progress: bool = False, on_trial: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """Run (or resume, with ``out``) the evaluation ``cfg``; the aggregated report (JSON-ready)."""
+    backend = backend or SkillsBackend()
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
     method = get_method(cfg.method)  # unknown methods fail before any work

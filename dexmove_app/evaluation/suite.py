@@ -41,9 +41,10 @@ from hardware.scene import Scene
 from hardware.scene.variants import ShimConfig, uneven_scene
 
 from ..rig import load_scene_arg
+from .backend import SkillBackend
 from .methods import get_method
 from .results import ResultsFile
-from .runner import FRICTION_SCENES, WORKER_TRIALS, EvalConfig, SkillBackend, run_trial
+from .runner import FRICTION_SCENES, WORKER_TRIALS, EvalConfig, run_trial
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, split_trials
 

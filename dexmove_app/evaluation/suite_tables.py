@@ -18,7 +18,7 @@ from typing import Any
 
 from hardware.errors import ConfigError
 
-from .runner import SkillBackend
+from .backend import SkillBackend
 from .suite import SUITE_TABLES, Cell, RunSpec, SuiteConfig, run_cells
 from .trials import TrialConfig
 

@@ -14,6 +14,7 @@ import uuid
 import numpy as np
 
 from .. import allegro
+from ..control import CONTROL_HZ
 from .allegro_can import AllegroCanConfig, AllegroCanHand
 from .allegro_firmware_sim import AllegroFirmwareSim
 
@@ -32,7 +33,7 @@ def bench_allegro(seconds: float = 3.0) -> dict:
             if t > 1.0:  # after the first second (transient)
                 errors.append(hand.read_state().positions_rad - target)
             k += 1
-            time.sleep(max(0.0, t0 + k / 30.0 - time.monotonic()))
+            time.sleep(max(0.0, t0 + k / CONTROL_HZ - time.monotonic()))
         elapsed = time.monotonic() - t0
         cycles = hand.stats.cycles - c0
         lat = np.array(sim.latencies_s) * 1e3

@@ -15,6 +15,7 @@ __all__ = [
     "polygon_distance",
     "polygon_area",
     "point_segment_distance",
+    "near_polyline",
 ]
 
 #: Number of vertices used to approximate a circle (vertices lie on the circle).
@@ -87,6 +88,12 @@ def point_segment_distance(p: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.
     t = np.clip(((p[:, None, :] - s0[None]) * d[None]).sum(-1) / denom, 0.0, 1.0)
     closest = s0[None] + t[..., None] * d[None]
     return np.linalg.norm(p[:, None, :] - closest, axis=-1)
+
+
+def near_polyline(points: np.ndarray, vertices: np.ndarray, reach_m: float) -> np.ndarray:
+    """(N,) bool: which of ``points`` (N, 2) lie within ``reach_m`` (m) of the polyline ``vertices`` (K, 2)."""
+    d = point_segment_distance(np.asarray(points, float), vertices[:-1], vertices[1:])
+    return d.min(axis=1) <= reach_m
 
 
 def polygon_distance(a: np.ndarray, b: np.ndarray) -> float:

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import allegro
+from ..control import CONTROL_HZ
 from ..geometry import Pose3D
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
 from ..models.allegro_hand import HandModelConfig
@@ -46,7 +47,7 @@ class WorldConfig:
     number of steps per 30 Hz control period).
     """
 
-    control_hz: float = 30.0
+    control_hz: float = CONTROL_HZ
     substeps: int = 17
     hand: HandModelConfig = field(default_factory=HandModelConfig)
     arm_limits: ArmLimits = field(default_factory=ArmLimits)

@@ -29,8 +29,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from hardware.errors import ConfigError
+from skills.move_goal import MoveGoal
 
-from ..goals import ClarificationError, Goal, GoalSet, SceneState
+from ..goals import ClarificationError, GoalSet, SceneState
 from ..placement import on_table
 from .base import GoalParser, register_parser
 
@@ -183,7 +184,7 @@ def _to_goals(reply: str, state: SceneState, text: str) -> GoalSet:
             obj = state.scene.object(g.object)
         except KeyError:
             raise ValueError(f"unknown object {g.object!r}; use one of {state.scene.object_names}") from None
-        goal = Goal(object=obj.name, x=g.x, y=g.y, yaw=math.radians(g.yaw_deg), explanation=g.explanation)
+        goal = MoveGoal(object=obj.name, x=g.x, y=g.y, yaw=math.radians(g.yaw_deg), explanation=g.explanation)
         if not on_table(state.scene, obj.footprint(goal.pose)):
             raise ValueError(f"goal for {obj.name} at ({g.x}, {g.y}) puts it off the table")
         goals.append(goal)

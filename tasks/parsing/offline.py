@@ -30,8 +30,9 @@ import numpy as np
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene.schema import ObjectBase
+from skills.move_goal import MoveGoal
 
-from ..goals import ClarificationError, Goal, GoalSet, SceneState
+from ..goals import ClarificationError, GoalSet, SceneState
 from ..handover import HandoverConfig, handover_goal
 from ..placement import PlacementConfig, find_free_spot
 from ..sorting import SORT_RULES, assign_regions, sort_goals
@@ -148,7 +149,7 @@ class OfflineParser(GoalParser):
         if not clauses:
             raise ClarificationError("the command is empty; say what to move where, e.g. 'move the book to "
                                      "region 1'")
-        goals: list[Goal] = []
+        goals: list[MoveGoal] = []
         reserved: dict[str, np.ndarray] = {}
         verb = None
         for clause in clauses:
@@ -173,7 +174,7 @@ class OfflineParser(GoalParser):
         return GoalSet(goals=goals, explanation=explanation, text=text)
 
     # ------------------------------------------------------------------ one clause
-    def _clause(self, verb: str, rest: str, state: SceneState, reserved: dict[str, np.ndarray]) -> list[Goal]:
+    def _clause(self, verb: str, rest: str, state: SceneState, reserved: dict[str, np.ndarray]) -> list[MoveGoal]:
         cfg = self.config
         rest = re.sub(r"^(?:up|over|along|out)\s+", "", rest)
         if verb in SORT_VERBS:
@@ -198,7 +199,7 @@ class OfflineParser(GoalParser):
             if not RE_DIST.search(target):
                 pose = state.original_pose(obj.name)
                 pose = spatial.check_free(state, obj, pose, cfg.placement, "put back", reserved)
-                return [Goal.at(obj.name, pose, f"{obj.name} back to where it was")]
+                return [MoveGoal.at(obj.name, pose, f"{obj.name} back to where it was")]
 
         person_words = self._person_phrase(target, state)
         if verb in HAND_VERBS or (person_words is not None and not RE_FACE.search(target)
@@ -216,14 +217,14 @@ class OfflineParser(GoalParser):
             target_xy, what = self._face_target(who, state, obj)
             lm_xy = np.asarray(obj.landmark(part).pos) if part else None
             pose = spatial.facing(state, obj, target_xy, lm_xy)
-            return [Goal.at(obj.name, pose, f"turn {obj.name} to face {what}")]
+            return [MoveGoal.at(obj.name, pose, f"turn {obj.name} to face {what}")]
 
         yaw_change = self._rotation(target, verb)
         if verb in ROTATE_VERBS:
             absolute = re.search(rf"\bto\s+(?P<num>{NUM})\s*(?:degrees?|deg)\b", target)
             if absolute:
                 yaw = math.radians(_number(absolute.group("num")))
-                return [Goal.at(obj.name, Pose2D(cur.x, cur.y, yaw),
+                return [MoveGoal.at(obj.name, Pose2D(cur.x, cur.y, yaw),
                                 f"turn {obj.name} to {math.degrees(yaw):.0f} deg")]
             if yaw_change is None:
                 raise ClarificationError(f"rotate {obj.name} by how much? say e.g. 'by 45 degrees' or "
@@ -231,13 +232,13 @@ class OfflineParser(GoalParser):
             has_move = RE_DIST.search(target) or RE_DIRECTION.search(re.sub(r"clockwise|counter", "", target))
             if not has_move:
                 pose = Pose2D(cur.x, cur.y, cur.yaw + yaw_change)
-                return [Goal.at(obj.name, pose, f"rotate {obj.name} by {math.degrees(yaw_change):.0f} deg")]
+                return [MoveGoal.at(obj.name, pose, f"rotate {obj.name} by {math.degrees(yaw_change):.0f} deg")]
 
         pose, why = self._place(obj, target, state, reserved)
         if yaw_change is not None:
             pose = Pose2D(pose.x, pose.y, pose.yaw + yaw_change)
             why += f", rotated by {math.degrees(yaw_change):.0f} deg"
-        return [Goal.at(obj.name, pose, why)]
+        return [MoveGoal.at(obj.name, pose, why)]
 
     def _object(self, phrase: str, target: str, state: SceneState) -> tuple[str | None, ObjectBase]:
         g = self.config.grounding
@@ -354,7 +355,7 @@ class OfflineParser(GoalParser):
     def _names_region(text: str, state: SceneState) -> bool:
         return any(r.name.lower() in text for r in state.scene.regions)
 
-    def _sort(self, rest: str, state: SceneState, reserved: dict[str, np.ndarray]) -> list[Goal]:
+    def _sort(self, rest: str, state: SceneState, reserved: dict[str, np.ndarray]) -> list[MoveGoal]:
         m = RE_SORT_BY.search(rest)
         rule = {"kind": "category", "type": "category"}.get(m.group("rule"), m.group("rule")) if m else None
         phrase = rest[: m.start()].strip() if m else re.split(r"\s(?:into|in|to|onto)\s", rest)[0]

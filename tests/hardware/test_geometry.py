@@ -81,8 +81,10 @@ def test_pose2d_compose_inverse_and_yaw():
 def test_wrap_angle_range():
     vals = np.linspace(-20, 20, 401)
     w = wrap_angle(vals)
-    assert np.all(w >= -math.pi) and np.all(w < math.pi)
+    assert np.all(w >= -math.pi) and np.all(w <= math.pi)
     assert np.allclose(np.cos(w), np.cos(vals)) and np.allclose(np.sin(w), np.sin(vals))
+    assert np.allclose([wrap_angle(float(v)) for v in vals], w, atol=1e-12)  # floats and arrays wrap alike
+    assert wrap_angle(0.3) == math.atan2(math.sin(0.3), math.cos(0.3))
 
 
 def test_rot_z_and_yaw():

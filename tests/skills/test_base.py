@@ -126,9 +126,13 @@ def test_goal_yaw_wraps_and_success_rule():
     assert tol.pos_m == pytest.approx(0.03) and tol.yaw_rad == pytest.approx(math.radians(6))
     assert tolerance(Pose2D(0, 0, 0), Pose2D(0.05, 0, 0)).pos_m == pytest.approx(0.01)  # 1 cm floor
     assert tolerance(Pose2D(0, 0, 0), Pose2D(0.05, 0, 0)).yaw_rad == pytest.approx(math.radians(3))
-    assert is_success(start, target, Pose2D(0.28, 0.01, math.radians(56)))
-    assert not is_success(start, target, Pose2D(0.26, 0.0, math.radians(60)))
-    assert not is_success(start, target, Pose2D(0.3, 0.0, math.radians(60)), self_collision=True)
-    assert is_success(start, target, Pose2D(0.26, 0.0, math.radians(58)), rule="corn")
+    goal = MoveGoal.at("a", target)
+    assert is_success(start, goal, Pose2D(0.28, 0.01, math.radians(56)))
+    assert not is_success(start, goal, Pose2D(0.26, 0.0, math.radians(60)))
+    assert not is_success(start, goal, Pose2D(0.3, 0.0, math.radians(60)), self_collision=True)
+    assert is_success(start, goal, Pose2D(0.26, 0.0, math.radians(58)), rule="corn")
+    # a free yaw: only the position counts
+    assert not is_success(start, goal, Pose2D(0.3, 0.0, math.radians(-90)))
+    assert is_success(start, MoveGoal.at("a", target, yaw_free=True), Pose2D(0.3, 0.0, math.radians(-90)))
     with pytest.raises(ConfigError, match="unknown success rule"):
         tolerance(start, target, rule="strict")

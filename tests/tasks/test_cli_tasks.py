@@ -16,7 +16,7 @@ def test_parse_json_contract():
     assert result.exit_code == 0, result.output
     out = json.loads(result.stdout)
     assert set(out) == {"goals", "explanation"}
-    assert out["goals"] == [{"object": "book", "x": 0.38, "y": 0.28, "yaw_deg": 0.0,
+    assert out["goals"] == [{"object": "book", "x": 0.38, "y": 0.28, "yaw_deg": 0.0, "yaw_free": False,
                              "explanation": "book to region 1"}]
 
 

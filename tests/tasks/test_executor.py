@@ -9,7 +9,7 @@ from hardware.errors import ConfigError, RegistryError
 from hardware.geometry import Pose3D
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import CancelToken, MoveGoal, Skill, SkillResult, check_move_goal, register_skill
-from tasks import DEFAULT_SKILL, SKILL_PREFERENCE, ExecutorConfig, Goal, TaskExecutor, make_skill
+from tasks import DEFAULT_SKILL, SKILL_PREFERENCE, ExecutorConfig, TaskExecutor, make_skill
 
 
 @register_skill("test_tasks_wiggle")
@@ -43,7 +43,7 @@ def test_verification_catches_a_skill_that_claims_success(rig):
     world, r = rig
     events = []
     ex = TaskExecutor(r, ExecutorConfig(skill="test_tasks_wiggle", max_attempts=2), events.append)
-    report = ex.run([Goal(object="book", x=-0.05, y=-0.22)])
+    report = ex.run([MoveGoal(object="book", x=-0.05, y=-0.22)])
     assert not report.success and report.status == "failed"
     assert [res.attempt for res in report.results] == [1, 2]  # bounded: two failed tries, then it gives up
     assert all(not res.success and res.pos_err_m == pytest.approx(0.10, abs=0.005) for res in report.results)
@@ -66,7 +66,7 @@ def test_stop_leaves_a_clean_cancelled_report(rig):
             token.cancel("stop key")
 
     ex = TaskExecutor(r, ExecutorConfig(skill="test_tasks_wiggle"), on_event, token)
-    report = ex.run([Goal(object="book", x=-0.05, y=-0.22), Goal(object="mouse", x=0.05, y=0.2)])
+    report = ex.run([MoveGoal(object="book", x=-0.05, y=-0.22), MoveGoal(object="mouse", x=0.05, y=0.2)])
     assert report.status == "cancelled" and not report.success and "stop key" in report.message
     assert len(report.results) == 1 and report.results[0].status == "cancelled"
     assert r.arm.stopped  # the skill stopped the robot
@@ -79,7 +79,7 @@ def test_bad_goals_and_skills_are_rejected_before_motion(rig):
     with pytest.raises(ConfigError, match="no goals"):
         TaskExecutor(r).run([])
     with pytest.raises(RegistryError, match="unknown skill 'nope'"):
-        TaskExecutor(r, ExecutorConfig(skill="nope")).run([Goal(object="book", x=0.0, y=-0.2)])
+        TaskExecutor(r, ExecutorConfig(skill="nope")).run([MoveGoal(object="book", x=0.0, y=-0.2)])
     with pytest.raises(ConfigError, match="max_attempts must be >= 1"):
         TaskExecutor(r, ExecutorConfig(max_attempts=0))
     assert world.time == t0
@@ -113,8 +113,8 @@ def test_a_cylinders_goal_leaves_its_yaw_free_and_a_box_goal_does_not(rig):
     world, r = rig
     GOALS_SEEN.clear()
     ex = TaskExecutor(r, ExecutorConfig(skill="test_tasks_record_goal", max_attempts=1))
-    ex.run([Goal(object="large can", x=0.25, y=-0.2, yaw=0.7)])
-    ex.run([Goal(object="book", x=-0.05, y=-0.22, yaw=0.2)])
+    ex.run([MoveGoal(object="large can", x=0.25, y=-0.2, yaw=0.7)])
+    ex.run([MoveGoal(object="book", x=-0.05, y=-0.22, yaw=0.2)])
     can, book = GOALS_SEEN
     assert can.yaw_free and not book.yaw_free
     assert book.yaw == pytest.approx(0.2)

@@ -19,14 +19,11 @@ class ScriptedBackend:
 
     def make_skill(self, method, options):
         from skills import get_skill
-        from skills.replan import ReplanPolicy
-        from tests.skills.test_move_object_to_pose import BehindContact, HoldForce
+        from skills.dexmove.replan import ReplanPolicy
+        from tests.skills.dexmove.test_skill import BehindContact, HoldForce
 
         return get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(),
                          policy=ReplanPolicy(), **options)
-
-    def is_success(self, *a, **k):  # not used by the recorder
-        raise AssertionError
 
 
 CFG = RolloutConfig(trials_per_object=2, keep="all", min_frames=8,
@@ -80,9 +77,9 @@ class DaggerBackend(ScriptedBackend):
 
     def make_skill(self, method, options):
         from skills import get_skill
-        from skills.dagger import DaggerPolicy
-        from skills.replan import ReplanConfig, ReplanPolicy
-        from tests.skills.test_move_object_to_pose import BehindContact, HoldForce
+        from skills.dexmove.dagger import DaggerPolicy
+        from skills.dexmove.replan import ReplanConfig, ReplanPolicy
+        from tests.skills.dexmove.test_skill import BehindContact, HoldForce
 
         policy = DaggerPolicy(ReplanPolicy(ReplanConfig(speed_m_s=0.02)), ReplanPolicy())
         return get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(), policy=policy,
@@ -115,8 +112,8 @@ def test_dagger_rollouts_store_the_experts_plan_as_label_at_every_planned_chunk(
 
 def test_dagger_policy_executes_the_learner_or_the_expert_and_checks_its_share():
     from hardware.errors import ConfigError
-    from skills.dagger import DaggerPolicy
-    from skills.planners import HandPlan
+    from skills.dexmove.dagger import DaggerPolicy
+    from skills.dexmove.planners import HandPlan
 
     def const(v):
         class P:
@@ -136,7 +133,7 @@ def test_dagger_policy_executes_the_learner_or_the_expert_and_checks_its_share()
 
 def test_relabel_recomputes_labels_from_the_recorded_states_and_drops_unsound_ones(tmp_path):
     from dexmove_app.evaluation.rollouts import relabel_store
-    from skills.replan import ReplanConfig, ReplanPolicy
+    from skills.dexmove.replan import ReplanConfig, ReplanPolicy
 
     src = tmp_path / "dag"
     record_rollouts(src, CFG, DaggerBackend(), max_trials=1)

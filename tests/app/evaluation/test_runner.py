@@ -4,8 +4,15 @@ from __future__ import annotations
 
 import pytest
 
-from dexmove_app.cli.eval import SkillsBackend
-from dexmove_app.evaluation import EvalConfig, get_method, register_method, run_eval, run_trial, trial_for
+from dexmove_app.evaluation import (
+    EvalConfig,
+    SkillsBackend,
+    get_method,
+    register_method,
+    run_eval,
+    run_trial,
+    trial_for,
+)
 from dexmove_app.evaluation import methods as methods_module
 from dexmove_app.rig import load_scene_arg
 from hardware.errors import ConfigError, RegistryError

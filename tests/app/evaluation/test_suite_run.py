@@ -9,8 +9,8 @@ import math
 import pytest
 from typer.testing import CliRunner
 
-from dexmove_app.cli.eval import SkillsBackend
 from dexmove_app.cli.main import app
+from dexmove_app.evaluation import SkillsBackend
 from dexmove_app.evaluation.suite import RunSpec, SuiteConfig, run_cells, trial_world_scene
 from dexmove_app.evaluation.suite_tables import SUITE_TABLES, build_cells, run_suite
 from dexmove_app.rig import load_scene_arg

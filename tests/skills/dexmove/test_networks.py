@@ -10,7 +10,7 @@ import pytest
 from hardware.errors import ConfigError, RegistryError
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
-from skills.dexmove_planners import METHODS, default_checkpoint_dir, load_planners
+from skills.dexmove.networks import METHODS, default_checkpoint_dir, load_planners
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 Behaviour cloning of the expert's closed-loop rollouts (``dexmove record rollouts --method replan``)
 trains DexMove-Policy on the states the *expert* visits; the policy's own small errors take it to states
 the data never showed, and they compound. :class:`DaggerPolicy` runs the learned policy in the loop and
-asks the expert (:class:`skills.replan.ReplanPolicy`) for its plan from every state where a chunk is
+asks the expert (:class:`skills.dexmove.replan.ReplanPolicy`) for its plan from every state where a chunk is
 planned; the plan travels with the executed chunk as :attr:`HandPlan.expert` and a recorder stores it
 as the label (episode kind ``relabel``). With ``expert_share`` > 0 a random share of the chunks is
 executed by the expert instead (DAgger's mixture policy, beta), which keeps early iterations from
@@ -22,7 +22,7 @@ from .planners import HandPlan, MotionPolicy
 
 
 class DaggerPolicy:
-    """A :class:`~skills.planners.MotionPolicy`: ``learner`` acts (or, with probability ``expert_share``
+    """A :class:`~skills.dexmove.planners.MotionPolicy`: ``learner`` acts (or, with probability ``expert_share``
     per chunk, ``expert``); every returned plan carries the expert's plan for the same state."""
 
     def __init__(self, learner: MotionPolicy, expert: MotionPolicy, expert_share: float = 0.0, seed: int = 0):

@@ -1,15 +1,5 @@
-"""The DexMove networks as the skill's planners, and the methods (``--method``) built from them.
-
-=================  ===================================================================================
-method             planners
-=================  ===================================================================================
-dexmove            contact policy + TaFo-Net + DexMove-Policy (paper Sec. 4)
-heuristic_force    TaFo-Net replaced by the slip rule "raise the force by a fixed increment" (Sec. 5.2)
-no_cross_finger    TaFo-Net trained without cross-finger attention
-no_shear           TaFo-Net trained on the normal channel only
-wrist_only         DexMove-Policy trained on wrist-only data; the fingers hold their contact posture
-open_loop          replay of the nearest successful library trajectory, no feedback (``skills.open_loop``)
-=================  ===================================================================================
+"""The DexMove networks as the skill's planners: which checkpoints each learned method loads
+(:data:`METHODS`; the whole method table is :mod:`.methods`) and the wrappers that make them planners.
 
 Checkpoints are read from a directory holding one sub-directory per network (``contact``, ``tafonet``,
 ``policy``, the ablations' ``tafonet_no_cross_finger``, ``tafonet_no_shear``, ``policy_wrist_only``, and
@@ -28,7 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from dexmove import SHIPPED_CHECKPOINTS
+from dexmove.data.library import TrajectoryLibrary
 from hardware.errors import ConfigError, RegistryError
+from hardware.geometry import mat_to_rot6d, rot6d_to_mat
 
 from .planners import HandPlan
 
@@ -37,20 +29,22 @@ POLICY_STEPS = 10
 
 
 @dataclass(frozen=True)
-class MethodSpec:
+class NetworkSet:
+    """The checkpoint sub-directories a learned method loads (``heuristic``: the slip rule, no network)."""
+
     contact: str
     force: str
     policy: str
     doc: str
 
 
-METHODS: dict[str, MethodSpec] = {
-    "dexmove": MethodSpec("contact", "tafonet", "policy", "contact policy + TaFo-Net + DexMove-Policy"),
-    "heuristic_force": MethodSpec("contact", "heuristic", "policy", "slip rule instead of TaFo-Net"),
-    "no_cross_finger": MethodSpec("contact", "tafonet_no_cross_finger", "policy",
+METHODS: dict[str, NetworkSet] = {
+    "dexmove": NetworkSet("contact", "tafonet", "policy", "contact policy + TaFo-Net + DexMove-Policy"),
+    "heuristic_force": NetworkSet("contact", "heuristic", "policy", "slip rule instead of TaFo-Net"),
+    "no_cross_finger": NetworkSet("contact", "tafonet_no_cross_finger", "policy",
                                   "TaFo-Net without cross-finger attention"),
-    "no_shear": MethodSpec("contact", "tafonet_no_shear", "policy", "TaFo-Net on the normal channel only"),
-    "wrist_only": MethodSpec("contact", "tafonet", "policy_wrist_only", "wrist-only policy, fingers locked"),
+    "no_shear": NetworkSet("contact", "tafonet_no_shear", "policy", "TaFo-Net on the normal channel only"),
+    "wrist_only": NetworkSet("contact", "tafonet", "policy_wrist_only", "wrist-only policy, fingers locked"),
 }
 
 
@@ -72,7 +66,7 @@ def inference_threads() -> int:
 
 
 def _load(root: Path, name: str, network: str):
-    import torch
+    import torch  # lazy: torch loads only with a network
 
     torch.set_num_threads(inference_threads())
     path = root / name
@@ -90,7 +84,7 @@ def _load_cached(path: str, network: str, stamp: int):
     """One network per (checkpoint, file version) and process: a skill is made per trial, and re-loading
     re-traces the TorchScript inference paths, whose compiled code torch keeps for the process's life
     (about 40 MB per evaluation trial before this cache). The networks are only read at inference."""
-    from dexmove.nets import load_checkpoint
+    from dexmove.nets import load_checkpoint  # lazy: torch loads only with a network
 
     model, _meta = load_checkpoint(Path(path), network)
     return model.eval()
@@ -150,8 +144,6 @@ def _onto_command(history, a_hand, wrist_pos, wrist_r6):
     """A policy trained on plan increments (``future_source="plan"``) decodes them onto the *measured*
     current state; move them onto the current *command*: x_cmd(t+k) = cmd(t) + (x(t+k) - meas(t)), and
     R_cmd(t+k) = R_cmd(t) R_meas(t)^T R(t+k)."""
-    from hardware.geometry import mat_to_rot6d, rot6d_to_mat
-
     a_meas, a_cmd = np.asarray(history["a_hand"], float)[-1], np.asarray(history["a_hand_plan"], float)[-1]
     p_meas, p_cmd = np.asarray(history["wrist_pos"], float)[-1], np.asarray(history["wrist_pos_plan"], float)[-1]
     r_meas = rot6d_to_mat(np.asarray(history["wrist_rot6d"], float)[-1])
@@ -163,8 +155,6 @@ def _onto_command(history, a_hand, wrist_pos, wrist_r6):
 
 def load_library(checkpoint_dir: str | Path | None = None):
     """The open-loop baseline's trajectory library (``library`` in the checkpoint directory)."""
-    from dexmove.data.library import TrajectoryLibrary
-
     root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
     return TrajectoryLibrary.load(root / "library")
 
@@ -180,11 +170,11 @@ def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = N
     root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
     contact = NetContactPlanner(_load(root, spec.contact, "contact"))
     if spec.force == "heuristic":
-        from dexmove.nets import HeuristicForcePlanner
+        from dexmove.nets import HeuristicForcePlanner  # lazy: torch loads only with a network
 
         force = NetForcePlanner(HeuristicForcePlanner())
     else:
-        from dexmove.nets import TafoForcePlanner
+        from dexmove.nets import TafoForcePlanner  # lazy: torch loads only with a network
 
         force = NetForcePlanner(TafoForcePlanner(_load(root, spec.force, "tafonet")))
     policy = NetMotionPolicy(_load(root, spec.policy, "policy"), lock_fingers=method == "wrist_only",

@@ -9,10 +9,19 @@ from dexmove.hand_model import HandClearance, Penetration, SelfCollisionGuard
 from hardware.geometry import mat_to_quat, mat_to_rot6d, quat_to_mat
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import get_skill
+from skills.dexmove.candidates import pick_contact
+from skills.dexmove.checks import tilt_outcome
+from skills.dexmove.contact import close_in, transit
 
 DOWN = quat_to_mat(np.array([0.0, 1.0, 0.0, 0.0]))
 POSTURE = np.zeros(16)
 POSTURE[12] = 0.7
+
+
+def _pick(sk, rig, cands, cloud=None, neighbours=None):
+    """The chosen candidate's (A_hand, wrist pose), or None."""
+    c = pick_contact(rig, cands, sk.config, cloud, neighbours)
+    return None if c is None else (c.a_hand, c.wrist_pose)
 
 
 def _qpos(wrist, a_hand=POSTURE):
@@ -52,11 +61,11 @@ def test_a_colliding_candidate_is_skipped_and_the_least_colliding_kept_when_all_
         row = lambda z: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [0.0, 0.0, z]])  # noqa: E731
         # fingers 8 cm into the box, fingers and tips into it, hand above it
         deep, deeper, clear = row(0.20), row(0.22), row(0.40)
-        a_hand, pose = sk._pick_feasible(rig, np.stack([deep, clear, deeper]), cloud)
+        a_hand, pose = _pick(sk, rig, np.stack([deep, clear, deeper]), cloud)
         assert abs(pose.position[2] - 0.40) < 1e-9  # the only collision-free one
-        _, pose = sk._pick_feasible(rig, np.stack([deeper, deep]), cloud)
+        _, pose = _pick(sk, rig, np.stack([deeper, deep]), cloud)
         assert abs(pose.position[2] - 0.20) < 1e-9  # none is free: the one least deep in the object
-        _, pose = sk._pick_feasible(rig, np.stack([deeper, clear]), None)  # no cloud: no collision check
+        _, pose = _pick(sk, rig, np.stack([deeper, clear]), None)  # no cloud: no collision check
         assert pose is not None
 
 
@@ -99,22 +108,21 @@ def test_the_reflex_spreads_fingers_that_the_contact_deflected_together():
     sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
     g = SelfCollisionGuard()
     none = np.zeros(16)
-    np.testing.assert_array_equal(sk._reflex(POSTURE, none), none)  # measured clear: no offset
+    np.testing.assert_array_equal(sk.safety.reflex(POSTURE, none), none)  # measured clear: no offset
     measured = _touching()
-    offset = sk._reflex(measured, none)
+    offset = sk.safety.reflex(measured, none)
     flexion = [j for j in range(16) if j not in (0, 4, 8, 12, 13)]
     assert np.abs(offset).max() > 0.01 and np.all(offset[flexion] == 0)
     assert g.clearance(measured + offset) > g.clearance(measured) + 0.005
     # the offset accumulates while the fingers stay deflected, and is bounded
-    again = sk._reflex(measured, offset)
+    again = sk.safety.reflex(measured, offset)
     assert np.abs(again).sum() > np.abs(offset).sum() and np.abs(again).max() <= 0.3 + 1e-9
     off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
                     self_collision_reflex_m=0.0)
-    np.testing.assert_array_equal(off._reflex(measured, none), none)
+    np.testing.assert_array_equal(off.safety.reflex(measured, none), none)
 
 
 def test_a_tilting_object_ends_the_push_before_it_topples():
-    from dataclasses import replace as dc_replace
 
     from skills.observation import Observer
 
@@ -122,36 +130,36 @@ def test_a_tilting_object_ends_the_push_before_it_topples():
     with rig:
         sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
         obs = Observer(rig, "large can").read()
-        assert sk._failure(obs) == ""
-        assert sk._failure(dc_replace(obs, obj_tilt_rad=np.radians(15.0))) == "tilting"
-        assert sk._failure(dc_replace(obs, obj_tilt_rad=np.radians(30.0))) == "toppled"
+        assert tilt_outcome(obs.obj_tilt_rad, sk.config) is None
+        assert tilt_outcome(np.radians(15.0), sk.config) == "tilting"
+        assert tilt_outcome(np.radians(30.0), sk.config) == "toppled"
 
 
 def test_the_wrist_crosses_over_a_tall_object_above_its_top():
     from hardware.geometry import Pose3D
     from skills.base import SkillContext
+    from skills.dexmove.candidates import MAX_WRIST_TO_TIP_M
     from skills.motion import move_wrist
-    from skills.move_object_to_pose import WRIST_TO_TIP_M
 
     world, rig = build_sim_rig(SimRigSettings(cameras=False))
     with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+        get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # builds with any planners
         trail = []
         ctx = SkillContext("test", rig, lambda e: trail.append(rig.arm.read_state().wrist_pose.position.copy())
                            if e.kind == "step" else None, None)
         quat = mat_to_quat(DOWN)
         assert move_wrist(rig, ctx, Pose3D(np.array([-0.3, 0.0, 0.2]), quat), timeout_s=4.0, tol_m=0.01)
         trail.clear()
-        clear_z = 0.12 + WRIST_TO_TIP_M + 0.03  # a 12 cm can's top, the fingers, the margin
+        clear_z = 0.12 + MAX_WRIST_TO_TIP_M + 0.03  # a 12 cm can's top, the fingers, the margin
         above = Pose3D(np.array([0.2, 0.1, 0.3]), quat)  # the waypoint on the far side of the can
-        sk._transit(rig, ctx, above, clear_z)
+        transit(rig, ctx, above, clear_z)
         trail = np.array(trail)
         end = rig.arm.read_state().wrist_pose.position
         assert np.linalg.norm(end[:2] - above.position[:2]) < 0.025 and end[2] > clear_z - 0.02
         crossing = np.linalg.norm(trail[:, :2] - [-0.3, 0.0], axis=1) > 0.02
         assert crossing.any() and trail[crossing, 2].min() > clear_z - 0.015  # rose first, then across
         start = rig.arm.read_state().wrist_pose.position.copy()
-        sk._transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
+        transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
         np.testing.assert_allclose(rig.arm.read_state().wrist_pose.position, start, atol=1e-3)
 
 
@@ -190,7 +198,7 @@ def test_the_hand_closes_in_on_an_object_that_no_finger_touches_after_the_descen
         start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
         can = observer.read().obj_pose.copy()
         assert not observer.read().in_contact.any()
-        assert sk._close_in(rig, ctx, observer, cloud)
+        assert close_in(rig, ctx, observer, cloud, sk.config)
         moved = rig.arm.read_state().wrist_pose.position - start
         assert 0.01 < moved[0] <= 0.03 + 0.003 and abs(moved[1]) < 0.005 and abs(moved[2]) < 0.005  # towards it
         shift = np.linalg.norm(observer.read().obj_pose[:2] - can[:2])
@@ -212,7 +220,7 @@ def test_without_the_motion_stop_a_contact_the_sensor_cannot_see_shoves_the_obje
         ctx = SkillContext("test", rig, lambda e: None, None)
         _, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
         can = observer.read().obj_pose.copy()
-        assert not sk._close_in(rig, ctx, observer, cloud)  # it never feels the can
+        assert not close_in(rig, ctx, observer, cloud, sk.config)  # it never feels the can
         assert np.linalg.norm(observer.read().obj_pose[:2] - can[:2]) > 0.005
 
 
@@ -225,7 +233,7 @@ def test_the_guarded_approach_gives_up_after_its_distance():
                        guarded_approach_m=0.02)
         ctx = SkillContext("test", rig, lambda e: None, None)
         start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.06)
-        assert not sk._close_in(rig, ctx, observer, cloud)
+        assert not close_in(rig, ctx, observer, cloud, sk.config)
         assert not observer.read().in_contact.any()
         moved = rig.arm.read_state().wrist_pose.position - start
         assert 0.015 < moved[0] < 0.02 + 0.003  # went the whole 2 cm, no farther
@@ -248,7 +256,7 @@ def test_the_neighbour_cloud_covers_the_other_objects_at_their_tracked_poses():
 
 
 def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_preferred():
-    from skills.move_object_to_pose import _near_segment
+    from hardware.scene.polygon import near_polyline
 
     world, rig = build_sim_rig(SimRigSettings(cameras=False))
     with rig:
@@ -262,15 +270,15 @@ def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_prefe
         neighbour = hc.hand.tips()[1] + np.array([-0.02, 0.0, 0.0])
         pen = hc.penetration(_qpos(np.array([0.0, 0.0, 0.30])), neighbour[None], margin_m=0.01)
         assert pen.links_m == 0.0 and 0.0 < pen.tips_m < 0.01  # within the margin, not inside
-        _, pose = sk._pick_feasible(rig, np.stack([near, far]), None, neighbour[None])
+        _, pose = _pick(sk, rig, np.stack([near, far]), None, neighbour[None])
         assert abs(pose.position[0] - 0.1) < 1e-9  # the one that keeps clear
-        _, pose = sk._pick_feasible(rig, np.stack([near]), None, neighbour[None])
+        _, pose = _pick(sk, rig, np.stack([near]), None, neighbour[None])
         assert abs(pose.position[0]) < 1e-9  # no clear one: the neighbour does not veto the only one
         off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # the default
-        _, pose = off._pick_feasible(rig, np.stack([near, far]), None, neighbour[None])
+        _, pose = _pick(off, rig, np.stack([near, far]), None, neighbour[None])
         assert abs(pose.position[0]) < 1e-9  # neighbours ignored: the first of two equally typical ones
     pts = np.array([[0.0, 0.1], [0.5, 0.05], [0.5, 0.3], [-0.2, 0.0]])
-    np.testing.assert_array_equal(_near_segment(pts, np.zeros(2), np.array([1.0, 0.0]), 0.15),
+    np.testing.assert_array_equal(near_polyline(pts, np.array([[0.0, 0.0], [1.0, 0.0]]), 0.15),
                                   [True, True, False, False])
 
 
@@ -295,8 +303,9 @@ def test_an_aborted_move_holds_the_wrist_where_it_is():
 
 def test_a_yaw_free_goal_is_measured_at_the_objects_own_yaw():
     from hardware.geometry import Pose2D
-    from skills.move_object_to_pose import _Run
+    from skills import MoveGoal
 
-    start, target = Pose2D(0.0, 0.0, 0.0), Pose2D(0.1, 0.0, 0.5)
-    assert _Run(start, target, 0.0).aim(1.2) == target
-    assert _Run(start, target, 0.0, yaw_free=True).aim(1.2) == Pose2D(0.1, 0.0, 1.2)
+    target = Pose2D(0.1, 0.0, 0.5)
+    final = Pose2D(0.1, 0.0, 1.2)
+    assert MoveGoal.at("book", target).errors(final) == (0.0, pytest.approx(0.7))
+    assert MoveGoal.at("book", target, yaw_free=True).errors(final) == (0.0, 0.0)

@@ -28,13 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dexmove.hand_model.ik import HandIK, TrajectoryIKConfig
 from hardware import allegro
-from hardware.geometry import mat_to_quat, mat_to_rot6d, quat_to_mat, rot6d_to_mat, rot_z
+from hardware.control import CONTROL_PERIOD_S
+from hardware.geometry import mat_to_quat, mat_to_rot6d, quat_to_mat, rot6d_to_mat, rot_z, wrap_angle
 
-from .move_goal import wrap_angle
 from .planners import HandPlan
 
-DT_S = 1.0 / 30.0
 R_TIP = allegro.FINGERTIP_RADIUS_M
 
 
@@ -74,7 +74,7 @@ class ReplanConfig:
     """Plan the fingertips at the height they had at the first chunk after contact (no sinking or creeping
     up the object through repeated re-planning from measured tips)."""
     markov: bool = False
-    """Plan from the current state alone (the DAgger labeller, ``skills.dagger``): fingertip heights and
+    """Plan from the current state alone (the DAgger labeller, ``skills.dexmove.dagger``): fingertip heights and
     the IK's posture reference are the current ones instead of those latched at the first chunk. The
     latches are state a learned policy cannot see: a latched expert labelling the policy's states asks for
     6-9 mm height jumps and, through the posture reference, joint jumps of 0.13 rad median (1.6 rad at
@@ -87,11 +87,9 @@ class ReplanConfig:
 
 
 class ReplanPolicy:
-    """A :class:`~skills.planners.MotionPolicy` re-planning eq. (3)-(8) from the measured state each chunk."""
+    """A :class:`~skills.dexmove.planners.MotionPolicy` re-planning eq. (3)-(8) from the measured state each chunk."""
 
     def __init__(self, config: ReplanConfig | None = None):
-        from dexmove.hand_model.ik import HandIK, TrajectoryIKConfig
-
         self.config = config or ReplanConfig()
         self._local_cloud: np.ndarray | None = None
         self._posture: np.ndarray | None = None
@@ -125,8 +123,8 @@ class ReplanPolicy:
         tau = max(dist / c.speed_m_s, abs(dyaw) * c.lever_m / c.rotation_speed_m_s, abs(dyaw) / c.yaw_rate_rad_s,
                   c.tau_min_s)
         k = np.arange(1, c.horizon + 1)
-        s = np.minimum(1.0, k * DT_S / tau)
-        s_yaw = np.minimum(1.0, c.yaw_gain * k * DT_S / tau)
+        s = np.minimum(1.0, k * CONTROL_PERIOD_S / tau)
+        s_yaw = np.minimum(1.0, c.yaw_gain * k * CONTROL_PERIOD_S / tau)
         return np.column_stack([s * dp[0], s * dp[1], s_yaw * dyaw])
 
     def predict(self, history: dict[str, np.ndarray], target: np.ndarray, forces: np.ndarray | None,

@@ -10,9 +10,9 @@ from dexmove_app.rig import load_scene_arg
 from hardware.geometry import Pose2D
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
-from skills.move_object_to_pose import _Run
+from skills.dexmove.state import RunState
+from skills.dexmove.swing import plan_swing, swing_waypoints
 from skills.observation import Observer
-from skills.swing import swing_waypoints
 
 
 def _dist(a: Pose2D, b: Pose2D) -> float:
@@ -44,20 +44,21 @@ def test_an_in_place_goal_swings_towards_the_hint_and_a_far_goal_does_not_swing(
 
 def test_the_networks_are_steered_to_the_waypoint_until_it_is_reached_then_to_the_target():
     target, way = Pose2D(0.1, 0.0, 1.0), Pose2D(0.0, 0.15, 0.5)
-    run = _Run(Pose2D(0.0, 0.0, 0.0), target, 0.0, waypoint=way)
-    assert run.steer(Pose2D(0.0, 0.05, 0.1), 0.04) is way
-    assert run.steer(Pose2D(0.01, 0.13, 0.4), 0.04) is target
+    run = RunState(Pose2D(0.0, 0.0, 0.0), MoveGoal.at("book", target), 0.0, waypoint=way)
+    assert run.towards(Pose2D(0.0, 0.05, 0.1), 0.04) is way
+    assert run.towards(Pose2D(0.01, 0.13, 0.4), 0.04) == target
     assert run.waypoint is None
-    assert run.steer(Pose2D(0.0, 0.05, 0.1), 0.04) is target  # dropped for good
+    assert run.towards(Pose2D(0.0, 0.05, 0.1), 0.04) == target  # dropped for good
 
 
-def _plan(scene, name, goal_xy_yaw, **cfg):
+def _plan(scene, name, goal_xy_yaw, recording=False, **cfg):
     world, rig = build_sim_rig(SimRigSettings(cameras=False), scene=scene)
     with rig:
         sk = get_skill("move_object_to_pose", method="replan", **cfg)
         obs = Observer(rig, name).read()
         x, y, yaw = goal_xy_yaw(obs.obj_pose2d)
-        return obs.obj_pose2d, sk._plan_swing(rig, name, obs, MoveGoal(object=name, x=x, y=y, yaw=yaw))
+        goal = MoveGoal(object=name, x=x, y=y, yaw=yaw)
+        return obs.obj_pose2d, plan_swing(rig, name, obs, goal, sk.config, recording=recording)
 
 
 def test_a_long_object_turned_in_place_alone_on_the_table_swings():
@@ -85,7 +86,7 @@ def test_a_recording_run_never_swings():
     """Rollout segments are labelled with the goal's target: a detour would mislabel them."""
     base = load_scene_arg("default")
     alone = base.model_copy(update={"objects": [base.object("keyboard")]})
-    assert _plan(alone, "keyboard", lambda p: (p.x + 0.05, p.y, p.yaw + 1.2), recorder=object())[1] is None
+    assert _plan(alone, "keyboard", lambda p: (p.x + 0.05, p.y, p.yaw + 1.2), recording=True)[1] is None
 
 
 def test_a_yaw_free_goal_never_swings():
@@ -97,4 +98,4 @@ def test_a_yaw_free_goal_never_swings():
         obs = Observer(rig, "keyboard").read()
         p = obs.obj_pose2d
         goal = MoveGoal(object="keyboard", x=p.x + 0.05, y=p.y, yaw=p.yaw + 1.2, yaw_free=True)
-        assert sk._plan_swing(rig, "keyboard", obs, goal) is None
+        assert plan_swing(rig, "keyboard", obs, goal, sk.config) is None

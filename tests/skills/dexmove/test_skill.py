@@ -14,7 +14,7 @@ from hardware.errors import ConfigError
 from hardware.geometry import mat_to_rot6d, quat_to_mat
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
-from skills.planners import HandPlan
+from skills.dexmove.planners import HandPlan
 
 DOWN_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
 
@@ -142,7 +142,7 @@ def test_nan_tactile_stops_the_skill(sim, monkeypatch):
 
 def test_plan_increments_are_applied_to_the_current_command():
     from hardware.geometry import rot6d_to_mat
-    from skills.dexmove_planners import _onto_command
+    from skills.dexmove.networks import _onto_command
 
     r6 = mat_to_rot6d(quat_to_mat(DOWN_QUAT))
     hist = {"a_hand": np.zeros((5, 16)), "a_hand_plan": np.full((5, 16), 0.1),
@@ -339,8 +339,8 @@ def test_recorded_commands_are_the_planners_not_the_safety_layers(sim):
 
 def test_the_target_shown_near_the_goal_has_a_residual_floor():
     from hardware.geometry import Pose2D
+    from skills.dexmove import MoveConfig, shown_target
     from skills.move_goal import Tolerance
-    from skills.move_object_to_pose import MoveConfig, shown_target
 
     cfg = MoveConfig(min_shown_residual_m=0.04, min_shown_turn_rad=0.1)
     tol = Tolerance(0.01, math.radians(3.0))

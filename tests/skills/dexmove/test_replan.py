@@ -1,4 +1,4 @@
-"""The model-based push planner (skills.replan), the slip detector and the push-segment recorder hook."""
+"""The model-based push planner (skills.dexmove.replan), the slip detector and the push-segment recorder hook."""
 
 from __future__ import annotations
 
@@ -7,12 +7,14 @@ import math
 import numpy as np
 import pytest
 
+from hardware.control import CONTROL_PERIOD_S
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
-from skills.move_object_to_pose import MoveConfig, _slipping
-from skills.replan import DT_S, ReplanConfig, ReplanPolicy
+from skills.dexmove import MoveConfig
+from skills.dexmove.checks import slipping
+from skills.dexmove.replan import ReplanConfig, ReplanPolicy
 
-from .test_move_object_to_pose import BehindContact, HoldForce
+from .test_skill import BehindContact, HoldForce
 
 
 @pytest.fixture(scope="module")
@@ -25,17 +27,17 @@ def test_object_motion_is_speed_limited_monotone_and_converges(planner):
     far = planner.object_motion(np.zeros(3), np.array([0.3, 0.0, 0.0]))
     assert far.shape == (cfg.horizon, 3)
     steps = np.diff(np.vstack([np.zeros(3), far]), axis=0)
-    np.testing.assert_allclose(np.linalg.norm(steps[:, :2], axis=1), cfg.speed_m_s * DT_S, rtol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(steps[:, :2], axis=1), cfg.speed_m_s * CONTROL_PERIOD_S, rtol=1e-9)
     assert np.all(far[:, 2] == 0.0)
     turn = planner.object_motion(np.zeros(3), np.array([0.0, 0.0, math.pi / 2]))
-    assert np.all(np.diff(turn[:, 2]) > 0) and turn[0, 2] <= cfg.yaw_gain * cfg.yaw_rate_rad_s * DT_S + 1e-12
+    assert np.all(np.diff(turn[:, 2]) > 0) and turn[0, 2] <= cfg.yaw_gain * cfg.yaw_rate_rad_s * CONTROL_PERIOD_S + 1e-12
     # the turn leads the translation: a larger fraction of the remaining yaw than of the remaining distance
     both = planner.object_motion(np.zeros(3), np.array([0.3, 0.0, 0.5]))
     assert both[0, 2] / 0.5 > both[0, 0] / 0.3
     near = planner.object_motion(np.zeros(3), np.array([0.002, 0.0, 0.0]))
     # inside tau_min the remaining error shrinks by a fixed fraction per frame, never overshooting
     assert 0.0 < near[-1, 0] < 0.002
-    np.testing.assert_allclose(near[0, 0], 0.002 * DT_S / cfg.tau_min_s)
+    np.testing.assert_allclose(near[0, 0], 0.002 * CONTROL_PERIOD_S / cfg.tau_min_s)
     assert np.all(planner.object_motion(np.array([0.1, 0.2, 1.0]), np.array([0.1, 0.2, 1.0])) == 0.0)
 
 
@@ -86,7 +88,7 @@ def _window(wrist_dx: float, obj_dx: float, obj_dyaw: float = 0.0, n: int = 30) 
 
 def test_slip_is_the_wrist_travelling_while_the_object_stays():
     cfg = MoveConfig()
-    assert _slipping(_window(0.06, 0.0), cfg)                 # fingers slide along the object
-    assert not _slipping(_window(0.06, 0.05), cfg)            # the object follows
-    assert not _slipping(_window(0.06, 0.0, obj_dyaw=0.4), cfg)  # the object turns instead
-    assert not _slipping(_window(0.02, 0.0), cfg)             # too little travel to tell
+    assert slipping(_window(0.06, 0.0), cfg)                 # fingers slide along the object
+    assert not slipping(_window(0.06, 0.05), cfg)            # the object follows
+    assert not slipping(_window(0.06, 0.0, obj_dyaw=0.4), cfg)  # the object turns instead
+    assert not slipping(_window(0.02, 0.0), cfg)             # too little travel to tell

@@ -1,0 +1,82 @@
+"""Which of the contact policy's K candidates to use (Appx. A.3.2: "the feasible one").
+
+A candidate is feasible when its wrist is inside the arm's workspace, its fingertips stay above the table
+and, given the perceived object cloud, its palm and finger links stay clear of the object (fingertips may
+press in a little: that is the contact). Among the feasible ones the candidate nearest their median is
+used - a mode of the policy's distribution.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dexmove.hand_model import hand_clearance
+from hardware.rig import Rig
+
+from .config import MoveConfig
+from .planners import ContactCandidate
+
+__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "pick_contact"]
+
+MAX_WRIST_TO_TIP_M = 0.24
+"""Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above the
+table, with the fingers pointing down, would drive the fingertips into it."""
+TIP_HEIGHT_ALLOWANCE_M = 0.06
+"""Bent fingers reach less far down than :data:`MAX_WRIST_TO_TIP_M`: the tip-height test allows this much."""
+
+
+def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray | None = None,
+                 neighbours: np.ndarray | None = None) -> ContactCandidate | None:
+    """The candidate to use among ``cands`` (K, 25) hand vectors - or, when none of the reachable ones is
+    collision free with the object ``cloud`` (N, 3), the one least deep in it (flat objects often leave no
+    candidate clear of their top surface's noisy points); None when none is reachable. Given ``neighbours``
+    (M, 3), the other objects' points, the candidates whose hand keeps ``neighbour_clearance_m`` from them
+    come first."""
+    feasible, colliding = [], []
+    for row in np.asarray(cands, dtype=float):
+        if not np.all(np.isfinite(row)):
+            continue
+        c = ContactCandidate.from_vector(row)
+        if not _reachable(rig, c, cfg):
+            continue
+        depth = _collision_depth(c, cloud, cfg)
+        if depth is None:
+            feasible.append(row)
+        else:
+            colliding.append((depth, row))
+    if not feasible and colliding:
+        feasible = [min(colliding, key=lambda pc: pc[0])[1]]
+    if not feasible:
+        return None
+    if neighbours is not None and len(neighbours) and cfg.neighbour_clearance_m is not None:
+        feasible = [r for r in feasible if _keeps_clear(ContactCandidate.from_vector(r), neighbours, cfg)] or feasible
+    arr = np.stack(feasible)
+    med = np.median(arr, axis=0)
+    return ContactCandidate.from_vector(arr[int(np.argmin(np.linalg.norm(arr - med, axis=1)))])
+
+
+def _reachable(rig: Rig, c: ContactCandidate, cfg: MoveConfig) -> bool:
+    """Wrist in the workspace, fingertips (fingers along the wrist's +z) not below the table."""
+    if not rig.arm.workspace.contains(c.wrist_pos):
+        return False
+    lowest_tip_z = c.wrist_pos[2] - MAX_WRIST_TO_TIP_M * max(0.0, -float(c.wrist_rotation[2, 2]))
+    return lowest_tip_z >= cfg.min_tip_height_m - TIP_HEIGHT_ALLOWANCE_M
+
+
+def _collision_depth(c: ContactCandidate, cloud: np.ndarray | None, cfg: MoveConfig) -> float | None:
+    """None when the hand at ``c`` keeps clear of ``cloud`` (or there is nothing to check), else how deep it
+    reaches into it and the table, summed (m)."""
+    if cloud is None or not len(cloud) or not math.isfinite(cfg.max_link_penetration_m):
+        return None
+    table = -np.inf if cfg.table_clearance_m is None else cfg.table_clearance_m
+    pen = hand_clearance().penetration(c.qpos, cloud, table)
+    if pen.links_m > cfg.max_link_penetration_m or pen.tips_m > cfg.max_tip_penetration_m or pen.table_m > 0.0:
+        return pen.links_m + pen.tips_m + pen.table_m
+    return None
+
+
+def _keeps_clear(c: ContactCandidate, neighbours: np.ndarray, cfg: MoveConfig) -> bool:
+    pen = hand_clearance().penetration(c.qpos, neighbours, margin_m=cfg.neighbour_clearance_m)
+    return pen.links_m <= 0.0 and pen.tips_m <= 0.0

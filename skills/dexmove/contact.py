@@ -1,0 +1,171 @@
+"""Establishing contact (paper Sec. 4.1, Appx. A.3.2): perceive, choose a contact pose, go there.
+
+1. **perceive** - the object cloud D (:func:`skills.perception_source.object_cloud`) and the other objects'
+   points (to keep the transit above them);
+2. **choose** - K candidates from the contact policy for the shown target, the feasible one
+   (:func:`~.candidates.pick_contact`), its posture through the self-collision filter;
+3. **transit** - up and across, above the objects near the path, to a waypoint above the contact pose;
+4. **descend** - onto the contact pose, stopping early when the object tips (the hand came down on it) or
+   the fingers are pressed back (they are on it already);
+5. **close in** - when no finger touches, the guarded approach moves the hand horizontally towards the
+   object until one does.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dexmove.hand_model import kinematic_hand
+from hardware.geometry import Pose3D, mat_to_rot6d
+from hardware.rig import Rig
+from hardware.scene.polygon import near_polyline
+
+from ..base import SkillContext
+from ..motion import move_wrist
+from ..move_goal import tolerance
+from ..observation import Observer
+from ..perception_source import neighbour_cloud, object_cloud
+from .candidates import MAX_WRIST_TO_TIP_M, pick_contact
+from .config import MoveConfig
+from .hand_safety import HandSafety
+from .planners import ContactPlanner
+from .push import PushLoop
+from .recorder import PushRecorder
+from .state import ContactOutcome, RunState
+
+__all__ = ["ContactStep", "NEIGHBOUR_REACH_M", "close_in", "transit"]
+
+NEIGHBOUR_REACH_M = 0.15
+"""A neighbour this close to the wrist's transit path (horizontally, m) is under the spread hand."""
+TIP_OVER_OBJECT_M = 0.01
+"""A fingertip this close (horizontally, m) to the object's nearest point is over it, not beside it."""
+
+
+class ContactStep:
+    """Establishes contact for a push (see the module docstring)."""
+
+    def __init__(self, config: MoveConfig, planner: ContactPlanner, push: PushLoop, safety: HandSafety,
+                 recorder: PushRecorder | None = None):
+        self.config, self.planner, self.push, self.safety, self.recorder = config, planner, push, safety, recorder
+
+    def run(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, run: RunState) -> ContactOutcome:
+        """"ok" (in contact, or as close as the guarded approach got), "none" (no feasible contact pose) or
+        "tilting" (the descent tipped the object past ``tilt_backoff_deg``)."""
+        cfg = self.config
+        ctx.phase("perceive")
+        obs = observer.read()
+        cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
+        towards = run.towards(obs.obj_pose2d, cfg.swing_reach_m)
+        tol = tolerance(run.start, run.goal.pose, cfg.success_rule)
+        target = self.push.shown(obs.obj_pose, towards, run.goal, tol)
+        ctx.phase("contact")
+        cands = self.planner.propose(cloud, obs.obj_pose.astype(np.float32), target, cfg.contact_candidates,
+                                     seed=cfg.seed + 101 * run.recoveries)
+        bind = getattr(self.push.policy, "set_object", None)
+        if bind is not None:  # planners that use the object's shape (replan) get the cloud
+            bind(cloud, obs.obj_pose.astype(np.float32))
+        neighbours = neighbour_cloud(rig, name, seed=cfg.seed + run.recoveries)
+        choice = pick_contact(rig, cands, cfg, cloud, neighbours)
+        if choice is None:
+            run.reason = "no feasible contact pose among the contact policy's candidates"
+            return "none"
+        a_hand, pose = self.safety.filter(choice.a_hand), choice.wrist_pose
+        if self.recorder is not None:
+            self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
+        above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
+        if cfg.transit_clearance_m is not None and len(cloud):
+            transit(rig, ctx, above, _clear_height(rig, cloud, neighbours, above) + cfg.transit_clearance_m)
+        move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
+        rig.tactile.reset_reference()  # nothing touches the sensors above the object
+        return self._descend(rig, ctx, observer, cloud, pose)
+
+    def _descend(self, rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray,
+                 pose: Pose3D) -> ContactOutcome:
+        cfg = self.config
+
+        def tipping() -> bool:  # the hand is coming down on the object
+            return math.degrees(observer.read().obj_tilt_rad) > cfg.tilt_backoff_deg
+
+        lag0 = _joint_lag(rig)
+
+        def pressed_back() -> bool:  # the fingers have met the object on the way down
+            return float(np.max(_joint_lag(rig) - lag0)) > cfg.descent_block_rad
+
+        move_wrist(rig, ctx, pose, timeout_s=3.0, tol_m=0.004, abort=lambda: tipping() or pressed_back())
+        if tipping():
+            return "tilting"
+        if pressed_back():
+            short = float(rig.arm.read_state().wrist_pose.position[2] - pose.position[2])
+            ctx.emit("info", message=f"the fingers met the object {short * 100:.1f} cm above the contact pose: "
+                     "the descent stops there")
+        if cfg.guarded_approach_m > 0 and len(cloud):
+            close_in(rig, ctx, observer, cloud, cfg)
+        return "ok"
+
+
+def _clear_height(rig: Rig, cloud: np.ndarray, neighbours: np.ndarray, above: Pose3D) -> float:
+    """Wrist height (m) at which the fingers pass over the object and the neighbours near the path there."""
+    top = float(np.max(cloud[:, 2]))
+    if len(neighbours):
+        here = rig.arm.read_state().wrist_pose.position
+        near = near_polyline(neighbours[:, :2], np.stack([here[:2], above.position[:2]]), NEIGHBOUR_REACH_M)
+        top = max(top, float(np.max(neighbours[near, 2], initial=0.0)))
+    return top + MAX_WRIST_TO_TIP_M
+
+
+def transit(rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float) -> None:
+    """Reach the point ``clear_z_m`` (m, wrist height, clamped to the workspace top) over ``above``: straight
+    up from here where the wrist is lower, then across at that height."""
+    here = rig.arm.read_state().wrist_pose
+    z = min(clear_z_m, rig.arm.workspace.upper_m[2] - 1e-3)
+    if z <= above.position[2] + 1e-3:
+        return  # the waypoint itself is high enough; the straight move stays above the object
+    if here.position[2] < z - 0.005:  # the corners of the path blend: no stop until the waypoint
+        move_wrist(rig, ctx, Pose3D(np.array([here.position[0], here.position[1], z]), here.quat), timeout_s=3.0,
+                   tol_m=0.015, stop=False)
+    move_wrist(rig, ctx, Pose3D(np.array([above.position[0], above.position[1], z]), above.quat), timeout_s=8.0,
+               tol_m=0.02, stop=False)
+
+
+def close_in(rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray, cfg: MoveConfig) -> bool:
+    """The guarded approach (``guarded_approach_m``): whether a finger touches the object at the end."""
+    obs = observer.read()
+    if obs.in_contact.any():
+        return True
+    here = rig.arm.read_state().wrist_pose
+    hand = kinematic_hand()
+    tips = hand.tips(hand.qpos_of(here, obs.a_hand))  # (4, 3)
+    pts = np.asarray(cloud, float)
+    gaps = np.linalg.norm(pts[None] - tips[:, None], axis=2)  # (4, N)
+    f, j = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+    nearest = pts[j, :2] - tips[f, :2]  # the fingertip nearest the object towards its nearest point
+    dist = float(np.linalg.norm(nearest))
+    if dist < TIP_OVER_OBJECT_M:  # over the object, not beside it: moving sideways would not help
+        return False
+    ctx.emit("info", message=f"no finger touches the object after the descent: closing in (up to "
+             f"{cfg.guarded_approach_m * 100:.0f} cm)")
+    unit, moved = nearest / dist, 0.0
+    start_xy = obs.obj_pose[:2].astype(float)
+    while moved < cfg.guarded_approach_m - 1e-9:
+        moved = min(moved + cfg.guarded_step_m, cfg.guarded_approach_m)
+        pos = here.position.copy()
+        pos[:2] += unit * moved
+        if not rig.arm.workspace.contains(pos):
+            return False
+        move_wrist(rig, ctx, Pose3D(pos, here.quat), timeout_s=1.0, tol_m=0.002)
+        now = observer.read()
+        if now.in_contact.any():
+            return True
+        if not now.object_lost and float(np.linalg.norm(now.obj_pose[:2] - start_xy)) >= cfg.guarded_stop_moved_m:
+            ctx.emit("info", message="the object moved while closing in: a finger touches it outside the "
+                     "sensor's gel; the approach stops")
+            return True
+    return False
+
+
+def _joint_lag(rig: Rig) -> np.ndarray:
+    """(16,) rad: how far each measured hand joint is from its target."""
+    state = rig.hand.read_state()
+    return np.abs(np.asarray(state.positions_rad, float) - np.asarray(state.targets_rad, float))

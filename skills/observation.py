@@ -23,6 +23,7 @@ import numpy as np
 from hardware.errors import DeviceError
 from hardware.geometry import Pose2D, mat_to_rot6d
 from hardware.rig import Rig
+from hardware.types import HandState, TactileFrame
 
 STEP_FIELDS = ("a_hand", "p_hand", "wrist_pos", "wrist_rot6d", "obj_pose", "contact_pos", "in_contact", "force",
                "tactile")
@@ -64,8 +65,20 @@ class Observation:
         return out
 
 
+@dataclass(frozen=True)
+class ObjectReading:
+    """The tracked object: planar pose (m, rad; yaw as tracked, in [-pi, pi]), tilt of its z axis from the
+    vertical (rad) and whether the tracker lost it (the pose is then the last one seen)."""
+
+    pose: Pose2D
+    tilt_rad: float
+    lost: bool
+
+
 class Observer:
-    """Reads one observation per call; unwraps the object's yaw across calls."""
+    """The one sensing path of the skills: every read goes through the sensors' stale-data watchdogs and
+    NaN checks. :meth:`read` returns a whole :class:`Observation` (and unwraps the object's yaw across
+    calls); :meth:`read_object`, :meth:`read_tactile` and :meth:`read_hand` read one sensor each."""
 
     def __init__(self, rig: Rig, object_name: str):
         self.rig = rig
@@ -75,29 +88,45 @@ class Observer:
     def reset(self) -> None:
         self._last_yaw = None
 
+    def read_object(self) -> ObjectReading:
+        """The tracked object (through the tracker's stale-data watchdog); SensorDataError on a non-finite pose."""
+        rig = self.rig
+        tracked = rig.tracker.read()
+        rig.tracker.check_fresh(tracked.stamp_s, rig.clock.now())
+        obj = tracked[self.object_name]
+        pose2d = obj.pose2d
+        if not (np.isfinite(pose2d.x) and np.isfinite(pose2d.y) and np.isfinite(pose2d.yaw)):
+            raise SensorDataError(f"tracker returned a non-finite pose for {self.object_name!r}; stopping")
+        tilt = float(math.acos(np.clip(obj.pose.rotation[2, 2], -1.0, 1.0)))
+        return ObjectReading(pose2d, tilt, bool(obj.lost))
+
+    def read_tactile(self) -> TactileFrame:
+        """The four fingertips (through the watchdog); SensorDataError on NaN data."""
+        rig = self.rig
+        tactile = rig.tactile.read()
+        rig.tactile.check_fresh(tactile.stamp_s, rig.clock.now())
+        if not np.all(np.isfinite(tactile.field)) or not np.all(np.isfinite(tactile.depth_m)):
+            raise SensorDataError("tactile sensors returned NaN data; stopping")
+        return tactile
+
+    def read_hand(self) -> HandState:
+        """The hand's joints; SensorDataError on NaN angles."""
+        hand = self.rig.hand.read_state()
+        if not np.all(np.isfinite(hand.positions_rad)):
+            raise SensorDataError("hand returned NaN joint angles; stopping")
+        return hand
+
     def read(self) -> Observation:
+        """Everything at once: arm, hand, tactile sensors and the object (yaw unwrapped across calls)."""
         rig = self.rig
         now = rig.clock.now()
         arm = rig.arm.read_state()
-        hand = rig.hand.read_state()
-        tactile = rig.tactile.read()
-        rig.tactile.check_fresh(tactile.stamp_s, now)
-        tracked = rig.tracker.read()
-        rig.tracker.check_fresh(tracked.stamp_s, now)
-        obj = tracked[self.object_name]
-        pose2d = obj.pose2d
-        yaw = pose2d.yaw
+        hand = self.read_hand()
+        tactile = self.read_tactile()
+        obj = self.read_object()
+        yaw = obj.pose.yaw
         if self._last_yaw is not None:
             yaw = self._last_yaw + math.atan2(math.sin(yaw - self._last_yaw), math.cos(yaw - self._last_yaw))
-        z_axis = obj.pose.rotation[:, 2]
-        tilt = float(math.acos(np.clip(z_axis[2], -1.0, 1.0)))
-        field = tactile.field
-        if not np.all(np.isfinite(field)) or not np.all(np.isfinite(tactile.depth_m)):
-            raise SensorDataError("tactile sensors returned NaN data; stopping")
-        if not (np.isfinite(pose2d.x) and np.isfinite(pose2d.y) and np.isfinite(yaw)):
-            raise SensorDataError(f"tracker returned a non-finite pose for {self.object_name!r}; stopping")
-        if not np.all(np.isfinite(hand.positions_rad)):
-            raise SensorDataError("hand returned NaN joint angles; stopping")
         self._last_yaw = yaw
         contact = np.nan_to_num(tactile.contact_points, nan=0.0)
         p_hand = hand.joint_positions_m if hand.joint_positions_m is not None else np.zeros((16, 3))
@@ -108,13 +137,13 @@ class Observer:
             wrist_pos=arm.wrist_pose.position.astype(np.float32),
             wrist_rot6d=mat_to_rot6d(arm.wrist_pose.rotation).astype(np.float32),
             wrist_quat=arm.wrist_pose.quat.copy(),
-            obj_pose=np.array([pose2d.x, pose2d.y, yaw], dtype=np.float32),
-            obj_tilt_rad=tilt,
+            obj_pose=np.array([obj.pose.x, obj.pose.y, yaw], dtype=np.float32),
+            obj_tilt_rad=obj.tilt_rad,
             contact_pos=contact.astype(np.float32),
             in_contact=tactile.in_contact.astype(bool),
             force=tactile.depth_m.astype(np.float32),
-            tactile=field.astype(np.float32),
-            object_lost=bool(obj.lost),
+            tactile=tactile.field.astype(np.float32),
+            object_lost=obj.lost,
             a_hand_cmd=hand.targets_rad.astype(np.float32),
             wrist_pos_cmd=arm.target_pose.position.astype(np.float32),
             wrist_rot6d_cmd=mat_to_rot6d(arm.target_pose.rotation).astype(np.float32),

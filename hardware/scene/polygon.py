@@ -5,6 +5,8 @@ Footprints are ``(K, 2)`` arrays of vertices in counter-clockwise order, no repe
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -16,6 +18,13 @@ __all__ = [
     "polygon_area",
     "point_segment_distance",
     "near_polyline",
+    "edge_lines",
+    "ray_exit_distance",
+    "clamp_to_face",
+    "pick_face",
+    "polygon_centroid",
+    "footprint_contacts",
+    "outside_distance",
 ]
 
 #: Number of vertices used to approximate a circle (vertices lie on the circle).
@@ -109,3 +118,91 @@ def polygon_area(poly: np.ndarray) -> float:
     """Signed area (m^2) by the shoelace formula; positive for counter-clockwise polygons."""
     x, y = poly[:, 0], poly[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def edge_lines(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outward unit normals (K, 2) and offsets (K,) of the edges of a CCW convex polygon (K, 2), edge ``i``
+    from vertex ``i`` to ``i + 1``: inside is ``n . x <= b`` for every edge."""
+    e = np.roll(poly, -1, axis=0) - poly
+    n = np.stack([e[:, 1], -e[:, 0]], axis=1)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return n, np.einsum("ij,ij->i", n, poly)
+
+
+def ray_exit_distance(poly: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> float:
+    """Distance (m) from ``origin`` (inside the CCW convex polygon (K, 2)) along the unit ``direction`` (2,)
+    to the polygon's boundary."""
+    n, b = edge_lines(poly)
+    nd = n @ direction
+    ok = nd > 1e-12
+    return float(np.min((b[ok] - n[ok] @ origin) / nd[ok]))
+
+
+def clamp_to_face(poly: np.ndarray, origin: np.ndarray, u: np.ndarray, max_off_rad: float) -> np.ndarray:
+    """Push direction (2,) within ``max_off_rad`` of the inward normal of the face that the ray from ``origin``
+    along ``-u`` leaves the CCW convex polygon (K, 2) through. Pushing a face far off its normal slides the
+    fingertip along it and the object moves along the normal instead, turning; inside this cone (about the
+    fingertip's friction cone) the object goes where it is pushed."""
+    n, b = edge_lines(poly)
+    nd = n @ (-u)
+    ok = np.flatnonzero(nd > 1e-12)
+    face = ok[int(np.argmin((b[ok] - n[ok] @ origin) / nd[ok]))]
+    inward = -n[face]
+    off = math.atan2(inward[0] * u[1] - inward[1] * u[0], float(inward @ u))
+    if abs(off) <= max_off_rad:
+        return u
+    a = math.copysign(max_off_rad, off)
+    return np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a), inward[0] * math.sin(a) + inward[1] * math.cos(a)])
+
+
+def pick_face(poly: np.ndarray, u: np.ndarray, min_face_m: float) -> int | None:
+    """The edge of a CCW convex polygon (K, 2) at least ``min_face_m`` long whose inward normal is closest to
+    the push direction ``u`` (2,): index ``i`` for the edge ``poly[i] -> poly[i + 1]``; None when no edge is
+    that long (round outlines)."""
+    n, _ = edge_lines(poly)
+    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
+    ok = np.flatnonzero(lengths >= min_face_m)
+    if len(ok) == 0:
+        return None
+    return int(ok[int(np.argmax(-n[ok] @ u))])
+
+
+def polygon_centroid(poly: np.ndarray) -> np.ndarray:
+    """Area centroid (2,) of a CCW polygon (K, 2): the centre of friction under uniform pressure."""
+    x, y = poly[:, 0], poly[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y1 - x1 * y
+    area = cross.sum() / 2.0
+    if abs(area) < 1e-12:
+        return poly.mean(axis=0)
+    return np.array([((x + x1) * cross).sum(), ((y + y1) * cross).sum()]) / (6.0 * area)
+
+
+def footprint_contacts(poly: np.ndarray, spacing_m: float = 0.01, smooth_m: float = 0.015) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate contacts on a CCW convex outline (K, 2), object frame: points (M, 2) every ``spacing_m``
+    along the boundary (corners excluded by 1 cm) and their outward normals (M, 2), averaged over
+    ``smooth_m`` of boundary so that a finely tessellated curve (a mesh, a cylinder) gets smooth normals."""
+    n, _ = edge_lines(poly)
+    seg = np.roll(poly, -1, axis=0) - poly
+    lengths = np.linalg.norm(seg, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    perimeter = cum[-1]
+    s = np.arange(0.5 * spacing_m, perimeter, spacing_m)
+    edge = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(poly) - 1)
+    pts = poly[edge] + seg[edge] * ((s - cum[edge]) / lengths[edge])[:, None]
+    # smoothed normal: length-weighted average of the edge normals within +-smooth_m along the boundary
+    mids = cum[:-1] + lengths / 2.0
+    d = np.abs(s[:, None] - mids[None, :])
+    d = np.minimum(d, perimeter - d)
+    w = lengths[None, :] * (d <= smooth_m + lengths[None, :] / 2.0)
+    normals = w @ n
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    # keep points away from sharp corners (where the normal is ill defined)
+    sharp = np.einsum("ij,ij->i", normals, n[edge]) < math.cos(math.radians(20))
+    return pts[~sharp], normals[~sharp]
+
+
+def outside_distance(poly: np.ndarray, p: np.ndarray) -> float:
+    """Distance (m) from ``p`` (2,) to a CCW convex polygon (K, 2) (0 inside; an upper bound off the edges)."""
+    n, b = edge_lines(poly)
+    return max(0.0, float(np.max(n @ p - b)))

@@ -11,7 +11,14 @@ from hardware import allegro
 from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
 from hardware.scene import load_default_scene
-from hardware.scene.polygon import rectangle
+from hardware.scene.polygon import (
+    clamp_to_face,
+    footprint_contacts,
+    pick_face,
+    polygon_centroid,
+    ray_exit_distance,
+    rectangle,
+)
 from hardware.sim import SimRigSettings, SimWorld, WorldConfig, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.single_contact_push import (
@@ -19,11 +26,6 @@ from skills.single_contact_push import (
     POKE_POSTURE_RAD,
     SingleContactPush,
     SingleContactPushConfig,
-    clamp_to_face,
-    footprint_contacts,
-    pick_face,
-    polygon_centroid,
-    ray_exit_distance,
 )
 
 

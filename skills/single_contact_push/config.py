@@ -1,0 +1,89 @@
+"""Settings and postures of the single-contact pusher (metres, seconds, radians)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hardware import allegro
+from hardware.errors import ConfigError
+
+from ..move_goal import SuccessRule
+
+__all__ = ["FINGER", "INDEX_TIP_IN_WRIST_M", "POKE_POSTURE_RAD", "SingleContactPushConfig"]
+
+POKE_POSTURE_RAD = allegro.clip_to_limits(np.deg2rad([0, 10, 10, 5] + [0, 90, 90, 60] * 2 + [40, 10, 10, 10]))
+"""(16,) rad: index straight, middle and ring curled up (their tips ~16 cm above the index tip), thumb tucked."""
+INDEX_TIP_IN_WRIST_M = np.array([0.0348, 0.055, 0.2249])
+"""Index fingertip centre P_TIP in the wrist frame in :data:`POKE_POSTURE_RAD` (m); a test pins it to the hand
+model. With the fingers down it sits 22.5 cm below the wrist and 3.5 cm ahead of it, on the palmar side."""
+FINGER = 0
+"""The pushing finger: the index (hardware order)."""
+STALL_MOVE_M = 0.002
+STALL_TURN_RAD = 0.01
+"""A stroke whose object moved less than these (m, rad) over ``stall_steps`` steps is stuck."""
+
+
+@dataclass(frozen=True)
+class SingleContactPushConfig:
+    """Tuning of the single-contact pusher (metres, seconds, radians)."""
+
+    push_speed_m_s: float = 0.08
+    """Fingertip speed while pushing."""
+    move_speed_m_s: float = 0.22
+    """Fingertip speed for the approach moves (the arm limits it to 0.25 m/s anyway)."""
+    tip_height_m: float = 0.015
+    """Height of the fingertip centre above the table while pushing."""
+    clearance_m: float = 0.05
+    """Clearance of the fingertip over the tallest object when moving between contacts."""
+    standoff_m: float = 0.02
+    """Gap between fingertip surface and object before a stroke starts."""
+    press_m: float = 0.015
+    """How far inside the object the fingertip aims while pushing (it drives the object at push speed)."""
+    max_stroke_m: float = 0.30
+    """Longest fingertip travel of one stroke."""
+    max_heading_change_rad: float = 0.6
+    """Re-approach when the needed push direction turns more than this from the wrist's heading."""
+    rotate_above_frac: float = 0.6
+    """Rotate while the yaw error exceeds this fraction of the yaw tolerance."""
+    translate_above_frac: float = 0.5
+    """Translate while the position error exceeds this fraction of the position tolerance."""
+    min_lever_m: float = 0.01
+    """Shortest useful lever for a rotation push; shapes without one (cylinders) are only translated."""
+    contact_loss_m: float = 0.03
+    """End the stroke when the fingertip is this far from the object's outline (it slid off)."""
+    min_face_m: float = 0.03
+    """Footprint edges at least this long are faces a translation pushes flat-on; shorter ones are curve."""
+    push_cone_rad: float = 0.35
+    """Translation pushes stay within this angle of the pushed face's inward normal (see clamp_to_face)."""
+    yaw_steer_m_per_rad: float = 0.15
+    """Translation pushes shift the contact sideways by this much per radian of yaw error (steering the yaw)."""
+    yaw_steer_max_frac: float = 0.5
+    """... by at most this fraction of the object's half-width."""
+    stall_steps: int = 20
+    """End a stroke when the object moved less than :data:`STALL_MOVE_M` and :data:`STALL_TURN_RAD` over this
+    many control steps."""
+    timeout_s: float = 45.0
+    """Time-out of the whole run."""
+    max_strokes: int = 24
+    """Strokes (approach + push) before giving up."""
+    lost_timeout_s: float = 0.5
+    """Fail when the tracker has not seen the object for this long."""
+    max_tilt_rad: float = 0.5
+    """Fail when the object tilts more than this (toppled)."""
+    success_rule: SuccessRule = "paper"
+    """The success rule of the verification (:func:`skills.move_goal.tolerance`)."""
+
+    def __post_init__(self) -> None:
+        for name in ("push_speed_m_s", "move_speed_m_s", "tip_height_m", "press_m", "max_stroke_m", "timeout_s",
+                     "lost_timeout_s", "max_heading_change_rad"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ConfigError(f"SingleContactPushConfig.{name} must be a positive number, got {v!r}")
+        if self.tip_height_m < allegro.FINGERTIP_RADIUS_M:
+            raise ConfigError(f"SingleContactPushConfig.tip_height_m must be >= the fingertip radius "
+                              f"{allegro.FINGERTIP_RADIUS_M} m (else it digs into the table), got {self.tip_height_m}")
+        if self.max_strokes < 1:
+            raise ConfigError(f"SingleContactPushConfig.max_strokes must be >= 1, got {self.max_strokes}")

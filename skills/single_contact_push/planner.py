@@ -1,0 +1,179 @@
+"""The single-contact pusher's stroke planner: which stroke next, where the fingertip meets the object.
+
+Each *stroke* starts from the tracked pose and the remaining error:
+
+* *rotate* (yaw error above ``rotate_above_frac`` of its tolerance): a contact point on the object's
+  footprint with the inward push direction ``u = -n`` (n: the smoothed outward normal there) whose
+  lever ``(p - c) x u`` turns the object the right way; among those, the one with the longest lever
+  that also pushes towards the target;
+* *translate*: push through the centre of friction (the footprint's centroid) along the direction from
+  the object to the target, on the face whose inward normal is closest to it, steering the yaw by
+  shifting the contact sideways.
+
+Geometry of footprints comes from :mod:`hardware.scene.polygon`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from hardware import allegro
+from hardware.geometry import Pose2D, quat_mul, wrap_angle
+from hardware.scene.polygon import (
+    clamp_to_face,
+    footprint_contacts,
+    pick_face,
+    polygon_centroid,
+    ray_exit_distance,
+)
+from hardware.scene.schema import ObjectBase
+
+from ..move_goal import MoveGoal, pose_errors
+from .config import SingleContactPushConfig
+
+__all__ = ["Mode", "Stroke", "StrokePlanner", "angle", "heading_quat", "unit"]
+
+Mode = Literal["translate", "rotate"]
+
+
+@dataclass
+class Stroke:
+    mode: Mode
+    heading: float
+    """Wrist heading (rad) for this stroke: the push direction at its start."""
+    contact_local: np.ndarray | None = None
+    """rotate: the contact point (2,) in the object frame."""
+    normal_local: np.ndarray | None = None
+    """rotate: its outward normal (2,) in the object frame."""
+    sign: float = 0.0
+    """rotate: the wanted turning direction (+1 CCW); translate: 1 to steer the yaw, 0 for round objects."""
+    face: int | None = None
+    """translate: the footprint edge pushed (index into ``local_footprint()``), None for round outlines."""
+
+
+class StrokePlanner:
+    """Plans the strokes that move an object to ``goal`` (yaw ignored when it is free)."""
+
+    def __init__(self, config: SingleContactPushConfig, goal: MoveGoal):
+        self.config, self.goal = config, goal
+
+    def yaw_error(self, pose: Pose2D) -> float:
+        """The turn still wanted (rad): 0 when the goal's yaw is free."""
+        return 0.0 if self.goal.yaw_free else wrap_angle(self.goal.yaw - pose.yaw)
+
+    def plan(self, obj: ObjectBase, pose: Pose2D, tol_pos: float, tol_yaw: float) -> Stroke | None:
+        """The next stroke for the object at ``pose`` (None: within the planner's band of the goal)."""
+        target = self.goal.pose
+        cfg = self.config
+        pos_err, _ = pose_errors(pose, target)
+        dyaw = self.yaw_error(pose)
+        if abs(dyaw) > cfg.rotate_above_frac * tol_yaw:
+            stroke = self.rotation(obj, pose, target, dyaw)
+            if stroke is not None:
+                return stroke
+        if pos_err > cfg.translate_above_frac * tol_pos:
+            return self.translation(obj, pose, target)
+        return None
+
+    def translation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D) -> Stroke:
+        poly = obj.footprint(pose)
+        centre = polygon_centroid(poly)
+        u_des = unit(target.xy - centre)
+        face = pick_face(poly, u_des, self.config.min_face_m)
+        stroke = Stroke("translate", 0.0, sign=1.0 if self.can_rotate(obj) else 0.0, face=face)
+        _, u = self.translation_contact(poly, centre, u_des, stroke, 0.0)
+        stroke.heading = angle(u)
+        return stroke
+
+    def can_rotate(self, obj: ObjectBase) -> bool:
+        """Whether some contact on the footprint has a lever of at least ``min_lever_m`` (not a cylinder)."""
+        poly = obj.local_footprint()
+        pts, normals = footprint_contacts(poly)
+        c = polygon_centroid(poly)
+        lever = (pts[:, 0] - c[0]) * -normals[:, 1] + (pts[:, 1] - c[1]) * normals[:, 0]
+        return bool(np.max(np.abs(lever)) >= self.config.min_lever_m)
+
+    def rotation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, dyaw: float) -> Stroke | None:
+        poly = obj.local_footprint()
+        pts, normals = footprint_contacts(poly)
+        c = polygon_centroid(poly)
+        u = -normals
+        lever = (pts[:, 0] - c[0]) * u[:, 1] - (pts[:, 1] - c[1]) * u[:, 0]
+        sign = math.copysign(1.0, dyaw)
+        ok = sign * lever >= self.config.min_lever_m
+        if not np.any(ok):
+            return None
+        # push direction in the table frame against the direction to the target
+        R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
+        to_target = unit(target.xy - pose.transform_points(c)[0])
+        align = (u @ R.T) @ to_target
+        score = np.where(ok, sign * lever / max(1e-6, float(np.max(np.abs(lever)))) + 0.3 * align, -np.inf)
+        i = int(np.argmax(score))
+        return Stroke("rotate", angle(R @ u[i]), pts[i].copy(), normals[i].copy(), sign)
+
+    def contact_point(self, obj: ObjectBase, pose: Pose2D, stroke: Stroke, u: np.ndarray) -> np.ndarray:
+        """Where the fingertip surface meets the object for this stroke (2,), table frame."""
+        if stroke.mode == "rotate":
+            return pose.transform_points(stroke.contact_local)[0]
+        poly = obj.footprint(pose)
+        c = polygon_centroid(poly)
+        contact, _ = self.translation_contact(poly, c, u, stroke, self.yaw_error(pose))
+        return contact
+
+    def translation_contact(self, poly: np.ndarray, c: np.ndarray, u_des: np.ndarray, stroke: Stroke,
+                             dyaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """Contact (2,) and push direction (2,), table frame, for a translation towards ``u_des``.
+
+        With a face: the direction is kept within ``push_cone_rad`` of the face's inward normal and the
+        contact is where the line of pushing through the centroid ``c`` crosses the face, shifted along it
+        by ``-yaw_steer_m_per_rad * dyaw`` (a push right of the centre turns the object CCW) and kept 1.5 cm
+        from its corners. Round outlines: the centroid ray (see :meth:`steered_contact`)."""
+        cfg = self.config
+        if stroke.face is None:
+            u = clamp_to_face(poly, c, u_des, cfg.push_cone_rad)
+            return self.steered_contact(poly, c, u, dyaw if stroke.sign else 0.0), u
+        p0, p1 = poly[stroke.face], poly[(stroke.face + 1) % len(poly)]
+        length = float(np.linalg.norm(p1 - p0))
+        e = (p1 - p0) / length
+        inward = np.array([-e[1], e[0]])  # CCW polygon: left of the edge is inside
+        off = math.atan2(inward[0] * u_des[1] - inward[1] * u_des[0], float(inward @ u_des))
+        a = float(np.clip(off, -cfg.push_cone_rad, cfg.push_cone_rad))
+        u = np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a), inward[0] * math.sin(a) + inward[1] * math.cos(a)])
+        # p0 + s e = c + t u  ->  s from the 2x2 system
+        A = np.array([[e[0], -u[0]], [e[1], -u[1]]])
+        s_along, _ = np.linalg.solve(A, c - p0)
+        if stroke.sign:
+            left = np.array([-u[1], u[0]])
+            s_along += -cfg.yaw_steer_m_per_rad * dyaw * math.copysign(1.0, float(left @ e))
+        margin = min(0.015, length / 4)
+        s_along = float(np.clip(s_along, margin, length - margin))
+        return p0 + s_along * e, u
+
+    def steered_contact(self, poly: np.ndarray, c: np.ndarray, u: np.ndarray, dyaw: float) -> np.ndarray:
+        """Translation contact (2,), table frame: on the line through the centroid ``c`` along ``u``, shifted
+        sideways by ``-yaw_steer_m_per_rad * dyaw`` (at most ``yaw_steer_max_frac`` of the half-width) so
+        the push also turns the object by ``dyaw`` (rad; a push right of the centre turns it CCW)."""
+        left = np.array([-u[1], u[0]])
+        shift = -self.config.yaw_steer_m_per_rad * dyaw
+        frac = self.config.yaw_steer_max_frac
+        shift = float(np.clip(shift, -frac * ray_exit_distance(poly, c, -left), frac * ray_exit_distance(poly, c, left)))
+        origin = c + shift * left
+        return origin - u * ray_exit_distance(poly, origin, -u)
+
+
+def heading_quat(psi: float) -> np.ndarray:
+    """Wrist quaternion with the fingers down and the palmar side facing heading ``psi`` (rad)."""
+    return quat_mul(np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)]), allegro.FINGERS_DOWN_QUAT)
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-12 else np.array([1.0, 0.0])
+
+
+def angle(v: np.ndarray) -> float:
+    return math.atan2(float(v[1]), float(v[0]))

@@ -1,7 +1,9 @@
 """DexMove skills: task-level primitives (e.g. "move object to pose") built on the hardware interfaces.
 
 Skills see only :mod:`hardware.interfaces` (through a :class:`hardware.rig.Rig`) and the DexMove stack,
-never a concrete driver. :mod:`skills.base` holds the contract and the registry; one module per skill.
+never a concrete driver. :mod:`skills.base` holds the contract and the registry; one package per skill:
+:mod:`skills.dexmove` (``move_object_to_pose``) and :mod:`skills.single_contact_push`, each imported when
+it is first asked for.
 """
 
 from .base import (
@@ -24,6 +26,3 @@ __all__ = [
     "SkillResult", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
     "register_skill", "tolerance",
 ]
-
-# The built-in skills register themselves on import.
-from . import dexmove, single_contact_push  # noqa: E402, F401

@@ -24,11 +24,12 @@ stale sensors) as a failed result instead of an exception. Bugs still raise.
 from __future__ import annotations
 
 import abc
+import importlib
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Generic, TypeVar
+from typing import Any, ClassVar, Generic, Literal, TypeVar, cast
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -36,6 +37,7 @@ from hardware.errors import ConfigError, DeviceError, RegistryError
 from hardware.rig import Rig
 
 __all__ = [
+    "PHASES",
     "CancelToken",
     "Cancelled",
     "EventSink",
@@ -44,8 +46,13 @@ __all__ = [
     "SkillEvent",
     "SkillGoal",
     "SkillResult",
+    "Phase",
+    "SkillEventKind",
+    "SkillStatus",
+    "BUILTIN_SKILLS",
     "available_skills",
     "get_skill",
+    "skill_class",
     "register_skill",
 ]
 
@@ -58,17 +65,22 @@ class SkillGoal(BaseModel):
 
 G = TypeVar("G", bound=SkillGoal)
 
+SkillEventKind = Literal["start", "phase", "step", "info", "warning", "done"]
+"""``start``; ``phase`` (``data["phase"]`` names the new phase); ``step`` (per-control-step telemetry);
+``info`` and ``warning`` (``data["message"]`` says what, for people); ``done`` (``data["result"]``)."""
+SkillStatus = Literal["succeeded", "failed", "cancelled", "rejected"]
+"""How a skill run ended: ``rejected`` means the goal was refused before anything moved."""
+Phase = Literal["perceive", "contact", "push", "verify"]
+"""The phases a skill reports (a user interface shows the current one)."""
+PHASES: tuple[str, ...] = ("perceive", "contact", "push", "verify")
+
 
 @dataclass(frozen=True)
 class SkillEvent:
-    """A progress event for user interfaces.
-
-    ``kind`` is one of ``start``, ``phase`` (``data["phase"]`` names the new phase, e.g. perceive,
-    contact, push, verify), ``step`` (per-control-step telemetry), ``info``, ``warning`` and ``done``
-    (``data`` holds the result)."""
+    """A progress event for user interfaces (:data:`SkillEventKind`)."""
 
     skill: str
-    kind: str
+    kind: SkillEventKind
     time_s: float
     data: dict[str, Any] = field(default_factory=dict)
 
@@ -102,8 +114,8 @@ class SkillResult:
 
     success: bool
     message: str = ""
-    status: str = ""
-    """``succeeded``, ``failed``, ``cancelled`` or ``rejected`` (set by :meth:`Skill.run`)."""
+    status: SkillStatus | None = None
+    """Set by :meth:`Skill.run` from ``success`` unless the skill sets it."""
     metrics: dict[str, Any] = field(default_factory=dict)
     duration_s: float = 0.0
     """Clock time of the run (simulated time in sim)."""
@@ -123,12 +135,12 @@ class SkillContext:
         self.cancel_token = cancel or CancelToken()
         self.current_phase = ""
 
-    def emit(self, kind: str, **data: Any) -> None:
+    def emit(self, kind: SkillEventKind, **data: Any) -> None:
         if self._events is not None:
             self._events(SkillEvent(self.skill, kind, self.rig.clock.now(), data))
 
-    def phase(self, name: str, **data: Any) -> None:
-        """Enter a new phase (``perceive``, ``contact``, ``push``, ``verify``...)."""
+    def phase(self, name: Phase, **data: Any) -> None:
+        """Enter a new phase (:data:`Phase`)."""
         self.current_phase = name
         self.emit("phase", phase=name, **data)
 
@@ -153,11 +165,11 @@ class Skill(abc.ABC, Generic[G]):
     def parse_goal(self, goal: G | dict[str, Any]) -> G:
         """A goal instance from a goal or a plain mapping; ConfigError naming the bad field otherwise."""
         if isinstance(goal, self.goal_type):
-            return goal  # type: ignore[return-value]
+            return cast(G, goal)
         if isinstance(goal, BaseModel):
             goal = goal.model_dump()
         try:
-            return self.goal_type.model_validate(goal)  # type: ignore[return-value]
+            return cast(G, self.goal_type.model_validate(goal))
         except ValidationError as e:
             problems = "; ".join(f"{'.'.join(map(str, err['loc'])) or 'goal'}: {err['msg']}" for err in e.errors())
             raise ConfigError(f"skill {self.name!r}: invalid goal ({problems})") from None
@@ -194,6 +206,9 @@ class Skill(abc.ABC, Generic[G]):
         return result
 
 
+BUILTIN_SKILLS: dict[str, str] = {"move_object_to_pose": "skills.dexmove", "single_contact_push": "skills.single_contact_push"}
+"""The built-in skills: name -> the module that registers it, imported when the skill is first asked for (so
+``import skills`` does not load the networks' and the hand model's dependencies)."""
 _REGISTRY: dict[str, type[Skill]] = {}
 
 
@@ -211,11 +226,18 @@ def register_skill(name: str) -> Callable[[type[Skill]], type[Skill]]:
 
 
 def get_skill(name: str, **options: Any) -> Skill:
-    """An instance of the registered skill ``name``; RegistryError listing the known skills otherwise."""
+    """An instance of the skill ``name``; RegistryError listing the known skills otherwise."""
+    return skill_class(name)(**options)
+
+
+def skill_class(name: str) -> type[Skill]:
+    """The class of the skill ``name`` (a built-in one is imported on first use)."""
+    if name not in _REGISTRY and name in BUILTIN_SKILLS:
+        importlib.import_module(BUILTIN_SKILLS[name])
     if name not in _REGISTRY:
-        raise RegistryError(f"unknown skill {name!r}; registered skills: {sorted(_REGISTRY)}")
-    return _REGISTRY[name](**options)
+        raise RegistryError(f"unknown skill {name!r}; registered skills: {available_skills()}")
+    return _REGISTRY[name]
 
 
 def available_skills() -> list[str]:
-    return sorted(_REGISTRY)
+    return sorted(set(_REGISTRY) | set(BUILTIN_SKILLS))

@@ -26,7 +26,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
@@ -35,7 +35,7 @@ from skills import CancelToken, Skill, SkillEvent, SkillResult
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
 from .goals import SceneState
-from .planner import Move, PlannerConfig, PlanningError, is_done, next_move, plan_all, yaw_symmetric
+from .planner import Move, MoveKind, PlannerConfig, PlanningError, is_done, next_move, plan_all, yaw_symmetric
 from .skill_choice import make_skill
 
 __all__ = ["ExecutorConfig", "StepResult", "TaskEvent", "TaskExecutor", "TaskReport"]
@@ -57,12 +57,18 @@ class ExecutorConfig:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
 
+TaskEventKind = Literal["plan", "step_start", "skill", "step_done", "replan", "info", "done"]
+"""``plan`` (the ordered moves), ``step_start`` / ``step_done`` (one move), ``skill`` (the skill's own event in
+``skill_event``), ``replan`` (objects drifted), ``info`` (``data["message"]`` for people), ``done``."""
+StepStatus = Literal["succeeded", "failed", "cancelled"]
+"""How one move or a whole task ended."""
+
+
 @dataclass(frozen=True)
 class TaskEvent:
-    """A progress event. ``kind``: plan, step_start, skill (``skill_event`` set), step_done, replan,
-    info, done. ``step``: the step index (from 0) where it applies."""
+    """A progress event (:data:`TaskEventKind`). ``step``: the step index (from 0) where it applies."""
 
-    kind: str
+    kind: TaskEventKind
     time_s: float
     data: dict[str, Any] = field(default_factory=dict)
     step: int | None = None
@@ -74,14 +80,14 @@ class StepResult:
     """One executed move: the object, where it was sent, whether it got there, errors (m, deg), time (s)."""
 
     object: str
-    kind: str
+    kind: MoveKind
     target: Pose2D
     success: bool
     pos_err_m: float
     yaw_err_deg: float
     time_s: float
     attempt: int
-    status: str
+    status: StepStatus
     message: str = ""
 
     def to_dict(self) -> dict[str, Any]:
@@ -100,8 +106,7 @@ class TaskReport:
     goals: list[MoveGoal]
     results: list[StepResult] = field(default_factory=list)
     success: bool = False
-    status: str = "failed"
-    """succeeded, failed or cancelled."""
+    status: StepStatus = "failed"
     message: str = ""
     final: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per goal object: the final position error (m) and yaw error (deg) against its last goal."""
@@ -162,7 +167,7 @@ class TaskExecutor:
         """What a parser should ground the next command against: tracked poses and this session's history."""
         return SceneState(self.scene, self.poses(), dict(self.previous), self.last_object)
 
-    def emit(self, kind: str, step: int | None = None, skill_event: SkillEvent | None = None, **data: Any) -> None:
+    def emit(self, kind: TaskEventKind, step: int | None = None, skill_event: SkillEvent | None = None, **data: Any) -> None:
         if self._events is not None:
             self._events(TaskEvent(kind, self.rig.clock.now(), data, step, skill_event))
 
@@ -287,8 +292,7 @@ class TaskExecutor:
         name = move.object
         goal = self._with_symmetry(MoveGoal.at(name, move.target, move.reason))
         target = goal.pose
-        self.emit("step_start", step, object=name, move_kind=move.kind, attempt=attempt, reason=move.reason,
-                  target={"x": target.x, "y": target.y, "yaw_deg": math.degrees(target.yaw), "yaw_free": goal.yaw_free})
+        self.emit("step_start", step, object=name, move_kind=move.kind, attempt=attempt, reason=move.reason, goal=goal)
 
         def forward(e: SkillEvent) -> None:
             self.emit("skill", step, e)

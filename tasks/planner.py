@@ -45,8 +45,12 @@ from skills.move_goal import wrap_angle as wrap
 from .placement import PlacementConfig, _offsets, blockers, on_table, path_blockers
 from .routing import route
 
-__all__ = ["Move", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all",
+__all__ = ["Move", "MoveKind", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all",
            "turn_via_spot"]
+
+
+MoveKind = Literal["place", "via", "park"]
+"""``place``: an object to its target; ``via``: to a point on a detour; ``park``: out of the way."""
 
 
 class PlanningError(ConfigError):
@@ -88,7 +92,7 @@ class Move:
 
     object: str
     target: Pose2D
-    kind: Literal["place", "via", "park"]
+    kind: MoveKind
     reason: str = ""
     home: Pose2D | None = None
     """For a bystander parked out of the way: where it must go back to (the caller adds it as a target)."""

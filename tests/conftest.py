@@ -50,3 +50,14 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                 raise pytest.UsageError(f"DEXMOVE_REQUIRE_RENDER is set but {reason}")
             if reason is not None:
                 item.add_marker(pytest.mark.skip(reason=reason))
+
+
+@pytest.fixture()
+def sim():
+    """A connected simulated rig on the built-in scene, without cameras: ``(world, rig)``. The rig is closed
+    (and so stopped) when the test ends."""
+    from hardware.sim import SimRigSettings, build_sim_rig
+
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        yield world, rig

@@ -10,6 +10,9 @@ from typing import Annotated, Any
 
 import typer
 
+from hardware.scene.loader import Friction
+from skills.move_goal import SuccessRule
+
 from ._common import console, print_json, run_cli
 
 __all__ = ["app"]
@@ -29,13 +32,13 @@ def eval_cmd(
     ctx: typer.Context,
     method: Annotated[str, typer.Option(help="Method to evaluate (see `dexmove eval methods`).")] = "dexmove",
     scene: Annotated[str | None, typer.Option(help="Builtin scene name or YAML path (instead of --friction).")] = None,
-    friction: Annotated[str, typer.Option(help="A: bare table (builtin 'default'); B: tape strips ('fric_b').")] = "A",
+    friction: Annotated[Friction, typer.Option(help="A: bare table (builtin 'default'); B: tape strips ('fric_b').")] = "A",
     trials: Annotated[int, typer.Option(help="Trials per object.")] = 3,
     seed: Annotated[int, typer.Option(help="Seed of the trials (initial and target poses).")] = 0,
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects (default: all in the scene).")] = None,
     workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
     clutter: Annotated[bool, typer.Option(help="Keep the scene's other objects on the table.")] = False,
-    rule: Annotated[str, typer.Option(help="Success rule: paper (10 %, floors 1 cm / 3 deg) or corn.")] = "paper",
+    rule: Annotated[SuccessRule, typer.Option(help="Success rule: paper (10 %, floors 1 cm / 3 deg) or corn.")] = "paper",
     timeout_s: Annotated[float | None, typer.Option(help="Override the skill's time-out (s).")] = None,
     out: Annotated[Path | None, typer.Option(help="Resumable results file (JSON Lines, one trial a line).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the full report as JSON.")] = False,
@@ -60,10 +63,8 @@ def eval_cmd(
     if scene is not None and friction != "A":
         raise ConfigError("--scene and --friction both given: a scene file carries its own friction patches; "
                           "pass one of them")
-    if friction not in ("A", "B"):
-        raise ConfigError(f"--friction must be A or B, got {friction!r}")
-    cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,  # type: ignore[arg-type]
-                     objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,  # type: ignore[arg-type]
+    cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
+                     objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s})
     report = run_eval(cfg, workers=workers, out=out, progress=progress)
     if json_out:
@@ -131,7 +132,7 @@ def suite_cmd(
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects for every table (default: "
                                                      "each table's own).")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the trials.")] = 0,
-    rule: Annotated[str, typer.Option(help="Success rule: paper or corn.")] = "paper",
+    rule: Annotated[SuccessRule, typer.Option(help="Success rule: paper or corn.")] = "paper",
     timeout_s: Annotated[float | None, typer.Option(help="Override every method's time-out (s).")] = None,
     tafonet: Annotated[Path | None, typer.Option(help="TaFo-Net checkpoint for Table 4's force error.")] = None,
     dataset: Annotated[list[Path] | None, typer.Option(help="Episode store(s) for Table 4's held-out windows "
@@ -163,7 +164,7 @@ def suite_cmd(
     from ..evaluation.suite_tables import plan, run_suite
 
     cfg = SuiteConfig(trials=trials, seed=seed, methods=_names(methods), objects=_names(objects),
-                      success_rule=rule, timeout_s=timeout_s,  # type: ignore[arg-type]
+                      success_rule=rule, timeout_s=timeout_s,
                       tafonet=None if tafonet is None else str(tafonet),
                       datasets=tuple(str(d) for d in dataset or ()))
     if plan_only:

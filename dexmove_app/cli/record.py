@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -115,7 +115,7 @@ def rollouts(
     method: Annotated[str, typer.Option(help="Evaluation method that drives the skill (`dexmove eval methods`).")] = "replan",
     scene: Annotated[str, typer.Option(help="Builtin scene name or YAML path.")] = "default",
     seed: Annotated[int, typer.Option(help="Trial seed (the benchmark `dexmove eval` uses 0).")] = 1,
-    keep: Annotated[str, typer.Option(help="Push segments to store: 'success' or 'all'.")] = "success",
+    keep: Annotated[Literal["success", "all"], typer.Option(help="Push segments to store: 'success' or 'all'.")] = "success",
     max_recoveries: Annotated[int, typer.Option(help="Recoveries (re-contacts) per trial.")] = 5,
     expert_share: Annotated[float, typer.Option(help="--method dagger: share of chunks the expert executes "
                                                      "(DAgger's beta; 0: the learned policy drives).")] = 0.0,
@@ -141,7 +141,7 @@ def rollouts(
     options: dict = {"max_recoveries": max_recoveries}
     if expert_share:
         options["expert_share"] = expert_share
-    cfg = RolloutConfig(method=method, scene=scene, trials_per_object=trials, seed=seed, keep=keep,  # type: ignore[arg-type]
+    cfg = RolloutConfig(method=method, scene=scene, trials_per_object=trials, seed=seed, keep=keep,
                         method_options=options)
     ok = [0, 0]
     with Progress(TextColumn("rollouts"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),

@@ -7,7 +7,9 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.text import Text
 
+from ..events import event_lines
 from ._common import console, err_console, print_json, run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
 
@@ -55,25 +57,9 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
 
 
 def print_event(e: Any) -> None:
-    """Human-readable progress on stderr."""
-    if e.kind == "plan":
-        if e.data.get("skill"):
-            err_console.print(f"[dim]skill: {e.data['skill']}[/]")
-        for i, m in enumerate(e.data["moves"]):
-            err_console.print(f"[dim]plan {i + 1}: {m['kind']} {m['object']} -> ({m['x']:+.3f}, {m['y']:+.3f}) m, "
-                              f"{m['yaw_deg']:+.0f} deg[/]")
-    elif e.kind == "step_start":
-        err_console.print(f"[cyan]step {e.step + 1}[/]: {e.data['move_kind']} {e.data['object']} "
-                          f"(attempt {e.data['attempt']})")
-    elif e.kind == "step_done":
-        r = e.data["result"]
-        mark = "[green]ok[/]" if r["success"] else "[red]failed[/]"
-        err_console.print(f"  {mark} {r['object']}: {r['pos_err_m'] * 100:.1f} cm, {r['yaw_err_deg']:.1f} deg, "
-                          f"{r['time_s']:.1f} s - {r['message']}")
-    elif e.kind == "replan":
-        err_console.print(f"[yellow]drift[/]: {', '.join(e.data['drifted'])} moved; re-planning")
-    elif e.kind == "info":
-        err_console.print(f"[yellow]{e.data.get('message', '')}[/]")
+    """Human-readable progress on stderr (:func:`dexmove_app.events.event_lines`)."""
+    for line in event_lines(e):
+        err_console.print(Text(line.text, line.style))
 
 
 def report_and_exit(goals: list, report: Any, json_out: bool) -> None:

@@ -8,10 +8,12 @@ True
 [0.49, 0.943]
 """
 
+from hardware.scene.loader import FRICTION_SCENES
+
 from .backend import SkillBackend, SkillsBackend
 from .methods import MethodSpec, available_methods, get_method, register_method
 from .results import ResultsFile
-from .runner import FRICTION_SCENES, EvalConfig, run_eval, run_trial
+from .runner import EvalConfig, run_eval, run_trial
 from .stats import summarize, wilson_interval
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_for, trial_scene
 

@@ -30,12 +30,13 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from hardware.errors import ConfigError
 from hardware.scene import CylinderObject, Scene
+from hardware.scene.loader import FRICTION_SCENES, Friction
 from hardware.sim import SimRigSettings, build_sim_rig
-from skills.move_goal import MoveGoal, is_success
+from skills.move_goal import MoveGoal, SuccessRule, is_success
 
 from ..rig import load_scene_arg
 from .backend import SkillBackend, SkillsBackend
@@ -46,9 +47,6 @@ from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
 __all__ = ["FRICTION_SCENES", "EvalConfig", "run_eval", "run_trial"]
 
-Friction = Literal["A", "B"]
-FRICTION_SCENES: dict[str, str] = {"A": "default", "B": "fric_b"}
-"""Paper Sec. 5.1: Fric. A is the bare table, Fric. B the table crossed by tape strips of four frictions."""
 
 
 @dataclass(frozen=True)
@@ -64,7 +62,7 @@ class EvalConfig:
     objects: tuple[str, ...] | None = None
     """Objects to evaluate (names or aliases); None: every object of the scene."""
     trial: TrialConfig = field(default_factory=TrialConfig)
-    success_rule: Literal["paper", "corn"] = "paper"
+    success_rule: SuccessRule = "paper"
     yaw_symmetric_cylinders: bool = False
     """False (the paper's benchmark: cans carry markers and their yaw counts); True: a cylinder's goal has a
     free yaw (only its position counts)."""

@@ -38,13 +38,15 @@ import numpy as np
 
 from hardware.errors import ConfigError, DexMoveError
 from hardware.scene import Scene
+from hardware.scene.loader import FRICTION_SCENES
 from hardware.scene.variants import ShimConfig, uneven_scene
+from skills.move_goal import SuccessRule
 
 from ..rig import load_scene_arg
 from .backend import SkillBackend
 from .methods import get_method
 from .results import ResultsFile
-from .runner import FRICTION_SCENES, WORKER_TRIALS, EvalConfig, run_trial
+from .runner import WORKER_TRIALS, EvalConfig, run_trial
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, split_trials
 
@@ -65,7 +67,7 @@ class SuiteConfig:
     seed: int = 0
     methods: tuple[str, ...] | None = None
     objects: tuple[str, ...] | None = None
-    success_rule: Literal["paper", "corn"] = "paper"
+    success_rule: SuccessRule = "paper"
     timeout_s: float | None = None
     """Overrides every method's time-out (s); None: each skill's own."""
     markerless_position_noise_m: float = 0.005
@@ -115,7 +117,7 @@ class RunSpec:
     tracker_dropout_prob: float = 0.0
     surface: Surface = "flat"
     shims: ShimConfig | None = None
-    success_rule: Literal["paper", "corn"] = "paper"
+    success_rule: SuccessRule = "paper"
     timeout_s: float | None = None
     rotate: int = 0
     """Which objects get the left-over trials when ``trials`` is not a multiple of the objects

@@ -27,7 +27,9 @@ from textual.widgets import Footer, RichLog
 
 from hardware.errors import DexMoveError
 from hardware.geometry import Pose2D
+from tasks.executor import TaskEvent
 
+from ..events import event_lines
 from .completion import NameCompleter, scene_names
 from .messages import (
     CommandFailed,
@@ -364,54 +366,53 @@ class DexMoveApp(App[None]):
         self.post_message(TaskFinished(report))
 
     def on_task_event_message(self, message: TaskEventMessage) -> None:
+        """Update the panels for a task event, then log what the CLI prints for it (:mod:`dexmove_app.events`)."""
         e = message.event
-        panel = self._q("#execution", ExecutionPanel)
-        if e.kind == "plan":
-            self._plan_total = len(e.data["moves"])
-            panel.set_task_progress(0, self._plan_total)
-            for i, m in enumerate(e.data["moves"]):
-                self.log_line(f"plan {i + 1}: {m['kind']} {m['object']} -> ({m['x']:+.3f}, {m['y']:+.3f}) m, "
-                              f"{m['yaw_deg']:+.0f} deg", "dim")
-        elif e.kind == "step_start":
-            d = e.data
-            target = Pose2D(d["target"]["x"], d["target"]["y"], math.radians(d["target"]["yaw_deg"]))
-            start = self._last_poses.get(d["object"], target)
-            self._move = (d["object"], start, target)
-            self._plan_total = max(self._plan_total, self._steps_done + 1)
-            panel.set_task_progress(self._steps_done, self._plan_total)
-            panel.set_move_progress(0.0)
-            panel.set_step(Text.assemble((f"step {e.step + 1}/{self._plan_total}: ", "bold"),
-                                         f"{d['move_kind']} {d['object']} (attempt {d['attempt']})  ",
-                                         (d.get("reason", ""), "dim")))
-            mv = self._q("#map", MapView)
-            if d["move_kind"] == "place":  # a goal (or a parked object's way home): outline it as a target
-                mv.show(targets={**mv.targets, d["object"]: target}, active=d["object"], waypoint=None)
-            else:  # via point or parking spot: dotted, the goal's outline stays
-                mv.show(active=d["object"], waypoint=(d["object"], target))
-            self.log_line(f"step {e.step + 1}: {d['move_kind']} {d['object']} (attempt {d['attempt']})", "cyan")
-        elif e.kind == "skill" and e.skill_event is not None:
-            se = e.skill_event
-            if se.kind == "phase":
-                panel.set_phase(str(se.data.get("phase", "")))
-            elif se.kind in ("warning", "info") and se.data.get("message"):
-                self.log_line(f"{se.skill}: {se.data['message']}", "yellow" if se.kind == "warning" else "")
-                if se.data.get("waypoint") and self._move is not None:  # the skill's own via point (a swing)
-                    wx, wy, wyaw = (float(v) for v in se.data["waypoint"])
-                    self._q("#map", MapView).show(active=self._move[0], waypoint=(self._move[0], Pose2D(wx, wy, wyaw)))
-        elif e.kind == "step_done":
-            r = e.data["result"]
-            self._steps_done += 1
-            panel.add_result(e.step if e.step is not None else self._steps_done - 1, r)
-            panel.set_task_progress(self._steps_done, max(self._plan_total, self._steps_done))
-            if r["success"]:
-                panel.set_move_progress(1.0)
-            self.log_line(f"  {'ok' if r['success'] else r['status']} {r['object']}: {r['pos_err_m'] * 100:.1f} cm, "
-                          f"{r['yaw_err_deg']:.1f} deg, {r['time_s']:.1f} s - {r['message']}",
-                          "green" if r["success"] else "red")
-        elif e.kind == "replan":
-            self.log_line(f"drift: {', '.join(e.data['drifted'])} moved; re-planning", "yellow")
-        elif e.kind == "info":
-            self.log_line(str(e.data.get("message", "")), "yellow")
+        update = {"plan": self._on_plan, "step_start": self._on_step_start, "skill": self._on_skill_event,
+                  "step_done": self._on_step_done}.get(e.kind)
+        if update is not None:
+            update(e)
+        for line in event_lines(e):
+            self.log_line(line.text, line.style)
+
+    def _on_plan(self, e: TaskEvent) -> None:
+        self._plan_total = len(e.data["moves"])
+        self._q("#execution", ExecutionPanel).set_task_progress(0, self._plan_total)
+
+    def _on_step_start(self, e: TaskEvent) -> None:
+        d, panel = e.data, self._q("#execution", ExecutionPanel)
+        target = d["goal"].pose
+        start = self._last_poses.get(d["object"], target)
+        self._move = (d["object"], start, target)
+        self._plan_total = max(self._plan_total, self._steps_done + 1)
+        panel.set_task_progress(self._steps_done, self._plan_total)
+        panel.set_move_progress(0.0)
+        panel.set_step(Text.assemble((f"step {(e.step or 0) + 1}/{self._plan_total}: ", "bold"),
+                                     f"{d['move_kind']} {d['object']} (attempt {d['attempt']})  ",
+                                     (d.get("reason", ""), "dim")))
+        mv = self._q("#map", MapView)
+        if d["move_kind"] == "place":  # a goal (or a parked object's way home): outline it as a target
+            mv.show(targets={**mv.targets, d["object"]: target}, active=d["object"], waypoint=None)
+        else:  # via point or parking spot: dotted, the goal's outline stays
+            mv.show(active=d["object"], waypoint=(d["object"], target))
+
+    def _on_skill_event(self, e: TaskEvent) -> None:
+        se = e.skill_event
+        if se is None:
+            return
+        if se.kind == "phase":
+            self._q("#execution", ExecutionPanel).set_phase(str(se.data.get("phase", "")))
+        elif se.data.get("waypoint") and self._move is not None:  # the skill's own via point (a swing)
+            wx, wy, wyaw = (float(v) for v in se.data["waypoint"])
+            self._q("#map", MapView).show(active=self._move[0], waypoint=(self._move[0], Pose2D(wx, wy, wyaw)))
+
+    def _on_step_done(self, e: TaskEvent) -> None:
+        r, panel = e.data["result"], self._q("#execution", ExecutionPanel)
+        self._steps_done += 1
+        panel.add_result(e.step if e.step is not None else self._steps_done - 1, r)
+        panel.set_task_progress(self._steps_done, max(self._plan_total, self._steps_done))
+        if r["success"]:
+            panel.set_move_progress(1.0)
 
     def on_telemetry_message(self, message: TelemetryMessage) -> None:
         snap = message.telemetry.snapshot

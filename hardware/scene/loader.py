@@ -8,7 +8,7 @@ field and what was expected. Built-in scenes live in ``hardware/scene/data/``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 from pydantic import ValidationError
@@ -94,6 +94,13 @@ def load_scene(path: str | Path) -> Scene:
 def builtin_scenes() -> dict[str, Path]:
     """Scene files shipped in ``hardware/scene/data/``: file stem (``"default"``) -> path."""
     return {p.stem: p for p in sorted(DATA_DIR.glob("*.yaml"))}
+
+
+Friction = Literal["A", "B"]
+"""Paper Sec. 5.1's two table conditions."""
+FRICTION_SCENES: dict[str, str] = {"A": "default", "B": "fric_b"}
+"""The built-in scene of each: Fric. A is the bare table, Fric. B the table crossed by tape strips of four
+frictions."""
 
 
 def default_scene_path() -> Path:

@@ -11,15 +11,7 @@ import pytest
 from dexmove.data.schema import ALL_ARRAYS
 from hardware.errors import StaleSensorError
 from hardware.geometry import Pose2D
-from hardware.sim import SimRigSettings, build_sim_rig
 from skills.observation import COMMAND_FIELDS, STEP_FIELDS, History, Observer, PoseAverage
-
-
-@pytest.fixture()
-def sim():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        yield world, rig
 
 
 def test_fields_match_the_dataset_schema(sim):

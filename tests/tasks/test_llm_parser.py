@@ -94,11 +94,10 @@ def test_missing_model_is_a_config_error(tmp_path):
         LLMParser()
 
 
-def test_run_command_gives_image_models_the_camera_image(desk):
+def test_run_command_gives_image_models_the_camera_image(sim, desk):
     """An image-taking parser gets the elbow camera's frame; nothing moves when the reply clarifies."""
     import numpy as np
 
-    from hardware.sim import SimRigSettings, build_sim_rig
     from tasks import run_command
 
     class StillCamera:  # stands in for the elbow camera (no offscreen rendering needed)
@@ -114,12 +113,11 @@ def test_run_command_gives_image_models_the_camera_image(desk):
         seen.append(image)
         return '{"clarify": "which can?", "candidates": ["large can", "small can"]}'
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        rig.cameras["elbow"] = StillCamera()
-        t0 = world.time
-        with pytest.raises(ClarificationError):
-            run_command(rig, "move the can", LLMParser(generate=fake))
-        del rig.cameras["elbow"]
-        assert world.time == t0
+    world, rig = sim
+    rig.cameras["elbow"] = StillCamera()
+    t0 = world.time
+    with pytest.raises(ClarificationError):
+        run_command(rig, "move the can", LLMParser(generate=fake))
+    del rig.cameras["elbow"]
+    assert world.time == t0
     assert seen[0].shape == (4, 6, 3) and int(seen[0][0, 0, 0]) == 7

@@ -25,7 +25,7 @@ def test_eval_rejects_bad_options():
     res = runner.invoke(app, ["eval", "--method", "nope", "--no-progress"])
     assert res.exit_code != 0 and "single_contact_push" in res.output
     res = runner.invoke(app, ["eval", "--friction", "C", "--no-progress"])
-    assert res.exit_code == 2 and "A or B" in res.output
+    assert res.exit_code == 2 and "'C' is not one of 'A', 'B'" in res.output
     res = runner.invoke(app, ["eval", "--scene", "default", "--friction", "B", "--no-progress"])
     assert res.exit_code == 2 and "--scene and --friction" in res.output
 

@@ -64,7 +64,8 @@ def test_rollouts_cli_rejects_bad_options_before_any_work(tmp_path):
 
     out = tmp_path / "r"
     r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--keep", "some"])
-    assert r.exit_code == 2 and "keep must be 'success' or 'all'" in r.output
+    flat = " ".join(r.output.replace("│", " ").split())  # the error box may wrap the line
+    assert r.exit_code == 2 and "'some' is not one of 'success', 'all'" in flat
     r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--method", "nope"])
     assert r.exit_code == 2 and "unknown evaluation method 'nope'" in r.output
     r = CliRunner().invoke(app, ["record", "rollouts", "--out", str(out), "--method", "single_contact_push"])

@@ -165,6 +165,7 @@ def test_a_skills_own_waypoint_is_drawn_on_the_map(make_session):
     from dexmove_app.tui.messages import TaskEventMessage
     from hardware.geometry import Pose2D
     from skills.base import SkillEvent
+    from skills.move_goal import MoveGoal
     from tasks.executor import TaskEvent
 
     session = make_session()
@@ -175,7 +176,7 @@ def test_a_skills_own_waypoint_is_drawn_on_the_map(make_session):
             await _until(pilot, lambda: app.state == "idle")
             view = app.query_one("#map", MapView)
             start = {"object": "book", "move_kind": "place", "attempt": 1,
-                     "target": {"x": -0.1, "y": -0.2, "yaw_deg": 60.0}}
+                     "goal": MoveGoal.from_degrees("book", -0.1, -0.2, 60.0)}
             app.post_message(TaskEventMessage(TaskEvent("step_start", 0.0, start, step=0)))
             swing = SkillEvent("move_object_to_pose", "info", 0.1,
                                {"waypoint": [0.0, -0.05, 0.5], "message": "turning by way of (0.000, -0.050) m, 29 deg"})

@@ -7,7 +7,6 @@ import pytest
 
 from dexmove.hand_model import HandClearance, Penetration, SelfCollisionGuard
 from hardware.geometry import mat_to_quat, mat_to_rot6d, quat_to_mat
-from hardware.sim import SimRigSettings, build_sim_rig
 from skills import get_skill
 from skills.dexmove.candidates import pick_contact
 from skills.dexmove.checks import tilt_outcome
@@ -53,20 +52,19 @@ def test_clearance_sees_links_inside_the_object_and_fingertips_pressing_it():
     assert pen.links_m > 0.005
 
 
-def test_a_colliding_candidate_is_skipped_and_the_least_colliding_kept_when_all_collide():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
-        cloud = _box_cloud(np.array([0.0, 0.0, 0.03]), np.array([0.05, 0.05, 0.03]))
-        row = lambda z: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [0.0, 0.0, z]])  # noqa: E731
-        # fingers 8 cm into the box, fingers and tips into it, hand above it
-        deep, deeper, clear = row(0.20), row(0.22), row(0.40)
-        a_hand, pose = _pick(sk, rig, np.stack([deep, clear, deeper]), cloud)
-        assert abs(pose.position[2] - 0.40) < 1e-9  # the only collision-free one
-        _, pose = _pick(sk, rig, np.stack([deeper, deep]), cloud)
-        assert abs(pose.position[2] - 0.20) < 1e-9  # none is free: the one least deep in the object
-        _, pose = _pick(sk, rig, np.stack([deeper, clear]), None)  # no cloud: no collision check
-        assert pose is not None
+def test_a_colliding_candidate_is_skipped_and_the_least_colliding_kept_when_all_collide(sim):
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    cloud = _box_cloud(np.array([0.0, 0.0, 0.03]), np.array([0.05, 0.05, 0.03]))
+    row = lambda z: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [0.0, 0.0, z]])  # noqa: E731
+    # fingers 8 cm into the box, fingers and tips into it, hand above it
+    deep, deeper, clear = row(0.20), row(0.22), row(0.40)
+    a_hand, pose = _pick(sk, rig, np.stack([deep, clear, deeper]), cloud)
+    assert abs(pose.position[2] - 0.40) < 1e-9  # the only collision-free one
+    _, pose = _pick(sk, rig, np.stack([deeper, deep]), cloud)
+    assert abs(pose.position[2] - 0.20) < 1e-9  # none is free: the one least deep in the object
+    _, pose = _pick(sk, rig, np.stack([deeper, clear]), None)  # no cloud: no collision check
+    assert pose is not None
 
 
 def test_self_collision_filter_spreads_touching_fingers_and_leaves_clear_postures_alone():
@@ -122,45 +120,43 @@ def test_the_reflex_spreads_fingers_that_the_contact_deflected_together():
     np.testing.assert_array_equal(off.safety.reflex(measured, none), none)
 
 
-def test_a_tilting_object_ends_the_push_before_it_topples():
+def test_a_tilting_object_ends_the_push_before_it_topples(sim):
 
     from skills.observation import Observer
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
-        obs = Observer(rig, "large can").read()
-        assert tilt_outcome(obs.obj_tilt_rad, sk.config) is None
-        assert tilt_outcome(np.radians(15.0), sk.config) == "tilting"
-        assert tilt_outcome(np.radians(30.0), sk.config) == "toppled"
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    obs = Observer(rig, "large can").read()
+    assert tilt_outcome(obs.obj_tilt_rad, sk.config) is None
+    assert tilt_outcome(np.radians(15.0), sk.config) == "tilting"
+    assert tilt_outcome(np.radians(30.0), sk.config) == "toppled"
 
 
-def test_the_wrist_crosses_over_a_tall_object_above_its_top():
+def test_the_wrist_crosses_over_a_tall_object_above_its_top(sim):
     from hardware.geometry import Pose3D
     from skills.base import SkillContext
     from skills.dexmove.candidates import MAX_WRIST_TO_TIP_M
     from skills.motion import move_wrist
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # builds with any planners
-        trail = []
-        ctx = SkillContext("test", rig, lambda e: trail.append(rig.arm.read_state().wrist_pose.position.copy())
-                           if e.kind == "step" else None, None)
-        quat = mat_to_quat(DOWN)
-        assert move_wrist(rig, ctx, Pose3D(np.array([-0.3, 0.0, 0.2]), quat), timeout_s=4.0, tol_m=0.01)
-        trail.clear()
-        clear_z = 0.12 + MAX_WRIST_TO_TIP_M + 0.03  # a 12 cm can's top, the fingers, the margin
-        above = Pose3D(np.array([0.2, 0.1, 0.3]), quat)  # the waypoint on the far side of the can
-        transit(rig, ctx, above, clear_z)
-        trail = np.array(trail)
-        end = rig.arm.read_state().wrist_pose.position
-        assert np.linalg.norm(end[:2] - above.position[:2]) < 0.025 and end[2] > clear_z - 0.02
-        crossing = np.linalg.norm(trail[:, :2] - [-0.3, 0.0], axis=1) > 0.02
-        assert crossing.any() and trail[crossing, 2].min() > clear_z - 0.015  # rose first, then across
-        start = rig.arm.read_state().wrist_pose.position.copy()
-        transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
-        np.testing.assert_allclose(rig.arm.read_state().wrist_pose.position, start, atol=1e-3)
+    world, rig = sim
+    get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # builds with any planners
+    trail = []
+    ctx = SkillContext("test", rig, lambda e: trail.append(rig.arm.read_state().wrist_pose.position.copy())
+                       if e.kind == "step" else None, None)
+    quat = mat_to_quat(DOWN)
+    assert move_wrist(rig, ctx, Pose3D(np.array([-0.3, 0.0, 0.2]), quat), timeout_s=4.0, tol_m=0.01)
+    trail.clear()
+    clear_z = 0.12 + MAX_WRIST_TO_TIP_M + 0.03  # a 12 cm can's top, the fingers, the margin
+    above = Pose3D(np.array([0.2, 0.1, 0.3]), quat)  # the waypoint on the far side of the can
+    transit(rig, ctx, above, clear_z)
+    trail = np.array(trail)
+    end = rig.arm.read_state().wrist_pose.position
+    assert np.linalg.norm(end[:2] - above.position[:2]) < 0.025 and end[2] > clear_z - 0.02
+    crossing = np.linalg.norm(trail[:, :2] - [-0.3, 0.0], axis=1) > 0.02
+    assert crossing.any() and trail[crossing, 2].min() > clear_z - 0.015  # rose first, then across
+    start = rig.arm.read_state().wrist_pose.position.copy()
+    transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
+    np.testing.assert_allclose(rig.arm.read_state().wrist_pose.position, start, atol=1e-3)
 
 
 def _beside_the_large_can(rig, ctx, gap_m):
@@ -185,120 +181,114 @@ def _beside_the_large_can(rig, ctx, gap_m):
     return rig.arm.read_state().wrist_pose.position.copy(), Observer(rig, "large can"), cloud
 
 
-def test_the_hand_closes_in_on_an_object_that_no_finger_touches_after_the_descent():
+def test_the_hand_closes_in_on_an_object_that_no_finger_touches_after_the_descent(sim):
     """Here the middle fingertip meets the can with the back of its cap (120 deg from the sensor axis,
     outside the gel): the sensor reports nothing, and the approach stops because the can starts to move."""
     from skills.base import SkillContext
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
-        events = []
-        ctx = SkillContext("test", rig, events.append, None)
-        start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
-        can = observer.read().obj_pose.copy()
-        assert not observer.read().in_contact.any()
-        assert close_in(rig, ctx, observer, cloud, sk.config)
-        moved = rig.arm.read_state().wrist_pose.position - start
-        assert 0.01 < moved[0] <= 0.03 + 0.003 and abs(moved[1]) < 0.005 and abs(moved[2]) < 0.005  # towards it
-        shift = np.linalg.norm(observer.read().obj_pose[:2] - can[:2])
-        assert 0.002 <= shift < 0.005  # touched, not shoved
-        assert any("outside the sensor's gel" in str(e.data.get("message", "")) for e in events)
-        tips = {int(g) for g in world.tip_geom_ids}
-        assert any(c.geom1 in tips or c.geom2 in tips for c in world.contacts())  # it does touch
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    events = []
+    ctx = SkillContext("test", rig, events.append, None)
+    start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
+    can = observer.read().obj_pose.copy()
+    assert not observer.read().in_contact.any()
+    assert close_in(rig, ctx, observer, cloud, sk.config)
+    moved = rig.arm.read_state().wrist_pose.position - start
+    assert 0.01 < moved[0] <= 0.03 + 0.003 and abs(moved[1]) < 0.005 and abs(moved[2]) < 0.005  # towards it
+    shift = np.linalg.norm(observer.read().obj_pose[:2] - can[:2])
+    assert 0.002 <= shift < 0.005  # touched, not shoved
+    assert any("outside the sensor's gel" in str(e.data.get("message", "")) for e in events)
+    tips = {int(g) for g in world.tip_geom_ids}
+    assert any(c.geom1 in tips or c.geom2 in tips for c in world.contacts())  # it does touch
 
 
-def test_without_the_motion_stop_a_contact_the_sensor_cannot_see_shoves_the_object():
+def test_without_the_motion_stop_a_contact_the_sensor_cannot_see_shoves_the_object(sim):
     from dataclasses import replace
 
     from skills.base import SkillContext
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
-        sk.config = replace(sk.config, guarded_stop_moved_m=float("inf"))
-        ctx = SkillContext("test", rig, lambda e: None, None)
-        _, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
-        can = observer.read().obj_pose.copy()
-        assert not close_in(rig, ctx, observer, cloud, sk.config)  # it never feels the can
-        assert np.linalg.norm(observer.read().obj_pose[:2] - can[:2]) > 0.005
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    sk.config = replace(sk.config, guarded_stop_moved_m=float("inf"))
+    ctx = SkillContext("test", rig, lambda e: None, None)
+    _, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.015)
+    can = observer.read().obj_pose.copy()
+    assert not close_in(rig, ctx, observer, cloud, sk.config)  # it never feels the can
+    assert np.linalg.norm(observer.read().obj_pose[:2] - can[:2]) > 0.005
 
 
-def test_the_guarded_approach_gives_up_after_its_distance():
+def test_the_guarded_approach_gives_up_after_its_distance(sim):
     from skills.base import SkillContext
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
-                       guarded_approach_m=0.02)
-        ctx = SkillContext("test", rig, lambda e: None, None)
-        start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.06)
-        assert not close_in(rig, ctx, observer, cloud, sk.config)
-        assert not observer.read().in_contact.any()
-        moved = rig.arm.read_state().wrist_pose.position - start
-        assert 0.015 < moved[0] < 0.02 + 0.003  # went the whole 2 cm, no farther
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                   guarded_approach_m=0.02)
+    ctx = SkillContext("test", rig, lambda e: None, None)
+    start, observer, cloud = _beside_the_large_can(rig, ctx, gap_m=0.06)
+    assert not close_in(rig, ctx, observer, cloud, sk.config)
+    assert not observer.read().in_contact.any()
+    moved = rig.arm.read_state().wrist_pose.position - start
+    assert 0.015 < moved[0] < 0.02 + 0.003  # went the whole 2 cm, no farther
 
 
-def test_the_neighbour_cloud_covers_the_other_objects_at_their_tracked_poses():
+def test_the_neighbour_cloud_covers_the_other_objects_at_their_tracked_poses(sim):
     from skills.perception_source import neighbour_cloud
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        pts = neighbour_cloud(rig, "large can", points_per_object=50)
-        others = [o for o in rig.scene.objects if o.name != "large can"]
-        assert pts.shape == (50 * len(others), 3) and np.all(pts[:, 2] >= -1e-6)
-        frame = rig.tracker.read()
-        can = frame["large can"].pose2d
-        assert np.linalg.norm(pts[:, :2] - [can.x, can.y], axis=1).min() > 0.05  # nothing on the can itself
-        for o in others:  # every neighbour has points within its own extent of its tracked position
-            p = frame[o.name].pose2d
-            assert np.linalg.norm(pts[:, :2] - [p.x, p.y], axis=1).min() < 0.05, o.name
+    world, rig = sim
+    pts = neighbour_cloud(rig, "large can", points_per_object=50)
+    others = [o for o in rig.scene.objects if o.name != "large can"]
+    assert pts.shape == (50 * len(others), 3) and np.all(pts[:, 2] >= -1e-6)
+    frame = rig.tracker.read()
+    can = frame["large can"].pose2d
+    assert np.linalg.norm(pts[:, :2] - [can.x, can.y], axis=1).min() > 0.05  # nothing on the can itself
+    for o in others:  # every neighbour has points within its own extent of its tracked position
+        p = frame[o.name].pose2d
+        assert np.linalg.norm(pts[:, :2] - [p.x, p.y], axis=1).min() < 0.05, o.name
 
 
-def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_preferred():
+def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_preferred(sim):
     from hardware.scene.polygon import near_polyline
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
-                       neighbour_clearance_m=0.01)
-        row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
-        near, far = row(0.0), row(0.1)
-        # a neighbour's points 5 mm beside the fingertips of the first candidate
-        hc = HandClearance()
-        hc.hand.forward(_qpos(np.array([0.0, 0.0, 0.30])))
-        neighbour = hc.hand.tips()[1] + np.array([-0.02, 0.0, 0.0])
-        pen = hc.penetration(_qpos(np.array([0.0, 0.0, 0.30])), neighbour[None], margin_m=0.01)
-        assert pen.links_m == 0.0 and 0.0 < pen.tips_m < 0.01  # within the margin, not inside
-        _, pose = _pick(sk, rig, np.stack([near, far]), None, neighbour[None])
-        assert abs(pose.position[0] - 0.1) < 1e-9  # the one that keeps clear
-        _, pose = _pick(sk, rig, np.stack([near]), None, neighbour[None])
-        assert abs(pose.position[0]) < 1e-9  # no clear one: the neighbour does not veto the only one
-        off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # the default
-        _, pose = _pick(off, rig, np.stack([near, far]), None, neighbour[None])
-        assert abs(pose.position[0]) < 1e-9  # neighbours ignored: the first of two equally typical ones
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                   neighbour_clearance_m=0.01)
+    row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
+    near, far = row(0.0), row(0.1)
+    # a neighbour's points 5 mm beside the fingertips of the first candidate
+    hc = HandClearance()
+    hc.hand.forward(_qpos(np.array([0.0, 0.0, 0.30])))
+    neighbour = hc.hand.tips()[1] + np.array([-0.02, 0.0, 0.0])
+    pen = hc.penetration(_qpos(np.array([0.0, 0.0, 0.30])), neighbour[None], margin_m=0.01)
+    assert pen.links_m == 0.0 and 0.0 < pen.tips_m < 0.01  # within the margin, not inside
+    _, pose = _pick(sk, rig, np.stack([near, far]), None, neighbour[None])
+    assert abs(pose.position[0] - 0.1) < 1e-9  # the one that keeps clear
+    _, pose = _pick(sk, rig, np.stack([near]), None, neighbour[None])
+    assert abs(pose.position[0]) < 1e-9  # no clear one: the neighbour does not veto the only one
+    off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # the default
+    _, pose = _pick(off, rig, np.stack([near, far]), None, neighbour[None])
+    assert abs(pose.position[0]) < 1e-9  # neighbours ignored: the first of two equally typical ones
     pts = np.array([[0.0, 0.1], [0.5, 0.05], [0.5, 0.3], [-0.2, 0.0]])
     np.testing.assert_array_equal(near_polyline(pts, np.array([[0.0, 0.0], [1.0, 0.0]]), 0.15),
                                   [True, True, False, False])
 
 
-def test_an_aborted_move_holds_the_wrist_where_it_is():
+def test_an_aborted_move_holds_the_wrist_where_it_is(sim):
     from hardware.geometry import Pose3D
     from skills.base import SkillContext
     from skills.motion import move_wrist
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        ctx = SkillContext("test", rig, lambda e: None, None)
-        start = rig.arm.read_state().wrist_pose
-        calls = []
-        far = Pose3D(start.position + np.array([0.3, 0.0, 0.0]), start.quat)
-        assert not move_wrist(rig, ctx, far, timeout_s=5.0, abort=lambda: calls.append(1) or len(calls) >= 6)
-        stopped = rig.arm.read_state().wrist_pose.position.copy()
-        assert 0.005 < stopped[0] - start.position[0] < 0.15  # on its way, far from the target
-        for _ in range(30):
-            rig.clock.sleep(1 / 30)
-        assert np.linalg.norm(rig.arm.read_state().wrist_pose.position - stopped) < 0.03  # and it stays
+    world, rig = sim
+    ctx = SkillContext("test", rig, lambda e: None, None)
+    start = rig.arm.read_state().wrist_pose
+    calls = []
+    far = Pose3D(start.position + np.array([0.3, 0.0, 0.0]), start.quat)
+    assert not move_wrist(rig, ctx, far, timeout_s=5.0, abort=lambda: calls.append(1) or len(calls) >= 6)
+    stopped = rig.arm.read_state().wrist_pose.position.copy()
+    assert 0.005 < stopped[0] - start.position[0] < 0.15  # on its way, far from the target
+    for _ in range(30):
+        rig.clock.sleep(1 / 30)
+    assert np.linalg.norm(rig.arm.read_state().wrist_pose.position - stopped) < 0.03  # and it stays
 
 
 def test_a_yaw_free_goal_is_measured_at_the_objects_own_yaw():

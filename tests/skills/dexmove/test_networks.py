@@ -8,7 +8,6 @@ import os
 import pytest
 
 from hardware.errors import ConfigError, RegistryError
-from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.dexmove.networks import METHODS, default_checkpoint_dir, load_planners
 
@@ -42,14 +41,13 @@ def test_networks_are_loaded_once_per_process_and_reloaded_when_the_file_changes
     assert load_planners("dexmove", copy)[2].net is not first
 
 
-def test_a_short_episode_moves_the_book_towards_its_target(skill):
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        pose = world.object_pose("book")
-        x, y, yaw = float(pose.position[0]), float(pose.position[1]), pose.yaw
-        goal = MoveGoal(object="book", x=x + 0.10 * math.cos(yaw), y=y + 0.10 * math.sin(yaw), yaw=yaw)
-        res = skill.run(rig, goal)
-        end = world.object_pose("book").position[:2]
+def test_a_short_episode_moves_the_book_towards_its_target(sim, skill):
+    world, rig = sim
+    pose = world.object_pose("book")
+    x, y, yaw = float(pose.position[0]), float(pose.position[1]), pose.yaw
+    goal = MoveGoal(object="book", x=x + 0.10 * math.cos(yaw), y=y + 0.10 * math.sin(yaw), yaw=yaw)
+    res = skill.run(rig, goal)
+    end = world.object_pose("book").position[:2]
     before = math.hypot(goal.x - x, goal.y - y)
     after = math.hypot(goal.x - end[0], goal.y - end[1])
     assert res.status in ("succeeded", "failed") and res.metrics["chunks"] >= 3

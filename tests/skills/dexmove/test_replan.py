@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from hardware.control import CONTROL_PERIOD_S
-from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, get_skill
 from skills.dexmove import MoveConfig
 from skills.dexmove.checks import slipping
@@ -46,15 +45,14 @@ def test_yaw_goes_the_short_way_round(planner):
     assert m[-1, 2] > 0  # +0.28 rad across pi, not -6 rad
 
 
-def test_the_replanned_push_moves_the_book_to_its_target():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        x0, y0 = world.object_pose("book").position[:2]
-        segments = Recorder()
-        sk = get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(),
-                       policy=ReplanPolicy(ReplanConfig(speed_m_s=0.1)), max_time_s=8.0, recorder=segments)
-        res = sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.1, y=float(y0), yaw=0.0))
-        moved = world.object_pose("book").position[0] - x0
+def test_the_replanned_push_moves_the_book_to_its_target(sim):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    segments = Recorder()
+    sk = get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(),
+                   policy=ReplanPolicy(ReplanConfig(speed_m_s=0.1)), max_time_s=8.0, recorder=segments)
+    res = sk.run(rig, MoveGoal(object="book", x=float(x0) + 0.1, y=float(y0), yaw=0.0))
+    moved = world.object_pose("book").position[0] - x0
     assert moved > 0.07, f"book moved only {moved:.3f} m ({res.message})"
     assert res.metrics["chunks"] >= 3
     # the recorder saw each push segment: its contact, every push step, and how it ended

@@ -57,13 +57,6 @@ class PushAlongX:
                         np.repeat(history["wrist_rot6d"][-1:].astype(float), 5, 0))
 
 
-@pytest.fixture()
-def sim():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
-    with rig:
-        yield world, rig
-
-
 def skill(**kw):
     return get_skill("move_object_to_pose", contact=BehindContact(0.1), force=HoldForce(),
                      policy=kw.pop("policy", PushAlongX()), max_time_s=kw.pop("max_time_s", 6.0), **kw)

@@ -51,7 +51,7 @@ def _pair_kind(world, g: int) -> str:
 
 def check_world(scene: Scene, seconds: float = 1.0, seed: int = 0) -> CheckReport:
     """Build the world for ``scene``, run ``seconds`` of physics with the hand still, and report."""
-    from hardware.sim import SimWorld
+    from hardware.sim import SimWorld  # lazy: the simulator loads only when something is simulated
 
     world = SimWorld(scene, seed=seed)
     start = {n: p.position.copy() for n, p in world.object_poses().items()}

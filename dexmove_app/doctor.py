@@ -181,7 +181,7 @@ def _torch_report(torch_ok: bool) -> dict[str, Any]:
     report: dict[str, Any] = {"cuda_available": False, "cuda_version": None, "device_count": 0, "devices": []}
     if not torch_ok:
         return report
-    import torch
+    import torch  # lazy: torch loads only with a network
 
     report["cuda_version"] = torch.version.cuda
     try:

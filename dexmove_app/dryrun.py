@@ -21,6 +21,8 @@ from hardware.geometry import Pose3D
 from hardware.rig import Rig
 from hardware.scene.schema import Scene
 
+from .snapshots import save_camera_snapshots
+
 
 @dataclass(frozen=True)
 class DryRunConfig:
@@ -134,7 +136,6 @@ def run_dryrun(rig: Rig, scene: Scene, config: DryRunConfig | None = None, on_ev
     end = rig.tracker.read()[cfg.object].pose2d
     snaps: list[str] = []
     if snapshot_dir is not None and rig.cameras:
-        from .snapshots import save_camera_snapshots
 
         snaps = [str(p) for p in save_camera_snapshots(rig, snapshot_dir, prefix=f"dryrun_{cfg.object}")]
     result = DryRunResult(

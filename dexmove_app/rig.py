@@ -26,8 +26,13 @@ def build_rig(mode: str = "sim", settings: SimRigSettings | None = None, hardwar
     if mode == "sim":
         return build_sim_rig(settings)[1]
     if mode == "hardware":  # the real rig from a hardware config file, behind the safety layer
-        from hardware.drivers.build import build_hardware_rig
-        from hardware.drivers.config import EXAMPLE_CONFIG, load_hardware_config
+        from hardware.drivers.build import (
+            build_hardware_rig,  # lazy: hardware.drivers.build takes about 0.4 s to import; only this path needs it
+        )
+        from hardware.drivers.config import (  # lazy: hardware.drivers.config takes about 0.4 s to import; only this path needs it
+            EXAMPLE_CONFIG,
+            load_hardware_config,
+        )
 
         if hardware_config is None:
             raise ConfigError(f"hardware mode needs a hardware config file (an example: {EXAMPLE_CONFIG})")

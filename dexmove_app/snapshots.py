@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
+from PIL import Image
 
 from hardware.rig import Rig
 
@@ -15,7 +17,6 @@ _PALETTE = np.array([[40, 40, 40], [230, 25, 75], [60, 180, 75], [255, 225, 25],
 def _depth_rgb(depth: np.ndarray) -> np.ndarray:
     """Depth (m) as a colour image: near is warm, far is cool (range: the nearer 60% of valid pixels,
     so the table and objects use the colours and the distant floor saturates); invalid pixels black."""
-    import cv2
 
     valid = depth > 0
     out = np.zeros((*depth.shape, 3), dtype=np.uint8)
@@ -39,7 +40,6 @@ def camera_panel(rig: Rig) -> np.ndarray:
 
 def save_camera_snapshots(rig: Rig, out: Path, prefix: str = "snapshot") -> list[Path]:
     """Write ``<out>/<prefix>_<camera>.png`` (colour) per camera and a combined panel; return the paths."""
-    from PIL import Image
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -55,7 +55,6 @@ def save_camera_snapshots(rig: Rig, out: Path, prefix: str = "snapshot") -> list
 
 
 def save_panel(rig: Rig, path: Path) -> Path:
-    from PIL import Image
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

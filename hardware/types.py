@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import RegistryError
 from .geometry import Pose2D, Pose3D
 
 __all__ = [
@@ -181,7 +182,6 @@ class TrackerFrame:
         try:
             return self.objects[name]
         except KeyError:
-            from .errors import RegistryError
 
             raise RegistryError(
                 f"object {name!r} is not tracked; tracked objects: {sorted(self.objects)}"

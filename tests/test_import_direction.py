@@ -199,15 +199,15 @@ def reach(start: str, graph: dict[str, list[Import]]) -> dict[str, list[str]]:
 
 
 def unexplained_lazy_imports(source: str, name: str, is_package: bool) -> list[str]:
-    """Imports inside functions without a comment on their first line or the line above."""
+    """Imports inside functions without a comment in the statement or on the line above it."""
     lines = source.splitlines()
     out = []
     for node, inside in _walk(ast.parse(source)):
         if inside and isinstance(node, ast.Import | ast.ImportFrom):
-            here = lines[node.lineno - 1]
+            statement = lines[node.lineno - 1:node.end_lineno]
             above = lines[node.lineno - 2].strip() if node.lineno >= 2 else ""
-            if "#" not in here and not above.startswith("#"):
-                out.append(f"{name}:{node.lineno}: `{here.strip()}`")
+            if not any("#" in line for line in statement) and not above.startswith("#"):
+                out.append(f"{name}:{node.lineno}: `{statement[0].strip()}`")
     return out
 
 
@@ -328,5 +328,5 @@ def test_reach_follows_lazy_imports_and_parent_packages() -> None:
 
 def test_lazy_import_needs_a_reason() -> None:
     source = ("def f():\n    import torch  # lazy: torch is heavy\n\ndef g():\n    # open3d is optional\n    import open3d\n\n"
-              "def h():\n    import json\n")
+              "def h():\n    import json\n\ndef k():\n    from rich.progress import (\n        Progress,  # lazy: rich\n    )\n")
     assert unexplained_lazy_imports(source, "dexmove.x", False) == ["dexmove.x:9: `import json`"]

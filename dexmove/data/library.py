@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from safetensors.numpy import load_file, save_file
 
 from hardware.errors import ConfigError
 from hardware.geometry import rot_z
@@ -81,7 +82,6 @@ class TrajectoryLibrary:
         return int(np.argmin(d))
 
     def save(self, path: str | Path, source: str = "") -> None:
-        from safetensors.numpy import save_file
 
         path = Path(path)
         path.mkdir(parents=True, exist_ok=True)
@@ -93,7 +93,6 @@ class TrajectoryLibrary:
 
     @classmethod
     def load(cls, path: str | Path) -> TrajectoryLibrary:
-        from safetensors.numpy import load_file
 
         path = Path(path)
         tensors, meta = path / "library.safetensors", path / "library.json"

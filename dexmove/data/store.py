@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import zarr
 
 from hardware.errors import ConfigError
 
@@ -114,7 +115,6 @@ class EpisodeStore:
         """A new store at ``path`` for a producer with ``config`` (stored with its hash). With
         ``exist_ok`` an existing store with the same config hash is opened for appending instead; a
         different hash is a ConfigError (resuming with other settings would mix datasets)."""
-        import zarr
 
         path = Path(path)
         cfg = dict(config or {})
@@ -151,7 +151,6 @@ class EpisodeStore:
     @classmethod
     def open(cls, path: str | Path, mode: str = "r", flush_every: int = 16) -> EpisodeStore:
         """An existing store, read-only (``"r"``) or for appending (``"a"``)."""
-        import zarr
 
         path = Path(path)
         if not (path / "zarr.json").exists():

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+import zarr
 
 from hardware.errors import ConfigError
 
@@ -235,6 +236,5 @@ class WindowReader:
 
 
 def _open_group(path: Path):
-    import zarr
 
     return zarr.open_group(str(path), mode="r")

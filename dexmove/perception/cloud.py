@@ -25,6 +25,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
+import cv2
 import numpy as np
 
 from hardware.errors import ConfigError, DeviceError
@@ -95,7 +96,6 @@ def capture_views(cameras: Mapping[str, DepthCamera]) -> dict[str, DepthFrame]:
 def _dilate(mask: np.ndarray, px: int) -> np.ndarray:
     if px <= 0:
         return mask
-    import cv2
 
     kernel = np.ones((2 * px + 1, 2 * px + 1), np.uint8)
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
@@ -167,7 +167,7 @@ def sample_fixed(points: np.ndarray, n: int, method: Literal["fps", "random"], s
 def object_point_cloud(frames: Mapping[str, DepthFrame], object_name: str, provider: MaskProvider,
                        config: ObjectCloudConfig | None = None, object_pose=None) -> ObjectCloud:
     """The pipeline of the module docstring on already captured ``frames``."""
-    import open3d as o3d
+    import open3d as o3d  # lazy: open3d loads only where a point cloud is fused
 
     cfg = config or ObjectCloudConfig()
     if not frames:

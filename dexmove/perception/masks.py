@@ -86,7 +86,7 @@ class DepthClusterMasks(MaskProvider):
         return {view: self._view_mask(f, np.asarray(object_pose.position, dtype=float)) for view, f in frames.items()}
 
     def _view_mask(self, f: DepthFrame, centre: np.ndarray) -> np.ndarray:
-        import open3d as o3d
+        import open3d as o3d  # lazy: open3d loads only where a point cloud is fused
 
         cfg = self.config
         h, w = f.depth_m.shape

@@ -12,6 +12,7 @@ units. The store's commit protocol makes the run crash-safe; ``resume`` skips fi
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -113,9 +114,11 @@ def record_push(world, rig, recorder: DemoRecorder, plan: PushPlan, unit_id: int
 def record_sim_demos(out: str | Path, scene: Scene, config: SimDemoConfig | None = None, resume: bool = False,
                      on_unit: Callable[[int, dict], None] | None = None) -> SimDemoSummary:
     """Record ``config.episodes`` work units of simulated demonstrations into the store at ``out``."""
-    import time
 
-    from hardware.sim import SimRigSettings, build_sim_rig
+    from hardware.sim import (  # lazy: the simulator loads only when something is simulated
+        SimRigSettings,
+        build_sim_rig,
+    )
 
     cfg = config or SimDemoConfig()
     if cfg.episodes < 1:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from hardware.errors import ConfigError
@@ -23,7 +24,6 @@ class VideoRecorder:
     """Writes RGB frames (H, W, 3) uint8 to ``path`` at ``fps``."""
 
     def __init__(self, path: Path, fps: float, size_wh: tuple[int, int]):
-        import cv2
 
         self.path = Path(path)
         self.fps = float(fps)
@@ -37,7 +37,6 @@ class VideoRecorder:
         self.frames = 0
 
     def write(self, rgb: np.ndarray) -> None:
-        import cv2
 
         self._writer.write(cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
         self.frames += 1

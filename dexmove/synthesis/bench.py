@@ -15,6 +15,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+from ..data.store import EpisodeStore
 from .config import SynthConfig
 from .parallel import iter_units
 
@@ -63,10 +64,9 @@ def bench_synth(units: int = 12, workers: int = 2, seed: int = 0, config: SynthC
         out["multi"] = many
         out["speedup"] = round(one["wall_s"] / many["wall_s"], 3) if many["wall_s"] else None
     with tempfile.TemporaryDirectory() as tmp:  # size on disk of what one run stores
-        from .parallel import synthesize
+        from .parallel import synthesize  # lazy: synthesis (MuJoCo, mink) loads only when it runs
 
         prog = synthesize(Path(tmp) / "ds", config, episodes=10**9, seed=seed, max_units=min(units, 4))
-        from ..data.store import EpisodeStore
 
         st = EpisodeStore.open(Path(tmp) / "ds")
         out["bytes_per_1000_episodes"] = int(st.size_bytes() / st.num_episodes * 1000) if st.num_episodes else None

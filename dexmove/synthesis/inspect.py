@@ -13,7 +13,9 @@ import math
 from collections import Counter
 from pathlib import Path
 
+import cv2
 import numpy as np
+from pydantic import TypeAdapter
 
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D, Pose3D, rot6d_to_mat
@@ -95,13 +97,14 @@ def dataset_info(path: str | Path) -> dict:
 
 
 def _episode_world(meta: dict):
-    from pydantic import TypeAdapter
 
-    from hardware.scene.schema import SceneObject
+    from hardware.scene.schema import (
+        SceneObject,  # lazy: hardware.scene.schema takes about 0.3 s to import; only this path needs it
+    )
 
-    from .geometry import ObjectGeometry
-    from .instances import ObjectInstance
-    from .simulation import UnitWorld
+    from .geometry import ObjectGeometry  # lazy: synthesis (MuJoCo, mink) loads only when it runs
+    from .instances import ObjectInstance  # lazy: synthesis (MuJoCo, mink) loads only when it runs
+    from .simulation import UnitWorld  # lazy: synthesis (MuJoCo, mink) loads only when it runs
 
     obj = TypeAdapter(SceneObject).validate_python(meta["object"]["object"])
     inst = ObjectInstance(obj, meta["object"]["source"], tuple(meta["object"]["scale"]),
@@ -111,8 +114,7 @@ def _episode_world(meta: dict):
 
 def render_episode(path: str | Path, index: int, out: str | Path, width: int = 480, height: int = 360) -> Path:
     """Render episode ``index`` of the dataset at ``path`` to ``out`` (``.mp4``/``.avi`` video or ``.png``)."""
-    import cv2
-    import mujoco
+    import mujoco  # lazy: MuJoCo loads only where a model is built
 
     out = Path(out)
     suffix = out.suffix.lower()
@@ -143,7 +145,9 @@ def render_episode(path: str | Path, index: int, out: str | Path, width: int = 4
     renderer.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     if suffix in (".mp4", ".avi"):
-        from ..recording.video import VideoRecorder
+        from ..recording.video import (
+            VideoRecorder,  # lazy: dexmove.recording.video takes about 0.4 s to import; only this path needs it
+        )
 
         rec = VideoRecorder(out, 30.0, (width, height))
         for f in frames:
@@ -157,7 +161,6 @@ def render_episode(path: str | Path, index: int, out: str | Path, width: int = 4
 
 
 def _top_down(ep: dict, width: int, height: int) -> np.ndarray:
-    import cv2
 
     img = np.full((height, width, 3), 255, np.uint8)
     pts = np.concatenate([ep["obj_pose_plan"][:, :2], ep["obj_pose"][:, :2], ep["tip_pos_plan"].reshape(-1, 3)[:, :2]])

@@ -19,13 +19,17 @@ Backends (:data:`BACKENDS`) keep a bounded window of units in flight (``2 x work
 from __future__ import annotations
 
 import itertools
+import multiprocessing as mp
+import os
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from hardware.errors import ConfigError, RegistryError
+from hardware.optional import require
 
 from ..data.store import EpisodeStore
 from .config import SynthConfig
@@ -93,14 +97,11 @@ def _windowed(submit: Callable[[int], Any], result: Callable[[Any], UnitResult],
 
 
 def _init_worker() -> None:
-    import os
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
 def _run_local(seed: int, config: SynthConfig, ids: Iterator[int], workers: int) -> Iterator[UnitResult]:
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
 
     ctx = mp.get_context("forkserver")
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
@@ -113,7 +114,6 @@ def _run_local(seed: int, config: SynthConfig, ids: Iterator[int], workers: int)
 
 def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int,
              address: str | None = None) -> Iterator[UnitResult]:
-    from hardware.optional import require
 
     ray = require("ray", "synthesis on Ray (--ray)")
     started = False

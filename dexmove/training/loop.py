@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 import torch
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from torch import nn
 
 from hardware.errors import ConfigError
@@ -72,7 +74,7 @@ def to_torch(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, to
 
 def fit_normalizer(network: str, net: nn.Module, reader: WindowReader, batches: int) -> dict[str, Any]:
     """Per-dimension mean/std of every normalised field over ``batches`` training batches."""
-    from ..nets import features
+    from ..nets import features  # lazy: torch loads only with a network
 
     acc = StatsAccumulator()
     for i, b in enumerate(reader.batches()):
@@ -297,8 +299,6 @@ class _progress:
         return super().__new__(cls)
 
     def __init__(self, enabled, network, total, start):
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
         self.p = Progress(TextColumn(f"train {network}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                           TextColumn("{task.fields[info]}"), console=Console(stderr=True), transient=False)

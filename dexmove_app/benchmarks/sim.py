@@ -19,7 +19,7 @@ def bench_sim(scene: Scene, seconds: float = 5.0, camera_frames: int = 5, seed: 
     alone, hand still), ``realtime_factor_with_sensors`` (tactile and tracker read every 1/30 s, hand moving),
     ``camera_fps`` (per camera: colour + depth + segmentation), and the setup.
     """
-    from hardware.sim import build_sim
+    from hardware.sim import build_sim  # lazy: the simulator loads only when something is simulated
 
     world, rig = build_sim(scene, seed=seed, cameras=camera_frames > 0)
     world.advance(0.2)  # settle

@@ -5,8 +5,9 @@ from __future__ import annotations
 from typing import Annotated
 
 import typer
+from rich.progress import Progress
 
-from ._common import console, print_json, run_cli
+from ._common import console, err_console, print_json, run_cli
 
 app = typer.Typer(help="Benchmarks of the simulator and, later, the networks.", no_args_is_help=True)
 
@@ -27,8 +28,8 @@ def sim(
       dexmove bench sim --json
       dexmove bench sim fric_b --seconds 10 --camera-frames 0
     """
-    from ..benchmarks.sim import bench_sim
-    from ..rig import load_scene_arg
+    from ..benchmarks.sim import bench_sim  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     res = bench_sim(load_scene_arg(scene), seconds=seconds, camera_frames=camera_frames)
     if json_out:
@@ -57,7 +58,9 @@ def synth(
       dexmove bench synth --json
       dexmove bench synth --units 24 --workers 1
     """
-    from dexmove.synthesis.bench import bench_synth
+    from dexmove.synthesis.bench import (
+        bench_synth,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     res = bench_synth(units=units, workers=workers, seed=seed)
     if json_out:
@@ -87,7 +90,9 @@ def latency(
       dexmove bench latency --json
       dexmove bench latency --config small --repeats 500
     """
-    from dexmove.nets.latency import bench_latency
+    from dexmove.nets.latency import (
+        bench_latency,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     res = bench_latency(tuple(config or ("small", "paper")), repeats=repeats, threads=threads)
     if json_out:
@@ -116,7 +121,9 @@ def tactile(
     Examples:
       dexmove bench tactile --json
     """
-    from dexmove.tactile.bench import bench_tactile
+    from dexmove.tactile.bench import (
+        bench_tactile,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed, calib_presses=calib_presses)
     if json_out:
@@ -144,7 +151,10 @@ def parse(
       dexmove bench parse --json
       dexmove bench parse --parser llm --model ./models/qwen
     """
-    from tasks.parse_bench import COMMANDS_FILE, run_parse_bench
+    from tasks.parse_bench import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        COMMANDS_FILE,
+        run_parse_bench,
+    )
 
     options = {"model": model} if parser == "llm" and model else {}
     res = run_parse_bench(commands or COMMANDS_FILE, parser, **options)
@@ -173,7 +183,9 @@ def allegro(
     Examples:
       dexmove bench allegro --json
     """
-    from hardware.drivers.allegro_bench import bench_allegro
+    from hardware.drivers.allegro_bench import (
+        bench_allegro,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     res = bench_allegro(seconds)
     if json_out:
@@ -204,8 +216,10 @@ def eval_bench(
       dexmove bench eval --json
       dexmove bench eval --trials 1 --workers 1,2 --objects book,mouse
     """
-    from ..evaluation import SkillsBackend
-    from ..evaluation.bench import bench_eval
+    from ..evaluation import SkillsBackend  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from ..evaluation.bench import (
+        bench_eval,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     counts = tuple(int(w) for w in workers.split(",") if w.strip())
     names = tuple(o.strip() for o in objects.split(",") if o.strip()) if objects else None
@@ -230,7 +244,9 @@ def perception_bench(
     Examples:
       dexmove bench perception --json
     """
-    from ..benchmarks.perception import bench_perception
+    from ..benchmarks.perception import (
+        bench_perception,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     res = bench_perception([o.strip() for o in objects.split(",") if o.strip()], repeats=repeats)
     if json_out:
@@ -256,13 +272,16 @@ def tasks_bench(
       dexmove bench tasks --skill single_contact_push --json
       dexmove bench tasks --limit 10
     """
-    from rich.progress import Progress
 
-    from hardware.sim import SimRigSettings, build_sim_rig
-    from tasks import ExecutorConfig
-    from tasks.run_bench import run_execution_bench
+    from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        SimRigSettings,
+        build_sim_rig,
+    )
+    from tasks import ExecutorConfig  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from tasks.run_bench import (
+        run_execution_bench,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
-    from ._common import err_console
 
     with Progress(console=err_console, transient=True) as bar:
         job = bar.add_task("commands", total=None)

@@ -7,8 +7,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from ._common import console, print_json, run_cli
+from ._common import console, err_console, print_json, run_cli
 
 app = typer.Typer(help="Inspect episode datasets made by `dexmove synth` and build the open-loop trajectory library.",
                   no_args_is_help=True)
@@ -28,7 +29,9 @@ def info(
       dexmove data info /work/datasets/synth_v1
       dexmove data info /work/datasets/synth_v1 --json
     """
-    from dexmove.synthesis.inspect import dataset_info
+    from dexmove.synthesis.inspect import (
+        dataset_info,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     res = dataset_info(path)
     if json_out:
@@ -48,7 +51,9 @@ def info(
         for lo, hi, c in zip(edges[:-1], edges[1:], counts, strict=True):
             console.print(f"  {lo:8.3g} .. {hi:<8.3g} {'#' * int(round(30 * c / top)):<30} {c}")
     if schema:
-        from dexmove.data.schema import schema_table_markdown
+        from dexmove.data.schema import (
+            schema_table_markdown,  # lazy: only this command needs it (`dexmove --help` stays fast)
+        )
 
         console.print(schema_table_markdown(), markup=False)
 
@@ -66,7 +71,9 @@ def show(
     Examples:
       dexmove data show /work/datasets/synth_v1 --episode 3 --out ep3.mp4
     """
-    from dexmove.synthesis.inspect import render_episode
+    from dexmove.synthesis.inspect import (
+        render_episode,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     console.print(f"wrote {render_episode(path, episode, out)}")
 
@@ -86,8 +93,10 @@ def library(
     Examples:
       dexmove data library /work/datasets/synth_v1 --out dexmove/checkpoints/library
     """
-    from dexmove.data import EpisodeStore
-    from dexmove.data.library import build_library
+    from dexmove.data import EpisodeStore  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from dexmove.data.library import (
+        build_library,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     lib = build_library(EpisodeStore.open(path), max_episodes=max_episodes, max_frames=max_frames, seed=seed)
     lib.save(out, source=str(path))
@@ -116,12 +125,15 @@ def relabel(
     Examples:
       dexmove data relabel /work/datasets/dagger_v2 --out /work/datasets/dagger_v2f
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from skills.dexmove.replan import ReplanConfig, ReplanPolicy
+    from skills.dexmove.replan import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        ReplanConfig,
+        ReplanPolicy,
+    )
 
-    from ..evaluation.rollouts import relabel_store
-    from ._common import err_console
+    from ..evaluation.rollouts import (
+        relabel_store,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     if max_jump <= 0 or min_contacts < 0:
         raise typer.BadParameter(f"--max-jump must be > 0 and --min-contacts >= 0, got {max_jump}, {min_contacts}")

@@ -128,8 +128,12 @@ def doctor(
     devices_ok = True
     results = None
     if hardware is not None:
-        from hardware.drivers.check import check_hardware
-        from hardware.drivers.config import load_hardware_config
+        from hardware.drivers.check import (
+            check_hardware,  # lazy: only this command needs it (`dexmove --help` stays fast)
+        )
+        from hardware.drivers.config import (
+            load_hardware_config,  # lazy: only this command needs it (`dexmove --help` stays fast)
+        )
 
         results = check_hardware(load_hardware_config(hardware), connect=True)
         devices_ok = all(r.ok for r in results)
@@ -139,7 +143,7 @@ def doctor(
     else:
         console.print(render_report(report))
         if results is not None:
-            from .hw import checks_table
+            from .hw import checks_table  # lazy: only this command needs it (`dexmove --help` stays fast)
 
             console.print(checks_table(results, f"Hardware ({hardware})"))
     if not report["ok"] or not devices_ok:

@@ -5,11 +5,15 @@ The command parses its options and calls :func:`dexmove_app.evaluation.run_eval`
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.markdown import Markdown
+from rich.table import Table
 
+from hardware.errors import ConfigError
 from hardware.scene.loader import Friction
 from skills.move_goal import SuccessRule
 
@@ -56,9 +60,12 @@ def eval_cmd(
     """
     if ctx.invoked_subcommand is not None:
         return
-    from hardware.errors import ConfigError
 
-    from ..evaluation import EvalConfig, TrialConfig, run_eval
+    from ..evaluation import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        EvalConfig,
+        TrialConfig,
+        run_eval,
+    )
 
     if scene is not None and friction != "A":
         raise ConfigError("--scene and --friction both given: a scene file carries its own friction patches; "
@@ -78,7 +85,6 @@ def _pct(v: float | None) -> str:
 
 
 def _print_report(report: dict[str, Any]) -> None:
-    from rich.table import Table
 
     where = f"friction {report['friction']}" if report["friction"] else f"scene {report['scene']}"
     table = Table(title=f"{report['method']} on {where}, seed {report['seed']}, {report['trials_per_object']} "
@@ -107,7 +113,10 @@ def methods_cmd(json_out: Annotated[bool, typer.Option("--json", help="Print JSO
       dexmove eval methods
       dexmove eval methods --json
     """
-    from ..evaluation import available_methods, get_method
+    from ..evaluation import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        available_methods,
+        get_method,
+    )
 
     specs = [get_method(m).to_dict() for m in available_methods()]
     if json_out:
@@ -159,9 +168,14 @@ def suite_cmd(
       dexmove eval suite all --skip-unavailable --report runs/suite      # resumable: re-run to continue
       dexmove eval suite table4 --tafonet ckpt/tafonet --dataset data/synth --report runs/t4
     """
-    from ..evaluation import SkillsBackend
-    from ..evaluation.suite import SuiteConfig
-    from ..evaluation.suite_tables import plan, run_suite
+    from ..evaluation import SkillsBackend  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from ..evaluation.suite import (
+        SuiteConfig,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
+    from ..evaluation.suite_tables import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        plan,
+        run_suite,
+    )
 
     cfg = SuiteConfig(trials=trials, seed=seed, methods=_names(methods), objects=_names(objects),
                       success_rule=rule, timeout_s=timeout_s,
@@ -178,11 +192,12 @@ def suite_cmd(
 
 
 def _suite_outputs(result: dict[str, Any], json_file: Path | None, report: Path | None) -> None:
-    import json
 
-    from rich.markdown import Markdown
 
-    from ..evaluation.suite_report import render_markdown, write_report
+    from ..evaluation.suite_report import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        render_markdown,
+        write_report,
+    )
 
     if json_file is not None:
         json_file.parent.mkdir(parents=True, exist_ok=True)
@@ -206,9 +221,7 @@ def suite_report_cmd(
     Examples:
       dexmove eval suite-report runs/suite3/suite.json --report runs/suite3
     """
-    import json
 
-    from hardware.errors import ConfigError
 
     try:
         result = json.loads(suite_json.read_text())

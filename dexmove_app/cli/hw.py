@@ -9,6 +9,8 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
+from hardware.errors import ConfigError
+
 from ._common import console, print_json, run_cli
 
 app = typer.Typer(help="The real rig: hardware configuration checks and the emergency stop.", no_args_is_help=True)
@@ -21,8 +23,13 @@ LatchOpt = Annotated[Path | None, typer.Option("--estop-file", help="The latch f
 
 
 def _latch(config: Path | None, estop_file: Path | None) -> Path:
-    from hardware.drivers.build import safety_config
-    from hardware.drivers.config import DEFAULT_ESTOP_FILE, load_hardware_config
+    from hardware.drivers.build import (
+        safety_config,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
+    from hardware.drivers.config import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        DEFAULT_ESTOP_FILE,
+        load_hardware_config,
+    )
 
     if estop_file is not None:
         return estop_file
@@ -30,7 +37,6 @@ def _latch(config: Path | None, estop_file: Path | None) -> Path:
         return DEFAULT_ESTOP_FILE
     path = safety_config(load_hardware_config(config)).estop_file
     if path is None:
-        from hardware.errors import ConfigError
 
         raise ConfigError(f"{config}: safety.estop_file is null: this rig has no e-stop latch file")
     return path
@@ -51,8 +57,12 @@ def check(
       dexmove hw check hardware/drivers/data/example_rig.yaml
       dexmove hw check rig.yaml --connect
     """
-    from hardware.drivers.check import check_hardware
-    from hardware.drivers.config import load_hardware_config
+    from hardware.drivers.check import (
+        check_hardware,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
+    from hardware.drivers.config import (
+        load_hardware_config,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     results = check_hardware(load_hardware_config(config), connect=connect)
     if json_out:
@@ -89,7 +99,9 @@ def stop(
       dexmove hw stop --config my_rig.yaml --reason "person in the workspace"
       dexmove hw stop --estop-file /tmp/dexmove.estop
     """
-    from hardware.safety import trigger_estop
+    from hardware.safety import (
+        trigger_estop,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     path = _latch(config, estop_file)
     trigger_estop(path, reason)
@@ -104,7 +116,7 @@ def clear(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
     Examples:
       dexmove hw clear --config my_rig.yaml
     """
-    from hardware.safety import clear_estop
+    from hardware.safety import clear_estop  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     path = _latch(config, estop_file)
     console.print(f"emergency stop cleared: {path}" if clear_estop(path) else f"no emergency stop was set ({path})")
@@ -118,7 +130,7 @@ def status(config: ConfigOpt = None, estop_file: LatchOpt = None) -> None:
     Examples:
       dexmove hw status --config my_rig.yaml
     """
-    from hardware.safety import read_estop
+    from hardware.safety import read_estop  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     path = _latch(config, estop_file)
     latch = read_estop(path)

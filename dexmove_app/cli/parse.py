@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from hardware.errors import ConfigError
+
 from ._common import console, print_json, run_cli
 
 __all__ = ["parse", "parser_options"]
@@ -20,7 +22,6 @@ CacheOpt = Annotated[Path | None, typer.Option(
 
 def parser_options(parser: str, model: str | None, llm_cache: Path | None) -> dict:
     """Keyword options for :func:`tasks.get_parser` from the CLI flags."""
-    from hardware.errors import ConfigError
 
     if parser != "llm":
         if model is not None or llm_cache is not None:
@@ -59,9 +60,12 @@ def parse(
 @run_cli
 def run_parse(text: str, scene: str | None, parser: str, model: str | None, llm_cache: Path | None,
               json_out: bool) -> None:
-    from tasks import SceneState, parse_command
+    from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        SceneState,
+        parse_command,
+    )
 
-    from ..rig import load_scene_arg
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     goals = parse_command(text, SceneState(load_scene_arg(scene)), parser, **parser_options(parser, model, llm_cache))
     if json_out:

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from hardware.errors import ConfigError
 
@@ -48,11 +49,13 @@ def demo(
 
 
 def _sim(out, scene, episodes, seed, objects, tactile_noise, resume, json_out) -> None:
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from dexmove.recording import SimDemoConfig, record_sim_demos
+    from dexmove.recording import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        SimDemoConfig,
+        record_sim_demos,
+    )
 
-    from ..rig import load_scene_arg
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     cfg = SimDemoConfig(episodes=episodes, seed=seed, tactile_noise_std=tactile_noise,
                         objects=tuple(o.strip() for o in objects.split(",")) if objects else None)
@@ -74,7 +77,7 @@ def _sim(out, scene, episodes, seed, objects, tactile_noise, resume, json_out) -
 
 
 def _parse_target(text: str | None):
-    from hardware.geometry import Pose2D
+    from hardware.geometry import Pose2D  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     if text is None:
         raise ConfigError("record demo --hardware: --target 'x,y,yaw_deg' is required")
@@ -86,9 +89,14 @@ def _parse_target(text: str | None):
 
 
 def _hardware(out, rig_config, object_name, target, seconds, resume, json_out) -> None:
-    from dexmove.data import EpisodeStore
-    from dexmove.recording.human_demo import record_human_demo
-    from hardware.drivers import build_hardware_rig, load_hardware_config
+    from dexmove.data import EpisodeStore  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from dexmove.recording.human_demo import (
+        record_human_demo,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
+    from hardware.drivers import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        build_hardware_rig,
+        load_hardware_config,
+    )
 
     goal = _parse_target(target)
     if object_name is None:
@@ -133,10 +141,12 @@ def rollouts(
       dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2 --resume
       dexmove record rollouts --out /work/datasets/dagger_v1 --method dagger --keep all --seed 3 --workers 2
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from ..evaluation import SkillsBackend
-    from ..evaluation.rollouts import RolloutConfig, record_rollouts
+    from ..evaluation import SkillsBackend  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from ..evaluation.rollouts import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        RolloutConfig,
+        record_rollouts,
+    )
 
     options: dict = {"max_recoveries": max_recoveries}
     if expert_share:

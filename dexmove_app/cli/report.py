@@ -34,7 +34,9 @@ def report(
 
 @run_cli
 def _report(results: Path, out: Path, fmt: str, json_out: bool) -> None:
-    from ..reporting import render_eval_report
+    from ..reporting import (
+        render_eval_report,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     written = render_eval_report(results, out, fmt)
     if json_out:

@@ -9,6 +9,8 @@ from typing import Annotated, Any
 import typer
 from rich.text import Text
 
+from hardware.errors import ConfigError
+
 from ..events import event_lines
 from ._common import console, err_console, print_json, run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
@@ -29,10 +31,12 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print goals and results a
 def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | None, seed: int,
                    cameras: bool = False):
     """A connected rig on ``scene`` (a Scene): simulated by default; with ``video`` the elbow camera records."""
-    from hardware.errors import ConfigError
-    from hardware.sim import SimRigSettings, build_sim_rig
+    from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        SimRigSettings,
+        build_sim_rig,
+    )
 
-    from ..rig import build_rig
+    from ..rig import build_rig  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     if hardware is not None:
         rig = build_rig("hardware", hardware_config=hardware, scene=scene)
@@ -42,7 +46,10 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | N
         _, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=cameras or video is not None), scene=scene)
     recorder = None
     if video is not None:
-        from dexmove.recording.video import RecordingClock, VideoRecorder
+        from dexmove.recording.video import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+            RecordingClock,
+            VideoRecorder,
+        )
 
         cam = rig.cameras["elbow"]
         recorder = VideoRecorder(video, 15.0, (cam.intrinsics.width, cam.intrinsics.height))
@@ -104,9 +111,13 @@ def run(
 
 @run_cli
 def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, json_out) -> None:
-    from tasks import ExecutorConfig, TaskExecutor, run_command
+    from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        ExecutorConfig,
+        TaskExecutor,
+        run_command,
+    )
 
-    from ..rig import load_scene_arg
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     options = parser_options(parser, model, llm_cache)
     scene_obj = load_scene_arg(scene)

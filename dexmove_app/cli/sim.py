@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from hardware.errors import ConfigError
+
 from ._common import console, err_console, print_json, run_cli
 
 app = typer.Typer(help="The MuJoCo tabletop world and the simulated (dry-run) rig.", no_args_is_help=True)
@@ -33,8 +35,8 @@ def check(
       dexmove sim check
       dexmove sim check examples/scenes/demo_desk.yaml --json
     """
-    from ..diagnostics import check_world
-    from ..rig import load_scene_arg
+    from ..diagnostics import check_world  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     report = check_world(load_scene_arg(scene), seconds=seconds)
     if json_out:
@@ -66,17 +68,20 @@ def view(
       dexmove sim view
       dexmove sim view fric_b --snapshot out/fric_b.png
     """
-    from hardware.sim import SimRigSettings, build_sim_rig
+    from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        SimRigSettings,
+        build_sim_rig,
+    )
 
     has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     world, rig = build_sim_rig(SimRigSettings(scene=scene, cameras=True))
     world.advance(0.2)
     if snapshot is None and has_display:
-        import mujoco.viewer
+        import mujoco.viewer  # lazy: only this command needs it (`dexmove --help` stays fast)
 
         mujoco.viewer.launch(world.model, world.data)
         return
-    from ..snapshots import save_panel
+    from ..snapshots import save_panel  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     path = snapshot or Path("dexmove_view.png")
     with rig:
@@ -109,16 +114,24 @@ def dryrun(
       dexmove sim dryrun --object "large can" --push-cm 8 --snapshot-dir out/
       dexmove sim dryrun --video out/dryrun.mp4
     """
-    from hardware.errors import ConfigError
-    from hardware.sim import SimRigSettings, build_sim_rig
+    from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        SimRigSettings,
+        build_sim_rig,
+    )
 
-    from ..dryrun import DryRunConfig, run_dryrun
+    from ..dryrun import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        DryRunConfig,
+        run_dryrun,
+    )
 
     world, rig = build_sim_rig(SimRigSettings(scene=scene, seed=seed,
                                               cameras=snapshot_dir is not None or video is not None))
     recorder = None
     if video is not None:
-        from dexmove.recording.video import RecordingClock, VideoRecorder
+        from dexmove.recording.video import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+            RecordingClock,
+            VideoRecorder,
+        )
 
         if video_camera not in rig.cameras:
             raise ConfigError(f"--video-camera {video_camera!r}: no such camera; cameras: {sorted(rig.cameras)}")

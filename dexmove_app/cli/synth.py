@@ -6,6 +6,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from hardware.errors import ConfigError
 
 from ._common import console, err_console, print_json, run_cli
 
@@ -43,11 +46,15 @@ def synth(
       dexmove synth --out data/s --episodes 5000 --workers 2 --resume
       dexmove synth --out data/s --episodes 100 --random-objects 0 --ray local --workers 2
     """
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from dexmove.synthesis import PRESETS, stored_settings, synthesize
-    from dexmove.synthesis.config import ObjectSourceConfig
-    from hardware.errors import ConfigError
+    from dexmove.synthesis import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        PRESETS,
+        stored_settings,
+        synthesize,
+    )
+    from dexmove.synthesis.config import (
+        ObjectSourceConfig,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     if preset_name not in PRESETS:
         raise ConfigError(f"--preset {preset_name!r} is unknown; known: {sorted(PRESETS)}")

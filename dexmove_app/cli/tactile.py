@@ -28,7 +28,9 @@ def calibrate(
     Examples:
       dexmove tactile calibrate --images calib/ --out lut.json
     """
-    from dexmove.tactile.calibration import calibrate_from_dir
+    from dexmove.tactile.calibration import (
+        calibrate_from_dir,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     lut = calibrate_from_dir(images)
     lut.save(out)
@@ -59,11 +61,16 @@ def view(
       dexmove tactile view --video index.avi --lut lut.json --out view.png
       dexmove tactile view --device 0 --lut lut.json
     """
-    import cv2
+    import cv2  # lazy: only this command needs it (`dexmove --help` stays fast)
 
-    from dexmove.tactile import DepthLUT, TactileProcessor
-    from dexmove.tactile.viz import overlay
-    from hardware.drivers.tactile_usb import TactileCamera
+    from dexmove.tactile import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        DepthLUT,
+        TactileProcessor,
+    )
+    from dexmove.tactile.viz import overlay  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from hardware.drivers.tactile_usb import (
+        TactileCamera,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     if (device is None) == (video is None):
         raise ConfigError("tactile view: give exactly one of --device N or --video FILE")
@@ -115,7 +122,9 @@ def synth(
     Examples:
       dexmove tactile synth /tmp/tactile && dexmove tactile calibrate --images /tmp/tactile/calib --out /tmp/tactile/lut.json
     """
-    from dexmove.tactile.samples import write_sample_set
+    from dexmove.tactile.samples import (
+        write_sample_set,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
 
     if frames < 8 or presses < 3:
         raise ConfigError(f"tactile synth: need --frames >= 8 and --presses >= 3, got {frames} and {presses}")

@@ -51,8 +51,13 @@ def tidy(
 
 @run_cli
 def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, json_out) -> None:
-    from tasks import ExecutorConfig, SceneState, load_layout, plan_all
-    from tasks import tidy as run_tidy
+    from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
+        ExecutorConfig,
+        SceneState,
+        load_layout,
+        plan_all,
+    )
+    from tasks import tidy as run_tidy  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     lay = load_layout(layout)
     if plan_only:

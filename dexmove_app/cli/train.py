@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import json
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from hardware.errors import ConfigError
 
 from ._common import console, print_json, run_cli
 
@@ -49,9 +52,7 @@ SetOpt = Annotated[list[str] | None, typer.Option(
 def parse_sets(items: list[str] | None) -> dict:
     """``["d_model=128", "dropout=0.1"]`` -> ``{"d_model": 128, "dropout": 0.1}`` (values read as JSON,
     else kept as text); the network config checks the field names and types."""
-    import json
 
-    from hardware.errors import ConfigError
 
     out: dict = {}
     for item in items or []:
@@ -69,7 +70,7 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
          reflow_steps=None, val_every=None, ckpt_every=None, variant: Variant = Variant.full,
          channel_weights: tuple[float, ...] | None = None, net_fields: dict | None = None,
          init: Path | None = None) -> None:
-    from dexmove.training import train
+    from dexmove.training import train  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     overrides = {"batch_size": batch_size, "seed": seed, "val_every": val_every, "ckpt_every": ckpt_every}
 

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from hardware.errors import ConfigError
+
 from ._common import run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
 
@@ -55,9 +57,8 @@ def tui(
 
 @run_cli
 def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache) -> None:
-    from hardware.errors import ConfigError
 
-    from ..tui import SessionConfig, run_tui
+    from ..tui import SessionConfig, run_tui  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     if hardware is not None and not hardware.is_file():
         raise ConfigError(f"--hardware {hardware}: no such file")

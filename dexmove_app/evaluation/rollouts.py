@@ -25,9 +25,12 @@ from typing import Any, Literal
 import numpy as np
 
 from dexmove.data import Episode, EpisodeStore
+from dexmove.data.schema import LABEL_HORIZON as H
 from dexmove.data.schema import LABEL_NAMES as LABEL_NAMES_SET
+from dexmove.data.schema import POINT_CLOUD_SIZE
+from dexmove.hand_model import kinematic_hand
 from hardware.errors import ConfigError
-from hardware.geometry import wrap_angle
+from hardware.geometry import mat_to_quat, rot6d_to_mat, wrap_angle
 from hardware.scene import Scene
 
 from .backend import SkillBackend
@@ -112,9 +115,6 @@ def label_arrays(labels: dict[int, tuple[Any, np.ndarray]], num_frames: int) -> 
     """The ``*_label`` step-arrays (schema ``LABEL_ARRAYS``) of a segment of ``num_frames`` frames from
     ``labels`` {frame: (expert HandPlan, force plan (T_f, 4) m)}; plans longer than the label horizon H
     are cut, shorter ones repeat their last frame."""
-    from dexmove.data.schema import LABEL_HORIZON as H
-    from dexmove.hand_model import kinematic_hand
-    from hardware.geometry import mat_to_quat, rot6d_to_mat
 
     hand = kinematic_hand()
     out = {"has_label": np.zeros(num_frames, bool), "a_hand_label": np.zeros((num_frames, H, 16), np.float32),
@@ -137,7 +137,6 @@ def label_arrays(labels: dict[int, tuple[Any, np.ndarray]], num_frames: int) -> 
 
 
 def _fixed_cloud(cloud: np.ndarray) -> np.ndarray:
-    from dexmove.data.schema import POINT_CLOUD_SIZE
 
     if len(cloud) == POINT_CLOUD_SIZE:
         return cloud
@@ -148,9 +147,14 @@ def _fixed_cloud(cloud: np.ndarray) -> np.ndarray:
 def run_rollout(trial: TrialSpec, unit_id: int, cfg: RolloutConfig, backend: SkillBackend,
                 scene: Scene) -> dict[str, Any]:
     """One trial on a fresh simulated rig: its storable segments and statistics."""
-    from hardware.sim import SimRigSettings, build_sim_rig
+    from hardware.sim import (  # lazy: the simulator loads only when something is simulated
+        SimRigSettings,
+        build_sim_rig,
+    )
 
-    from .methods import get_method
+    from .methods import (
+        get_method,  # lazy: dexmove_app.evaluation.methods takes about 0.6 s to import; only this path needs it
+    )
 
     method = get_method(cfg.method)
     world, rig = build_sim_rig(SimRigSettings(seed=trial.sim_seed, cameras=False), scene=trial_scene(scene, trial))
@@ -174,7 +178,9 @@ def run_rollout(trial: TrialSpec, unit_id: int, cfg: RolloutConfig, backend: Ski
 
 
 def _work(job: tuple[TrialSpec, int, RolloutConfig, SkillBackend]) -> dict[str, Any]:
-    from ..rig import load_scene_arg
+    from ..rig import (
+        load_scene_arg,  # lazy: dexmove_app.rig takes about 0.6 s to import; only this path needs it
+    )
 
     trial, unit_id, cfg, backend = job
     return run_rollout(trial, unit_id, cfg, backend, load_scene_arg(cfg.scene))
@@ -184,8 +190,12 @@ def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, 
                     resume: bool = False, progress: Callable[[dict[str, Any]], None] | None = None,
                     max_trials: int | None = None) -> dict[str, Any]:
     """Roll out ``cfg`` into the store at ``out`` (created, or continued with ``resume``); a summary."""
-    from ..rig import load_scene_arg
-    from .methods import get_method
+    from ..rig import (
+        load_scene_arg,  # lazy: dexmove_app.rig takes about 0.6 s to import; only this path needs it
+    )
+    from .methods import (
+        get_method,  # lazy: dexmove_app.evaluation.methods takes about 0.6 s to import; only this path needs it
+    )
 
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")

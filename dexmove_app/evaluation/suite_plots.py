@@ -28,7 +28,7 @@ def _paper(pct: float) -> dict[str, Any]:
 
 
 def plot_table1(result: dict[str, Any], path: Path) -> bool:
-    from ..reporting.plots import plot_success_bars
+    from ..reporting.plots import plot_success_bars  # lazy: matplotlib loads only when a plot is drawn
 
     groups = [(b, f) for b in YAW_BINS for f in ("A", "B")]
     table: dict[str, dict[str, Any]] = {}
@@ -46,7 +46,7 @@ def plot_table1(result: dict[str, Any], path: Path) -> bool:
 
 
 def plot_table2(result: dict[str, Any], path: Path) -> bool:
-    from ..reporting.plots import plot_value_bars
+    from ..reporting.plots import plot_value_bars  # lazy: matplotlib loads only when a plot is drawn
 
     table: dict[str, dict[str, tuple[float | None, float | None, int]]] = {}
     for m in _methods(result, "table2"):
@@ -71,7 +71,7 @@ def plot_table2(result: dict[str, Any], path: Path) -> bool:
 
 
 def plot_table4(result: dict[str, Any], path: Path) -> bool:
-    from ..reporting.plots import plot_series
+    from ..reporting.plots import plot_series  # lazy: matplotlib loads only when a plot is drawn
 
     series: dict[str, list[float | None]] = {}
     bands: dict[str, tuple[list[float], list[float]]] = {}

@@ -344,7 +344,7 @@ def write_report(result: dict[str, Any], out_dir: str | Path, plots: bool = True
     files["json"] = str(out / "suite.json")
     text = render_markdown(result)
     if plots:
-        from .suite_plots import write_plots
+        from .suite_plots import write_plots  # lazy: matplotlib loads only when a plot is drawn
 
         made = write_plots(result, out)
         files.update(made)

@@ -130,7 +130,9 @@ def run_suite(table: str, cfg: SuiteConfig, backend: SkillBackend, workers: int 
               skip_unavailable: bool = False, progress: bool = False) -> dict[str, Any]:
     """Run ``table`` (or ``all``) and return the suite result (JSON-ready): the configuration, every cell's
     summary, each run's raw trials, Table 4's force-prediction error and timing."""
-    from .suite_tafo import tafo_noise_mse
+    from .suite_tafo import (
+        tafo_noise_mse,  # lazy: dexmove_app.evaluation.suite_tafo takes about 0.5 s to import; only this path needs it
+    )
 
     cells = build_cells(table, cfg)
     result = run_cells(cells, backend, workers, out, skip_unavailable, progress)

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from dexmove.data.store import EpisodeStore
 from hardware.errors import DexMoveError
 from hardware.tactile_layout import TactileScales
 
@@ -89,11 +90,10 @@ def tafo_noise_mse(checkpoint: str | Path | None, datasets: Sequence[str | Path]
         out["reason"] = "no dataset given for held-out windows (--dataset STORE)"
         return out
     try:
-        import torch
+        import torch  # lazy: torch loads only with a network
 
-        from dexmove.data.store import EpisodeStore
-        from dexmove.nets import load_checkpoint
-        from dexmove.nets.tafonet import force_from_field
+        from dexmove.nets import load_checkpoint  # lazy: torch loads only with a network
+        from dexmove.nets.tafonet import force_from_field  # lazy: torch loads only with a network
 
         net, _ = load_checkpoint(checkpoint, "tafonet")
         stores = [EpisodeStore.open(d) for d in datasets]

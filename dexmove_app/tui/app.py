@@ -308,7 +308,9 @@ class DexMoveApp(App[None]):
         self._show_error(message.text, message.error)
 
     def _show_error(self, text: str, exc: BaseException) -> None:
-        from tasks import ClarificationError
+        from tasks import (
+            ClarificationError,  # lazy: tasks takes about 0.9 s to import; only this path needs it
+        )
 
         if isinstance(exc, ClarificationError):
             t = Text.assemble(("needs clarification: ", "bold yellow"), str(exc))

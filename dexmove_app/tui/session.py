@@ -108,9 +108,15 @@ class TuiSession:
     """See the module docstring. ``rig`` (already built, not connected) replaces building one from ``config``."""
 
     def __init__(self, config: SessionConfig | None = None, rig: Rig | None = None):
-        from hardware.sim import SimRigSettings, build_sim_rig
+        from hardware.sim import (  # lazy: the simulator loads only when something is simulated
+            SimRigSettings,
+            build_sim_rig,
+        )
 
-        from ..rig import build_rig, load_scene_arg
+        from ..rig import (  # lazy: dexmove_app.rig takes about 0.6 s to import; only this path needs it
+            build_rig,
+            load_scene_arg,
+        )
 
         self.config = config or SessionConfig()
         if rig is None:
@@ -196,7 +202,7 @@ class TuiSession:
 
     def tidy(self, layout: Layout | None = None, listener: Listener | None = None) -> TaskReport:
         """Tidy to ``layout`` (default: the loaded one), blocking."""
-        from tasks import tidy as run_tidy
+        from tasks import tidy as run_tidy  # lazy: tasks takes about 0.9 s to import; only this path needs it
 
         lay = layout or self.layout
         if lay is None:

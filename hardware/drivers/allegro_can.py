@@ -26,6 +26,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+import can
 import numpy as np
 
 from .. import allegro
@@ -128,7 +129,6 @@ class AllegroCanHand(Hand):
         return proto.arbitration_id(cmd, self.config.device_id)
 
     def _send(self, cmd: int, data: bytes = b"", remote: bool = False) -> None:
-        import can
 
         msg = can.Message(arbitration_id=self._id(cmd), data=data, is_extended_id=False, is_remote_frame=remote,
                           dlc=len(data) if not remote else 0)
@@ -152,7 +152,6 @@ class AllegroCanHand(Hand):
         )
 
     def _connect(self) -> None:
-        import can
 
         c = self.config
         try:

@@ -21,6 +21,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
+import can
 import numpy as np
 
 from .. import allegro
@@ -84,7 +85,6 @@ class AllegroFirmwareSim:
         self._bus = None
 
     def start(self) -> AllegroFirmwareSim:
-        import can
 
         self._bus = can.Bus(interface=self.interface, channel=self.channel)
         self._halt.clear()
@@ -109,7 +109,6 @@ class AllegroFirmwareSim:
 
     # ------------------------------------------------------------------
     def _send(self, cmd: int, data: bytes) -> None:
-        import can
 
         if self.silent:
             return

@@ -23,9 +23,12 @@ from ..errors import ConfigError
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
 from ..rig import Rig
 from ..safety import SafeRig, SafetyConfig, make_safe_rig
+from .allegro_can import AllegroCanConfig
 from .aruco import ArucoTrackerConfig, MarkerSpec
 from .clock import WallClock
 from .config import HardwareConfig, read_pose_file
+from .franka import FrankaConfig
+from .realsense import RealSenseConfig
 from .registry import resolve_driver
 
 __all__ = ["build_hardware_rig", "safety_config", "read_zero_offsets"]
@@ -59,7 +62,6 @@ def read_zero_offsets(path: str | Path) -> np.ndarray:
 
 
 def _hand(cfg: HardwareConfig):
-    from .allegro_can import AllegroCanConfig
 
     h = cfg.hand
     if h.zero_offsets_file is not None:
@@ -75,7 +77,6 @@ def _hand(cfg: HardwareConfig):
 
 
 def _arm(cfg: HardwareConfig, modules: dict[str, ModuleType]):
-    from .franka import FrankaConfig
 
     a, s = cfg.arm, safety_config(cfg)
     c = FrankaConfig(address=a.address, relative_dynamics_factor=a.relative_dynamics_factor,
@@ -85,7 +86,6 @@ def _arm(cfg: HardwareConfig, modules: dict[str, ModuleType]):
 
 
 def _cameras(cfg: HardwareConfig, modules: dict[str, ModuleType]) -> dict:
-    from .realsense import RealSenseConfig
 
     out = {}
     for cam in cfg.cameras:

@@ -25,6 +25,7 @@ from ..interfaces.arm import WorkspaceBounds
 from ..scene.checks import raise_problems
 from ..scene.diagnostics import duplicate_key_problems, problems_from_validation_error
 from ..scene.loader import parse_yaml
+from .aruco import aruco_dictionaries
 
 __all__ = ["HardwareConfig", "HardwareConfigError", "Transform", "load_hardware_config", "load_hardware_config_text",
            "read_pose_file", "write_pose_file", "EXAMPLE_CONFIG"]
@@ -178,7 +179,6 @@ class ArucoSection(_Model):
 
     @model_validator(mode="after")
     def _ids(self) -> ArucoSection:
-        from .aruco import aruco_dictionaries
 
         problems = []
         if self.dictionary not in aruco_dictionaries():

@@ -32,6 +32,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal
 
+import cv2
 import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
@@ -133,7 +134,6 @@ class TactileCamera:
         self._identical = 0
 
     def open(self) -> None:
-        import cv2
 
         factory = self._factory or cv2.VideoCapture
         dev = self.device
@@ -169,7 +169,6 @@ class TactileCamera:
 
     def grab(self) -> bool:
         """Grab the next frame (not decoded); False when the camera has nothing new."""
-        import cv2
 
         if self._cap is None:
             raise DeviceError(f"tactile camera {self.device!r} is not open")

@@ -42,7 +42,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 @functools.lru_cache(maxsize=64)
 def _load(key: tuple[str, int, int], scale: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    import trimesh
+    import trimesh  # lazy: trimesh loads only for meshes
 
     path = key[0]
     try:
@@ -74,14 +74,14 @@ def mesh_outline(path: Path, scale: tuple[float, float, float]) -> np.ndarray:
 def _pieces(
     key: tuple[str, int, int], scale: tuple[float, float, float], collision: CollisionMode, threshold: float
 ) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-    import trimesh
+    import trimesh  # lazy: trimesh loads only for meshes
 
     vertices, faces = _load(key, scale)
     if collision == "hull":
         hull = trimesh.Trimesh(vertices, faces, process=False).convex_hull
         return ((_readonly(np.asarray(hull.vertices, dtype=float)), _readonly(np.asarray(hull.faces))),)
     try:
-        import coacd
+        import coacd  # lazy: optional, only for collision: decompose
     except ImportError:
         raise SceneError(
             key[0], ["collision: decompose needs the coacd package; install it with `pip install coacd`"]

@@ -188,7 +188,7 @@ def _support(obj: SceneObject) -> tuple[np.ndarray, list[np.ndarray]]:
         volumes = np.array([np.prod(p.size) for p in obj.parts])
         points.append((np.array([p.pos for p in obj.parts]) * volumes[:, None]).sum(0)[:2] / volumes.sum())
     elif isinstance(obj, MeshObject):
-        import trimesh
+        import trimesh  # lazy: trimesh loads only for meshes
 
         vertices, faces = obj.mesh_arrays()
         support = convex_hull_2d(vertices[vertices[:, 2] < lo[2] + 1e-6][:, :2])

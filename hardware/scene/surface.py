@@ -87,12 +87,12 @@ class _Convex:
     SAMPLES = 4000
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray):
-        import trimesh
+        import trimesh  # lazy: trimesh loads only for meshes
 
         self.mesh = trimesh.Trimesh(np.asarray(vertices, float), np.asarray(faces, int), process=True).convex_hull
         self.normals = np.asarray(self.mesh.face_normals, float)
         self.offsets = np.einsum("ij,ij->i", self.normals, np.asarray(self.mesh.triangles_center))
-        from scipy.spatial import cKDTree
+        from scipy.spatial import cKDTree  # lazy: scipy loads only where it is used
 
         pts, _ = trimesh.sample.sample_surface(self.mesh, self.SAMPLES, seed=0)
         self.samples = np.concatenate([np.asarray(pts), np.asarray(self.mesh.vertices)])
@@ -115,7 +115,7 @@ class _Convex:
         return out.reshape(np.shape(p))
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        import trimesh
+        import trimesh  # lazy: trimesh loads only for meshes
 
         pts, _ = trimesh.sample.sample_surface(self.mesh, n, seed=int(rng.integers(2**31)))
         return np.asarray(pts)

@@ -252,7 +252,7 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
         _add_camera(spec, cam)
     markers = getattr(config, "markers", None)  # a MarkedWorldConfig: ArUco plates on the objects
     if markers is not None:
-        from .markers import add_marker_plates
+        from .markers import add_marker_plates  # lazy: the simulator loads only when something is simulated
 
         add_marker_plates(spec, markers)
     return spec

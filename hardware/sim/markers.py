@@ -97,7 +97,7 @@ def _plate_mesh(side_m: float) -> tuple[list[float], list[int], list[float]]:
 
 def add_marker_plates(spec: mujoco.MjSpec, layout: MarkerLayout) -> None:
     """Add a textured plate per placement to the object bodies of ``spec`` (called by the world builder)."""
-    from .builder import object_body_name
+    from .builder import object_body_name  # lazy: the simulator loads only when something is simulated
 
     for p in layout.placements:
         body = spec.body(object_body_name(p.object))

@@ -202,7 +202,7 @@ def _descriptions(obj: ObjectBase) -> list[str]:
 
 def _fuzzy(query: str, state: SceneState, cfg: GroundingConfig, objs: list[ObjectBase]) -> ObjectBase:
     """The one object among ``objs`` that ``query`` is closest to in embedding space."""
-    from .embedding import similarity
+    from .embedding import similarity  # lazy: the language models load only when a parser needs them
 
     best: list[tuple[float, ObjectBase]] = []
     for obj in objs:

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from PIL import Image
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from hardware.errors import ConfigError
@@ -222,7 +223,7 @@ class LLMParser(GoalParser):
         if self.model_ref is None:
             raise ConfigError("the llm parser has no model, only a response cache, and this prompt is not cached")
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
-        from transformers import AutoConfig
+        from transformers import AutoConfig  # lazy: the language models load only when a parser needs them
 
         ref = self.model_ref
         try:
@@ -233,12 +234,18 @@ class LLMParser(GoalParser):
                               "downloaded at run time") from None
         vision = getattr(cfg, "vision_config", None) is not None
         if vision:
-            from transformers import AutoModelForImageTextToText, AutoProcessor
+            from transformers import (  # lazy: the language models load only when a parser needs them
+                AutoModelForImageTextToText,
+                AutoProcessor,
+            )
 
             proc = AutoProcessor.from_pretrained(ref, local_files_only=True)
             model = AutoModelForImageTextToText.from_pretrained(ref, local_files_only=True)
         else:
-            from transformers import AutoModelForCausalLM, AutoTokenizer
+            from transformers import (  # lazy: the language models load only when a parser needs them
+                AutoModelForCausalLM,
+                AutoTokenizer,
+            )
 
             proc = AutoTokenizer.from_pretrained(ref, local_files_only=True)
             model = AutoModelForCausalLM.from_pretrained(ref, local_files_only=True)
@@ -249,11 +256,10 @@ class LLMParser(GoalParser):
     def _call_model(self, prompt: str, image: np.ndarray | None) -> str:
         if self._generate is not None:
             return self._generate(prompt, image)
-        import torch
+        import torch  # lazy: torch loads only with a network
 
         model, proc, vision = self._load()
         if vision and image is not None:
-            from PIL import Image
 
             messages = [{"role": "user", "content": [{"type": "image"}, {"type": "text", "text": prompt}]}]
             chat = proc.apply_chat_template(messages, add_generation_prompt=True)

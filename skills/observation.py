@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hardware.errors import DeviceError
-from hardware.geometry import Pose2D, mat_to_rot6d
+from hardware.geometry import Pose2D, mat_to_rot6d, wrap_angle
 from hardware.rig import Rig
 from hardware.types import HandState, TactileFrame
 
@@ -126,7 +126,7 @@ class Observer:
         obj = self.read_object()
         yaw = obj.pose.yaw
         if self._last_yaw is not None:
-            yaw = self._last_yaw + math.atan2(math.sin(yaw - self._last_yaw), math.cos(yaw - self._last_yaw))
+            yaw = self._last_yaw + wrap_angle(yaw - self._last_yaw)
         self._last_yaw = yaw
         contact = np.nan_to_num(tactile.contact_points, nan=0.0)
         p_hand = hand.joint_positions_m if hand.joint_positions_m is not None else np.zeros((16, 3))

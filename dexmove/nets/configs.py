@@ -102,9 +102,7 @@ class PolicyConfig:
     command_input: bool = False
     """With ``future_source="plan"``: every history frame also carries the command's offset from the
     measurement (A_hand, T_wrist, R_wrist: 25 values). X_1 is made of command increments, and without
-    this input a command that drifted from the hand is invisible. Off by default: trained on the expert's
-    rollouts (rollouts_v4) it fitted them a little better offline (1.9 against 2.3 mm wrist error per
-    chunk) but succeeded less in closed loop (51 % against 67 % on the 180 benchmark trials)."""
+    this input a command that drifted from the hand is invisible. Off by default (``docs/networks.md``)."""
     train: TrainConfig = field(default_factory=TrainConfig)
 
     @property

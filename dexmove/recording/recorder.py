@@ -18,7 +18,7 @@ from typing import Literal
 import numpy as np
 
 from hardware.errors import ConfigError, DeviceError
-from hardware.geometry import Pose2D, mat_to_rot6d
+from hardware.geometry import Pose2D, mat_to_rot6d, wrap_angle
 from hardware.interfaces import Arm, Hand, ObjectTracker, TactileSensor
 
 from ..data import Episode, EpisodeStore
@@ -81,7 +81,7 @@ class DemoRecorder:
         yaw = p.yaw
         if f.obj_pose:  # unwrap against the previous frame
             prev = f.obj_pose[-1][2]
-            yaw = prev + float(np.angle(np.exp(1j * (yaw - prev))))
+            yaw = prev + float(wrap_angle(yaw - prev))
         f.obj_pose.append((p.x, p.y, yaw))
         f.tactile.append(tf.field)
         f.force.append(tf.depth_m)
@@ -104,7 +104,7 @@ class DemoRecorder:
             raise DeviceError("DemoRecorder.finish: no frames captured")
         f = self._f
         obj = np.asarray(f.obj_pose, dtype=float)
-        tyaw = obj[0, 2] + float(np.angle(np.exp(1j * (target.yaw - obj[0, 2]))))
+        tyaw = obj[0, 2] + float(wrap_angle(target.yaw - obj[0, 2]))
         arrays = {
             "tactile": np.asarray(f.tactile), "force": np.asarray(f.force), "in_contact": np.asarray(f.in_contact),
             "contact_pos": np.asarray(f.contact_pos), "obj_pose": obj,

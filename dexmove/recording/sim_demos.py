@@ -21,7 +21,7 @@ import numpy as np
 
 from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
-from hardware.geometry import Pose2D, Pose3D
+from hardware.geometry import Pose2D, Pose3D, wrap_angle
 from hardware.scene.schema import Scene
 
 from ..data import EpisodeStore
@@ -105,7 +105,7 @@ def record_push(world, rig, recorder: DemoRecorder, plan: PushPlan, unit_id: int
         recorder.start(plan.object)  # drop the frames
         stats["reason"] = "lost" if final.lost else ("no contact" if contact_frames < 5 else "moved too little")
         return {**stats, "accepted": False}
-    yaw_turn = abs(float(np.angle(np.exp(1j * (end.yaw - p0.yaw)))))
+    yaw_turn = abs(float(wrap_angle(end.yaw - p0.yaw)))
     err = float(np.hypot(end.x - goal.x, end.y - goal.y))
     recorder.finish(end, unit_id, (err, yaw_turn), True, {"plan": plan.to_dict(), "seed_unit": unit_id})
     return {**stats, "accepted": True}

@@ -103,8 +103,7 @@ class TargetConfig:
     peak_yaw_rate_rad_s: float = 1.0
     peak_rotation_speed_m_s: float = 0.1
     """Peak speed of the wrist's motion about the object centre (m/s): rotations go slower than
-    translations (open-loop turns succeed more often when slow: 36 % of 15-45 deg turns at 0.13 m/s
-    against 14 % at 0.2 m/s in a 10-unit trial)."""
+    translations (``docs/synthesis.md``)."""
     settle_frames: int = 8
     """Frames holding the final plan so the object comes to rest."""
     base_depth_m: float = 0.0015

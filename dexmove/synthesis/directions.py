@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.geometry import Pose2D, Pose3D
+from hardware.geometry import Pose2D, Pose3D, wrap_angle
 
 from .config import DirectionConfig
 from .contact import Contact
@@ -61,7 +61,7 @@ def test_direction(uw: UnitWorld, inst: ObjectInstance, contact: Contact, angle:
         w.step_control()
         touching += uw.tip_contacts()
         p, yaw, tilt = uw.object_pose()
-        yaw_acc += (yaw - yaw_prev + math.pi) % (2 * math.pi) - math.pi
+        yaw_acc += wrap_angle(yaw - yaw_prev)
         yaw_prev = yaw
         if tilt > MAX_TILT_RAD or uw.self_collision():
             return None

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hardware.geometry import Pose2D, Pose3D, mat_to_rot6d
+from hardware.geometry import Pose2D, Pose3D, mat_to_rot6d, wrap_angle
 from hardware.sim import SimTactileModel
 
 from .config import ReplayConfig
@@ -68,7 +68,7 @@ def replay(uw: UnitWorld, plan: Plan, target: Pose2D, cfg: ReplayConfig, allow_a
             w.set_hand_targets(a_plan[t])
             w.step_control()
         pos, yaw, tilt = uw.object_pose()
-        yaw_unwrapped += (yaw - yaw_unwrapped + math.pi) % (2 * math.pi) - math.pi
+        yaw_unwrapped += wrap_angle(yaw - yaw_unwrapped)
         wp: Pose3D = w.wrist_pose()
         rec["a_hand"][t] = w.hand_positions()
         rec["p_hand"][t] = w.hand_joint_positions()

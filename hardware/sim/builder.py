@@ -28,7 +28,8 @@ from ..models.allegro_hand import (
     add_allegro_hand,
 )
 from ..scene.schema import combine_friction
-from .config import CameraSpec, WorldConfig, default_cameras
+from .config import CameraSpec, WorldConfig, default_cameras, object_body_name
+from .markers import add_marker_plates
 
 if TYPE_CHECKING:
     from ..scene import Scene
@@ -110,10 +111,6 @@ def _add_camera(spec: mujoco.MjSpec, cam: CameraSpec) -> None:
         name=cam.name, pos=list(cam.position_m), xyaxes=_lookat_xyaxes(cam.position_m, cam.lookat_m),
         fovy=cam.fovy_deg, resolution=[cam.width, cam.height],
     )
-
-
-def object_body_name(name: str) -> str:
-    return "obj_" + name.replace(" ", "_")
 
 
 def _object_geoms(obj) -> list[dict]:
@@ -252,8 +249,6 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
         _add_camera(spec, cam)
     markers = getattr(config, "markers", None)  # a MarkedWorldConfig: ArUco plates on the objects
     if markers is not None:
-        from .markers import add_marker_plates  # lazy: the simulator loads only when something is simulated
-
         add_marker_plates(spec, markers)
     return spec
 
@@ -279,4 +274,4 @@ def apply_com_offsets(spec: mujoco.MjSpec, model: mujoco.MjModel, scene: Scene) 
     return changed
 
 
-__all__ = ["apply_com_offsets", "build_world_spec", "tile_table", "SurfaceTile", "object_body_name", "COLLIDE_SELF"]
+__all__ = ["apply_com_offsets", "build_world_spec", "tile_table", "SurfaceTile", "COLLIDE_SELF"]

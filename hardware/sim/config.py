@@ -86,3 +86,8 @@ class WorldConfig:
             )
         if len(self.home_hand_rad) != allegro.NUM_JOINTS:
             raise ValueError(f"WorldConfig.home_hand_rad needs {allegro.NUM_JOINTS} values")
+
+
+def object_body_name(name: str) -> str:
+    """The MuJoCo body of the scene object ``name`` (its free joint is this plus ``_free``)."""
+    return "obj_" + name.replace(" ", "_")

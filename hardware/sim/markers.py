@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from ..geometry import Pose3D, mat_to_quat
-from .config import WorldConfig
+from .config import WorldConfig, object_body_name
 
 PLATE_THICKNESS_M = 0.0005
 QUIET_ZONE = 0.25
@@ -97,8 +97,6 @@ def _plate_mesh(side_m: float) -> tuple[list[float], list[int], list[float]]:
 
 def add_marker_plates(spec: mujoco.MjSpec, layout: MarkerLayout) -> None:
     """Add a textured plate per placement to the object bodies of ``spec`` (called by the world builder)."""
-    from .builder import object_body_name  # lazy: the simulator loads only when something is simulated
-
     for p in layout.placements:
         body = spec.body(object_body_name(p.object))
         if body is None:

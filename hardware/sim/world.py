@@ -17,8 +17,8 @@ from .. import allegro
 from ..errors import RegistryError
 from ..geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
 from ..models.allegro_hand import DIP_SITES, TIP_GEOMS, TIP_SITES
-from .builder import apply_com_offsets, build_world_spec, object_body_name
-from .config import WorldConfig
+from .builder import apply_com_offsets, build_world_spec
+from .config import WorldConfig, object_body_name
 
 if TYPE_CHECKING:
     from ..scene import Scene

@@ -54,8 +54,7 @@ class ReplanConfig:
     yaw_gain: float = 3.0
     """The planned turn runs this many times faster than the time-to-go (capped at the remaining turn):
     the object's yaw lags the fingers more than its position does (the contacts slip tangentially), and
-    leading it makes up for that (1: 67 %, 2: 78 %, 3: 89 %, 4: 81 %, 6: 67 % success on 36 benchmark
-    trials; 2: 72 %, 3: 75 % on 36 trials of another seed)."""
+    leading it makes up for that (``docs/evaluation.md``)."""
     tau_min_s: float = 0.5
     """Smallest time-to-go: the approach to the goal is exponential with this time constant (s)."""
     depth_range_m: tuple[float, float] = (0.0005, 0.004)

@@ -9,7 +9,8 @@ from dexmove_app.diagnostics import check_world
 from hardware.scene import builtin_scenes, combine_friction, load_scene, load_scene_text, random_scene
 from hardware.scene.polygon import rectangle
 from hardware.sim import SimWorld
-from hardware.sim.builder import object_body_name, tile_table
+from hardware.sim.builder import tile_table
+from hardware.sim.config import object_body_name
 
 EXAMPLES = Path(__file__).resolve().parents[3] / "examples" / "scenes"
 

@@ -9,8 +9,12 @@ targets:
 ```
 
 Objects not listed stay where they are and count as obstacles. :func:`load_layout` checks every
-target - known object (name or alias), region exists, outline on the table, no two objects on one spot -
-and raises :class:`LayoutError` (a ConfigError: the CLI exits 2) listing each problem with its line.
+target - known object (name or alias), region exists, outline on the table, no two objects on one spot,
+yaw within +-3600 degrees - and raises :class:`LayoutError` (a ConfigError: the CLI exits 2) listing each
+problem with its line. The file is read once with the bounds of :mod:`hardware.yamlio` (size, aliases,
+nesting); a key given twice (a second ``book:``, a second ``scene:``) is refused, never silently the
+winner. An inline scene is validated from the layout's own YAML nodes, so its problems carry the
+layout file's lines.
 """
 
 from __future__ import annotations
@@ -25,10 +29,12 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from hardware.errors import ConfigError, DexMoveError
 from hardware.geometry import Pose2D
-from hardware.scene import Scene, builtin_scenes, load_scene, load_scene_text
+from hardware.scene import Scene, builtin_scenes, load_scene
 from hardware.scene.diagnostics import locate
-from hardware.scene.loader import parse_yaml
+from hardware.scene.loader import scene_from_document
 from hardware.scene.polygon import overlap_depth
+from hardware.scene.ranges import Coordinate, YawDeg
+from hardware.yamlio import YamlDocument, parse_yaml_text, read_text_file, safe_resolve
 
 from .goals import Goal, SceneState
 from .placement import PlacementConfig, on_table, region_slot
@@ -45,26 +51,17 @@ class LayoutError(ConfigError):
         super().__init__("\n  - ".join([f"invalid layout file {path}: {len(self.problems)} problem(s)", *self.problems]))
 
 
-def _number(v: Any) -> Any:
-    if isinstance(v, bool | str):
-        raise ValueError(f"expected a number, got {v!r}")
-    return v
-
-
-Num = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False)]
-
-
 class _M(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class PoseTarget(_M):
-    pose: tuple[Num, Num, Num] = Field(description="[x (m), y (m), yaw (deg)]")
+    pose: tuple[Coordinate, Coordinate, YawDeg] = Field(description="[x (m), y (m), yaw (deg), within +-3600]")
 
 
 class RegionTarget(_M):
     region: str = Field(min_length=1, description="region name in the scene")
-    yaw: Num | None = Field(None, description="deg; None keeps the object's yaw")
+    yaw: YawDeg | None = Field(None, description="deg, within +-3600; None keeps the object's yaw")
 
 
 def _target(v: Any) -> Any:
@@ -105,9 +102,9 @@ def _where(source: str, node: yaml.Node | None, loc: tuple) -> str:
     return f"{source}:{line}" if line is not None else source
 
 
-def _scene(spec: str | dict[str, Any], base: Path, source: str) -> Scene:
-    if isinstance(spec, dict):
-        return load_scene_text(yaml.safe_dump(spec), source=f"{source} (inline scene)", base_dir=base)
+def _scene(spec: str | dict[str, Any], node: yaml.Node | None, base: Path, source: str) -> Scene:
+    if isinstance(spec, dict):  # validated from the layout's own node tree: its lines are the layout file's
+        return scene_from_document(YamlDocument(source, node, spec), base)
     builtins = builtin_scenes()
     path = Path(spec).expanduser()
     if not path.is_absolute():
@@ -118,6 +115,8 @@ def _scene(spec: str | dict[str, Any], base: Path, source: str) -> Scene:
         return load_scene(builtins[spec])
     if Path(spec).stem in builtins and not Path(spec).parent.parts:
         return load_scene(builtins[Path(spec).stem])
+    if path.exists() or path.is_symlink():  # a directory, a link loop: load_scene says which
+        return load_scene(path)
     raise ConfigError(f"{source}: scene {spec!r}: no file at {path} and not a built-in scene "
                       f"({', '.join(builtins)})")
 
@@ -127,7 +126,9 @@ def load_layout_text(text: str, source: str = "<string>", base_dir: Path | None 
     """Parse and validate layout YAML ``text``; ``base_dir`` is where relative scene paths start."""
     cfg = cfg or PlacementConfig(gap_m=0.0)
     base = Path(base_dir) if base_dir is not None else Path.cwd()
-    node, data = parse_yaml(text, source, LayoutError)
+    doc = parse_yaml_text(text, source, LayoutError)
+    doc.refuse_duplicates(LayoutError)  # a second `book:` or `scene:` must not win silently
+    node, data = doc.node, doc.data
     if not isinstance(data, dict):
         raise LayoutError(source, [f"{source}: expected a mapping with keys scene, targets, got "
                                    f"{type(data).__name__ if data is not None else 'an empty file'}"])
@@ -138,10 +139,12 @@ def load_layout_text(text: str, source: str = "<string>", base_dir: Path | None 
         for err in exc.errors():
             loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p[0].isupper()))
             label = ".".join(map(str, loc)) or "<top level>"
-            problems.append(f"{_where(source, node, loc)}: {label}: {err['msg']}")
+            problems.append(f"{_where(source, node, loc)}: {label}: {err['msg'].removeprefix('Value error, ')}")
         raise LayoutError(source, list(dict.fromkeys(problems))) from None
     try:
-        scene = _scene(spec.scene, base, source)
+        scene_node = next((v for k, v in node.value if k.value == "scene"), None) \
+            if isinstance(node, yaml.MappingNode) else None
+        scene = _scene(spec.scene, scene_node, base, source)
     except DexMoveError as exc:
         raise LayoutError(source, [f"{_where(source, node, ('scene',))}: scene: {exc}"]) from None
 
@@ -208,13 +211,8 @@ def load_layout_text(text: str, source: str = "<string>", base_dir: Path | None 
 def load_layout(path: str | Path, cfg: PlacementConfig | None = None) -> Layout:
     """Load and validate the layout file at ``path`` (relative scene paths start at its folder)."""
     path = Path(path).expanduser()
-    if not path.is_file():
-        raise LayoutError(str(path), [f"{path}: file not found (looked for {path.resolve()})"])
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LayoutError(str(path), [f"{path}: cannot read the file: {exc}"]) from None
-    return load_layout_text(text, str(path), path.resolve().parent, cfg)
+    text = read_text_file(path, LayoutError, "layout file")
+    return load_layout_text(text, str(path), safe_resolve(path).parent, cfg)
 
 
 def state_for(layout: Layout) -> SceneState:

@@ -13,12 +13,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import Scene, load_scene, resolve_scene
 from hardware.scene.schema import CylinderObject
+from hardware.yamlio import YamlFileError, read_yaml_file
 from skills.move_goal import wrap_angle
 
 from .goals import ClarificationError, SceneState
@@ -32,17 +31,26 @@ COMMANDS_FILE = Path(__file__).resolve().parent / "data" / "commands.yaml"
 def load_commands(path: str | Path = COMMANDS_FILE) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """The commands and the tolerance of a command file; ConfigError naming the entry when malformed."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"{path}: cannot read the command set: {exc}") from None
+    doc = read_yaml_file(path, YamlFileError, "command set")
+    doc.refuse_duplicates(YamlFileError)
+    data = doc.data
     if not isinstance(data, dict) or not isinstance(data.get("commands"), list):
         raise ConfigError(f"{path}: expected a mapping with a list 'commands'")
     for i, c in enumerate(data["commands"]):
         if not isinstance(c, dict) or "text" not in c or "scene" not in c or ("goals" in c) == ("error" in c):
-            raise ConfigError(f"{path}: commands[{i}]: needs text, scene and exactly one of goals, error; got {c!r}")
+            raise ConfigError(f"{path}: commands[{i}]: needs text, scene and exactly one of goals, error; got "
+                              f"{c!r}"[:500])
+        if not isinstance(c["text"], str) or not isinstance(c["scene"], str):
+            raise ConfigError(f"{path}: commands[{i}]: text and scene must be text, got {c['text']!r}, {c['scene']!r}"
+                              [:500])
     tol = data.get("tolerance", {"pos_m": 0.02, "yaw_deg": 5.0})
-    return data["commands"], {"pos_m": float(tol["pos_m"]), "yaw_deg": float(tol["yaw_deg"])}
+    out = {}
+    for key in ("pos_m", "yaw_deg"):
+        value = tol.get(key) if isinstance(tol, dict) else None
+        if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+            raise ConfigError(f"{path}: tolerance.{key} must be a number > 0, got {value!r}"[:300])
+        out[key] = float(value)
+    return data["commands"], out
 
 
 def _state(scene: Scene, context: dict[str, Any] | None) -> SceneState:

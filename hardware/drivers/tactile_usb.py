@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ..allegro import FINGERS
@@ -50,6 +49,7 @@ from ..tactile_vision import (
     check_frame,
 )
 from ..types import TactileFrame
+from ..yamlio import read_yaml_file
 
 __all__ = ["FingerCamera", "TactileCamera", "TactileUSBConfig", "USBTactileSensor", "from_hardware_config",
            "load_tactile_config"]
@@ -66,16 +66,16 @@ class TactileUSBConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
     fingers: dict[Literal["index", "middle", "ring", "thumb"], FingerCamera]
     lut: str = Field(description="depth lookup table JSON (dexmove tactile calibrate)")
-    width: int = Field(640, ge=32)
-    height: int = Field(480, ge=32)
-    fps: float = Field(120.0, gt=0)
+    width: int = Field(640, ge=32, le=4096)
+    height: int = Field(480, ge=32, le=4096)
+    fps: float = Field(120.0, gt=0, le=1000, allow_inf_nan=False)
     fourcc: str = Field("MJPG", description="pixel format, set before size and fps")
     reference_frames: int = Field(16, ge=1, le=256, description="unloaded frames averaged into the reference")
-    stale_after_s: float = Field(0.1, gt=0)
+    stale_after_s: float = Field(0.1, gt=0, le=1.0, allow_inf_nan=False)
     max_identical_frames: int = Field(30, ge=1, description="identical frames in a row that count as frozen")
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"
-    drift_rate: float = Field(0.0, ge=0, le=1, description="reference drift compensation (0 = off)")
+    drift_rate: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="reference drift compensation (0 = off)")
 
     @field_validator("fourcc")
     @classmethod
@@ -98,15 +98,21 @@ def _config_error(where: str, exc: ValidationError) -> ConfigError:
     return ConfigError(f"invalid tactile sensor config {where}:\n  - " + "\n  - ".join(lines))
 
 
+class TactileConfigError(ConfigError):
+    """The tactile sensor's YAML file could not be read; ``problems`` has one line per problem."""
+
+    def __init__(self, path: str, problems: list[str]):
+        self.path, self.problems = path, list(problems)
+        super().__init__("\n  - ".join([f"invalid tactile sensor config {path}", *self.problems]))
+
+
 def load_tactile_config(path: str | Path) -> tuple[TactileUSBConfig, Path]:
-    """(config, the directory relative paths in it are resolved against) from a YAML file."""
+    """(config, the directory relative paths in it are resolved against) from a YAML file (read with the
+    bounds of :mod:`hardware.yamlio`: size, aliases, duplicate keys)."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: tactile sensor config not found") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    doc = read_yaml_file(path, TactileConfigError, "tactile sensor config")
+    doc.refuse_duplicates(TactileConfigError)
+    data = doc.data
     try:
         return TactileUSBConfig.model_validate(data if data is not None else {}), path.parent
     except ValidationError as exc:

@@ -15,6 +15,7 @@ from pydantic_core import PydanticCustomError
 
 from ..errors import SceneError
 from .polygon import overlap_depth
+from .ranges import OBJECT_SIZE_RANGE_M
 
 if TYPE_CHECKING:
     from .schema import Scene, Table
@@ -124,6 +125,17 @@ def scene_problems(scene: Scene) -> list[Problem]:
             lo, hi = obj.local_bounds()
         except SceneError as exc:  # an unreadable mesh file
             problems.append((("objects", i, "mesh"), "; ".join(exc.problems)))
+            continue
+        extents = hi - lo
+        if not (np.all(np.isfinite(extents)) and OBJECT_SIZE_RANGE_M[0] <= extents.min()
+                and extents.max() <= OBJECT_SIZE_RANGE_M[1]):
+            field = {"compound": "parts", "mesh": "scale"}.get(obj.shape, "size")
+            del footprints[i]
+            problems.append(
+                (("objects", i, field), f"object {obj.name!r} measures {np.round(extents, 4).tolist()} m (x, y, z); "
+                 f"each extent must be in {OBJECT_SIZE_RANGE_M[0]:g} .. {OBJECT_SIZE_RANGE_M[1]:g} m, a physically "
+                 "sensible object size")
+            )
             continue
         out, edge = _off_table(footprints[i], hx, hy)
         if out > ON_TABLE_TOLERANCE_M:

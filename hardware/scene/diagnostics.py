@@ -20,6 +20,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from ..yamlio import duplicate_keys
 from .checks import PROBLEMS_ERROR_TYPE, Loc
 from .schema import SHAPES
 
@@ -228,22 +229,7 @@ def _line(source: str, line: int | None, label: str, message: str) -> str:
 
 
 def duplicate_key_problems(node: yaml.Node | None, data: Any, source: str) -> list[str]:
-    """Mapping keys given twice (PyYAML would silently keep the last one)."""
-    problems: list[str] = []
-
-    def visit(node: yaml.Node | None, loc: Loc) -> None:
-        if isinstance(node, yaml.MappingNode):
-            seen: dict[str, int] = {}
-            for key, value in node.value:
-                name, line = str(key.value), key.start_mark.line + 1
-                if name in seen:
-                    problems.append(f"{source}:{line}: {_label(data, (*loc, name))}: duplicate key {name!r} "
-                                    f"(first given on line {seen[name]}); give each key once")
-                seen.setdefault(name, line)
-                visit(value, (*loc, name))
-        elif isinstance(node, yaml.SequenceNode):
-            for i, item in enumerate(node.value):
-                visit(item, (*loc, i))
-
-    visit(node, ())
-    return problems
+    """Mapping keys given twice (PyYAML would silently keep the last one); shared (aliased) nodes are
+    looked at once, so the cost is linear in the file's size."""
+    return [f"{source}:{d.line}: {_label(data, d.loc)}: duplicate key {d.key!r} (first given on line "
+            f"{d.first_line}); give each key once" for d in duplicate_keys(node)]

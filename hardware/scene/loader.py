@@ -14,6 +14,7 @@ import yaml
 from pydantic import ValidationError
 
 from ..errors import SceneError
+from ..yamlio import YamlDocument, parse_yaml_text, read_text_file, safe_resolve
 from .diagnostics import duplicate_key_problems, problems_from_validation_error
 from .schema import Scene
 
@@ -26,6 +27,7 @@ __all__ = [
     "load_default_scene",
     "builtin_scenes",
     "resolve_scene",
+    "scene_from_document",
 ]
 
 #: Folder of the scene files shipped with the package.
@@ -35,29 +37,16 @@ DEFAULT_SCENE = "default"
 
 
 def parse_yaml(text: str, source: str, error: type[Exception]) -> tuple[yaml.Node | None, Any]:
-    """``(node, data)`` of YAML ``text``: the node tree (for line numbers) and the plain data. A syntax
-    error raises ``error(source, [message])`` naming the file and line, for every YAML file DexMove reads
-    (scenes, layouts, hardware configs)."""
-    try:
-        return yaml.compose(text, Loader=yaml.SafeLoader), yaml.safe_load(text)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"{source}:{mark.line + 1}" if mark is not None else source
-        detail = " ".join(str(p) for p in (exc.context, exc.problem) if p)
-        if exc.context_mark is not None and mark is not None and exc.context_mark.line != mark.line:
-            detail += f" (the construct started on line {exc.context_mark.line + 1})"
-        raise error(source, [f"{where}: YAML syntax error: {detail}"]) from None
-    except yaml.YAMLError as exc:
-        raise error(source, [f"{source}: YAML error: {exc}"]) from None
+    """``(node, data)`` of YAML ``text``, parsed once within the bounds of :mod:`hardware.yamlio`; a syntax
+    error or a broken bound raises ``error(source, [message])`` naming the file and line."""
+    doc = parse_yaml_text(text, source, error)  # type: ignore[arg-type]
+    return doc.node, doc.data
 
 
-def load_scene_text(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scene:
-    """Parse and validate scene YAML ``text``.
-
-    ``source`` names the text in messages; ``base_dir`` is where relative mesh paths start
-    (default: the working directory).
-    """
-    node, data = parse_yaml(text, source, SceneError)
+def scene_from_document(doc: YamlDocument, base_dir: Path | None = None) -> Scene:
+    """Validate a parsed scene document (also an inline scene inside a layout file); SceneError with the
+    document's own lines otherwise."""
+    source, node, data = doc.source, doc.node, doc.data
     if data is None:
         raise SceneError(source, [f"{source}: the file is empty; expected a mapping with keys "
                                   f"{', '.join(Scene.model_fields)}"])
@@ -76,18 +65,22 @@ def load_scene_text(text: str, source: str = "<string>", base_dir: Path | None =
     return scene
 
 
+def load_scene_text(text: str, source: str = "<string>", base_dir: Path | None = None) -> Scene:
+    """Parse and validate scene YAML ``text``.
+
+    ``source`` names the text in messages; ``base_dir`` is where relative mesh paths start
+    (default: the working directory).
+    """
+    return scene_from_document(parse_yaml_text(text, source, SceneError), base_dir)
+
+
 def load_scene(path: str | Path) -> Scene:
     """Load and validate the scene file at ``path``; mesh paths are relative to its folder."""
     path = Path(path).expanduser()
-    if not path.is_file():
-        what = "is a directory, not a scene file" if path.is_dir() else "file not found"
-        raise SceneError(str(path), [f"{path}: {what} (looked for {path.resolve()})"])
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(str(path), [f"{path}: cannot read the file: {exc}"]) from None
-    scene = load_scene_text(text, source=str(path), base_dir=path.resolve().parent)
-    scene._source_path = path.resolve()
+    text = read_text_file(path, SceneError, "scene file")
+    resolved = safe_resolve(path)
+    scene = load_scene_text(text, source=str(path), base_dir=resolved.parent)
+    scene._source_path = resolved
     return scene
 
 
@@ -118,10 +111,10 @@ def resolve_scene(name_or_path: str | Path | None) -> Path:
     if key in builtins:
         return builtins[key]
     path = Path(key).expanduser()
-    if path.is_file():
+    if path.is_file() or path.is_dir() or path.is_symlink():  # load_scene says what is wrong with it
         return path
     raise SceneError(
         key,
         [f"{key}: no such scene: not a built-in scene name ({', '.join(builtins)}) and no file at "
-         f"{path.resolve()}"],
+         f"{safe_resolve(path)}"],
     )

@@ -7,7 +7,10 @@ cache: copy them before editing.
 
 from __future__ import annotations
 
+import errno
 import functools
+import os
+import stat
 from pathlib import Path
 from typing import Literal
 
@@ -16,7 +19,8 @@ import numpy as np
 from ..errors import SceneError
 from .polygon import convex_hull_2d
 
-__all__ = ["CollisionMode", "load_mesh_arrays", "mesh_outline", "convex_pieces", "clear_mesh_cache", "write_obj"]
+__all__ = ["CollisionMode", "MAX_MESH_BYTES", "load_mesh_arrays", "mesh_outline", "mesh_path_problem", "convex_pieces",
+           "clear_mesh_cache", "write_obj"]
 
 CollisionMode = Literal["hull", "decompose"]
 
@@ -27,12 +31,36 @@ MAX_DECOMPOSE_PIECES = 16
 COACD_OPTIONS = {"resolution": 1000, "mcts_nodes": 10, "mcts_iterations": 50, "mcts_max_depth": 3}
 
 
-def _file_key(path: Path) -> tuple[str, int, int]:
+#: Largest mesh file read (bytes): 64 MiB, far above a scanned household object at full resolution.
+MAX_MESH_BYTES = 64 << 20
+
+
+def mesh_path_problem(path: Path) -> str | None:
+    """What keeps ``path`` from being a mesh file to read (not found, a directory, a symbolic-link loop,
+    not a regular file, too large), or None."""
     try:
-        stat = path.stat()
+        st = os.stat(path)
     except OSError as exc:
-        raise SceneError(str(path), [f"mesh file {path} cannot be read: {exc.strerror or exc}"]) from None
-    return (str(path), stat.st_mtime_ns, stat.st_size)
+        if exc.errno == errno.ELOOP:
+            return f"mesh file {path}: symbolic link loop, the path never reaches a file"
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            return f"mesh file not found: {path}"
+        return f"mesh file {path} cannot be read: {exc.strerror or exc}"
+    if stat.S_ISDIR(st.st_mode):
+        return f"mesh file {path} is a directory, not a mesh file"
+    if not stat.S_ISREG(st.st_mode):
+        return f"mesh file {path} is not a regular file (a device, pipe or socket)"
+    if st.st_size > MAX_MESH_BYTES:
+        return f"mesh file {path} is {st.st_size} bytes; at most {MAX_MESH_BYTES >> 20} MiB are read"
+    return None
+
+
+def _file_key(path: Path) -> tuple[str, int, int]:
+    problem = mesh_path_problem(path)
+    if problem is not None:
+        raise SceneError(str(path), [problem])
+    st = path.stat()
+    return (str(path), st.st_mtime_ns, st.st_size)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -46,12 +74,20 @@ def _load(key: tuple[str, int, int], scale: tuple[float, float, float]) -> tuple
 
     path = key[0]
     try:
-        mesh = trimesh.load(path, force="mesh")
+        mesh = trimesh.load(path, force="mesh", process=False)  # raw, so that NaN vertices are seen, not dropped
     except Exception as exc:  # trimesh raises many types for bad files
         raise SceneError(path, [f"mesh file {path} could not be parsed: {exc}"]) from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise SceneError(path, [f"mesh file {path} contains no triangles"])
+    raw = np.asarray(mesh.vertices, dtype=float)
+    bad = np.flatnonzero(~np.isfinite(raw).all(axis=1))
+    if bad.size:
+        raise SceneError(path, [f"mesh file {path}: {bad.size} of its vertices are not finite numbers (the first: vertex "
+                                f"{int(bad[0]) + 1}: {raw[bad[0]].tolist()}); fix or re-export the mesh"])
+    mesh.process()  # what trimesh.load does by default: merge duplicate vertices
     vertices = np.asarray(mesh.vertices, dtype=float) * np.asarray(scale, dtype=float)
+    if not np.isfinite(vertices).all():
+        raise SceneError(path, [f"mesh file {path}: its vertices times scale {list(scale)} are not finite numbers"])
     return _readonly(vertices), _readonly(np.asarray(mesh.faces, dtype=np.int64))
 
 

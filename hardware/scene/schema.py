@@ -9,6 +9,10 @@ Frames and units
 * Files use metres and **degrees** (``pose: [x, y, yaw_deg]``, ``yaw``); the methods return metres and
   radians (``pose2d``, ``yaw_rad``). Masses are kilograms; friction coefficients are unitless.
 
+Every number has a physically sensible range (mass 1 g .. 100 kg, sizes 2 mm .. 2 m, friction 0.01 .. 3,
+yaw within ten turns, ...), listed with its reasons in :mod:`hardware.scene.ranges`; the extents of a
+compound or a scaled mesh are checked against the object size range too.
+
 Every model forbids unknown keys and is frozen. Load files with :func:`hardware.scene.load_scene`,
 which turns validation errors into a :class:`~hardware.errors.SceneError` with YAML line numbers.
 """
@@ -34,10 +38,22 @@ from pydantic import (
 
 from ..errors import RegistryError
 from ..geometry import Pose2D
+from ..yamlio import safe_resolve
 from . import meshes
 from .checks import raise_problems, scene_problems, table_problems
 from .colors import RGBA, parse_color
 from .polygon import circle_polygon, convex_hull_2d, rectangle
+from .ranges import (
+    AreaSide,
+    Coordinate,
+    FrictionCoefficient,
+    Length,
+    Mass,
+    MeshScale,
+    TableSide,
+    YawDeg,
+    number,
+)
 
 __all__ = [
     "ShapeName",
@@ -59,19 +75,10 @@ __all__ = [
     "combine_friction",
 ]
 
-def _number(value: Any) -> Any:
-    """Reject what lax float parsing would accept but a scene file never means: booleans and text."""
-    if isinstance(value, bool | str):
-        raise ValueError(f"expected a number, got {value!r}")
-    return value
-
-
-Finite = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False)]
-Positive = Annotated[float, BeforeValidator(_number), Field(gt=0, allow_inf_nan=False)]
-Vec2 = tuple[Finite, Finite]
-Vec3 = tuple[Finite, Finite, Finite]
-Size2 = tuple[Positive, Positive]
-Size3 = tuple[Positive, Positive, Positive]
+Vec2 = tuple[Coordinate, Coordinate]
+Vec3 = tuple[Coordinate, Coordinate, Coordinate]
+Size2 = tuple[Length, Length]
+Size3 = tuple[Length, Length, Length]
 Name = Annotated[str, Field(min_length=1)]
 
 ShapeName = Literal["box", "cylinder", "compound", "mesh"]
@@ -110,8 +117,8 @@ class FrictionPatch(_Model):
 
     name: Name
     center: Vec2 = Field(description="centre (x, y) in the table frame, m")
-    size: Size2 = Field(description="full extents (x, y), m")
-    friction: Positive = Field(description="Coulomb friction coefficient of the patch surface, > 0")
+    size: tuple[AreaSide, AreaSide] = Field(description="full extents (x, y), m, 0.002 .. 5")
+    friction: FrictionCoefficient = Field(description="Coulomb friction coefficient of the patch surface, 0.01 .. 3")
 
     _clean = field_validator("name")(_clean_name)
 
@@ -128,8 +135,8 @@ class FrictionPatch(_Model):
 class Table(_Model):
     """The table top: a rectangle centred on the table-frame origin, with optional friction patches."""
 
-    size: Size2 = Field(description="full extents (x, y) of the table top, m")
-    friction: Positive = Field(0.5, description="Coulomb friction coefficient of the bare table")
+    size: tuple[TableSide, TableSide] = Field(description="full extents (x, y) of the table top, m, 0.1 .. 5")
+    friction: FrictionCoefficient = Field(0.5, description="Coulomb friction coefficient of the bare table, 0.01 .. 3")
     patches: list[FrictionPatch] = Field(default_factory=list, description="friction strips on the table")
     friction_combine: FrictionCombine = Field(
         "geometric",
@@ -167,7 +174,7 @@ class BoxPart(_Model):
 
     size: Size3 = Field(description="full extents (x, y, z), m")
     pos: Vec3 = Field((0.0, 0.0, 0.0), description="centre in the object frame, m")
-    yaw: Finite = Field(0.0, description="rotation about the object's z axis, degrees")
+    yaw: YawDeg = Field(0.0, description="rotation about the object's z axis, degrees")
 
     @property
     def yaw_rad(self) -> float:
@@ -204,11 +211,12 @@ class ObjectBase(_Model):
     """
 
     name: Name = Field(description="unique name; what language refers to")
-    mass: Positive = Field(description="mass in kg, > 0")
-    friction: Positive | None = Field(None, description="Coulomb friction coefficient; None: simulator default")
+    mass: Mass = Field(description="mass in kg, 0.001 .. 100")
+    friction: FrictionCoefficient | None = Field(None, description="Coulomb friction coefficient, 0.01 .. 3; None: "
+                                                 "simulator default")
     color: str | None = Field(None, description="CSS colour name or '#rrggbb'")
     aliases: list[Name] = Field(default_factory=list, description="other names language may use")
-    pose: Vec3 = Field(description="[x (m), y (m), yaw (deg)] in the table frame")
+    pose: tuple[Coordinate, Coordinate, YawDeg] = Field(description="[x (m), y (m), yaw (deg)] in the table frame")
     com_offset: Vec3 = Field(
         (0.0, 0.0, 0.0), description="centre of mass minus geometric (bounding-box) centre, object frame, m"
     )
@@ -365,13 +373,13 @@ class MeshObject(ObjectBase):
 
     shape: Literal["mesh"] = "mesh"
     mesh: Name = Field(description="mesh file, relative to the scene file")
-    scale: Positive | tuple[Positive, Positive, Positive] = Field(
+    scale: MeshScale | tuple[MeshScale, MeshScale, MeshScale] = Field(
         1.0, description="uniform or per-axis (x, y, z) factor applied to the file's coordinates"
     )
     collision: meshes.CollisionMode = Field(
         "hull", description="hull: one convex hull; decompose: convex decomposition with CoACD"
     )
-    decompose_threshold: Annotated[float, BeforeValidator(_number)] = Field(
+    decompose_threshold: Annotated[float, BeforeValidator(number)] = Field(
         0.05, description="CoACD concavity threshold for collision: decompose (0.01 fine .. 1 coarse)",
         ge=0.01,
         le=1.0,
@@ -395,10 +403,10 @@ class MeshObject(ObjectBase):
         path = Path(self.mesh).expanduser()
         if not path.is_absolute():
             path = Path(base or Path.cwd()) / path
-        path = path.resolve()
-        if not path.is_file():
-            raise_problems([(("mesh",), f"mesh file not found: {path} (mesh paths are relative to the "
-                                        "scene file's folder)")])
+        path = safe_resolve(path)
+        problem = meshes.mesh_path_problem(path)
+        if problem is not None:
+            raise_problems([(("mesh",), f"{problem} (mesh paths are relative to the scene file's folder)")])
         self._resolved_mesh_path = path
         return self
 
@@ -450,8 +458,8 @@ class Region(_Model):
 
     name: Name
     center: Vec2 = Field(description="centre (x, y), table frame, m")
-    size: Size2 = Field(description="full extents (x, y) before rotation, m")
-    yaw: Finite = Field(0.0, description="rotation about z, degrees")
+    size: tuple[AreaSide, AreaSide] = Field(description="full extents (x, y) before rotation, m, 0.002 .. 5")
+    yaw: YawDeg = Field(0.0, description="rotation about z, degrees")
 
     _clean = field_validator("name")(_clean_name)
 
@@ -478,7 +486,7 @@ class Person(_Model):
 
     name: Name
     position: Vec2 = Field(description="(x, y), table frame, m; may be off the table")
-    yaw: Finite | None = Field(None, description="facing direction, degrees; None: facing the table centre")
+    yaw: YawDeg | None = Field(None, description="facing direction, degrees; None: facing the table centre")
 
     _clean = field_validator("name")(_clean_name)
 

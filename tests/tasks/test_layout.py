@@ -88,3 +88,37 @@ def test_bad_layout_exits_2_and_good_plan_exits_0(tmp_path):
     assert result.exit_code == 2 and "file not found" in result.output
     result = runner.invoke(app, ["tidy", str(DESK_TIDY), "--plan-only"])
     assert result.exit_code == 0 and "park mouse" in result.output
+
+
+@pytest.mark.parametrize("text, messages", [
+    ("scene: default\ntargets:\n  book: [0.38, 0.28, 0]\n  book: [0.1, 0.2, 0]\n",
+     ["<string>:4: targets.book: duplicate key 'book' (first given on line 3)"]),
+    ("scene: default\nscene: workshop\ntargets:\n  book: [0.1, 0.2, 0]\n",
+     ["<string>:2: scene: duplicate key 'scene' (first given on line 1)"]),
+    ("scene: default\ntargets:\n  book: [0.38, 0.28, 1e300]\n",
+     ["<string>:3: targets.book.pose.2: must be in -3600 .. 3600 deg", "1e+300"]),
+    ("scene: default\ntargets:\n  book: {region: region 1, yaw: 1.0e20}\n",
+     ["<string>:3: targets.book.yaw: must be in -3600 .. 3600 deg"]),
+    ("scene: default\ntargets:\n  book: [1.0e308, 0, 0]\n", ["targets.book.pose.0: must be in -10 .. 10 m"]),
+])
+def test_hostile_layouts_are_refused_with_the_line(text, messages):
+    with pytest.raises(LayoutError) as info:
+        load_layout_text(text)
+    for m in messages:
+        assert m in str(info.value), str(info.value)
+
+
+def test_inline_scene_problems_carry_the_layout_files_lines():
+    text = ("scene:\n  name: tiny\n  table: {size: [1.0, 0.8]}\n  objects:\n"
+            "    - {name: block, shape: box, size: [0.05, 0.05, 0.05], mass: 1.0e-300, pose: [0, 0, 0]}\n"
+            "targets:\n  block: [0.1, 0.1, 45]\n")
+    with pytest.raises(LayoutError) as info:
+        load_layout_text(text, "lay.yaml")
+    assert "lay.yaml:5: objects[0] (block).mass: must be in 0.001 .. 100 kg" in str(info.value)
+
+
+def test_duplicate_layout_key_exits_2(tmp_path):
+    bad = tmp_path / "dup.yaml"
+    bad.write_text("scene: default\ntargets:\n  book: [0.38, 0.28, 0]\n  book: [0.1, 0.2, 0]\n")
+    result = CliRunner().invoke(app, ["tidy", str(bad), "--plan-only"])
+    assert result.exit_code == 2 and "duplicate key 'book'" in result.output

@@ -22,11 +22,8 @@ Every clamp, refusal and stop is a :class:`SafetyEvent` in :attr:`SafetyMonitor.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import threading
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,12 +32,18 @@ from typing import Literal
 import numpy as np
 
 from . import allegro
-from .errors import DexMoveError, SafetyError
+from .errors import ConfigError, DexMoveError, SafetyError
+from .estop import clear_estop, read_estop, trigger_estop
 from .geometry import Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
 from .interfaces import Arm, Clock, Hand, ObjectTracker, TactileSensor
 from .interfaces.arm import ArmLimits, WorkspaceBounds
+from .interfaces.base import stamp_problem
 from .rig import Rig
 from .types import ArmState, HandState, TactileFrame, TrackerFrame
+
+__all__ = ["SafeArm", "SafeClock", "SafeHand", "SafeRig", "SafetyConfig", "SafetyEvent", "SafetyLog", "SafetyMonitor",
+           "WatchedTactile", "WatchedTracker", "clear_estop", "default_sources", "make_safe_rig", "read_estop",
+           "trigger_estop"]
 
 LimitMode = Literal["clamp", "refuse"]
 EventKind = Literal["clamped", "refused", "stale", "estop", "stopped"]
@@ -65,14 +68,24 @@ class SafetyConfig:
     first_step_horizon_s: float = 1.0 / 30.0
     estop_file: Path | None = None
     """Latch file checked on every poll (``dexmove hw stop`` writes it); None: in-process stop only."""
+    machine_estop_file: Path | None = None
+    """A second latch checked on every poll: the machine-wide one (:data:`hardware.estop.MACHINE_ESTOP_FILE`)
+    that ``dexmove hw stop`` sets when the rig's own cannot be written; hardware rigs watch it, sim rigs don't."""
 
     def __post_init__(self) -> None:
         for name in ("max_wrist_speed_m_s", "max_wrist_angular_speed_rad_s", "max_joint_speed_rad_s",
                      "stale_after_s", "poll_period_s", "max_step_horizon_s", "first_step_horizon_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"SafetyConfig.{name} must be > 0, got {getattr(self, name)}")
+            if not 0 < getattr(self, name) < math.inf:  # NaN fails too
+                raise ConfigError(f"SafetyConfig.{name} must be > 0 and finite, got {getattr(self, name)}")
         if self.mode not in ("clamp", "refuse"):
-            raise ValueError(f"SafetyConfig.mode must be 'clamp' or 'refuse', got {self.mode!r}")
+            raise ConfigError(f"SafetyConfig.mode must be 'clamp' or 'refuse', got {self.mode!r}")
+        if not isinstance(self.workspace, WorkspaceBounds):
+            raise ConfigError(f"SafetyConfig.workspace must be a WorkspaceBounds, got {self.workspace!r}")
+        self.workspace.validate("SafetyConfig.workspace")  # finite, lower < upper: a limit cannot be switched off
+        lo, hi = np.asarray(self.joint_lower_rad, float), np.asarray(self.joint_upper_rad, float)
+        if lo.shape != hi.shape or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
+            raise ConfigError(f"SafetyConfig joint limits must be finite with lower < upper, got {lo.tolist()} .. "
+                              f"{hi.tolist()}")
 
 
 @dataclass(frozen=True)
@@ -100,35 +113,6 @@ class SafetyLog:
     def __call__(self, kind: EventKind | None = None) -> list[SafetyEvent]:
         with self._lock:
             return [e for e in self._events if kind is None or e.kind == kind]
-
-
-# ---------------------------------------------------------------------- emergency-stop latch file
-def trigger_estop(path: str | Path, reason: str = "emergency stop") -> None:
-    """Write the latch file (atomically): every :class:`SafetyMonitor` watching it stops its rig."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps({"reason": reason, "time": time.time(), "pid": os.getpid()}))
-    os.replace(tmp, path)
-
-
-def read_estop(path: str | Path) -> dict | None:
-    """The latch's contents (reason, time, pid) or None when it is not set."""
-    try:
-        return json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        return None
-    except (OSError, ValueError):
-        return {"reason": f"unreadable emergency-stop file {path}", "time": None, "pid": None}
-
-
-def clear_estop(path: str | Path) -> bool:
-    """Remove the latch; True if it was set. Stopped rigs still need ``clear_stop()``."""
-    try:
-        Path(path).unlink()
-        return True
-    except FileNotFoundError:
-        return False
 
 
 # ---------------------------------------------------------------------- wrapped actuators
@@ -384,19 +368,20 @@ class SafetyMonitor:
         """One check; True if everything is fresh (and nothing was stopped by this poll)."""
         if not self.enabled or not (self.arm.is_connected and self.hand.is_connected):
             return True
-        if self.config.estop_file is not None and (latch := read_estop(self.config.estop_file)) is not None:
-            self._stop("estop", "estop-file", f"emergency stop ({latch.get('reason', '?')}) from {self.config.estop_file}")
-            return False
-        now = self.clock.now()
+        for latch_file in (self.config.estop_file, self.config.machine_estop_file):
+            if latch_file is not None and (latch := read_estop(latch_file)) is not None:
+                self._stop("estop", "estop-file", f"emergency stop ({latch.get('reason', '?')}) from {latch_file}")
+                return False
+        now, limit = self.clock.now(), self.config.stale_after_s
         for name, read_stamp in self.sources.items():
             try:
-                age = now - float(read_stamp())
+                stamp = read_stamp()
             except DexMoveError as e:
                 self._stop("stale", name, f"watchdog: {name} failed: {e}; holding and stopped")
                 return False
-            if age > self.config.stale_after_s:
-                self._stop("stale", name, f"watchdog: {name} data is {age * 1e3:.0f} ms old (limit "
-                                          f"{self.config.stale_after_s * 1e3:.0f} ms); holding and stopped")
+            problem = stamp_problem(stamp, now, limit)
+            if problem is not None:
+                self._stop("stale", name, f"watchdog: {name} {problem}; holding and stopped")
                 return False
         last_cmd = max(getattr(self.arm, "last_command_s", -math.inf), getattr(self.hand, "last_command_s", -math.inf))
         if now - last_cmd > self.config.stale_after_s:
@@ -404,10 +389,11 @@ class SafetyMonitor:
             return True
         self._active_since = min(self._active_since, last_cmd)
         for name, w in self.passive.items():
-            age = now - w.last_stamp_s
-            if w.last_read_s >= self._active_since and age > self.config.stale_after_s:
-                self._stop("stale", name, f"watchdog: {name} data is {age * 1e3:.0f} ms old while moving (limit "
-                                          f"{self.config.stale_after_s * 1e3:.0f} ms); holding and stopped")
+            if w.last_read_s < self._active_since:
+                continue
+            problem = stamp_problem(w.last_stamp_s, now, limit)
+            if problem is not None:
+                self._stop("stale", name, f"watchdog: {name} {problem} while moving; holding and stopped")
                 return False
         return True
 

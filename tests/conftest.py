@@ -5,6 +5,8 @@
   backend is probed once per test process, in a subprocess, only if such a test was collected.
   With ``DEXMOVE_REQUIRE_RENDER=1`` (set by CI) a broken backend is an error instead of a skip.
 * Tests marked ``hardware`` are skipped unless ``DEXMOVE_HARDWARE_CONFIG`` names a rig config.
+* The machine-wide e-stop latch (``hardware.estop.MACHINE_ESTOP_FILE``) is a file in each test's own
+  temporary folder, so a test that sets it never stops another test's rig (or the lab's).
 """
 
 from __future__ import annotations
@@ -50,3 +52,10 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                 raise pytest.UsageError(f"DEXMOVE_REQUIRE_RENDER is set but {reason}")
             if reason is not None:
                 item.add_marker(pytest.mark.skip(reason=reason))
+
+
+@pytest.fixture(autouse=True)
+def _machine_estop_in_tmp(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch):
+    from hardware import estop
+
+    monkeypatch.setattr(estop, "MACHINE_ESTOP_FILE", tmp_path_factory.mktemp("estop") / "machine-estop.json")

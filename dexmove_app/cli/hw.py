@@ -9,7 +9,7 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from ._common import console, print_json, run_cli
+from ._common import console, err_console, print_json, run_cli
 
 app = typer.Typer(help="The real rig: hardware configuration checks and the emergency stop.", no_args_is_help=True)
 
@@ -75,7 +75,6 @@ def checks_table(results, title: str) -> Table:
 
 
 @app.command("stop")
-@run_cli
 def stop(
     config: ConfigOpt = None,
     estop_file: LatchOpt = None,
@@ -84,16 +83,45 @@ def stop(
     """Emergency stop: set the latch every running DexMove rig on this machine watches (within 10 ms).
 
     The rig holds arm and hand and refuses commands until `dexmove hw clear` and rig.clear_stop().
+    When the latch cannot be written (a directory, an unwritable folder, a file that is not a latch,
+    an unreadable config) the machine-wide latch is set instead - every hardware rig watches it too -
+    and the command exits 2 saying what went wrong. It never ends in a traceback.
 
     Examples:
       dexmove hw stop --config my_rig.yaml --reason "person in the workspace"
       dexmove hw stop --estop-file /tmp/dexmove.estop
     """
-    from hardware.safety import trigger_estop
+    outcome = stop_everywhere(config, estop_file, reason)
+    if outcome.set_at is not None:
+        console.print(Text.assemble(("emergency stop set", "bold red"), f": {outcome.set_at} ({reason})"))
+    for problem in outcome.errors:
+        err_console.print(Text.assemble(("error: ", "bold red"), problem), soft_wrap=True)
+    if outcome.set_at is None:
+        err_console.print(Text("NO LATCH COULD BE SET: stop the robot with its hardware emergency-stop button",
+                               style="bold red"))
+    elif outcome.errors:
+        err_console.print(Text(f"the stop was set on {outcome.set_at}, the machine-wide latch every DexMove hardware "
+                               f"rig on this machine watches; clear it with `dexmove hw clear --estop-file "
+                               f"{outcome.set_at}`"))
+    if not outcome.ok:
+        raise typer.Exit(2)
 
-    path = _latch(config, estop_file)
-    trigger_estop(path, reason)
-    console.print(Text.assemble(("emergency stop set", "bold red"), f": {path} ({reason})"))
+
+def stop_everywhere(config: Path | None, estop_file: Path | None, reason: str):
+    """Set the e-stop latch named by the options, else the machine-wide one (:func:`hardware.estop.emergency_stop`).
+
+    Never raises (but for Ctrl-C): whatever goes wrong is in the outcome's ``errors``."""
+    from hardware.estop import StopOutcome, emergency_stop
+
+    path, problem = None, None
+    try:
+        path = _latch(config, estop_file)
+    except Exception as exc:  # noqa: BLE001 - the stop must be set whatever the config holds
+        problem = f"cannot tell which latch to set: {exc}"
+    try:
+        return emergency_stop(path, reason, problem=problem)
+    except Exception as exc:  # noqa: BLE001 - the one command that must never crash
+        return StopOutcome(None, (*(p for p in [problem] if p), f"setting the latch failed: {type(exc).__name__}: {exc}"))
 
 
 @app.command("clear")

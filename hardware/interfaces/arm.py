@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SafetyError
+from ..errors import ConfigError, SafetyError
 from ..geometry import Pose3D
 from ..types import ArmState
 from .base import Actuator
@@ -24,6 +24,23 @@ class WorkspaceBounds:
 
     lower_m: tuple[float, float, float] = (-0.6, -0.55, 0.0)
     upper_m: tuple[float, float, float] = (0.6, 0.55, 0.6)
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, who: str = "WorkspaceBounds") -> None:
+        """Raise :class:`~hardware.errors.ConfigError` unless both corners are 3 finite numbers with
+        lower < upper on every axis: an infinite or NaN bound would switch the limit off."""
+        try:
+            lo, hi = np.asarray(self.lower_m, dtype=float), np.asarray(self.upper_m, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{who}: bounds must be numbers, got {self.lower_m!r} .. {self.upper_m!r}") from None
+        if lo.shape != (3,) or hi.shape != (3,):
+            raise ConfigError(f"{who}: bounds must be (x, y, z) each, got {self.lower_m!r} .. {self.upper_m!r}")
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise ConfigError(f"{who}: bounds must be finite, got {lo.tolist()} .. {hi.tolist()} m")
+        if not np.all(lo < hi):
+            raise ConfigError(f"{who}: lower bounds must be below upper bounds, got {lo.tolist()} .. {hi.tolist()} m")
 
     def contains(self, p: np.ndarray, tol_m: float = 1e-9) -> bool:
         p = np.asarray(p, dtype=float)

@@ -8,15 +8,45 @@ Every actuated device has a **stop path**: :meth:`Actuator.stop` halts motion at
 commands are refused with :class:`~hardware.errors.SafetyError` until :meth:`Actuator.clear_stop`.
 Every sensor has a **stale-data watchdog**: :meth:`Sensor.check_fresh` raises
 :class:`~hardware.errors.StaleSensorError` when the newest observation is older than
-``stale_after_s`` on the device's clock.
+``stale_after_s`` on the device's clock - or when its stamp cannot be trusted: not a finite number,
+or newer than the clock by more than :data:`FUTURE_STAMP_TOLERANCE_S` (a wrong clock or a corrupt
+frame; data from the future is not fresh). :func:`stamp_problem` is the one rule, shared with the
+safety layer's monitor.
 """
 
 from __future__ import annotations
 
 import abc
-from typing import Self
+import math
+from typing import Any, Self
 
 from ..errors import NotConnectedError, SafetyError, StaleSensorError
+
+FUTURE_STAMP_TOLERANCE_S = 0.05
+"""How far (s) a stamp may lie ahead of the clock and still count as fresh: clocks of one machine
+agree to well under a millisecond; 50 ms covers a device clock synchronised over the network."""
+
+
+def stamp_problem(stamp_s: Any, now_s: float, stale_after_s: float) -> str | None:
+    """Why data stamped ``stamp_s`` is not fresh at ``now_s`` (both s, one clock), or None when it is.
+
+    Stale: older than ``stale_after_s``, not a finite number, or more than :data:`FUTURE_STAMP_TOLERANCE_S`
+    in the future."""
+    try:
+        stamp, now = float(stamp_s), float(now_s)
+    except (TypeError, ValueError):
+        return f"data has no usable time stamp ({stamp_s!r})"
+    if not math.isfinite(stamp):
+        return f"data has no valid time stamp ({stamp})"
+    if not math.isfinite(now):
+        return f"data cannot be dated: the clock reads {now}"
+    age = now - stamp
+    if age < -FUTURE_STAMP_TOLERANCE_S:
+        return (f"data is stamped {-age * 1e3:.0f} ms in the future (tolerance {FUTURE_STAMP_TOLERANCE_S * 1e3:.0f} "
+                "ms): a wrong clock or a corrupt stamp")
+    if age > stale_after_s:
+        return f"data is {age * 1e3:.0f} ms old (watchdog limit {stale_after_s * 1e3:.0f} ms)"
+    return None
 
 
 class Clock(abc.ABC):
@@ -92,18 +122,16 @@ class Sensor(Device):
 
     def __init__(self, name: str, stale_after_s: float):
         super().__init__(name)
-        if stale_after_s <= 0:
-            raise ValueError(f"stale_after_s must be > 0, got {stale_after_s}")
+        if not 0 < stale_after_s < math.inf:
+            raise ValueError(f"stale_after_s must be > 0 and finite, got {stale_after_s}")
         self.stale_after_s = float(stale_after_s)
 
     def check_fresh(self, stamp_s: float, now_s: float) -> None:
-        """Raise :class:`StaleSensorError` if an observation stamped ``stamp_s`` is too old at ``now_s``."""
-        age = now_s - stamp_s
-        if age > self.stale_after_s:
-            raise StaleSensorError(
-                f"{type(self).__name__} {self.name!r}: newest data is {age * 1e3:.0f} ms old "
-                f"(watchdog limit {self.stale_after_s * 1e3:.0f} ms)"
-            )
+        """Raise :class:`StaleSensorError` unless an observation stamped ``stamp_s`` is fresh at ``now_s``
+        (see :func:`stamp_problem`)."""
+        problem = stamp_problem(stamp_s, now_s, self.stale_after_s)
+        if problem is not None:
+            raise StaleSensorError(f"{type(self).__name__} {self.name!r}: newest {problem}")
 
 
 class Actuator(Device):

@@ -22,6 +22,7 @@ bus down. The thread also ends on interpreter exit (daemon) so a crashed caller 
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -29,11 +30,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import allegro
-from ..errors import DeviceError, StaleSensorError
+from ..errors import ConfigError, DeviceError, StaleSensorError
 from ..interfaces import Hand
+from ..interfaces.base import stamp_problem
 from ..types import HandState
 from . import allegro_protocol as proto
 from .allegro_protocol import Cmd
+from .limits import MAX_KD_PWM_S_PER_RAD, MAX_KP_PWM_PER_RAD, MAX_ZERO_OFFSET_DEG
 
 _KD_DEFAULT = (150, 200, 150, 150) * 3 + (300, 200, 200, 150)
 
@@ -73,6 +76,19 @@ class AllegroCanConfig:
             raise ValueError(f"AllegroCanConfig.joint_directions must be +1 or -1, got {self.joint_directions}")
         if not 1 <= self.period_ms <= 100:
             raise ValueError(f"AllegroCanConfig.period_ms must be in 1..100, got {self.period_ms}")
+        for name, hi in (("kp_pwm_per_rad", MAX_KP_PWM_PER_RAD), ("kd_pwm_s_per_rad", MAX_KD_PWM_S_PER_RAD),
+                         ("zero_offsets_rad", math.radians(MAX_ZERO_OFFSET_DEG))):
+            low = 0.0 if name != "zero_offsets_rad" else -hi
+            bad = [v for v in getattr(self, name) if not low <= v <= hi]  # NaN fails both comparisons
+            if bad:
+                raise ConfigError(f"AllegroCanConfig.{name} must be in {low:g} .. {hi:g} (see "
+                                  f"hardware/drivers/limits.py), got {bad}")
+        for name in ("max_speed_rad_s", "stale_after_s", "init_timeout_s", "status_poll_s", "max_temperature_c",
+                     "out_of_range_margin_rad"):
+            if not 0 < getattr(self, name) < math.inf:
+                raise ConfigError(f"AllegroCanConfig.{name} must be > 0 and finite, got {getattr(self, name)}")
+        if not self.channel.strip():
+            raise ConfigError("AllegroCanConfig.channel must name the CAN channel (e.g. can0), got an empty text")
 
 
 @dataclass
@@ -254,10 +270,9 @@ class AllegroCanHand(Hand):
         with self._lock:
             stamp, q, qd = self._stamp, self._q.copy(), self._qd.copy()
             target, pwm = self._target.copy(), self._pwm.copy()
-        age = time.monotonic() - stamp
-        if age > self.config.stale_after_s:
-            raise StaleSensorError(f"Allegro {self.name!r}: newest joint state is {age * 1e3:.0f} ms old "
-                                   f"(watchdog limit {self.config.stale_after_s * 1e3:.0f} ms)"
+        problem = stamp_problem(stamp, time.monotonic(), self.config.stale_after_s)
+        if problem is not None:
+            raise StaleSensorError(f"Allegro {self.name!r}: newest joint {problem}"
                                    + (f"; fault: {self._fault}" if self._fault else ""))
         return HandState(stamp, q, qd, target, pwm / proto.PWM_PER_NM)
 

@@ -37,6 +37,11 @@ def aruco_dictionaries() -> list[str]:
     return sorted(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
 
 
+def dictionary_size(name: str) -> int:
+    """How many marker ids the predefined dictionary ``name`` has (ids are 0 .. size - 1)."""
+    return int(get_dictionary(name).bytesList.shape[0])
+
+
 def get_dictionary(name: str):
     if name not in aruco_dictionaries():
         raise ConfigError(f"unknown ArUco dictionary {name!r}; known: {', '.join(aruco_dictionaries())}")

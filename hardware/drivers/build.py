@@ -16,16 +16,17 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
-import yaml
 
-from .. import allegro
+from .. import allegro, estop
 from ..errors import ConfigError
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
 from ..rig import Rig
 from ..safety import SafeRig, SafetyConfig, make_safe_rig
+from ..yamlio import YamlFileError, read_yaml_file
 from .aruco import ArucoTrackerConfig, MarkerSpec
 from .clock import WallClock
 from .config import HardwareConfig, read_pose_file
+from .limits import MAX_ZERO_OFFSET_DEG
 from .registry import resolve_driver
 
 __all__ = ["build_hardware_rig", "safety_config", "read_zero_offsets"]
@@ -41,20 +42,29 @@ def safety_config(cfg: HardwareConfig) -> SafetyConfig:
         mode=s.mode,
         stale_after_s=s.stale_after_ms / 1000.0,
         estop_file=cfg.resolve(s.estop_file) if s.estop_file is not None else None,
+        machine_estop_file=estop.MACHINE_ESTOP_FILE,  # `hw stop` sets it when the rig's own latch fails
     )
 
 
 def read_zero_offsets(path: str | Path) -> np.ndarray:
-    """(16,) rad from a ``zero_offsets_deg`` YAML (written by :mod:`hardware.calibration.hand_zero`)."""
+    """(16,) rad from a ``zero_offsets_deg`` YAML (written by :mod:`hardware.calibration.hand_zero`); each offset
+    finite and within +-30 deg (:data:`~hardware.drivers.limits.MAX_ZERO_OFFSET_DEG`)."""
     path = Path(path)
-    try:
-        values = yaml.safe_load(path.read_text(encoding="utf-8"))["zero_offsets_deg"]
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: zero-offset file not found (run `hardware.calibration.hand_zero`)") from None
-    except (KeyError, TypeError, yaml.YAMLError) as e:
-        raise ConfigError(f"{path}: expected a mapping with zero_offsets_deg: [16 numbers] ({e})") from None
+    if not (path.exists() or path.is_symlink()):
+        raise ConfigError(f"{path}: zero-offset file not found (run `hardware.calibration.hand_zero`)")
+    doc = read_yaml_file(path, YamlFileError, "zero-offset file")
+    doc.refuse_duplicates(YamlFileError)
+    values = doc.data.get("zero_offsets_deg") if isinstance(doc.data, dict) else None
     if not isinstance(values, list) or len(values) != allegro.NUM_JOINTS:
-        raise ConfigError(f"{path}: zero_offsets_deg must list {allegro.NUM_JOINTS} numbers, got {values!r}")
+        raise ConfigError(f"{path}: expected a mapping with zero_offsets_deg: [{allegro.NUM_JOINTS} numbers], got "
+                          f"{values!r}"[:300])
+    bad = [(i, v) for i, v in enumerate(values) if isinstance(v, bool) or not isinstance(v, int | float)
+           or not abs(v) <= MAX_ZERO_OFFSET_DEG]
+    if bad:
+        i, v = bad[0]
+        raise ConfigError(f"{path}: zero_offsets_deg[{i}] ({allegro.JOINT_NAMES[i]}) must be a number in "
+                          f"-{MAX_ZERO_OFFSET_DEG:g} .. {MAX_ZERO_OFFSET_DEG:g} deg, got {v!r}"
+                          + (f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""))
     return np.radians(np.asarray(values, float))
 
 

@@ -7,10 +7,14 @@ get the camera image; others as ``AutoModelForCausalLM`` + tokenizer, text only.
 
 The prompt lists the scene (objects with names, aliases, colour, shape, size and pose; regions; people),
 the conventions (table frame, metres, degrees) and the JSON schema :class:`LLMResponse`; decoding is greedy
-(deterministic). The reply is parsed and validated (known objects, finite numbers, outlines on the table);
-on failure the model is asked again with the error appended, at most ``max_retries`` times. Replies are
-stored in a JSON cache file keyed by a hash of model, prompt and image, so a session can be replayed
-offline (``model=None`` with a cache replays only).
+(deterministic). The reply is parsed and validated like the offline parser's numbers: known objects,
+finite numbers (no text or booleans as numbers), yaw within +-360 degrees, outlines on the table and clear
+of every other object at its pose at that point of the command (each goal moves its object for the
+goals after it). On failure the model is asked again with the error appended, at most ``max_retries``
+times. The first JSON object is found in one bounded pass (:func:`extract_json`; replies longer than
+:data:`MAX_REPLY_CHARS` are refused). Replies are stored in a JSON cache file keyed by a hash of model,
+prompt and image, so a session can be replayed offline (``model=None`` with a cache replays only); an
+entry that is not text is ignored.
 """
 
 from __future__ import annotations
@@ -19,30 +23,50 @@ import hashlib
 import json
 import math
 import os
+import re
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from hardware.errors import ConfigError
+from hardware.scene.checks import OVERLAP_TOLERANCE_M
+from hardware.scene.polygon import overlap_depth
+from hardware.scene.ranges import MAX_POSITION_M
 
 from ..goals import ClarificationError, Goal, GoalSet, SceneState
 from ..placement import on_table
 from .base import GoalParser, register_parser
+from .numbers import check_turn
 
-__all__ = ["LLMConfig", "LLMParser", "LLMResponse", "ResponseCache", "build_prompt", "extract_json"]
+__all__ = ["LLMConfig", "LLMParser", "LLMResponse", "MAX_REPLY_CHARS", "ResponseCache", "build_prompt", "extract_json"]
+
+MAX_REPLY_CHARS = 1_000_000
+"""Longest reply read (characters); a goal list is a few hundred."""
+JSON_WORK_PER_CHAR = 64
+"""Characters the JSON search may look at per character of the reply, over all its tries."""
+JSON_WINDOW_CHARS = 4096
+"""Characters of the reply handed to the decoder at first for one try (a goal list is a few hundred)."""
+MAX_CACHE_BYTES = 64 << 20
+"""Largest response cache file read."""
+
+Coordinate = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_POSITION_M, le=MAX_POSITION_M)]
+
+
+def _turn(value: float) -> float:
+    return check_turn(value, f"yaw_deg {value:g}")
 
 
 class _GoalOut(BaseModel):
     model_config = ConfigDict(extra="forbid")
     object: str = Field(min_length=1)
-    x: float = Field(allow_inf_nan=False)
-    y: float = Field(allow_inf_nan=False)
-    yaw_deg: float = Field(0.0, allow_inf_nan=False)
+    x: Coordinate
+    y: Coordinate
+    yaw_deg: Annotated[float, Field(strict=True, allow_inf_nan=False), AfterValidator(_turn)] = 0.0
     explanation: str = ""
 
 
@@ -73,12 +97,18 @@ class ResponseCache:
         self.data: dict[str, str] = {}
         if self.path is not None and self.path.is_file():
             try:
-                self.data = json.loads(self.path.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError) as exc:
-                raise ConfigError(f"LLM response cache {self.path}: unreadable ({exc}); delete it or pass "
-                                  "another file") from None
-            if not isinstance(self.data, dict):
+                if self.path.stat().st_size > MAX_CACHE_BYTES:
+                    raise ConfigError(f"LLM response cache {self.path}: larger than {MAX_CACHE_BYTES >> 20} MiB; "
+                                      "delete it or pass another file")
+                data = json.loads(self.path.read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:  # ValueError: JSON, huge ints
+                if isinstance(exc, ConfigError):
+                    raise
+                raise ConfigError(f"LLM response cache {self.path}: unreadable ({type(exc).__name__}: "
+                                  f"{str(exc)[:200]}); delete it or pass another file") from None
+            if not isinstance(data, dict):
                 raise ConfigError(f"LLM response cache {self.path}: expected a JSON object")
+            self.data = data
 
     @staticmethod
     def key(model: str, prompt: str, image: np.ndarray | None) -> str:
@@ -89,7 +119,9 @@ class ResponseCache:
         return h.hexdigest()
 
     def get(self, key: str) -> str | None:
-        return self.data.get(key)
+        """The cached reply, or None; an entry that is not text (a hand-edited or damaged file) is ignored."""
+        reply = self.data.get(key)
+        return reply if isinstance(reply, str) else None
 
     def put(self, key: str, reply: str) -> None:
         with self._lock:
@@ -141,34 +173,62 @@ def build_prompt(text: str, state: SceneState, with_image: bool = False) -> str:
     )
 
 
+_OBJECT_START = re.compile(r'\{\s*(?:"|\})')
+"""Where a JSON object can start: a brace, then a key's quote or the closing brace."""
+
+
+def _decode_at(decoder: json.JSONDecoder, reply: str, start: int) -> tuple[Any, int, int]:
+    """``(value, end, cost)`` of the JSON value at ``start``, or ``(None, -1, cost)``; ``cost``: characters looked at.
+
+    The value is decoded from a window of :data:`JSON_WINDOW_CHARS` first (an error message of the decoder
+    costs as much as the text before it, so the whole reply is never handed over for junk); only when the
+    window ended inside the value is the rest of the reply tried."""
+    piece = reply[start:start + JSON_WINDOW_CHARS]
+    try:
+        value, end = decoder.raw_decode(piece)
+        return value, start + end, end
+    except json.JSONDecodeError as exc:
+        cut = start + len(piece) < len(reply)
+        if not (cut and (exc.pos >= len(piece) - 64 or exc.msg.startswith("Unterminated"))):
+            return None, -1, exc.pos + 1
+    except (ValueError, RecursionError):  # an integer with too many digits, nesting too deep
+        return None, -1, len(piece)
+    try:
+        value, end = decoder.raw_decode(reply[start:])
+        return value, start + end, end
+    except (ValueError, RecursionError):
+        return None, -1, len(reply) - start
+
+
 def extract_json(reply: str) -> dict[str, Any]:
-    """The first balanced JSON object in ``reply``; ValueError otherwise."""
-    start = reply.find("{")
-    while start != -1:
-        depth, in_str, esc = 0, False, False
-        for i in range(start, len(reply)):
-            ch = reply[i]
-            if in_str:
-                esc = (ch == "\\") and not esc
-                if ch == '"' and not esc:
-                    in_str = False
-                continue
-            if ch == '"':
-                in_str = True
-            elif ch == "{":
-                depth += 1
-            elif ch == "}":
-                depth -= 1
-                if depth == 0:
-                    try:
-                        value = json.loads(reply[start:i + 1])
-                    except json.JSONDecodeError:
-                        break
-                    if isinstance(value, dict):
-                        return value
-                    break
-        start = reply.find("{", start + 1)
+    """The first JSON object in ``reply`` (text around it is ignored); ValueError otherwise.
+
+    Linear: the decoder tries each place an object can start (:data:`_OBJECT_START`) and stops at its
+    first syntax error, on a bounded window; the characters all tries look at are capped at
+    :data:`JSON_WORK_PER_CHAR` times the reply's length, so nested junk (``{"a":{"a":...``) cannot make
+    it quadratic. An object nested in a value that is not one (``[{...}]``) counts."""
+    if not isinstance(reply, str):
+        raise ValueError(f"the reply is not text but {type(reply).__name__}")
+    if len(reply) > MAX_REPLY_CHARS:
+        raise ValueError(f"the reply has {len(reply)} characters; at most {MAX_REPLY_CHARS} are read")
+    decoder = json.JSONDecoder()
+    budget = JSON_WORK_PER_CHAR * len(reply) + 10_000
+    for m in _OBJECT_START.finditer(reply):
+        if budget <= 0:
+            break
+        value, _end, cost = _decode_at(decoder, reply, m.start())
+        budget -= cost
+        if isinstance(value, dict):
+            return value
     raise ValueError(f"no JSON object in the reply: {reply[:200]!r}")
+
+
+def _describe(exc: Exception) -> str:
+    """One line for the retry prompt and the final error: every validation problem with its field."""
+    if isinstance(exc, ValidationError):
+        return "; ".join(f"{'.'.join(str(p) for p in e['loc']) or 'reply'}: {e['msg'].removeprefix('Value error, ')}"
+                         for e in exc.errors())
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
 def _to_goals(reply: str, state: SceneState, text: str) -> GoalSet:
@@ -178,14 +238,25 @@ def _to_goals(reply: str, state: SceneState, text: str) -> GoalSet:
     if not data.goals:
         raise ValueError("the reply has no goals")
     goals = []
+    poses = dict(state.poses)  # where each object is when the goal's turn comes
     for g in data.goals:
         try:
             obj = state.scene.object(g.object)
         except KeyError:
             raise ValueError(f"unknown object {g.object!r}; use one of {state.scene.object_names}") from None
         goal = Goal(object=obj.name, x=g.x, y=g.y, yaw=math.radians(g.yaw_deg), explanation=g.explanation)
-        if not on_table(state.scene, obj.footprint(goal.pose)):
+        outline = obj.footprint(goal.pose)
+        if not on_table(state.scene, outline):
             raise ValueError(f"goal for {obj.name} at ({g.x}, {g.y}) puts it off the table")
+        for other in state.scene.objects:
+            if other.name == obj.name:
+                continue
+            depth = overlap_depth(outline, other.footprint(poses[other.name]))
+            if depth > OVERLAP_TOLERANCE_M:
+                at = poses[other.name]
+                raise ValueError(f"goal for {obj.name} at ({g.x}, {g.y}) overlaps {other.name} at its pose "
+                                 f"({at.x:.3f}, {at.y:.3f}) by {depth * 100:.1f} cm; choose a free place")
+        poses[obj.name] = goal.pose
         goals.append(goal)
     return GoalSet(goals=goals, explanation=data.explanation, text=text)
 
@@ -292,6 +363,6 @@ class LLMParser(GoalParser):
             except ClarificationError:
                 raise
             except (ValueError, ValidationError) as exc:
-                errors.append(str(exc).splitlines()[0][:300])
+                errors.append(_describe(exc)[:300])
         raise ConfigError(f"the llm parser got no valid goals for {text!r} after {len(errors)} attempt(s): "
                           + " | ".join(errors))

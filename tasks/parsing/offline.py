@@ -14,9 +14,12 @@ verb inherits the previous one. Per clause:
   centre, a person ("to the person", "to alice" = handover), a rotation ("by 45 degrees clockwise",
   "to 90 degrees", "around", "to face the person"), "back where it was".
 
-Directions and angle conventions: :mod:`tasks.parsing.spatial`. Every number is read in the unit given
-(cm, mm, m; degrees); a distance without a unit is in cm; "to the left" without a distance is
-``OfflineConfig.default_step_m``.
+Directions and angle conventions: :mod:`tasks.parsing.spatial`. Every number is read whole, in the unit
+given (mm, cm, m, inches; degrees, rad), and checked before anything else (:mod:`tasks.parsing.numbers`:
+finite, a distance within the table's diagonal, a rotation within one turn; "10,5 cm" is 10.5 cm). A
+distance without a unit is in cm; "to the left" without a distance is ``OfflineConfig.default_step_m``. A
+negative distance means the opposite direction, and the goal's explanation says so ("-10 cm forward" is
+"10 cm back").
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from ..goals import ClarificationError, Goal, GoalSet, SceneState
 from ..handover import HandoverConfig, handover_goal
 from ..placement import PlacementConfig, find_free_spot
 from ..sorting import SORT_RULES, assign_regions, sort_goals
-from . import spatial
+from . import numbers, spatial
 from .base import GoalParser, register_parser
 from .grounding import GroundingConfig, ground_object, ground_objects, normalize
 
@@ -54,12 +57,14 @@ POLITE = {"please", "can", "could", "would", "you", "kindly", "now", "robot", "t
 WORD_NUMBERS = {"zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7,
                 "eight": 8, "nine": 9, "ten": 10, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
                 "forty": 40, "forty-five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "a": 1, "half": 0.5}
-NUM = r"[-+]?\d+(?:\.\d+)?|forty-five|" + "|".join(sorted((w for w in WORD_NUMBERS if w not in ("a", "half")),
-                                                             key=len, reverse=True))
-UNITS = {"cm": 0.01, "centimeter": 0.01, "centimeters": 0.01, "mm": 0.001, "millimeter": 0.001,
-         "millimeters": 0.001, "m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0,
-         "centimetre": 0.01, "centimetres": 0.01, "inch": 0.0254, "inches": 0.0254}
+NUM_LIT = r"[-+]?(?:\d+(?:\.\d+)?|\.\d+)(?:e[-+]?\d+)?"
+"""A number literal: sign, decimal point, exponent (decimal commas are points by now: numbers.prepare)."""
+NUM = rf"(?<![\w.+-]){NUM_LIT}|\b(?:forty-five|" + "|".join(
+    sorted((w for w in WORD_NUMBERS if w not in ("a", "half")), key=len, reverse=True)) + r")\b"
+UNITS = numbers.DISTANCE_UNITS
 UNIT = "|".join(sorted(UNITS, key=len, reverse=True))
+ANGLE = "|".join(sorted(numbers.ANGLE_UNITS, key=len, reverse=True))
+"""Angle unit words (degrees, deg, rad, ...); :data:`numbers.ANGLE_UNITS` turns them into degrees."""
 DIRECTIONS = {
     "forward": (1, 0), "forwards": (1, 0), "away": (1, 0), "further": (1, 0), "farther": (1, 0),
     "back": (-1, 0), "backward": (-1, 0), "backwards": (-1, 0), "closer": (-1, 0), "toward me": (-1, 0),
@@ -68,13 +73,13 @@ DIRECTIONS = {
 }
 DIR = "|".join(sorted((re.escape(d) for d in DIRECTIONS), key=len, reverse=True))
 
-RE_DIST = re.compile(rf"\b(?P<num>{NUM})\s*(?P<unit>{UNIT})\b")
-RE_ANGLE = re.compile(rf"\b(?P<num>{NUM})\s*(?:degrees?|deg)\b")
+RE_DIST = re.compile(rf"(?P<num>{NUM})\s*(?P<unit>{UNIT})\b")
+RE_ANGLE = re.compile(rf"(?P<num>{NUM})\s*(?P<unit>{ANGLE})\b")
 RE_DIRECTION = re.compile(rf"\b(?P<dir>{DIR})\b")
-RE_XY = re.compile(rf"\bx\s*(?P<x>[-+]?\d+(?:\.\d+)?)\s*(?P<ux>{UNIT})?\s*(?:and\s*)?y\s*(?P<y>[-+]?\d+(?:\.\d+)?)"
+RE_XY = re.compile(rf"\bx\s*(?P<x>{NUM_LIT})\s*(?P<ux>{UNIT})?\s*(?:and\s*)?y\s*(?P<y>{NUM_LIT})"
                    rf"\s*(?P<uy>{UNIT})?")
-RE_PAIR = re.compile(rf"\b(?:to|at)\s+(?:position\s+|point\s+|coordinates\s+)?(?P<x>[-+]?\d+(?:\.\d+)?)\s*"
-                     rf"(?P<ux>{UNIT})?\s+(?P<y>[-+]?\d+(?:\.\d+)?)\s*(?P<uy>{UNIT})?(?!\s*(?:degrees?|deg))")
+RE_PAIR = re.compile(rf"\b(?:to|at)\s+(?:position\s+|point\s+|coordinates\s+)?(?P<x>{NUM_LIT})\s*"
+                     rf"(?P<ux>{UNIT})?\s+(?P<y>{NUM_LIT})\s*(?P<uy>{UNIT})?(?!\s*(?:{ANGLE})\b)")
 SIDE_PATTERNS = [
     (re.compile(r"\b(?:to|on)?\s*(?:the\s+)?left\s+(?:side\s+)?of\s+(?P<ref>.+)"), "left"),
     (re.compile(r"\b(?:to|on)?\s*(?:the\s+)?right\s+(?:side\s+)?of\s+(?P<ref>.+)"), "right"),
@@ -96,7 +101,10 @@ TARGET_START = re.compile(
     rf"\s(?:to|into|onto|in|on|towards?|at|by|next to|beside|near|between|behind|beyond|in front of|back|"
     rf"so|clockwise|counterclockwise|counter-clockwise|anticlockwise|anti-clockwise|around|a\s+quarter|"
     rf"a\s+half|half\s+a|quarter|"
-    rf"{DIR})\b|\s(?:{NUM})\s*(?:{UNIT}|degrees?|deg)\b")
+    rf"{DIR})\b|\s(?:{NUM})\s*(?:{UNIT}|{ANGLE})\b"
+    rf"|\s(?:{NUM})(?=\s+(?:to\s+the\s+|towards?\s+(?:the\s+)?)?(?:{DIR})\b)")
+OPPOSITE = {(1, 0): "back", (-1, 0): "forward", (0, 1): "right", (0, -1): "left"}
+"""The direction opposite to a unit vector of :data:`DIRECTIONS` (a negative distance goes there)."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +118,37 @@ class OfflineConfig:
 
 def _number(tok: str) -> float:
     return float(WORD_NUMBERS[tok]) if tok in WORD_NUMBERS else float(tok)
+
+
+def _degrees(m: re.Match[str]) -> float:
+    """The angle (deg) of a :data:`RE_ANGLE`-style match (groups ``num`` and ``unit``), checked to be a turn."""
+    deg = _number(m.group("num")) * numbers.ANGLE_UNITS[m.group("unit")]
+    return numbers.check_turn(deg, f"{m.group('num')} {m.group('unit')}")
+
+
+def _cm(step_m: float) -> str:
+    """A distance for an explanation: ``10 cm``, ``10.5 cm``, ``1.5 cm``."""
+    return f"{step_m * 100:.4g} cm"
+
+
+def _refuse_unused(target: str, what: str, angles: bool = False) -> None:
+    """ClarificationError when ``target`` holds a distance (or, with ``angles``, an angle) that ``what``
+    does not use: such a number would be dropped silently ("to the second region -10 mm")."""
+    m = RE_DIST.search(target) or (RE_ANGLE.search(target) if angles else None)
+    if m is not None:
+        raise ClarificationError(f"{m.group(0)!r} does not fit {what} ({target!r}); a distance goes with a "
+                                 "direction ('10 cm forward'), an angle with a rotation ('by 45 degrees')", target, [])
+
+
+def _name_words(state: SceneState, objects_only: bool = False) -> frozenset[str]:
+    """Words of the scene's names (objects, aliases, categories, parts; regions and people unless
+    ``objects_only``): never read as units."""
+    scene = state.scene
+    names = [n for o in scene.objects for n in [*o.all_names(), o.category or ""]]
+    names += [n for o in scene.objects for lm in o.landmarks for n in lm.all_names()]
+    if not objects_only:
+        names += [r.name for r in scene.regions] + [p.name for p in scene.people]
+    return frozenset(w for n in names for w in normalize(n).split())
 
 
 def _split_clauses(text: str) -> list[str]:
@@ -143,7 +182,8 @@ class OfflineParser(GoalParser):
 
     def parse(self, text: str, state: SceneState, image: np.ndarray | None = None) -> GoalSet:
         work = SceneState(state.scene, dict(state.poses), dict(state.previous), state.last_object)
-        clean = normalize(text.replace("°", " degrees "))
+        clean = normalize(numbers.prepare(text))
+        numbers.check_quantities(clean, numbers.max_distance_m(state.scene.table.size), _name_words(state))
         clauses = _split_clauses(clean)
         if not clauses:
             raise ClarificationError("the command is empty; say what to move where, e.g. 'move the book to "
@@ -203,6 +243,7 @@ class OfflineParser(GoalParser):
         person_words = self._person_phrase(target, state)
         if verb in HAND_VERBS or (person_words is not None and not RE_FACE.search(target)
                                   and verb not in ROTATE_VERBS):
+            _refuse_unused(target, "a handover", angles=True)
             person = spatial.find_person(state, person_words or target or "person")
             if unknown_part is not None and part is None:
                 names = [n for lm in obj.landmarks for n in lm.all_names()]
@@ -212,6 +253,7 @@ class OfflineParser(GoalParser):
 
         face = RE_FACE.search(target)
         if face:
+            _refuse_unused(target, "turning to face something", angles=True)
             who = face.group("who")
             target_xy, what = self._face_target(who, state, obj)
             lm_xy = np.asarray(obj.landmark(part).pos) if part else None
@@ -220,9 +262,10 @@ class OfflineParser(GoalParser):
 
         yaw_change = self._rotation(target, verb)
         if verb in ROTATE_VERBS:
-            absolute = re.search(rf"\bto\s+(?P<num>{NUM})\s*(?:degrees?|deg)\b", target)
+            absolute = re.search(rf"\bto\s+(?P<num>{NUM})\s*(?P<unit>{ANGLE})\b", target)
             if absolute:
-                yaw = math.radians(_number(absolute.group("num")))
+                _refuse_unused(target, "a turn to an absolute angle")
+                yaw = math.radians(_degrees(absolute))
                 return [Goal.at(obj.name, Pose2D(cur.x, cur.y, yaw),
                                 f"turn {obj.name} to {math.degrees(yaw):.0f} deg")]
             if yaw_change is None:
@@ -231,16 +274,21 @@ class OfflineParser(GoalParser):
             has_move = RE_DIST.search(target) or RE_DIRECTION.search(re.sub(r"clockwise|counter", "", target))
             if not has_move:
                 pose = Pose2D(cur.x, cur.y, cur.yaw + yaw_change)
-                return [Goal.at(obj.name, pose, f"rotate {obj.name} by {math.degrees(yaw_change):.0f} deg")]
+                return [Goal.at(obj.name, pose, f"rotate {obj.name} by {math.degrees(yaw_change):.4g} deg")]
 
         pose, why = self._place(obj, target, state, reserved)
         if yaw_change is not None:
             pose = Pose2D(pose.x, pose.y, pose.yaw + yaw_change)
-            why += f", rotated by {math.degrees(yaw_change):.0f} deg"
+            why += f", rotated by {math.degrees(yaw_change):.4g} deg"
         return [Goal.at(obj.name, pose, why)]
 
     def _object(self, phrase: str, target: str, state: SceneState) -> tuple[str | None, ObjectBase]:
         g = self.config.grounding
+        names = _name_words(state, objects_only=True)
+        stray = next((w for w in phrase.split() if re.fullmatch(NUM_LIT, w) and w not in names), None)
+        if stray is not None:  # a number the target phrase did not take would be dropped silently
+            raise ClarificationError(f"what does {stray!r} mean in {phrase!r}? a move needs a distance with its unit "
+                                     "and a direction, e.g. 'move the book 10 cm forward'", phrase, [])
         for rx in (RE_PART_OF, RE_PART_POSS):
             m = rx.match(phrase)
             if m:
@@ -279,11 +327,11 @@ class OfflineParser(GoalParser):
     def _rotation(target: str, verb: str) -> float | None:
         """Relative yaw change (rad) named in ``target``: "by 45 degrees", "90 degrees clockwise", "around"."""
         sign = -1.0 if re.search(r"(?<!counter)(?<!counter-)(?<!anti)(?<!anti-)\bclockwise\b", target) else 1.0
-        m = re.search(rf"(?:by\s+)?(?P<num>{NUM})\s*(?:degrees?|deg)\b", target)
-        if re.search(rf"\bto\s+(?:{NUM})\s*(?:degrees?|deg)\b", target) and verb in ROTATE_VERBS:
+        m = re.search(rf"(?:\bby\s+)?(?P<num>{NUM})\s*(?P<unit>{ANGLE})\b", target)
+        if re.search(rf"\bto\s+(?:{NUM})\s*(?:{ANGLE})\b", target) and verb in ROTATE_VERBS:
             return None
         if m:
-            return sign * math.radians(_number(m.group("num")))
+            return sign * math.radians(_degrees(m))
         if re.search(r"\b(?:around|round|upside)\b|\bhalf\s+(?:a\s+)?turn\b", target):
             return math.pi
         if re.search(r"\bquarter\s+turn\b", target):
@@ -296,13 +344,15 @@ class OfflineParser(GoalParser):
                reserved: dict[str, np.ndarray]) -> tuple[Pose2D, str]:
         cfg = self.config
         cur = state.pose(obj.name)
-        target_wo_rot = re.sub(rf"\b(?:rotated\s+|and\s+rotate\s+it\s+)?(?:by\s+)?(?:{NUM})\s*(?:degrees?|deg)\b"
+        target_wo_rot = re.sub(rf"(?:\brotated\s+|\band\s+rotate\s+it\s+)?(?:\bby\s+)?(?:{NUM})\s*(?:{ANGLE})\b"
                                r"(?:\s+(?:counter-?|anti-?)?clockwise)?", " ", target).strip()
         if not target_wo_rot:
             raise ClarificationError(f"where should {obj.name} go? say e.g. 'to region 1', 'to the left of the "
                                      f"keyboard' or '10 cm forward'", target,
                                      [r.name for r in state.scene.regions])
         m = RE_BETWEEN.search(target_wo_rot)
+        if m or any(rx.search(target_wo_rot) for rx, _ in SIDE_PATTERNS):
+            _refuse_unused(target_wo_rot, "a place beside or between objects")
         if m:
             a, b = ground_object(m.group("a"), state), ground_object(m.group("b"), state)
             return spatial.between(state, obj, a, b, cfg.placement, reserved), f"{obj.name} between {a.name} and {b.name}"
@@ -322,10 +372,12 @@ class OfflineParser(GoalParser):
                 f"{obj.name} to ({x:.2f}, {y:.2f}) m"
         if re.search(r"\b(?:region|area|zone|tray|bin|box|spot)\b", target_wo_rot) or self._names_region(
                 target_wo_rot, state):
+            _refuse_unused(target_wo_rot, "a region")
             region = spatial.find_region(state, re.sub(r"^(?:to|into|onto|in|on|inside)\s+", "", target_wo_rot))
             pose = spatial.region_target(state, obj, region, cfg.placement, reserved)
             return pose, f"{obj.name} to {region.name}"
         if re.search(r"\b(?:center|middle)\b", target_wo_rot):
+            _refuse_unused(target_wo_rot, "the table centre")
             spot = find_free_spot(state.scene, obj.local_footprint(), Pose2D(0.0, 0.0, cur.yaw),
                                   spatial.obstacles(state, obj.name, reserved), cfg.placement, max_radius_m=0.4)
             if spot is None:
@@ -335,17 +387,23 @@ class OfflineParser(GoalParser):
         if d:
             unit = np.asarray(DIRECTIONS[d.group("dir")], dtype=float)
             dist = RE_DIST.search(target_wo_rot)
-            bare = re.search(rf"\b(?:by\s+)?(?P<num>{NUM})\b(?!\s*(?:degrees?|deg))", target_wo_rot)
+            bare = re.search(rf"(?:\bby\s+)?(?P<num>{NUM})(?!\s*(?:{ANGLE})\b)(?![\w.])", target_wo_rot)
+            limit = numbers.max_distance_m(state.scene.table.size)
             if dist:
-                step = _number(dist.group("num")) * UNITS[dist.group("unit")]
+                step = numbers.check_distance(_number(dist.group("num")) * UNITS[dist.group("unit")],
+                                              f"{dist.group('num')} {dist.group('unit')}", limit)
             elif bare and bare.group("num") not in ("one",):
-                step = _number(bare.group("num")) * 0.01
+                step = numbers.check_distance(_number(bare.group("num")) * 0.01, f"{bare.group('num')} (cm)", limit)
             else:
                 step = cfg.default_step_m
+            said, where = f"{_cm(step)} {d.group('dir')}", d.group("dir")
+            if step < 0:  # explicit: a negative distance goes the opposite way, and the explanation says so
+                where = OPPOSITE[(int(unit[0]), int(unit[1]))]
+                unit, step = -unit, -step
+                said = f"{_cm(step)} {where} (the command's {said}: a negative distance is the opposite direction)"
             pose = spatial.displaced(state, obj, float(unit[0] * step), float(unit[1] * step))
-            pose = spatial.check_free(state, obj, pose, cfg.placement, f"{step * 100:.0f} cm {d.group('dir')}",
-                                      reserved)
-            return pose, f"{obj.name} {step * 100:.0f} cm {d.group('dir')}"
+            pose = spatial.check_free(state, obj, pose, cfg.placement, f"{_cm(step)} {where}", reserved)
+            return pose, f"{obj.name} {said}"
         regions = [r.name for r in state.scene.regions]
         raise ClarificationError(f"where is {target!r}? say a region ({', '.join(regions) or 'none in this scene'}), "
                                  "a side of another object, a distance and direction, or a person", target, regions)

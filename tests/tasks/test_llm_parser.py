@@ -7,6 +7,7 @@ check the plumbing (offline loading, retry and validation paths, the cache), not
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
 
@@ -123,3 +124,81 @@ def test_run_command_gives_image_models_the_camera_image(desk):
         del rig.cameras["elbow"]
         assert world.time == t0
     assert seen[0].shape == (4, 6, 3) and int(seen[0][0, 0, 0]) == 7
+
+
+def _reply_parser(*replies, retries=0):
+    it = iter(replies)
+    return LLMParser(generate=lambda p, i: next(it), config=LLMConfig(max_retries=retries))
+
+
+@pytest.mark.parametrize("goal, fragment", [
+    ('{"object": "book", "x": -0.15, "y": -0.22, "yaw_deg": 1e300}', "the angle 'yaw_deg 1e+300'"),
+    ('{"object": "book", "x": -0.15, "y": -0.22, "yaw_deg": 400}', "at most 360 degrees"),
+    ('{"object": "book", "x": 1e308, "y": 0}', "less than or equal to 10"),
+    ('{"object": "book", "x": "0.1", "y": 0}', "valid number"),
+    ('{"object": "book", "x": true, "y": 0}', "valid number"),
+    ('{"object": "book", "x": NaN, "y": 0}', "finite number"),
+    ('{"object": "book", "x": 0.05, "y": 0.0}', "overlaps keyboard at its pose (0.050, 0.000)"),
+])
+def test_llm_replies_get_the_same_number_checks(desk_state, goal, fragment):
+    parser = _reply_parser('{"goals": [' + goal + ']}')
+    with pytest.raises(ConfigError, match="no valid goals") as info:
+        parser.parse("move the book", desk_state)
+    assert fragment in str(info.value)
+    if "overlaps" in fragment:
+        assert "goal for book" in str(info.value)  # names both objects
+
+
+def test_a_goal_may_use_a_place_an_earlier_goal_freed(desk_state):
+    reply = ('{"goals": [{"object": "keyboard", "x": 0.05, "y": 0.33}, {"object": "book", "x": 0.05, "y": 0.0}]}')
+    gs = _reply_parser(reply).parse("swap", desk_state)
+    assert [(g.object, g.x, g.y) for g in gs.goals] == [("keyboard", 0.05, 0.33), ("book", 0.05, 0.0)]
+    reply_wrong_order = ('{"goals": [{"object": "book", "x": 0.05, "y": 0.0}, '
+                         '{"object": "keyboard", "x": 0.05, "y": 0.33}]}')
+    with pytest.raises(ConfigError, match="overlaps keyboard"):
+        _reply_parser(reply_wrong_order).parse("swap", desk_state)
+
+
+@pytest.mark.parametrize("junk", ["{" * 100_000, '{"a":' * 20_000, '{"a": "' * 15_000, "x" * 100_000,
+                                  "[" * 50_000 + '{"goals": 1', '{"a": ' + "9" * 100_000 + "}"])
+def test_json_extraction_is_linear_on_a_100_kb_reply(junk):
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="no JSON object"):
+        extract_json(junk)
+    assert time.perf_counter() - t0 < 0.5
+    t0 = time.perf_counter()
+    if junk.startswith('{"a":{'):  # 20000 nested objects: the bounded search gives up before the real one
+        with pytest.raises(ValueError, match="no JSON object"):
+            extract_json(junk + ' then {"goals": []}')
+    else:
+        assert extract_json(junk + ' then {"goals": []}') == {"goals": []}
+    assert time.perf_counter() - t0 < 0.5
+
+
+def test_json_extraction_finds_the_object_after_junk_and_skips_non_objects():
+    assert extract_json("x" * 100_000 + ' {"goals": []} tail') == {"goals": []}
+    assert extract_json('[1, {"no": 1}] and {"goals": [2]}') == {"no": 1}
+    assert extract_json('{bad} {"goals": [3]}') == {"goals": [3]}
+    with pytest.raises(ValueError, match="at most"):
+        extract_json("{" * 1_000_001)
+
+
+def test_non_string_cache_entries_are_ignored(desk_state, tmp_path):
+    from tasks.parsing.llm import ResponseCache
+
+    cache = tmp_path / "c.json"
+    key = ResponseCache.key("<replay>", build_prompt("move the book", desk_state), None)
+    cache.write_text(json.dumps({key: {"goals": "not a string"}}))
+    with pytest.raises(ConfigError, match="not cached"):  # ignored: replay-only has nothing to give
+        LLMParser(cache_file=cache).parse("move the book", desk_state)
+    parser = LLMParser(cache_file=cache, generate=lambda p, i: VALID)
+    assert parser.parse("move the book", desk_state).goals[0].object == "large can" and parser.calls == 1
+    assert isinstance(json.loads(cache.read_text())[key], str)  # replaced by the real reply
+
+
+@pytest.mark.parametrize("content", ['{"k": ' + "9" * 5000 + "}", "[" * 100_000, '{"k": NaN', b"\xff\xfe"])
+def test_unreadable_cache_files_are_config_errors(tmp_path, content):
+    cache = tmp_path / "c.json"
+    cache.write_bytes(content if isinstance(content, bytes) else content.encode())
+    with pytest.raises(ConfigError, match="LLM response cache .* unreadable"):
+        LLMParser(cache_file=cache)

@@ -44,6 +44,7 @@ __all__ = [
     "YamlFileError",
     "duplicate_keys",
     "parse_yaml_text",
+    "path_is",
     "read_text_file",
     "read_yaml_file",
     "safe_resolve",
@@ -108,13 +109,30 @@ def _dotted(loc: tuple[str | int, ...]) -> str:
 
 
 # ---------------------------------------------------------------------- files
+def path_is(path: str | Path, kind: str = "file") -> bool:
+    """Whether ``path`` is an existing ``kind`` ("file", "dir" or "any": anything, a dangling link included);
+    False for any path the system refuses (too long, an embedded NUL, a link loop) instead of raising."""
+    try:
+        p = Path(path).expanduser()
+        if kind == "file":
+            return p.is_file()
+        if kind == "dir":
+            return p.is_dir()
+        return p.exists() or p.is_symlink()
+    except (OSError, ValueError, RuntimeError):
+        return False
+
+
 def safe_resolve(path: Path) -> Path:
     """``path`` made absolute with symbolic links resolved where possible; never raises (a link loop
     or an unreadable folder leaves the rest of the path as written)."""
     try:
         return path.expanduser().resolve()
-    except (OSError, RuntimeError):  # RuntimeError: a symlink loop (Python < 3.13)
-        return Path(os.path.abspath(path.expanduser()))
+    except (OSError, RuntimeError, ValueError):  # RuntimeError: a symlink loop (Python < 3.13)
+        try:
+            return Path(os.path.abspath(path.expanduser()))
+        except (OSError, ValueError):
+            return path
 
 
 def read_text_file(path: str | Path, error: ErrorFactory, what: str = "file", max_bytes: int = MAX_YAML_BYTES) -> str:
@@ -129,6 +147,8 @@ def read_text_file(path: str | Path, error: ErrorFactory, what: str = "file", ma
 
     try:
         st = os.stat(path)
+    except ValueError:  # an embedded NUL character
+        raise fail(f"is not a valid {what} path") from None
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             raise fail(f"symbolic link loop: the {what} path never reaches a file") from None

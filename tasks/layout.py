@@ -34,7 +34,7 @@ from hardware.scene.diagnostics import locate
 from hardware.scene.loader import scene_from_document
 from hardware.scene.polygon import overlap_depth
 from hardware.scene.ranges import Coordinate, YawDeg
-from hardware.yamlio import YamlDocument, parse_yaml_text, read_text_file, safe_resolve
+from hardware.yamlio import YamlDocument, parse_yaml_text, path_is, read_text_file, safe_resolve
 
 from .goals import Goal, SceneState
 from .placement import PlacementConfig, on_table, region_slot
@@ -109,15 +109,15 @@ def _scene(spec: str | dict[str, Any], node: yaml.Node | None, base: Path, sourc
     path = Path(spec).expanduser()
     if not path.is_absolute():
         path = base / path
-    if path.is_file():
+    if path_is(path, "file"):
         return load_scene(path)
     if spec in builtins:
         return load_scene(builtins[spec])
     if Path(spec).stem in builtins and not Path(spec).parent.parts:
         return load_scene(builtins[Path(spec).stem])
-    if path.exists() or path.is_symlink():  # a directory, a link loop: load_scene says which
+    if path_is(path, "any"):  # a directory, a link loop: load_scene says which
         return load_scene(path)
-    raise ConfigError(f"{source}: scene {spec!r}: no file at {path} and not a built-in scene "
+    raise ConfigError(f"{source}: scene {spec[:200]!r}: no file at {str(path)[:300]} and not a built-in scene "
                       f"({', '.join(builtins)})")
 
 

@@ -22,7 +22,7 @@ from ..errors import ConfigError
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
 from ..rig import Rig
 from ..safety import SafeRig, SafetyConfig, make_safe_rig
-from ..yamlio import YamlFileError, read_yaml_file
+from ..yamlio import YamlFileError, path_is, read_yaml_file
 from .aruco import ArucoTrackerConfig, MarkerSpec
 from .clock import WallClock
 from .config import HardwareConfig, read_pose_file
@@ -50,7 +50,7 @@ def read_zero_offsets(path: str | Path) -> np.ndarray:
     """(16,) rad from a ``zero_offsets_deg`` YAML (written by :mod:`hardware.calibration.hand_zero`); each offset
     finite and within +-30 deg (:data:`~hardware.drivers.limits.MAX_ZERO_OFFSET_DEG`)."""
     path = Path(path)
-    if not (path.exists() or path.is_symlink()):
+    if not path_is(path, "any"):
         raise ConfigError(f"{path}: zero-offset file not found (run `hardware.calibration.hand_zero`)")
     doc = read_yaml_file(path, YamlFileError, "zero-offset file")
     doc.refuse_duplicates(YamlFileError)

@@ -24,7 +24,7 @@ from ..geometry import Pose3D, mat_to_quat
 from ..interfaces.arm import WorkspaceBounds
 from ..scene.checks import raise_problems
 from ..scene.diagnostics import duplicate_key_problems, problems_from_validation_error
-from ..yamlio import parse_yaml_text, read_text_file, read_yaml_file, safe_resolve
+from ..yamlio import parse_yaml_text, path_is, read_text_file, read_yaml_file, safe_resolve
 from .limits import (
     MAX_BASE_DISTANCE_M,
     MAX_CAMERA_DISTANCE_M,
@@ -90,9 +90,9 @@ class Transform(_Model):
     def _one_rotation(self) -> Transform:
         if self.rpy_deg is not None and self.quat_wxyz is not None:
             raise_problems([(("quat_wxyz",), "give either rpy_deg or quat_wxyz, not both")])
-        if self.quat_wxyz is not None and not 0.5 < float(np.linalg.norm(self.quat_wxyz)) < 1.5:
+        if self.quat_wxyz is not None and not 0.5 < math.hypot(*self.quat_wxyz) < 1.5:
             raise_problems([(("quat_wxyz",), f"must be a unit quaternion (got norm "
-                                             f"{float(np.linalg.norm(self.quat_wxyz)):.3f})")])
+                                             f"{math.hypot(*self.quat_wxyz):.3g})")])
         bad = [(("rpy_deg", i), f"must be in -{MAX_RPY_DEG:g} .. {MAX_RPY_DEG:g} deg (got {a:g})")
                for i, a in enumerate(self.rpy_deg or ()) if abs(a) > MAX_RPY_DEG]
         if bad:
@@ -109,7 +109,7 @@ def _far(t: Transform | None, loc: tuple, max_m: float, what: str) -> list[tuple
     """A problem when ``t``'s position is farther than ``max_m`` from its parent frame's origin."""
     if t is None:
         return []
-    d = float(np.linalg.norm(t.position_m))
+    d = math.hypot(*t.position_m)  # no overflow warning for 1e308
     if d > max_m:
         return [((*loc, "position_m"), f"{what} is {d:.3g} m from its frame's origin; at most {max_m:g} m is "
                                        "physically sensible (hardware/drivers/limits.py)")]
@@ -335,7 +335,7 @@ def load_hardware_config_text(text: str, source: str = "<string>", base_dir: Pat
 def load_hardware_config(path: str | Path) -> HardwareConfig:
     """Load and validate the hardware configuration file at ``path``."""
     path = Path(path).expanduser()
-    if not (path.exists() or path.is_symlink()):
+    if not path_is(path, "any"):
         raise HardwareConfigError(str(path), [f"{path}: file not found (looked for {safe_resolve(path)}); an example "
                                               f"is {EXAMPLE_CONFIG}"])
     text = read_text_file(path, HardwareConfigError, "hardware config file")
@@ -356,7 +356,7 @@ def write_pose_file(path: str | Path, key: str, pose: Pose3D, **info: Any) -> Pa
 def read_pose_file(path: str | Path, key: str) -> Pose3D:
     """The pose stored under ``key`` by :func:`write_pose_file`; ConfigError naming the file otherwise."""
     path = Path(path)
-    if not (path.exists() or path.is_symlink()):
+    if not path_is(path, "any"):
         raise ConfigError(f"{path}: pose file not found (run the calibration that writes it)")
     doc = read_yaml_file(path, PoseFileError, "pose file")
     doc.refuse_duplicates(PoseFileError)

@@ -36,6 +36,7 @@ Allegro zero offsets            -30 .. 30 deg       under half the narrowest joi
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
@@ -80,7 +81,7 @@ def workspace_reach_problem(lower_m: tuple[float, float, float], upper_m: tuple[
     """Why the workspace box (table frame, m) is not a limit for an FR3 at ``base_in_table``, or None."""
     shoulder = base_in_table.transform_points(np.array([[0.0, 0.0, FR3_SHOULDER_HEIGHT_M]]))[0]
     corners = np.array(list(itertools.product(*zip(lower_m, upper_m, strict=True))), dtype=float)
-    dist = np.linalg.norm(corners - shoulder, axis=1)
+    dist = np.array([math.hypot(*(c - shoulder)) for c in corners])  # no overflow warning for huge boxes
     worst = int(np.argmax(dist))
     if dist[worst] > MAX_WORKSPACE_REACH_M:
         return (f"the corner {np.round(corners[worst], 3).tolist()} m is {dist[worst]:.2f} m from the arm's joint-2 "

@@ -14,7 +14,7 @@ import yaml
 from pydantic import ValidationError
 
 from ..errors import SceneError
-from ..yamlio import YamlDocument, parse_yaml_text, read_text_file, safe_resolve
+from ..yamlio import YamlDocument, parse_yaml_text, path_is, read_text_file, safe_resolve
 from .diagnostics import duplicate_key_problems, problems_from_validation_error
 from .schema import Scene
 
@@ -111,10 +111,10 @@ def resolve_scene(name_or_path: str | Path | None) -> Path:
     if key in builtins:
         return builtins[key]
     path = Path(key).expanduser()
-    if path.is_file() or path.is_dir() or path.is_symlink():  # load_scene says what is wrong with it
+    if path_is(path, "any"):  # a file, or something load_scene says is wrong (a directory, a link loop)
         return path
     raise SceneError(
         key,
-        [f"{key}: no such scene: not a built-in scene name ({', '.join(builtins)}) and no file at "
-         f"{safe_resolve(path)}"],
+        [f"{key[:300]}: no such scene: not a built-in scene name ({', '.join(builtins)}) and no file at "
+         f"{str(safe_resolve(path))[:300]}"],
     )

@@ -40,6 +40,8 @@ def mesh_path_problem(path: Path) -> str | None:
     not a regular file, too large), or None."""
     try:
         st = os.stat(path)
+    except ValueError:  # an embedded NUL character
+        return f"mesh file {str(path)!r} is not a valid path"
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             return f"mesh file {path}: symbolic link loop, the path never reaches a file"

@@ -11,7 +11,7 @@ targets:
 Objects not listed stay where they are and count as obstacles. :func:`load_layout` checks every
 target - known object (name or alias), region exists, outline on the table, no two objects on one spot,
 yaw within +-3600 degrees - and raises :class:`LayoutError` (a ConfigError: the CLI exits 2) listing each
-problem with its line. The file is read once with the bounds of :mod:`hardware.yamlio` (size, aliases,
+problem with its line. The file is read once with the bounds of :mod:`hardware.scene.yamlio` (size, aliases,
 nesting); a key given twice (a second ``book:``, a second ``scene:``) is refused, never silently the
 winner. An inline scene is validated from the layout's own YAML nodes, so its problems carry the
 layout file's lines.
@@ -34,7 +34,7 @@ from hardware.scene.diagnostics import locate
 from hardware.scene.loader import scene_from_document
 from hardware.scene.polygon import overlap_depth
 from hardware.scene.ranges import Coordinate, YawDeg
-from hardware.yamlio import YamlDocument, parse_yaml_text, path_is, read_text_file, safe_resolve
+from hardware.scene.yamlio import YamlDocument, parse_yaml_text, path_is, read_text_file, safe_resolve
 
 from .goals import Goal, SceneState
 from .placement import PlacementConfig, on_table, region_slot

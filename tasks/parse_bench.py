@@ -17,7 +17,7 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import Scene, load_scene, resolve_scene
 from hardware.scene.schema import CylinderObject
-from hardware.yamlio import YamlFileError, read_yaml_file
+from hardware.scene.yamlio import YamlFileError, read_yaml_file
 from skills.move_goal import wrap_angle
 
 from .goals import ClarificationError, SceneState

@@ -22,7 +22,7 @@ from ..errors import ConfigError
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
 from ..rig import Rig
 from ..safety import SafeRig, SafetyConfig, make_safe_rig
-from ..yamlio import YamlFileError, path_is, read_yaml_file
+from ..scene.yamlio import YamlFileError, path_is, read_yaml_file
 from .aruco import ArucoTrackerConfig, MarkerSpec
 from .clock import WallClock
 from .config import HardwareConfig, read_pose_file

@@ -24,7 +24,7 @@ from ..geometry import Pose3D, mat_to_quat
 from ..interfaces.arm import WorkspaceBounds
 from ..scene.checks import raise_problems
 from ..scene.diagnostics import duplicate_key_problems, problems_from_validation_error
-from ..yamlio import parse_yaml_text, path_is, read_text_file, read_yaml_file, safe_resolve
+from ..scene.yamlio import parse_yaml_text, path_is, read_text_file, read_yaml_file, safe_resolve
 from .limits import (
     MAX_BASE_DISTANCE_M,
     MAX_CAMERA_DISTANCE_M,

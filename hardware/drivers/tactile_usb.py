@@ -38,6 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..allegro import FINGERS
 from ..errors import ConfigError, DeviceError
 from ..interfaces import TactileSensor
+from ..scene.yamlio import read_yaml_file
 from ..tactile_layout import TactileScales
 from ..tactile_vision import (
     DepthLUT,
@@ -49,7 +50,6 @@ from ..tactile_vision import (
     check_frame,
 )
 from ..types import TactileFrame
-from ..yamlio import read_yaml_file
 
 __all__ = ["FingerCamera", "TactileCamera", "TactileUSBConfig", "USBTactileSensor", "from_hardware_config",
            "load_tactile_config"]
@@ -108,7 +108,7 @@ class TactileConfigError(ConfigError):
 
 def load_tactile_config(path: str | Path) -> tuple[TactileUSBConfig, Path]:
     """(config, the directory relative paths in it are resolved against) from a YAML file (read with the
-    bounds of :mod:`hardware.yamlio`: size, aliases, duplicate keys)."""
+    bounds of :mod:`hardware.scene.yamlio`: size, aliases, duplicate keys)."""
     path = Path(path)
     doc = read_yaml_file(path, TactileConfigError, "tactile sensor config")
     doc.refuse_duplicates(TactileConfigError)

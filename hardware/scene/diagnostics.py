@@ -20,9 +20,9 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from ..yamlio import duplicate_keys
 from .checks import PROBLEMS_ERROR_TYPE, Loc
 from .schema import SHAPES
+from .yamlio import duplicate_keys
 
 __all__ = ["locate", "problems_from_validation_error", "duplicate_key_problems"]
 

@@ -14,9 +14,9 @@ import yaml
 from pydantic import ValidationError
 
 from ..errors import SceneError
-from ..yamlio import YamlDocument, parse_yaml_text, path_is, read_text_file, safe_resolve
 from .diagnostics import duplicate_key_problems, problems_from_validation_error
 from .schema import Scene
+from .yamlio import YamlDocument, parse_yaml_text, path_is, read_text_file, safe_resolve
 
 __all__ = [
     "DATA_DIR",
@@ -37,7 +37,7 @@ DEFAULT_SCENE = "default"
 
 
 def parse_yaml(text: str, source: str, error: type[Exception]) -> tuple[yaml.Node | None, Any]:
-    """``(node, data)`` of YAML ``text``, parsed once within the bounds of :mod:`hardware.yamlio`; a syntax
+    """``(node, data)`` of YAML ``text``, parsed once within the bounds of :mod:`hardware.scene.yamlio`; a syntax
     error or a broken bound raises ``error(source, [message])`` naming the file and line."""
     doc = parse_yaml_text(text, source, error)  # type: ignore[arg-type]
     return doc.node, doc.data

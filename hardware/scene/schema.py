@@ -38,7 +38,6 @@ from pydantic import (
 
 from ..errors import RegistryError
 from ..geometry import Pose2D
-from ..yamlio import safe_resolve
 from . import meshes
 from .checks import raise_problems, scene_problems, table_problems
 from .colors import RGBA, parse_color
@@ -54,6 +53,7 @@ from .ranges import (
     YawDeg,
     number,
 )
+from .yamlio import safe_resolve
 
 __all__ = [
     "ShapeName",

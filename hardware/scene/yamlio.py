@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 __all__ = [
     "MAX_INT_DIGITS",

@@ -14,7 +14,7 @@ from hardware.drivers.config import HardwareConfigError, load_hardware_config, r
 from hardware.drivers.tactile_usb import load_tactile_config
 from hardware.errors import ConfigError, SceneError
 from hardware.scene import load_scene, load_scene_text
-from hardware.yamlio import (
+from hardware.scene.yamlio import (
     MAX_YAML_BYTES,
     YamlFileError,
     duplicate_keys,

@@ -74,6 +74,8 @@ def _read_head(path: Path) -> tuple[bytes | None, str]:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
     except FileNotFoundError:
         return None, "absent"
+    except ValueError:  # an embedded NUL character
+        return None, "is not a valid path"
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             return None, "is a symbolic link, not a latch file"
@@ -146,8 +148,12 @@ def trigger_estop(path: str | Path, reason: str = "emergency stop") -> Path:
         raise EstopFileError(path, f"{info}; refusing to overwrite it (point the latch at a file of its own)")
     text = str(reason)[:MAX_REASON_CHARS]
     now = time.time()
+    try:
+        host = socket.gethostname()
+    except OSError:
+        host = ""
     body = json.dumps({LATCH_KEY: LATCH_VERSION, "reason": text, "time": now if math.isfinite(now) else None,
-                       "pid": os.getpid(), "host": socket.gethostname()})
+                       "pid": os.getpid(), "host": host})
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -221,4 +227,6 @@ def emergency_stop(path: Path | None, reason: str, fallback: Path | None | objec
             return StopOutcome(trigger_estop(target, reason), tuple(errors))
         except EstopFileError as exc:
             errors.append(str(exc))
+        except Exception as exc:  # noqa: BLE001 - whatever breaks one latch, the fallback is still tried
+            errors.append(f"e-stop latch {target}: setting it failed ({type(exc).__name__}: {exc})")
     return StopOutcome(None, tuple(errors))

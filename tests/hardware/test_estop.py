@@ -115,6 +115,9 @@ def test_emergency_stop_falls_back_to_the_machine_latch(tmp_path):
     assert read_estop(machine)["reason"] == "stop"
     both_bad = emergency_stop(tmp_path, "stop", fallback=tmp_path)
     assert both_bad.set_at is None and len(both_bad.errors) == 1
+    nul = emergency_stop(tmp_path / "a\x00b.json", "stop", fallback=machine)  # a path the system refuses
+    assert nul.set_at == machine and "not a valid path" in nul.errors[0]
+    assert read_estop(tmp_path / "a\x00b.json")["reason"].endswith("treated as an emergency stop")
 
 
 def test_a_foreign_file_at_the_latch_path_stops_the_rig(tmp_path):

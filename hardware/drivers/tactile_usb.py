@@ -71,7 +71,7 @@ class TactileUSBConfig(BaseModel):
     fps: float = Field(120.0, gt=0, le=1000, allow_inf_nan=False)
     fourcc: str = Field("MJPG", description="pixel format, set before size and fps")
     reference_frames: int = Field(16, ge=1, le=256, description="unloaded frames averaged into the reference")
-    stale_after_s: float = Field(0.1, gt=0, le=1.0, allow_inf_nan=False)
+    stale_after_s: float = Field(0.1, gt=0, le=60.0, allow_inf_nan=False, description="s; video files may need more")
     max_identical_frames: int = Field(30, ge=1, description="identical frames in a row that count as frozen")
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"

@@ -21,10 +21,12 @@ from hardware.scene import Scene
 from ..goals import ClarificationError, GoalSet, SceneState
 from ..placement import on_table
 
-__all__ = ["DEFAULT_PARSER", "GoalParser", "available_parsers", "get_parser", "parse_command", "register_parser",
+__all__ = ["DEFAULT_PARSER", "MAX_COMMAND_CHARS", "GoalParser", "available_parsers", "get_parser", "parse_command", "register_parser",
            "validate_goals"]
 
 DEFAULT_PARSER = "offline"
+MAX_COMMAND_CHARS = 10_000
+"""Longest command parsed: a sentence or a few; the parsers' work grows with the length."""
 _BUILTIN_MODULES = {"offline": "tasks.parsing.offline", "llm": "tasks.parsing.llm"}
 _REGISTRY: dict[str, type[GoalParser]] = {}
 
@@ -83,6 +85,9 @@ def parse_command(text: str, scene: Scene | SceneState, parser: str | GoalParser
     """Parse ``text`` against ``scene`` (a Scene, its file poses, or a SceneState) with ``parser``."""
     if not text or not text.strip():
         raise ClarificationError("the command is empty; say what to move where, e.g. 'move the book to region 1'")
+    if len(text) > MAX_COMMAND_CHARS:
+        raise ConfigError(f"the command has {len(text)} characters; at most {MAX_COMMAND_CHARS} are read (say one "
+                          "thing to do, or a few joined by 'and then')")
     state = scene if isinstance(scene, SceneState) else SceneState(scene)
     p = parser if isinstance(parser, GoalParser) else get_parser(parser, **options)
     return validate_goals(p.parse(text, state, image), state)

@@ -131,6 +131,10 @@ def _cm(step_m: float) -> str:
     return f"{step_m * 100:.4g} cm"
 
 
+def _listing(items: list[str], most: int = 3) -> str:
+    return ", ".join(repr(i) for i in items[:most]) + (", ..." if len(items) > most else "")
+
+
 def _refuse_unused(target: str, what: str, angles: bool = False) -> None:
     """ClarificationError when ``target`` holds a distance (or, with ``angles``, an angle) that ``what``
     does not use: such a number would be dropped silently ("to the second region -10 mm")."""
@@ -327,6 +331,11 @@ class OfflineParser(GoalParser):
     def _rotation(target: str, verb: str) -> float | None:
         """Relative yaw change (rad) named in ``target``: "by 45 degrees", "90 degrees clockwise", "around"."""
         sign = -1.0 if re.search(r"(?<!counter)(?<!counter-)(?<!anti)(?<!anti-)\bclockwise\b", target) else 1.0
+        angles = [a.group(0) for a in RE_ANGLE.finditer(target)]
+        if len(angles) > 1:  # only one would be used: the others would be dropped silently
+            raise ClarificationError(f"{len(angles)} angles in one move ({_listing(angles)}); give one "
+                                     "rotation per step, e.g. 'rotate it by 45 degrees and then by 10 degrees'",
+                                     target, [])
         m = re.search(rf"(?:\bby\s+)?(?P<num>{NUM})\s*(?P<unit>{ANGLE})\b", target)
         if re.search(rf"\bto\s+(?:{NUM})\s*(?:{ANGLE})\b", target) and verb in ROTATE_VERBS:
             return None
@@ -385,6 +394,10 @@ class OfflineParser(GoalParser):
             return spot, f"{obj.name} to the table centre"
         d = RE_DIRECTION.search(target_wo_rot)
         if d:
+            given = re.findall(rf"(?<![\w.+-]){NUM_LIT}", target_wo_rot)
+            if len(given) > 1:  # one distance per move: the others would be dropped silently
+                raise ClarificationError(f"{len(given)} distances in one move ({_listing(given)}); give one "
+                                         "per step, e.g. 'move it 10 cm forward and then 5 cm left'", target, [])
             unit = np.asarray(DIRECTIONS[d.group("dir")], dtype=float)
             dist = RE_DIST.search(target_wo_rot)
             bare = re.search(rf"(?:\bby\s+)?(?P<num>{NUM})(?!\s*(?:{ANGLE})\b)(?![\w.])", target_wo_rot)

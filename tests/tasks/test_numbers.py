@@ -161,3 +161,21 @@ def test_dexmove_run_refuses_before_anything_moves(monkeypatch):
 def test_a_quantity_the_target_does_not_use_is_refused(desk_state, text, fragment):
     with pytest.raises(ClarificationError, match=re.escape(fragment)):
         parse_command(text, desk_state)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("move the book 10 cm forward 5 cm left", "2 distances in one move ('10', '5')"),
+    ("rotate the book by 10 degrees by 20 degrees", "2 angles in one move ('10 degrees', '20 degrees')"),
+    ("rotate the book by 10 degrees " * 300, "300 angles in one move ('10 degrees', '10 degrees', '10 degrees', ...)"),
+])
+def test_a_second_quantity_in_one_move_is_not_dropped(desk_state, text, fragment):
+    with pytest.raises(ClarificationError, match=re.escape(fragment)):
+        parse_command(text, desk_state)
+
+
+def test_a_very_long_command_is_refused():
+    from tasks.parsing.base import MAX_COMMAND_CHARS
+
+    res = runner.invoke(app, ["parse", "move the book and " * 1000])
+    assert len("move the book and " * 1000) > MAX_COMMAND_CHARS
+    assert res.exit_code == 2 and "at most 10000 are read" in " ".join(res.output.split())

@@ -154,12 +154,14 @@ def scene_problems(scene: Scene) -> list[Problem]:
     radius = {i: float(np.linalg.norm(fp - fp.mean(0), axis=1).max()) for i, fp in footprints.items()}
     centre = {i: fp.mean(0) for i, fp in footprints.items()}
     keys = sorted(footprints)
+    overlapping: set[int] = set()  # one report per object: a pile of N objects is N - 1 problems, not N^2 / 2
     for a_idx, i in enumerate(keys):
         for j in keys[a_idx + 1 :]:
-            if np.linalg.norm(centre[i] - centre[j]) > radius[i] + radius[j]:
+            if j in overlapping or np.linalg.norm(centre[i] - centre[j]) > radius[i] + radius[j]:
                 continue
             depth = overlap_depth(footprints[i], footprints[j])
             if depth > OVERLAP_TOLERANCE_M:
+                overlapping.add(j)
                 problems.append(
                     (("objects", j, "pose"), f"object {scene.objects[j].name!r} overlaps {labels[i]} by "
                      f"{depth:.3f} m on the table; move one of them (touching is allowed)")

@@ -17,6 +17,10 @@ yaw (degrees)          -3600 .. 3600      ten turns either way
 positions (m)          -10 .. 10          centres, poses, people, landmarks, part offsets: near the table
 mesh ``scale``         1e-4 .. 1e4        unit conversions (mm -> m is 0.001)
 =====================  =================  ===========================================================
+
+Lists are bounded too (the pairwise overlap checks grow with the square of the object count): at most
+:data:`MAX_OBJECTS` objects, :data:`MAX_LIST` regions, people, friction patches, compound parts,
+landmarks and aliases each.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ __all__ = [
     "AREA_SIZE_RANGE_M",
     "FRICTION_RANGE",
     "MASS_RANGE_KG",
+    "MAX_LIST",
+    "MAX_OBJECTS",
     "MAX_POSITION_M",
     "MAX_YAW_DEG",
     "MESH_SCALE_RANGE",
@@ -54,6 +60,10 @@ FRICTION_RANGE = (0.01, 3.0)
 MAX_YAW_DEG = 3600.0
 MAX_POSITION_M = 10.0
 MESH_SCALE_RANGE = (1e-4, 1e4)
+MAX_OBJECTS = 100
+"""Most objects in one scene (a cluttered desk holds tens; the pairwise checks of 100 take about a second)."""
+MAX_LIST = 100
+"""Most regions, people, patches, parts of one compound, landmarks or aliases of one object."""
 
 
 def number(value: Any) -> Any:

@@ -43,6 +43,8 @@ from .checks import raise_problems, scene_problems, table_problems
 from .colors import RGBA, parse_color
 from .polygon import circle_polygon, convex_hull_2d, rectangle
 from .ranges import (
+    MAX_LIST,
+    MAX_OBJECTS,
     AreaSide,
     Coordinate,
     FrictionCoefficient,
@@ -137,7 +139,8 @@ class Table(_Model):
 
     size: tuple[TableSide, TableSide] = Field(description="full extents (x, y) of the table top, m, 0.1 .. 5")
     friction: FrictionCoefficient = Field(0.5, description="Coulomb friction coefficient of the bare table, 0.01 .. 3")
-    patches: list[FrictionPatch] = Field(default_factory=list, description="friction strips on the table")
+    patches: list[FrictionPatch] = Field(default_factory=list, max_length=MAX_LIST,
+                                         description="friction strips on the table")
     friction_combine: FrictionCombine = Field(
         "geometric",
         description="how an object's and a surface's friction coefficients mix in a contact "
@@ -196,7 +199,7 @@ class Landmark(_Model):
 
     name: Name = Field(description="what language calls this part, e.g. 'grip'")
     pos: Vec2 = Field(description="(x, y) in the object frame, m")
-    aliases: list[Name] = Field(default_factory=list, description="other names, e.g. 'handle'")
+    aliases: list[Name] = Field(default_factory=list, max_length=MAX_LIST, description="other names, e.g. 'handle'")
 
     _clean = field_validator("name")(_clean_name)
 
@@ -215,14 +218,14 @@ class ObjectBase(_Model):
     friction: FrictionCoefficient | None = Field(None, description="Coulomb friction coefficient, 0.01 .. 3; None: "
                                                  "simulator default")
     color: str | None = Field(None, description="CSS colour name or '#rrggbb'")
-    aliases: list[Name] = Field(default_factory=list, description="other names language may use")
+    aliases: list[Name] = Field(default_factory=list, max_length=MAX_LIST, description="other names language may use")
     pose: tuple[Coordinate, Coordinate, YawDeg] = Field(description="[x (m), y (m), yaw (deg)] in the table frame")
     com_offset: Vec3 = Field(
         (0.0, 0.0, 0.0), description="centre of mass minus geometric (bounding-box) centre, object frame, m"
     )
     category: str | None = Field(None, description="free text kind, e.g. 'book', 'can'")
     landmarks: list[Landmark] = Field(
-        default_factory=list, description="named points on the object (grip, handle), object frame, m"
+        default_factory=list, max_length=MAX_LIST, description="named points on the object (grip, handle), object frame, m"
     )
 
     DEFAULT_RGBA: ClassVar[RGBA] = (0.6, 0.6, 0.6, 1.0)
@@ -349,7 +352,7 @@ class CompoundObject(ObjectBase):
     """A rigid union of boxes (e.g. stacked LEGO bricks) given in the object frame."""
 
     shape: Literal["compound"] = "compound"
-    parts: list[BoxPart] = Field(min_length=1, description="boxes in the object frame")
+    parts: list[BoxPart] = Field(min_length=1, max_length=MAX_LIST, description="boxes in the object frame")
 
     DEFAULT_RGBA: ClassVar[RGBA] = (0.85, 0.85, 0.8, 1.0)
 
@@ -521,9 +524,9 @@ class Scene(_Model):
     name: Name
     description: str | None = None
     table: Table
-    objects: list[SceneObject] = Field(min_length=1)
-    regions: list[Region] = Field(default_factory=list)
-    people: list[Person] = Field(default_factory=list)
+    objects: list[SceneObject] = Field(min_length=1, max_length=MAX_OBJECTS)
+    regions: list[Region] = Field(default_factory=list, max_length=MAX_LIST)
+    people: list[Person] = Field(default_factory=list, max_length=MAX_LIST)
 
     _source_path: Path | None = PrivateAttr(None)
 

@@ -4,7 +4,7 @@
 (for line numbers) and the plain data, built from that one tree (the text is parsed once). Before
 anything walks the tree it is bounded, so a hostile file cannot hang a loader:
 
-* the file (or text) is at most :data:`MAX_YAML_BYTES` (1 MiB);
+* the file (or text) is at most :data:`MAX_YAML_BYTES` (256 KiB);
 * the tree, with every alias expanded, has at most :data:`MAX_YAML_NODES` nodes and nests at most
   :data:`MAX_YAML_DEPTH` levels; a recursive alias (an anchor used inside itself) is refused. The
   count follows each shared node once (memo), so a "billion laughs" alias bomb is measured in
@@ -50,8 +50,10 @@ __all__ = [
     "safe_resolve",
 ]
 
-MAX_YAML_BYTES = 1 << 20
-"""Largest YAML file (bytes) any loader reads: 1 MiB, a hundred times the largest shipped scene."""
+MAX_YAML_BYTES = 256 << 10
+"""Largest YAML file (bytes) any loader reads: 256 KiB, sixteen times the largest shipped file (the parse
+benchmark's command set). Parsing is pure Python (PyYAML's safe loader, for its exact line marks): a
+file this size takes a second or two on a busy 2-core machine, a 1 MiB one half a minute."""
 MAX_YAML_NODES = 100_000
 """Most nodes (scalars, lists, mappings) a document may hold once aliases are expanded."""
 MAX_YAML_DEPTH = 64
@@ -218,8 +220,10 @@ def _bound_problem(root: yaml.Node) -> tuple[yaml.Node, str] | None:
             size[key] = 1 + sum(size[id(k)] for k in kids)
             depth[key] = 1 + max((depth[id(k)] for k in kids), default=0)
             if size[key] > MAX_YAML_NODES:
-                return node, (f"the document expands to more than {MAX_YAML_NODES} values (aliases repeat "
-                              "what they name: an alias bomb?); write the values out or split the file")
+                if len(size) * 2 < size[key]:  # far fewer distinct nodes than expanded ones: aliases did it
+                    return node, (f"the document expands to more than {MAX_YAML_NODES} values (aliases repeat "
+                                  "what they name: an alias bomb?); write the values out or split the file")
+                return node, f"the document has more than {MAX_YAML_NODES} values; split it into smaller files"
             if depth[key] > MAX_YAML_DEPTH:
                 return node, f"lists and mappings nest more than {MAX_YAML_DEPTH} levels deep"
             continue

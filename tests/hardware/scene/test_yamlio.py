@@ -76,7 +76,7 @@ def test_files_that_are_not_files(tmp_path):
     (tmp_path / "latin1.yaml").write_bytes(b"name: caf\xe9\n")
     fifo = tmp_path / "fifo.yaml"
     os.mkfifo(fifo)
-    cases = {"dir.yaml": "is a directory", "a.yaml": "symbolic link loop", "big.yaml": "at most 1048576 bytes",
+    cases = {"dir.yaml": "is a directory", "a.yaml": "symbolic link loop", "big.yaml": f"at most {MAX_YAML_BYTES} bytes",
              "latin1.yaml": "not UTF-8", "fifo.yaml": "not a regular file", "nope.yaml": "not found"}
     for name, message in cases.items():
         with pytest.raises(YamlFileError, match=message):
@@ -128,5 +128,21 @@ def test_duplicate_keys_are_refused_by_every_loader(tmp_path):
 
 
 def test_scene_text_too_large_is_refused():
-    with pytest.raises(SceneError, match="at most 1048576 bytes"):
+    with pytest.raises(SceneError, match=f"at most {MAX_YAML_BYTES} bytes"):
         load_scene_text("#" * (MAX_YAML_BYTES + 1), "s.yaml")
+
+
+def test_many_plain_values_are_not_called_an_alias_bomb():
+    text = "x: [" + ",".join(["0"] * 100_001) + "]\n"
+    with pytest.raises(YamlFileError, match="has more than 100000 values; split it") as info:
+        parse_yaml_text(text, "many.yaml")
+    assert "alias" not in str(info.value)
+
+
+def test_a_scene_holds_at_most_100_objects():
+    objects = "".join(f"  - {{name: o{i}, shape: box, size: [0.01, 0.01, 0.01], mass: 0.01, pose: [0, 0, 0]}}\n"
+                      for i in range(101))
+    t0 = time.perf_counter()
+    with pytest.raises(SceneError, match="objects: List should have at most 100 items"):
+        load_scene_text("name: many\ntable: {size: [1.0, 0.8]}\nobjects:\n" + objects, "many.yaml")
+    assert time.perf_counter() - t0 < 2.0

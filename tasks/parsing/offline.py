@@ -271,7 +271,7 @@ class OfflineParser(GoalParser):
                 _refuse_unused(target, "a turn to an absolute angle")
                 yaw = math.radians(_degrees(absolute))
                 return [Goal.at(obj.name, Pose2D(cur.x, cur.y, yaw),
-                                f"turn {obj.name} to {math.degrees(yaw):.0f} deg")]
+                                f"turn {obj.name} to {math.degrees(yaw):.4g} deg")]
             if yaw_change is None:
                 raise ClarificationError(f"rotate {obj.name} by how much? say e.g. 'by 45 degrees' or "
                                          "'90 degrees clockwise'", target, [])

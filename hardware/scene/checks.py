@@ -15,6 +15,7 @@ from pydantic_core import PydanticCustomError
 
 from ..errors import SceneError
 from .polygon import overlap_depth
+from .ranges import OBJECT_SIZE_RANGE_M
 
 if TYPE_CHECKING:
     from .schema import Scene, Table
@@ -125,6 +126,17 @@ def scene_problems(scene: Scene) -> list[Problem]:
         except SceneError as exc:  # an unreadable mesh file
             problems.append((("objects", i, "mesh"), "; ".join(exc.problems)))
             continue
+        extents = hi - lo
+        if not (np.all(np.isfinite(extents)) and OBJECT_SIZE_RANGE_M[0] <= extents.min()
+                and extents.max() <= OBJECT_SIZE_RANGE_M[1]):
+            field = {"compound": "parts", "mesh": "scale"}.get(obj.shape, "size")
+            del footprints[i]
+            problems.append(
+                (("objects", i, field), f"object {obj.name!r} measures {np.round(extents, 4).tolist()} m (x, y, z); "
+                 f"each extent must be in {OBJECT_SIZE_RANGE_M[0]:g} .. {OBJECT_SIZE_RANGE_M[1]:g} m, a physically "
+                 "sensible object size")
+            )
+            continue
         out, edge = _off_table(footprints[i], hx, hy)
         if out > ON_TABLE_TOLERANCE_M:
             problems.append(
@@ -142,12 +154,14 @@ def scene_problems(scene: Scene) -> list[Problem]:
     radius = {i: float(np.linalg.norm(fp - fp.mean(0), axis=1).max()) for i, fp in footprints.items()}
     centre = {i: fp.mean(0) for i, fp in footprints.items()}
     keys = sorted(footprints)
+    overlapping: set[int] = set()  # one report per object: a pile of N objects is N - 1 problems, not N^2 / 2
     for a_idx, i in enumerate(keys):
         for j in keys[a_idx + 1 :]:
-            if np.linalg.norm(centre[i] - centre[j]) > radius[i] + radius[j]:
+            if j in overlapping or np.linalg.norm(centre[i] - centre[j]) > radius[i] + radius[j]:
                 continue
             depth = overlap_depth(footprints[i], footprints[j])
             if depth > OVERLAP_TOLERANCE_M:
+                overlapping.add(j)
                 problems.append(
                     (("objects", j, "pose"), f"object {scene.objects[j].name!r} overlaps {labels[i]} by "
                      f"{depth:.3f} m on the table; move one of them (touching is allowed)")

@@ -11,7 +11,7 @@ from .handover import handover_goal
 from .layout import Layout, LayoutError, load_layout, load_layout_text
 from .parsing import available_parsers, get_parser, parse_command
 from .planner import Move, PlanningError, plan_all
-from .skill_choice import DEFAULT_SKILL, SKILL_PREFERENCE, make_skill
+from .skill_choice import DEFAULT_SKILL, SKILL_PREFERENCE, SkillChoice, choose_skill, make_skill
 from .sorting import assign_regions, sort_goals
 from .tidy import tidy
 
@@ -19,5 +19,5 @@ __all__ = [
     "DEFAULT_SKILL", "SKILL_PREFERENCE", "ClarificationError", "ExecutorConfig", "GoalSet", "Layout",
     "LayoutError", "Move", "PlanningError", "SceneState", "StepResult", "TaskEvent", "TaskExecutor", "TaskReport",
     "assign_regions", "available_parsers", "get_parser", "handover_goal", "load_layout", "load_layout_text",
-    "make_skill", "parse_command", "plan_all", "run_command", "sort_goals", "tidy",
+    "SkillChoice", "choose_skill", "make_skill", "parse_command", "plan_all", "run_command", "sort_goals", "tidy",
 ]

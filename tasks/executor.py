@@ -36,7 +36,7 @@ from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
 from .goals import SceneState
 from .planner import Move, MoveKind, PlannerConfig, PlanningError, is_done, next_move, plan_all, yaw_symmetric
-from .skill_choice import make_skill
+from .skill_choice import choose_skill
 
 __all__ = ["ExecutorConfig", "StepResult", "TaskEvent", "TaskExecutor", "TaskReport"]
 
@@ -148,6 +148,8 @@ class TaskExecutor:
         self._events = events
         self.cancel = cancel or CancelToken()
         self._skill = skill
+        self.skill_warning: str | None = None
+        """Why the skill is not the default one (its checkpoints are not installed), for people; None."""
         self.previous: dict[str, Pose2D] = {}
         self.last_object: str | None = None
 
@@ -155,7 +157,8 @@ class TaskExecutor:
     @property
     def skill(self) -> Skill:
         if self._skill is None:
-            self._skill = make_skill(self.config.skill, **self.config.skill_options)
+            choice = choose_skill(self.config.skill, **self.config.skill_options)
+            self._skill, self.skill_warning = choice.skill, choice.warning
         return self._skill
 
     def poses(self) -> dict[str, Pose2D]:
@@ -192,6 +195,8 @@ class TaskExecutor:
             raise ConfigError("nothing to do: no goals")
         moves = [m.to_dict() for m in self.plan(goals)]
         report.skill = self.skill.name  # built (checkpoints loaded) before anything moves
+        if self.skill_warning:
+            self.emit("info", message=self.skill_warning)
         self.emit("plan", moves=moves, skill=report.skill)
         wall0 = time.perf_counter()
         self._task_start = self.poses()

@@ -29,7 +29,7 @@ from torch import nn
 
 from hardware.errors import ConfigError, RegistryError
 
-from .configs import NET_NAMES, NetConfig, config_from_dict, config_to_dict
+from .configs import NET_NAMES, NetConfig, config_from_dict, config_to_dict, validate_net_config
 from .contact import ContactPolicy
 from .policy import DexMovePolicy
 from .tafonet import TaFoNet
@@ -109,6 +109,7 @@ def load_checkpoint(path: str | Path, network: str | None = None) -> tuple[nn.Mo
     if network is not None and have != network:
         raise ConfigError(f"{path}: holds a {have!r} network, expected {network!r}")
     cfg = config_from_dict(have, meta.get("config", {}), where=f"{path / META}: config")
+    validate_net_config(cfg, where=f"{path / META}: config")  # before anything is allocated
     model = build_net(have, cfg)
     load_weights(model, path / WEIGHTS, meta.get("weights_sha256"))
     return model.eval(), meta
@@ -125,6 +126,10 @@ def load_weights(model: nn.Module, file: Path, sha256: str | None = None) -> Non
         tensors = load_file(str(file))
     except (SafetensorError, OSError, ValueError) as e:
         raise ConfigError(f"{file}: corrupt weights file: {e}") from e
+    bad = sorted(k for k, t in tensors.items() if t.is_floating_point() and not bool(torch.isfinite(t).all()))
+    if bad:
+        raise ConfigError(f"{file}: tensor(s) {bad[:5]}{' ...' if len(bad) > 5 else ''} hold NaN or inf; "
+                          "re-copy or retrain the checkpoint")
     want = model.state_dict()
     missing = sorted(set(want) - set(tensors))
     unexpected = sorted(set(tensors) - set(want))

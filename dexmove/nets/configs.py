@@ -9,6 +9,7 @@ where it states none (widths and depths of the Transformers).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -179,6 +180,89 @@ def preset(net: str, name: str) -> NetConfig:
     raise RegistryError(f"unknown config preset {name!r} for {net}; known: {list(PRESETS)}")
 
 
+MAX_WIDTH = 4096
+"""Largest layer width, model dimension, point count or feature size a checkpoint may ask for."""
+MAX_LAYERS = 32
+MAX_HEADS = 64
+MAX_FRAMES = 64
+"""Largest T_p or T_f."""
+MAX_STEPS = 1000
+"""Largest number of ODE sampling steps."""
+MAX_TRAIN_STEPS = 10_000_000
+
+
+def validate_net_config(cfg: NetConfig, where: str = "config") -> None:
+    """ConfigError naming the field when a size is not a positive integer within its bound, a rate is not in
+    [0, 1], a width does not split into the heads, or a number is not finite: checked before a network of
+    that size is allocated (a hostile ``checkpoint.json`` could otherwise ask for terabytes)."""
+    problems: list[str] = []
+
+    def count(name: str, value: Any, hi: int, lo: int = 1) -> None:
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            problems.append(f"{name} must be an integer in [{lo}, {hi}], got {value!r}")
+
+    def rate(name: str, value: Any, hi: float = 1.0) -> None:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or not 0 <= value <= hi:
+            problems.append(f"{name} must be a number in [0, {hi}], got {value!r}")
+
+    def widths(name: str, values: Any) -> None:
+        if not isinstance(values, tuple) or not values or len(values) > MAX_LAYERS:
+            problems.append(f"{name} must be 1 to {MAX_LAYERS} widths, got {values!r}")
+            return
+        for i, w in enumerate(values):
+            count(f"{name}[{i}]", w, MAX_WIDTH)
+
+    if isinstance(cfg, ContactConfig):
+        count("num_points", cfg.num_points, 8192)
+        if not isinstance(cfg.sa, tuple) or not 1 <= len(cfg.sa) <= 4:
+            problems.append(f"sa must hold 1 to 4 set-abstraction levels, got {len(cfg.sa) if isinstance(cfg.sa, tuple) else cfg.sa!r}")
+        else:
+            for i, level in enumerate(cfg.sa):
+                count(f"sa[{i}].npoint", level.npoint, 8192)
+                count(f"sa[{i}].nsample", level.nsample, 1024)
+                widths(f"sa[{i}].widths", level.widths)
+                if isinstance(level.radius_m, bool) or not isinstance(level.radius_m, int | float) \
+                        or not math.isfinite(level.radius_m) or not 0 < level.radius_m <= 1.0:
+                    problems.append(f"sa[{i}].radius_m must be in (0, 1] m, got {level.radius_m!r}")
+        widths("global_widths", cfg.global_widths)
+        widths("mlp_widths", cfg.mlp_widths)
+        count("time_dim", cfg.time_dim, MAX_WIDTH)
+    else:
+        count("t_p", cfg.t_p, MAX_FRAMES)
+        count("t_f", cfg.t_f, MAX_FRAMES)
+        count("d_model", cfg.d_model, MAX_WIDTH)
+        count("heads", cfg.heads, MAX_HEADS)
+        count("ff_mult", cfg.ff_mult, 16)
+        if isinstance(cfg.d_model, int) and isinstance(cfg.heads, int) and cfg.heads > 0 and cfg.d_model % cfg.heads:
+            problems.append(f"d_model {cfg.d_model} must be divisible by heads {cfg.heads}")
+    if isinstance(cfg, PolicyConfig):
+        count("enc_layers", cfg.enc_layers, MAX_LAYERS)
+        count("dec_layers", cfg.dec_layers, MAX_LAYERS)
+        rate("dropout", cfg.dropout, 0.9)
+    if isinstance(cfg, TafoConfig):
+        for name in ("marker_layers", "cross_layers", "temporal_layers"):
+            count(name, getattr(cfg, name), MAX_LAYERS, lo=0 if name == "cross_layers" else 1)
+        for name in ("drop_time", "drop_finger", "drop_marker"):
+            rate(name, getattr(cfg, name))
+        if not isinstance(cfg.channel_weights, tuple) or len(cfg.channel_weights) != 4:
+            problems.append(f"channel_weights must be 4 numbers, got {cfg.channel_weights!r}")
+        else:
+            for i, w in enumerate(cfg.channel_weights):
+                rate(f"channel_weights[{i}]", w, 1e3)
+    if not isinstance(cfg, TafoConfig):
+        count("sample_steps", cfg.sample_steps, MAX_STEPS)
+        count("teacher_steps", cfg.teacher_steps, MAX_STEPS)
+    tc = cfg.train
+    count("train.steps", tc.steps, MAX_TRAIN_STEPS, lo=0)
+    count("train.reflow_steps", tc.reflow_steps, MAX_TRAIN_STEPS, lo=0)
+    count("train.batch_size", tc.batch_size, 65_536)
+    for name in ("lr", "weight_decay", "grad_clip"):
+        rate(f"train.{name}", getattr(tc, name), 1e3)
+    rate("train.ema_decay", tc.ema_decay)
+    if problems:
+        raise ConfigError(f"{where}: " + "; ".join(problems))
+
+
 def config_to_dict(cfg: NetConfig) -> dict[str, Any]:
     return dataclasses.asdict(cfg)
 
@@ -187,7 +271,10 @@ def config_from_dict(net: str, data: dict[str, Any], where: str = "config") -> N
     """Rebuild a config from :func:`config_to_dict` output; unknown or mistyped fields are ConfigErrors."""
     if net not in CONFIG_TYPES:
         raise ConfigError(f"{where}: unknown network {net!r}; known: {list(NET_NAMES)}")
-    return _build(CONFIG_TYPES[net], data, where)
+    try:
+        return _build(CONFIG_TYPES[net], data, where)
+    except ValueError as e:  # a config class's own check
+        raise ConfigError(f"{where}: {e}") from e
 
 
 def _build(cls: type, data: Any, where: str):

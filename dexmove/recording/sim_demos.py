@@ -135,7 +135,7 @@ def record_sim_demos(out: str | Path, scene: Scene, config: SimDemoConfig | None
                                               tactile_noise_std=cfg.tactile_noise_std), scene)
     recorder = DemoRecorder(store, "sim_demo", rig.tactile, rig.tracker, rig.arm, rig.hand)
     accepted = rejected = skipped = 0
-    with rig:
+    with store, rig:  # the store is flushed on every way out (Ctrl-C included): no recorded episode is lost
         for unit in range(cfg.episodes):
             if unit in done:
                 skipped += 1
@@ -151,6 +151,5 @@ def record_sim_demos(out: str | Path, scene: Scene, config: SimDemoConfig | None
                 store.mark_unit(unit, False, stats)
             if on_unit is not None:
                 on_unit(unit, stats)
-    store.close()
     return SimDemoSummary(str(out), store.num_episodes, store.num_frames, accepted, rejected, skipped,
                           round(time.perf_counter() - t0, 2))

@@ -104,10 +104,9 @@ def _hardware(out, rig_config, object_name, target, seconds, resume, json_out) -
     rig = build_hardware_rig(load_hardware_config(rig_config))
     store = EpisodeStore.create(out, {"producer": "dexmove record demo --hardware", "version": 1},
                                 flush_every=1, exist_ok=resume)
-    with rig.tactile, rig.tracker:
+    with store, rig.tactile, rig.tracker:  # flushed on every way out, Ctrl-C included
         err_console.print(f"recording {seconds:.0f} s: keep the fingertips off the object for the first moment")
         index = record_human_demo(store, rig.tactile, rig.tracker, rig.clock, object_name, goal, seconds)
-    store.close()
     info = {"out": str(out), "episode": index, "frames": store.meta(index)["num_frames"]}
     if json_out:
         print_json(info)

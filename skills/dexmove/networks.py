@@ -19,6 +19,7 @@ import numpy as np
 
 from dexmove import SHIPPED_CHECKPOINTS
 from dexmove.data.library import TrajectoryLibrary
+from dexmove.errors import CheckpointsAbsent
 from hardware.errors import ConfigError, RegistryError
 from hardware.geometry import mat_to_rot6d, rot6d_to_mat
 
@@ -159,6 +160,20 @@ def load_library(checkpoint_dir: str | Path | None = None):
     return TrajectoryLibrary.load(root / "library")
 
 
+def _check_installed(root: Path, method: str, spec: NetworkSet) -> None:
+    """CheckpointsAbsent when none of ``method``'s checkpoints is installed (a skill needing none may stand
+    in); a ConfigError naming them when only some are (a damaged install never falls back)."""
+    wanted = [n for n in (spec.contact, spec.force, spec.policy) if n != "heuristic"]
+    missing = [n for n in wanted if not (root / n).exists()]
+    if not missing:
+        return
+    hint = f"train them with `dexmove train` or set DEXMOVE_CHECKPOINTS (see {SHIPPED_CHECKPOINTS / 'README.md'})"
+    if len(missing) == len(wanted):
+        raise CheckpointsAbsent(f"the {method} checkpoints ({', '.join(wanted)}) are not installed in {root}; {hint}")
+    raise ConfigError(f"checkpoint(s) {missing} of {method} missing from {root} (the others are there: a damaged "
+                      f"install); {hint}")
+
+
 def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = None,
                   policy_noise_scale: float = 1.0):
     """(contact, force, policy) planners of ``method``; RegistryError listing the methods otherwise.
@@ -168,6 +183,7 @@ def load_planners(method: str = "dexmove", checkpoint_dir: str | Path | None = N
         raise RegistryError(f"unknown method {method!r}; known methods: {sorted(METHODS)}")
     spec = METHODS[method]
     root = Path(checkpoint_dir) if checkpoint_dir else default_checkpoint_dir()
+    _check_installed(root, method, spec)
     contact = NetContactPlanner(_load(root, spec.contact, "contact"))
     if spec.force == "heuristic":
         from dexmove.nets import HeuristicForcePlanner  # lazy: torch loads only with a network

@@ -170,7 +170,9 @@ def _split_clauses(text: str) -> list[str]:
             if re.search(r"\bbetween\b(?!.*\band\b)", before):
                 continue
             first = after.split()[0] if after.split() else ""
-            if first in VERBS or re.match(r"(?:the|a|an|it)\b.*\b(?:to|into|onto|in)\b", after):
+            # "X to A and Y to B": two moves even when the second object comes without an article
+            two_moves = re.search(r"\b(?:to|into|onto)\b", before) and re.search(r"\b(?:to|into|onto)\b", after)
+            if first in VERBS or re.match(r"(?:the|a|an|it)\b.*\b(?:to|into|onto|in)\b", after) or two_moves:
                 pieces.append(part[start:m.start()])
                 start = m.end()
         pieces.append(part[start:])

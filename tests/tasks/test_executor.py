@@ -119,3 +119,39 @@ def test_a_cylinders_goal_leaves_its_yaw_free_and_a_box_goal_does_not(rig):
     assert can.yaw_free and not book.yaw_free
     assert book.yaw == pytest.approx(0.2)
     assert MoveGoal(object="book", x=0.0, y=0.0).yaw_free is False  # the default: the yaw counts
+
+
+def test_the_default_skill_falls_back_only_when_its_checkpoints_are_absent_and_says_so(tmp_path, monkeypatch):
+    from tasks import choose_skill
+
+    monkeypatch.setenv("DEXMOVE_CHECKPOINTS", str(tmp_path))  # nothing installed
+    choice = choose_skill()
+    assert choice.skill.name == "single_contact_push"
+    assert "instead of move_object_to_pose" in choice.warning and "not installed" in choice.warning
+    with pytest.raises(ConfigError, match="not installed"):  # asked for by name: no fallback
+        choose_skill("move_object_to_pose")
+
+
+def test_a_damaged_checkpoint_never_falls_back_and_run_exits_2_naming_the_file(tmp_path, monkeypatch):
+    import shutil
+
+    from typer.testing import CliRunner
+
+    from dexmove_app.cli.main import app
+    from skills.dexmove.networks import default_checkpoint_dir
+    from tasks import choose_skill
+
+    for name in ("contact", "tafonet", "policy"):
+        shutil.copytree(default_checkpoint_dir() / name, tmp_path / name)
+    weights = tmp_path / "policy" / "weights.safetensors"
+    raw = bytearray(weights.read_bytes())
+    raw[-10] ^= 0xFF
+    weights.write_bytes(bytes(raw))
+    monkeypatch.setenv("DEXMOVE_CHECKPOINTS", str(tmp_path))
+    with pytest.raises(ConfigError, match="SHA-256"):
+        choose_skill()
+    res = CliRunner().invoke(app, ["run", "move the book 5 cm forward"])
+    assert res.exit_code == 2, res.output
+    flat = " ".join(res.output.replace("│", " ").split())
+    assert "weights.safetensors" in flat and "SHA-256" in flat
+    assert "single_contact_push" not in res.output  # no silent fallback to the pusher

@@ -69,6 +69,9 @@ def test_several_goals_and_it(desk_state):
     assert [_goal(gs, i) for i in range(2)] == [("book", 0.38, 0.28, 0.0), ("book", 0.38, 0.28, 90.0)]
     gs = parse_command("move the small can to region 1 and the large can to region 2", desk_state)
     assert [g.object for g in gs.goals] == ["small can", "large can"]
+    # without the second article the second move is still there (it was dropped silently)
+    gs = parse_command("move the small can to region 1 and large can to region 2", desk_state)
+    assert [g.object for g in gs.goals] == ["small can", "large can"]
 
 
 def test_put_it_back_uses_the_previous_pose(desk):

@@ -102,3 +102,39 @@ def test_train_state_round_trip(tmp_path):
     other = build_net("policy", preset("policy", "paper"))
     with pytest.raises(ConfigError, match="does not match the configured network"):
         load_train_state(tmp_path, other, torch.optim.AdamW(other.parameters()))
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("d_model", 10**9, r"d_model must be an integer in \[1, 4096\]"),
+    ("d_model", -4, r"d_model must be an integer"),
+    ("heads", 5, r"d_model 48 must be divisible by heads 5"),
+    ("temporal_layers", 10**6, r"temporal_layers must be an integer in \[1, 32\]"),
+    ("drop_time", 7.0, r"drop_time must be a number in \[0, 1"),
+    ("channel_weights", [1.0, 1.0], r"channel_weights must be 4 numbers"),
+    ("t_p", 0, r"t_p must be an integer in \[1, 64\]"),
+])
+def test_a_hostile_network_config_is_refused_before_anything_is_allocated(tmp_path, monkeypatch, field, value, message):
+    """checkpoint.json can ask for any size: sizes, divisibility and rates are checked before the network is built."""
+    from dexmove.nets import checkpoint as ck_module
+
+    net = build_net("tafonet", preset("tafonet", "small"))
+    ck = save_checkpoint(tmp_path / "ck", "tafonet", net, net.cfg)
+    meta = json.loads((ck / "checkpoint.json").read_text())
+    meta["config"][field] = value
+    (ck / "checkpoint.json").write_text(json.dumps(meta))
+    built = []
+    monkeypatch.setattr(ck_module, "build_net", lambda *a: built.append(a))
+    with pytest.raises(ConfigError, match=message) as err:
+        load_checkpoint(ck)
+    assert str(ck / "checkpoint.json") in str(err.value)
+    assert not built  # refused before a network of that size was allocated
+
+
+def test_nan_weights_are_refused_at_load(tmp_path):
+    net = build_net("tafonet", preset("tafonet", "small"))
+    name = next(k for k, v in net.state_dict().items() if v.is_floating_point() and v.numel() > 1)
+    with torch.no_grad():
+        dict(net.named_parameters()).get(name, net.state_dict()[name]).view(-1)[0] = float("nan")
+    ck = save_checkpoint(tmp_path / "ck", "tafonet", net, net.cfg)  # the recorded hash matches: only the check catches it
+    with pytest.raises(ConfigError, match=r"hold NaN or inf"):
+        load_checkpoint(ck)

@@ -85,3 +85,20 @@ def test_cli_record_demo_sim(tmp_path):
 def test_cli_record_demo_needs_one_source(tmp_path):
     r = CliRunner().invoke(app, ["record", "demo", "--out", str(tmp_path / "d")])
     assert r.exit_code == 2 and "exactly one of --sim or --hardware" in r.output
+
+
+def test_ctrl_c_keeps_the_buffered_episodes(tmp_path, scene):
+    """Interrupted after two units with a flush every 16: both episodes are in the store, and resume skips them."""
+    seen = []
+
+    def interrupt_after_two(unit, stats):
+        seen.append(stats["accepted"])
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "store"
+    with pytest.raises(KeyboardInterrupt):
+        record_sim_demos(out, scene, SimDemoConfig(episodes=5, seed=5, flush_every=16), on_unit=interrupt_after_two)
+    store = EpisodeStore.open(out)
+    assert store.num_episodes == sum(seen) >= 1
+    assert set(store.done_units()) == {0, 1}

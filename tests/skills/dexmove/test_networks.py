@@ -55,6 +55,20 @@ def test_a_short_episode_moves_the_book_towards_its_target(sim, skill):
     assert max(res.metrics["contact_fraction"]) > 0.3
 
 
-def test_a_missing_checkpoint_directory_is_a_clear_error(tmp_path):
-    with pytest.raises(ConfigError, match="checkpoint 'contact' not found"):
+def test_absent_checkpoints_are_a_clear_error_of_their_own_kind(tmp_path):
+    from dexmove.errors import CheckpointsAbsent
+
+    with pytest.raises(CheckpointsAbsent, match=r"the dexmove checkpoints \(contact, tafonet, policy\) are not installed"):
         get_skill("move_object_to_pose", checkpoint_dir=str(tmp_path))
+
+
+def test_a_partial_install_is_damaged_not_absent(tmp_path):
+    import shutil
+
+    from dexmove.errors import CheckpointsAbsent
+    from skills.dexmove.networks import default_checkpoint_dir
+
+    shutil.copytree(default_checkpoint_dir() / "contact", tmp_path / "contact")
+    with pytest.raises(ConfigError, match=r"checkpoint\(s\) \['tafonet', 'policy'\] of dexmove missing") as err:
+        get_skill("move_object_to_pose", checkpoint_dir=str(tmp_path))
+    assert not isinstance(err.value, CheckpointsAbsent)

@@ -32,4 +32,6 @@ def run_command(rig: Rig, text: str, parser: str | GoalParser = DEFAULT_PARSER, 
         cam = rig.cameras.get("elbow") or next(iter(rig.cameras.values()))
         image = cam.capture_color()  # (H, W, 3) uint8 RGB for image-text models
     goals = parse_command(text, ex.scene_state(), p, image)
+    for note in goals.notes:  # e.g. a misspelled name taken for one: people see how the command was read
+        ex.emit("info", message=note)
     return goals, ex.run(goals.goals)

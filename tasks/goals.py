@@ -45,9 +45,11 @@ class GoalSet(BaseModel):
     goals: list[MoveGoal] = Field(min_length=1)
     explanation: str = ""
     text: str = ""
+    notes: list[str] = Field(default_factory=list)
+    """What people should know about how the command was read (e.g. a misspelled name: "did you mean ...")."""
 
     def to_dict(self) -> dict[str, Any]:
-        return {"goals": [g.to_dict() for g in self.goals], "explanation": self.explanation}
+        return {"goals": [g.to_dict() for g in self.goals], "explanation": self.explanation, "notes": list(self.notes)}
 
 
 @dataclass
@@ -61,6 +63,8 @@ class SceneState:
     poses: dict[str, Pose2D] = field(default_factory=dict)
     previous: dict[str, Pose2D] = field(default_factory=dict)
     last_object: str | None = None
+    notes: list[str] = field(default_factory=list)
+    """Notes grounding adds while a command is read (a spelling taken for a name); the parser reports them."""
 
     def __post_init__(self) -> None:
         for obj in self.scene.objects:

@@ -47,7 +47,9 @@ def parse(
     Grounds names, aliases, colours, shapes and sizes ("the big can", "the smaller one"), regions
     ("region 1"), sides ("left of the keyboard", "between A and B"), distances ("10 cm forward"),
     rotations ("by 45 degrees clockwise"), people ("hand it to the person") and "put it back".
-    Nothing moves. Exit 2 with the candidates when a reference is unknown or ambiguous.
+    A misspelled name is read as the nearest name and said so ("did you mean 'book'?"); a word the desk
+    does not have ("the laptop") is never mapped to another object: exit 2 with the candidates, as for an
+    unknown or ambiguous reference. Nothing moves.
 
     Examples:
       dexmove parse "move the blue book to region 1" --json
@@ -71,6 +73,8 @@ def run_parse(text: str, scene: str | None, parser: str, model: str | None, llm_
     if json_out:
         print_json(goals.to_dict())
         return
+    for note in goals.notes:
+        console.print(f"[yellow]{note}[/]")
     for g in goals.goals:
         console.print(f"[bold]{g.object}[/] -> x {g.x:+.3f} m, y {g.y:+.3f} m, yaw {g.yaw_deg:+.1f} deg  "
                       f"[dim]({g.explanation})[/]")

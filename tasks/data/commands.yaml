@@ -39,12 +39,15 @@ commands:
   - {scene: default, kind: attribute, text: "push the smallest can 5 cm forward", goals: [[small can, 0.25, 0.20, 0]]}
   - {scene: default, kind: attribute, text: "move the blue book 5 cm to the right", goals: [[book, -0.15, -0.27, 0]]}
   - {scene: default, kind: attribute, text: "move the rectangular blue thing 5 cm forward", goals: [[book, -0.10, -0.22, 0]]}
-  # --------------------------------------------------------------- fuzzy (sentence embeddings)
-  - {scene: default, kind: fuzzy, text: "move the paperback 5 cm forward", goals: [[book, -0.10, -0.22, 0]]}
+  # --------------------------------------------------------------- fuzzy: spellings resolve, other words are questions
+  - {scene: default, kind: fuzzy, text: "move the bok 5 cm forward", goals: [[book, -0.10, -0.22, 0]]}
+  - {scene: default, kind: fuzzy, text: "move the keybaord 2 cm back", goals: [[keyboard, 0.03, 0.0, 0]]}
+  - {scene: default, kind: fuzzy, text: "move the laptop to region 1", error: clarify, candidates: [keyboard, mouse, book]}
+  - {scene: default, kind: fuzzy, text: "move the paperback 5 cm forward", error: clarify, candidates: [book, keyboard, mouse]}
   - {scene: default, kind: fuzzy, text: "push the toy bricks 5 cm forward", goals: [[lego, -0.15, 0.20, 30]]}
   - {scene: default, kind: fuzzy, text: "move the computer keyboard 2 cm back", goals: [[keyboard, 0.03, 0.0, 0]]}
-  - {scene: default, kind: fuzzy, text: "move the textbook 5 cm to the right", goals: [[book, -0.15, -0.27, 0]]}
-  - {scene: default, kind: fuzzy, text: "push the trackpad 2 cm left", goals: [[mouse, 0.05, 0.18, 0]]}
+  - {scene: default, kind: fuzzy, text: "move the textbook 5 cm to the right", error: clarify, candidates: [book, large can, keyboard]}
+  - {scene: default, kind: fuzzy, text: "push the trackpad 2 cm left", error: clarify, candidates: [mouse, keyboard, lego]}
   - {scene: default, kind: fuzzy, text: "move the lego bricks 5 cm forward", goals: [[lego, -0.15, 0.20, 30]]}
   # --------------------------------------------------------------- rotations and facing
   - {scene: default, kind: rotation, text: "rotate the book by 45 degrees", goals: [[book, -0.15, -0.22, 45]]}

@@ -37,10 +37,14 @@ COLOR_FAMILY = {"silver": "gray", "gray": "gray", "white": "white", "black": "bl
 
 @dataclass(frozen=True)
 class GroundingConfig:
-    fuzzy_min_similarity: float = 0.6
-    """Embedding cosine similarity a fuzzy match must reach."""
-    fuzzy_margin: float = 0.06
-    """How far the best fuzzy match must beat the second one; closer is ambiguous."""
+    max_edits_short: int = 1
+    """Edits (insert, delete, substitute, swap two neighbours) a word of up to ``long_word`` letters may be
+    from a name, alias or category and still be read as it."""
+    max_edits_long: int = 2
+    """The same for longer words."""
+    long_word: int = 6
+    clarify_candidates: int = 3
+    """How many objects a clarification offers, ranked by embedding similarity."""
 
 
 def normalize(text: str) -> str:
@@ -163,8 +167,9 @@ def ground_objects(phrase: str, state: SceneState, plural_ok: bool = False,
                 cands = [o for o in cands if s in {_singular(t) for n in o.all_names() for t in n.lower().split()}]
             else:
                 unknown.append(w)
-        if unknown:
-            return [_fuzzy(" ".join(words), state, cfg, cands)]
+        matched = [w for w in nouns if w not in unknown]
+        if unknown and not matched:  # nothing the phrase names is known: a spelling, or a question
+            cands = _spelled(unknown, cands, state, cfg) or _clarify(" ".join(words), state, cfg, cands)
         if want_color:
             exact = [o for o in cands if (o.color or "").lower() in exact_color]
             cands = exact or [o for o in cands if _color_key(o.color) in want_color]
@@ -200,25 +205,62 @@ def _descriptions(obj: ObjectBase) -> list[str]:
     return out
 
 
-def _fuzzy(query: str, state: SceneState, cfg: GroundingConfig, objs: list[ObjectBase]) -> ObjectBase:
-    """The one object among ``objs`` that ``query`` is closest to in embedding space."""
+def edit_distance(a: str, b: str) -> int:
+    """Optimal string alignment distance: insertions, deletions, substitutions and swaps of neighbours."""
+    d = [[0] * (len(b) + 1) for _ in range(len(a) + 1)]
+    for i in range(len(a) + 1):
+        d[i][0] = i
+    for j in range(len(b) + 1):
+        d[0][j] = j
+    for i in range(1, len(a) + 1):
+        for j in range(1, len(b) + 1):
+            cost = 0 if a[i - 1] == b[j - 1] else 1
+            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost)
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
+    return d[len(a)][len(b)]
+
+
+def _words_of(obj: ObjectBase) -> set[str]:
+    words = {_singular(t) for n in obj.all_names() for t in n.lower().split()}
+    if obj.category:
+        words.add(_singular(obj.category.lower()))
+    return words
+
+
+def _spelled(unknown: list[str], objs: list[ObjectBase], state: SceneState, cfg: GroundingConfig) -> list[ObjectBase]:
+    """The one object among ``objs`` whose name, alias or category every unknown word is a misspelling of
+    (the nearest within the edit limits, unique); [] when there is none or it is ambiguous. Adds a
+    "did you mean" note to ``state``."""
+    hits: list[ObjectBase] = []
+    read_as: dict[str, str] = {}
+    for obj in objs:
+        ok = True
+        for w in unknown:
+            s = _singular(w)
+            limit = cfg.max_edits_short if len(s) <= cfg.long_word else cfg.max_edits_long
+            best = min(((edit_distance(s, t), t) for t in _words_of(obj)), default=(limit + 1, ""))
+            if best[0] > limit or len(s) < 3:
+                ok = False
+                break
+            read_as[w] = best[1]
+        if ok:
+            hits.append(obj)
+    if len(hits) != 1:
+        return []
+    obj = hits[0]
+    said = " ".join(unknown)
+    state.notes.append(f"did you mean {obj.name!r}? ({said!r} was read as {obj.name!r})")
+    return hits
+
+
+def _clarify(query: str, state: SceneState, cfg: GroundingConfig, objs: list[ObjectBase]) -> list[ObjectBase]:
+    """Raise a ClarificationError for a word the scene does not have, offering the objects it is closest to
+    in embedding space (a semantic neighbour is a question, never a substitution)."""
     from .embedding import similarity  # lazy: the language models load only when a parser needs them
 
-    best: list[tuple[float, ObjectBase]] = []
-    for obj in objs:
-        best.append((float(similarity(query, _descriptions(obj)).max()), obj))
-    best.sort(key=lambda t: -t[0])
-    top, second = best[0], best[1] if len(best) > 1 else (-1.0, None)
-    if top[0] < cfg.fuzzy_min_similarity:
-        every = state.scene.object_names
-        if len(objs) < len(every) and len(objs) > 1:
-            raise ClarificationError(f"which object is {query!r}? candidates: {', '.join(_names(objs))}", query,
-                                     _names(objs))
-        if len(objs) == 1 and len(objs) < len(every):
-            return objs[0]
-        raise ClarificationError(f"unknown object {query!r}; objects in scene {state.scene.name!r}: "
-                                 f"{', '.join(every)}", query, every)
-    if top[0] - second[0] < cfg.fuzzy_margin:
-        close = [o.name for s, o in best if top[0] - s < cfg.fuzzy_margin]
-        raise ClarificationError(f"which object is {query!r}? candidates: {', '.join(close)}", query, close)
-    return top[1]
+    pool = objs if objs else list(state.scene.objects)
+    ranked = sorted(pool, key=lambda o: -float(similarity(query, _descriptions(o)).max()))
+    offer = _names(ranked[: cfg.clarify_candidates])
+    raise ClarificationError(f"there is no {query!r} on this desk; did you mean {' or '.join(offer)}? objects in "
+                             f"scene {state.scene.name!r}: {', '.join(state.scene.object_names)}", query, offer)

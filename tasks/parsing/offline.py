@@ -217,7 +217,7 @@ class OfflineParser(GoalParser):
                 work.record_move(g.object, g.pose)
             goals += new
         explanation = "; ".join(g.explanation for g in goals)
-        return GoalSet(goals=goals, explanation=explanation, text=text)
+        return GoalSet(goals=goals, explanation=explanation, text=text, notes=list(dict.fromkeys(work.notes)))
 
     # ------------------------------------------------------------------ one clause
     def _clause(self, verb: str, rest: str, state: SceneState, reserved: dict[str, np.ndarray]) -> list[MoveGoal]:

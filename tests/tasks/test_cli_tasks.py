@@ -15,7 +15,7 @@ def test_parse_json_contract():
     result = runner.invoke(app, ["parse", "move the blue book to region 1", "--json"])
     assert result.exit_code == 0, result.output
     out = json.loads(result.stdout)
-    assert set(out) == {"goals", "explanation"}
+    assert set(out) == {"goals", "explanation", "notes"}
     assert out["goals"] == [{"object": "book", "x": 0.38, "y": 0.28, "yaw_deg": 0.0, "yaw_free": False,
                              "explanation": "book to region 1"}]
 
@@ -30,7 +30,7 @@ def test_unknown_or_ambiguous_text_exits_2_with_the_candidates():
     assert result.exit_code == 2
     assert "which can? candidates: large can, small can" in " ".join(result.output.split())
     result = runner.invoke(app, ["run", "move the piano to region 1", "--json"])
-    assert result.exit_code == 2 and "unknown object 'piano'" in result.output
+    assert result.exit_code == 2 and "there is no 'piano' on this desk" in " ".join(result.output.split())
     result = runner.invoke(app, ["parse", "move the book", "--scene", "nowhere"])
     assert result.exit_code == 2 and "no such scene" in result.output
     result = runner.invoke(app, ["parse", "move the book", "--parser", "llm"])
@@ -51,3 +51,13 @@ def test_a_task_that_runs_and_fails_exits_1(tmp_path):
     assert result.exit_code == 1, result.output
     out = json.loads(result.stdout)
     assert out["success"] is False and out["results"][0]["success"] is False
+
+
+def test_a_misspelled_name_is_read_and_said_and_a_neighbour_word_exits_2():
+    res = runner.invoke(app, ["parse", "move the bok 5 cm forward", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["goals"][0]["object"] == "book" and out["notes"] == ["did you mean 'book'? ('bok' was read as 'book')"]
+    res = runner.invoke(app, ["parse", "move the laptop to region 1"])
+    assert res.exit_code == 2
+    assert "did you mean keyboard" in " ".join(res.output.split())

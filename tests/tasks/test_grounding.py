@@ -26,21 +26,55 @@ def test_lexical_references(desk_state, phrase, name):
     assert ground_object(phrase, desk_state).name == name
 
 
-@pytest.mark.parametrize("phrase, name", [("the paperback", "book"), ("the toy bricks", "lego"),
-                                          ("the trackpad", "mouse")])
-def test_fuzzy_references_use_the_embedding_model(desk_state, phrase, name):
+@pytest.mark.parametrize("phrase, nearest", [("the paperback", "book"), ("the trackpad", "mouse"),
+                                             ("the laptop", "keyboard"), ("the mug", None)])
+def test_a_semantic_neighbour_is_a_question_never_a_substitution(desk_state, phrase, nearest):
+    """A word the desk does not have is never mapped to another object: the embedding model only ranks the
+    candidates of the question."""
+    with pytest.raises(ClarificationError) as info:
+        ground_object(phrase, desk_state)
+    assert "did you mean" in str(info.value) and len(info.value.candidates) == 3
+    if nearest is not None:
+        assert info.value.candidates[0] == nearest
+    assert isinstance(info.value, ConfigError)  # exit 2: nothing moves
+
+
+def test_the_question_is_deterministic(desk_state):
+    asked = []
+    for _ in range(3):
+        with pytest.raises(ClarificationError) as info:
+            ground_object("the paperback", desk_state)
+        asked.append(info.value.candidates)
+    assert asked == [asked[0]] * 3
+
+
+@pytest.mark.parametrize("phrase, name", [("the bok", "book"), ("the keybaord", "keyboard"), ("the mosue", "mouse"),
+                                          ("the novle", "book")])
+def test_a_misspelled_name_resolves_and_says_did_you_mean(desk_state, phrase, name):
+    desk_state.notes.clear()
     assert ground_object(phrase, desk_state).name == name
+    assert desk_state.notes == [f"did you mean {name!r}? ({phrase.split()[-1]!r} was read as {name!r})"]
 
 
-def test_fuzzy_is_deterministic(desk_state):
-    first = [ground_object("the paperback", desk_state).name for _ in range(3)]
-    assert first == ["book"] * 3
+def test_a_spelling_near_two_names_is_a_question(desk):
+    from hardware.scene.schema import BoxObject
+
+    two = desk.model_copy(update={"objects": [
+        BoxObject(name="cap", mass=0.1, size=(0.05, 0.05, 0.05), pose=(0.0, 0.1, 0.0)),
+        BoxObject(name="cup", mass=0.1, size=(0.05, 0.05, 0.05), pose=(0.0, -0.1, 0.0))]})
+    with pytest.raises(ClarificationError):
+        ground_object("the cep", SceneState(two))
+
+
+def test_extra_words_beside_a_known_name_are_ignored(desk_state):
+    assert ground_object("the computer keyboard", desk_state).name == "keyboard"
+    assert ground_object("the toy bricks", desk_state).name == "lego"  # "toy" is the lego's category
 
 
 @pytest.mark.parametrize("phrase, candidates", [
     ("the can", ["large can", "small can"]),
     ("the cylinder", ["large can", "small can"]),
-    ("the tin can", ["large can", "small can"]),  # fuzzy among the cans cannot decide
+    ("the tin can", ["large can", "small can"]),  # "can" names both; "tin" does not decide
 ])
 def test_ambiguous_references_name_the_candidates(desk_state, phrase, candidates):
     with pytest.raises(ClarificationError) as info:
@@ -51,7 +85,7 @@ def test_ambiguous_references_name_the_candidates(desk_state, phrase, candidates
 
 
 def test_unknown_reference_lists_the_scene(desk_state):
-    with pytest.raises(ClarificationError, match="unknown object 'piano'; objects in scene 'dexmove_desk': lego"):
+    with pytest.raises(ClarificationError, match="no 'piano' on this desk.*objects in scene 'dexmove_desk': lego"):
         ground_object("the piano", desk_state)
 
 

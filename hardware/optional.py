@@ -1,4 +1,5 @@
-"""Import guard for optional, real-robot libraries (the ``hardware`` and ``scale`` extras).
+"""Import guard for optional libraries: the real robot's (the ``hardware`` extra), Ray (``scale``) and
+pyarrow (``lerobot``, the dataset export).
 
 Drivers import their vendor library through :func:`require` at connect time, so ``import hardware``
 works on a machine without them and a missing library gives an install hint instead of a bare
@@ -16,6 +17,7 @@ EXTRAS: dict[str, str] = {
     "pyrealsense2": "hardware",
     "franky": "hardware",
     "ray": "scale",
+    "pyarrow": "lerobot",
 }
 """Module -> the dexmove extra that installs it."""
 

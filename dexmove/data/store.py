@@ -45,6 +45,15 @@ def config_hash(config: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def object_name(meta: Mapping[str, Any]) -> str | None:
+    """The object an episode moved, from its ``episodes.jsonl`` line: synthesis stores the object's
+    parameters (a mapping with ``name``), demonstrations and rollouts only its name; None if absent."""
+    obj = meta.get("object")
+    if isinstance(obj, Mapping):
+        obj = obj.get("name")
+    return str(obj) if obj not in (None, "") else None
+
+
 @dataclass
 class Episode:
     """One episode to store: ``arrays`` maps schema names to values (step-arrays (T, ...), episode-arrays

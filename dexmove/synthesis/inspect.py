@@ -20,7 +20,7 @@ from pydantic import TypeAdapter
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D, Pose3D, rot6d_to_mat
 
-from ..data.store import EpisodeStore
+from ..data.store import EpisodeStore, object_name
 
 HIST_BINS = {"distance_m": np.linspace(0.0, 0.5, 11), "yaw_change_deg": np.linspace(-90.0, 90.0, 13),
              "mean_force_mm": np.linspace(0.0, 4.0, 9)}
@@ -29,12 +29,6 @@ HIST_BINS = {"distance_m": np.linspace(0.0, 0.5, 11), "yaw_change_deg": np.linsp
 def _hist(values: np.ndarray, edges: np.ndarray) -> dict:
     counts, _ = np.histogram(np.clip(values, edges[0], edges[-1]), edges)
     return {"edges": [round(float(e), 4) for e in edges], "counts": counts.tolist()}
-
-
-def _object_name(meta: dict) -> str:
-    """Synthesis stores the object's parameters (a mapping), demonstrations only its name."""
-    obj = meta.get("object", "?")
-    return str(obj.get("name", "?")) if isinstance(obj, dict) else str(obj)
 
 
 def dataset_info(path: str | Path) -> dict:
@@ -84,7 +78,7 @@ def dataset_info(path: str | Path) -> dict:
             float(force[s:e][contact[s:e]].mean()) * 1e3 if contact[s:e].any() else 0.0
             for s, e in zip(starts, ends, strict=True)
         ])
-        objects = Counter(_object_name(m) for m in store.metas)
+        objects = Counter(object_name(m) or "?" for m in store.metas)
         info.update({
             "success_fraction": round(float(success.mean()), 4),
             "mean_frames": round(float(np.diff(np.concatenate([[0], ends])).mean()), 1),

@@ -1,17 +1,18 @@
-"""``dexmove data ...``: inspect an episode dataset (counts, stage acceptance, histograms; render one) and
-build the open-loop trajectory library from it."""
+"""``dexmove data ...``: inspect an episode dataset (counts, stage acceptance, histograms; render one),
+build the open-loop trajectory library from it, relabel it, and export it to other formats (LeRobot)."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from ._common import console, err_console, print_json, run_cli
 
-app = typer.Typer(help="Inspect episode datasets made by `dexmove synth` and build the open-loop trajectory library.",
+app = typer.Typer(help="Inspect episode datasets made by `dexmove synth` or `dexmove record`, build the open-loop "
+                       "trajectory library, and export them (LeRobot).",
                   no_args_is_help=True)
 
 
@@ -148,3 +149,35 @@ def relabel(
     else:
         console.print(f"wrote {out}: {summary['episodes']} episodes, {summary['labels']} labels kept, "
                       f"{summary['dropped']} dropped")
+
+
+@app.command("export")
+@run_cli
+def export(
+    path: Annotated[Path, typer.Argument(help="Dataset directory (a DexMove episode store).")],
+    out: Annotated[Path, typer.Option(help="Directory to write (must not exist or be empty).")],
+    format: Annotated[Literal["lerobot"], typer.Option("--format", help="Output format: 'lerobot' "
+                                                       "(LeRobotDataset v3.0: parquet + meta/).")] = "lerobot",
+    json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
+) -> None:
+    """Export the episodes as a LeRobot dataset: state, action, the tactile field, forces, the object pose
+    and one task string per episode (docs/data.md, "LeRobot export"). Needs pyarrow (the lerobot extra).
+
+    Examples:
+      dexmove data export /work/datasets/synth_v1 --format lerobot --out /work/datasets/synth_v1_lerobot
+    """
+    from dexmove.data.lerobot import (
+        export_lerobot,  # lazy: needs pyarrow (the lerobot extra); only this command uses it
+    )
+
+    with Progress(TextColumn("export"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                  console=err_console, transient=json_out) as bar:
+        task = bar.add_task("export", total=None)
+        summary = export_lerobot(path, out, progress=lambda n, total: bar.update(task, completed=n, total=total))
+    if json_out:
+        print_json(summary.to_dict())
+        return
+    console.print(f"wrote {summary.out} (LeRobot v3.0): {summary.episodes} episodes, {summary.frames} frames, "
+                  f"{summary.tasks} tasks, features {', '.join(summary.features)} in {summary.seconds:.1f} s")
+    for key, why in summary.left_out.items():
+        console.print(f"left out {key}: {why}")

@@ -29,9 +29,9 @@ from pathlib import Path
 from typing import Any
 
 from hardware.errors import ConfigError, RegistryError
-from hardware.optional import require
 
 from ..data.store import EpisodeStore
+from ..ray_tasks import cluster_cpus, ray_session
 from .config import SynthConfig
 from .pipeline import UnitResult, run_unit
 
@@ -114,26 +114,11 @@ def _run_local(seed: int, config: SynthConfig, ids: Iterator[int], workers: int)
 
 def _run_ray(seed: int, config: SynthConfig, ids: Iterator[int], workers: int,
              address: str | None = None) -> Iterator[UnitResult]:
-
-    ray = require("ray", "synthesis on Ray (--ray)")
-    started = False
-    if not ray.is_initialized():
-        kwargs: dict[str, Any] = {"ignore_reinit_error": True, "include_dashboard": False,
-                                  "log_to_driver": False}
-        if address:
-            kwargs["address"] = address
-        else:
-            kwargs["num_cpus"] = workers
-        ray.init(**kwargs)
-        started = True
-    try:
+    with ray_session(address, workers, "synthesis on Ray (--ray)") as ray:
         remote = ray.remote(num_cpus=1)(run_unit)
-        cfg_ref = ray.put(config)
-        n = workers if address is None else max(workers, int(ray.cluster_resources().get("CPU", workers)))
+        cfg_ref = ray.put(config)  # sent once, not with every unit
+        n = workers if address is None else max(workers, cluster_cpus(ray, workers))
         yield from _windowed(lambda u: remote.remote(seed, u, cfg_ref), ray.get, ids, 2 * n)
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def iter_units(seed: int, config: SynthConfig, done: set[int], backend: str = "serial", workers: int = 1,

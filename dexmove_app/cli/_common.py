@@ -42,6 +42,7 @@ except ImportError:  # older Typer on top of click
     from click import ClickException as _UsageError  # type: ignore[assignment]
 
 __all__ = [
+    "RAY_HELP",
     "ExitCode",
     "cli_errors",
     "console",
@@ -58,6 +59,10 @@ console = Console()
 """Human-readable output (stdout)."""
 err_console = Console(stderr=True)
 """Errors, warnings and progress (stderr), so that stdout stays parseable."""
+
+RAY_HELP = ("Run the trials as Ray tasks: 'auto' (the running cluster), 'host:port', or 'local' (a one-node "
+            "cluster of --workers CPUs started here). Results equal the local workers'.")
+"""The help of every ``--ray`` option that runs trials (``eval``, ``eval suite``, ``record rollouts``)."""
 
 
 class ExitCode(enum.IntEnum):

@@ -17,7 +17,7 @@ from hardware.errors import ConfigError
 from hardware.scene.loader import Friction
 from skills.move_goal import SuccessRule
 
-from ._common import console, print_json, run_cli
+from ._common import RAY_HELP, console, print_json, run_cli
 
 __all__ = ["app"]
 
@@ -40,7 +40,8 @@ def eval_cmd(
     trials: Annotated[int, typer.Option(help="Trials per object.")] = 3,
     seed: Annotated[int, typer.Option(help="Seed of the trials (initial and target poses).")] = 0,
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects (default: all in the scene).")] = None,
-    workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
+    workers: Annotated[int, typer.Option(help="Parallel worker processes (with --ray local: the cluster's CPUs).")] = 1,
+    ray: Annotated[str | None, typer.Option("--ray", help=RAY_HELP)] = None,
     clutter: Annotated[bool, typer.Option(help="Keep the scene's other objects on the table.")] = False,
     rule: Annotated[SuccessRule, typer.Option(help="Success rule: paper (10 %, floors 1 cm / 3 deg) or corn.")] = "paper",
     timeout_s: Annotated[float | None, typer.Option(help="Override the skill's time-out (s).")] = None,
@@ -57,6 +58,7 @@ def eval_cmd(
     Examples:
       dexmove eval --trials 3 --friction B --json
       dexmove eval --method single_contact_push --objects book,mouse --workers 2 --out results.jsonl
+      dexmove eval --method single_contact_push --trials 30 --ray auto    # on a running Ray cluster
     """
     if ctx.invoked_subcommand is not None:
         return
@@ -73,7 +75,7 @@ def eval_cmd(
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
                      objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s})
-    report = run_eval(cfg, workers=workers, out=out, progress=progress)
+    report = run_eval(cfg, workers=workers, out=out, progress=progress, ray=ray)
     if json_out:
         print_json(report)
         return
@@ -135,7 +137,8 @@ def _names(value: str | None) -> tuple[str, ...] | None:
 def suite_cmd(
     table: Annotated[str, typer.Argument(help="table1, table2, table3, table4, robustness or all.")],
     trials: Annotated[int, typer.Option(help="Trials per cell (the paper: 30), shared out over its objects.")] = 30,
-    workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
+    workers: Annotated[int, typer.Option(help="Parallel worker processes (with --ray local: the cluster's CPUs).")] = 1,
+    ray: Annotated[str | None, typer.Option("--ray", help=RAY_HELP)] = None,
     methods: Annotated[str | None, typer.Option(help="Comma-separated methods for every table (default: "
                                                      "each table's own).")] = None,
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects for every table (default: "
@@ -167,6 +170,7 @@ def suite_cmd(
       dexmove eval suite table1 --trials 3 --methods single_contact_push --workers 2 --report runs/t1
       dexmove eval suite all --skip-unavailable --report runs/suite      # resumable: re-run to continue
       dexmove eval suite table4 --tafonet ckpt/tafonet --dataset data/synth --report runs/t4
+      dexmove eval suite all --ray auto --skip-unavailable --report runs/suite   # on a Ray cluster
     """
     from ..evaluation import SkillsBackend  # lazy: only this command needs it (`dexmove --help` stays fast)
     from ..evaluation.suite import (
@@ -187,7 +191,7 @@ def suite_cmd(
     if out is None and report is not None:
         out = report
     result = run_suite(table, cfg, SkillsBackend(), workers=workers, out=out, skip_unavailable=skip_unavailable,
-                       progress=progress)
+                       progress=progress, ray=ray)
     _suite_outputs(result, json_file, report)
 
 

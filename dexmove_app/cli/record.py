@@ -10,7 +10,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from hardware.errors import ConfigError
 
-from ._common import console, err_console, print_json, run_cli
+from ._common import RAY_HELP, console, err_console, print_json, run_cli
 
 app = typer.Typer(help="Record demonstrations into a DexMove episode store.", no_args_is_help=True)
 
@@ -126,7 +126,8 @@ def rollouts(
     max_recoveries: Annotated[int, typer.Option(help="Recoveries (re-contacts) per trial.")] = 5,
     expert_share: Annotated[float, typer.Option(help="--method dagger: share of chunks the expert executes "
                                                      "(DAgger's beta; 0: the learned policy drives).")] = 0.0,
-    workers: Annotated[int, typer.Option(help="Worker processes.")] = 1,
+    workers: Annotated[int, typer.Option(help="Worker processes (with --ray local: the cluster's CPUs).")] = 1,
+    ray: Annotated[str | None, typer.Option("--ray", help=RAY_HELP)] = None,
     resume: Annotated[bool, typer.Option(help="Continue an existing store made with the same settings.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
@@ -139,6 +140,7 @@ def rollouts(
       dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2
       dexmove record rollouts --out /work/datasets/rollouts_v1 --trials 150 --workers 2 --resume
       dexmove record rollouts --out /work/datasets/dagger_v1 --method dagger --keep all --seed 3 --workers 2
+      dexmove record rollouts --out /work/datasets/rollouts_v2 --trials 150 --ray auto
     """
 
     from ..evaluation import SkillsBackend  # lazy: only this command needs it (`dexmove --help` stays fast)
@@ -163,7 +165,8 @@ def rollouts(
             bar.update(task, advance=1, last=f"{stats['trial']}: {'ok' if stats['success'] else 'fail'} "
                                              f"({ok[1]}/{ok[0]} succeeded)")
 
-        summary = record_rollouts(out, cfg, SkillsBackend(), workers=workers, resume=resume, progress=progress)
+        summary = record_rollouts(out, cfg, SkillsBackend(), workers=workers, resume=resume, progress=progress,
+                                  ray=ray)
     if json_out:
         print_json(summary)
     else:

@@ -11,13 +11,13 @@ that slipped teaches sliding). The trials come from :mod:`.trials` with another 
 benchmark's (``seed`` 1 here, 0 in ``dexmove eval``), so training never sees an evaluation trial.
 
 A trial is a work unit: the store commits in trial order and ``resume`` skips finished trials, so a
-killed run continues where it stopped (the same guarantees as synthesis).
+killed run continues where it stopped (the same guarantees as synthesis). Trials run here, in spawn
+processes or as Ray tasks (:mod:`.workers`), and the store's content is the same on each path.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -34,8 +34,8 @@ from hardware.geometry import mat_to_quat, rot6d_to_mat, wrap_angle
 from hardware.scene import Scene
 
 from .backend import SkillBackend
-from .runner import WORKER_TRIALS
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
+from .workers import run_jobs
 
 
 @dataclass(frozen=True)
@@ -188,8 +188,9 @@ def _work(job: tuple[TrialSpec, int, RolloutConfig, SkillBackend]) -> dict[str, 
 
 def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, workers: int = 1,
                     resume: bool = False, progress: Callable[[dict[str, Any]], None] | None = None,
-                    max_trials: int | None = None) -> dict[str, Any]:
-    """Roll out ``cfg`` into the store at ``out`` (created, or continued with ``resume``); a summary."""
+                    max_trials: int | None = None, ray: str | None = None) -> dict[str, Any]:
+    """Roll out ``cfg`` into the store at ``out`` (created, or continued with ``resume``); a summary.
+    ``workers`` processes, or Ray tasks with ``ray`` (:func:`.workers.run_jobs`); the store is the same."""
     from ..rig import (
         load_scene_arg,  # lazy: dexmove_app.rig takes about 0.6 s to import; only this path needs it
     )
@@ -214,7 +215,7 @@ def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, 
         todo = todo[:max_trials]
     summary = {"trials": 0, "succeeded": 0, "episodes": 0, "frames": 0, "skipped_done": len(done)}
     try:
-        for res in _results(todo, cfg, backend, workers):
+        for res in run_jobs(_work, [(t, u, cfg, backend) for t, u in todo], workers, ray, ordered=True):
             for k, (arrays, meta) in enumerate(res["episodes"]):
                 kind = "relabel" if "has_label" in arrays else "rollout"
                 store.append(Episode(kind, arrays, meta),
@@ -231,19 +232,6 @@ def record_rollouts(out: str | Path, cfg: RolloutConfig, backend: SkillBackend, 
         store.close()
     summary["store_episodes"] = EpisodeStore.open(out).num_episodes
     return summary
-
-
-def _results(todo: list[tuple[TrialSpec, int]], cfg: RolloutConfig, backend: SkillBackend,
-             workers: int) -> Iterator[dict[str, Any]]:
-    jobs = [(t, u, cfg, backend) for t, u in todo]
-    if workers == 1 or len(jobs) <= 1:
-        yield from map(_work, jobs)
-        return
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(min(workers, len(jobs)), maxtasksperchild=WORKER_TRIALS) as pool:
-        yield from pool.imap(_work, jobs)  # ordered: the store commits in trial order
-
-
 
 
 def relabel_store(src: str | Path, out: str | Path, expert_factory: Callable[[], Any], expert_name: str,

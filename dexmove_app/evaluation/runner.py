@@ -16,16 +16,15 @@ skill's ``time_s`` metric (first contact to the end, as in the paper), else its 
 **The skill** of a method comes from a :class:`~.backend.SkillBackend` (default: the registered skills,
 :class:`~.backend.SkillsBackend`; tests pass one with scripted planners).
 
-**Workers.** With ``workers > 1`` the trials run in a ``spawn`` process pool; each trial depends only
-on its spec (a fresh rig seeded by the trial), so the results are the same for any number of workers
-(``wall_s`` aside). **Resume.** With ``out``, each finished trial is appended to a JSONL file
+**Workers.** With ``workers > 1`` the trials run in a ``spawn`` process pool, with ``ray`` as Ray tasks
+(:mod:`.workers`); each trial depends only on its spec (a fresh rig seeded by the trial), so the results
+are the same for any number of workers and on Ray (``wall_s`` aside). **Resume.** With ``out``, each finished trial is appended to a JSONL file
 (:mod:`.results`); re-running with the same file skips the finished ones.
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -47,8 +46,9 @@ from .methods import get_method
 from .results import ResultsFile
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
+from .workers import WORKER_TRIALS, run_jobs
 
-__all__ = ["FRICTION_SCENES", "EvalConfig", "run_eval", "run_trial"]
+__all__ = ["FRICTION_SCENES", "WORKER_TRIALS", "EvalConfig", "run_eval", "run_trial"]
 
 
 
@@ -94,12 +94,6 @@ class EvalConfig:
         d["scene"] = self.scene_arg
         d["objects"] = list(self.objects) if self.objects else None
         return d
-
-
-WORKER_TRIALS = 100
-"""Trials a worker process runs before it is replaced: a simulated trial leaves about 10 MB behind in
-native memory (MuJoCo / torch allocations not returned to the OS), which over a 30-trial-per-cell suite
-would reach gigabytes per worker."""
 
 
 def trial_goal(trial: TrialSpec, scene: Scene, cfg: EvalConfig) -> MoveGoal:
@@ -168,8 +162,10 @@ def _work(job: tuple[TrialSpec, EvalConfig, SkillBackend]) -> dict[str, Any]:
 
 
 def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int = 1, out: str | Path | None = None,
-             progress: bool = False, on_trial: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
-    """Run (or resume, with ``out``) the evaluation ``cfg``; the aggregated report (JSON-ready)."""
+             progress: bool = False, on_trial: Callable[[dict[str, Any]], None] | None = None,
+             ray: str | None = None) -> dict[str, Any]:
+    """Run (or resume, with ``out``) the evaluation ``cfg``; the aggregated report (JSON-ready). ``workers``
+    processes, or Ray tasks with ``ray`` ("auto", "host:port" or "local"; :func:`.workers.run_jobs`)."""
     backend = backend or SkillsBackend()
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
@@ -188,17 +184,13 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
             on_trial(rec)
 
     bar = _progress(progress, len(trials), len(trials) - len(todo), cfg)
+    here = ray is None and (workers == 1 or len(todo) <= 1)  # in this process, with the scene loaded above
+    results = (run_trial(t, cfg, backend, scene) for t in todo) if here else \
+        run_jobs(_work, [(t, cfg, backend) for t in todo], workers, ray)
     with bar as advance:
-        if workers == 1 or len(todo) <= 1:
-            for t in todo:
-                finished(run_trial(t, cfg, backend, scene))
-                advance(done[t.key])
-        else:
-            ctx = mp.get_context("spawn")
-            with ctx.Pool(min(workers, len(todo)), maxtasksperchild=WORKER_TRIALS) as pool:
-                for rec in pool.imap_unordered(_work, [(t, cfg, backend) for t in todo]):
-                    finished(rec)
-                    advance(rec)
+        for rec in results:
+            finished(rec)
+            advance(rec)
     records = [done[t.key] for t in trials]
     report: dict[str, Any] = {
         "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None

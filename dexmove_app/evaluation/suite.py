@@ -9,9 +9,9 @@ one run, so nothing is simulated twice. A run's trials are :func:`~.trials.split
 ``trials`` shared out over its objects, drawn from ``(seed, object, index)`` and the bin alone, so every
 method meets the same initial and target poses.
 
-**Execution.** All trials of all runs go to one ``spawn`` process pool (or run in-process with one
-worker); each trial runs on a fresh rig through :func:`~.runner.run_trial`, so the results do not
-depend on the number of workers. With ``out`` every finished trial is appended to its run's JSONL file
+**Execution.** All trials of all runs go to one ``spawn`` process pool, or to Ray with ``ray`` (or run
+in-process with one worker; :mod:`.workers`); each trial runs on a fresh rig through
+:func:`~.runner.run_trial`, so the results do not depend on the number of workers or on Ray. With ``out`` every finished trial is appended to its run's JSONL file
 (``out/runs/<run id>.jsonl``, :class:`~.results.ResultsFile`), and re-running resumes.
 
 **Methods that cannot run** (unknown name, missing checkpoint) are found before any trial by making
@@ -26,7 +26,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing as mp
 import time
 import zlib
 from collections.abc import Callable
@@ -48,9 +47,10 @@ from ..rig import load_scene_arg
 from .backend import SkillBackend
 from .methods import get_method
 from .results import ResultsFile
-from .runner import WORKER_TRIALS, EvalConfig, run_trial
+from .runner import EvalConfig, run_trial
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, split_trials
+from .workers import run_jobs
 
 __all__ = ["Cell", "RunSpec", "SuiteConfig", "run_cells", "SUITE_TABLES"]
 
@@ -211,9 +211,10 @@ def check_methods(methods: list[str], backend: SkillBackend, timeout_s: float | 
 
 def run_cells(cells: list[Cell], backend: SkillBackend, workers: int = 1, out: str | Path | None = None,
               skip_unavailable: bool = False, progress: bool = False,
-              on_trial: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+              on_trial: Callable[[dict[str, Any]], None] | None = None, ray: str | None = None) -> dict[str, Any]:
     """Run every distinct :class:`RunSpec` of ``cells``; ``{"cells": [...], "runs": {...}, "unavailable",
-    "timing"}`` with each cell's summary (:func:`~.stats.summarize`) and each run's trial records."""
+    "timing"}`` with each cell's summary (:func:`~.stats.summarize`) and each run's trial records.
+    ``workers`` processes, or Ray tasks with ``ray`` (:func:`.workers.run_jobs`)."""
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
     t0 = time.perf_counter()
@@ -244,16 +245,9 @@ def run_cells(cells: list[Cell], backend: SkillBackend, workers: int = 1, out: s
             on_trial(rec)
 
     with _Bar(progress, len(jobs) + resumed, resumed) as advance:
-        if workers == 1 or len(jobs) <= 1:
-            for job in jobs:
-                finished(*_work(job))
-                advance()
-        else:
-            ctx = mp.get_context("spawn")
-            with ctx.Pool(min(workers, len(jobs)), maxtasksperchild=WORKER_TRIALS) as pool:
-                for rid, rec in pool.imap_unordered(_work, jobs):
-                    finished(rid, rec)
-                    advance()
+        for rid, rec in run_jobs(_work, jobs, workers, ray):
+            finished(rid, rec)
+            advance()
     records = {rid: [done[rid][t.key] for t in trials[rid]] for rid in runs}
     out_cells = []
     for c in cells:
@@ -272,7 +266,7 @@ def run_cells(cells: list[Cell], backend: SkillBackend, workers: int = 1, out: s
         "cells": out_cells,
         "runs": {rid: {"spec": runs[rid].identity(), "trials": records[rid]} for rid in runs},
         "unavailable": unavailable,
-        "timing": {"wall_s": round(wall, 2), "workers": workers, "trials": sum(len(v) for v in records.values()),
+        "timing": {"wall_s": round(wall, 2), "workers": workers, "ray": ray, "trials": sum(len(v) for v in records.values()),
                    "trials_run_now": len(jobs), "resumed_trials": resumed,
                    "mean_trial_wall_s": round(float(np.mean(trial_walls)), 3) if trial_walls else None,
                    "mean_trial_sim_s": _mean([r["sim_time_s"] for rid in runs for r in records[rid]])},

@@ -127,15 +127,16 @@ def plan(table: str, cfg: SuiteConfig, s_per_trial: float | None = None, workers
 
 
 def run_suite(table: str, cfg: SuiteConfig, backend: SkillBackend, workers: int = 1, out=None,
-              skip_unavailable: bool = False, progress: bool = False) -> dict[str, Any]:
+              skip_unavailable: bool = False, progress: bool = False, ray: str | None = None) -> dict[str, Any]:
     """Run ``table`` (or ``all``) and return the suite result (JSON-ready): the configuration, every cell's
-    summary, each run's raw trials, Table 4's force-prediction error and timing."""
+    summary, each run's raw trials, Table 4's force-prediction error and timing. ``ray``: run the trials
+    as Ray tasks (:func:`.workers.run_jobs`)."""
     from .suite_tafo import (
         tafo_noise_mse,  # lazy: dexmove_app.evaluation.suite_tafo takes about 0.5 s to import; only this path needs it
     )
 
     cells = build_cells(table, cfg)
-    result = run_cells(cells, backend, workers, out, skip_unavailable, progress)
+    result = run_cells(cells, backend, workers, out, skip_unavailable, progress, ray=ray)
     result["config"] = {"table": table, **cfg.to_dict()}
     result["tables"] = sorted({c.table for c in cells}, key=SUITE_TABLES.index)
     if "table4" in result["tables"]:

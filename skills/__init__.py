@@ -3,7 +3,8 @@
 Skills see only :mod:`hardware.interfaces` (through a :class:`hardware.rig.Rig`) and the DexMove stack,
 never a concrete driver. :mod:`skills.base` holds the contract and the registry; one package per skill:
 :mod:`skills.dexmove` (``move_object_to_pose``) and :mod:`skills.single_contact_push`, each imported when
-it is first asked for.
+it is first asked for. Installed packages add skills through the ``dexmove.skills`` entry points
+(:mod:`skills.plugins`, ``docs/plugins.md``); a skill runs another with ``ctx.run_skill``.
 """
 
 from .base import (
@@ -17,6 +18,7 @@ from .base import (
     SkillResult,
     available_skills,
     get_skill,
+    load_skill_plugins,
     register_skill,
 )
 from .move_goal import MoveGoal, check_move_goal, is_success, pose_errors, tolerance
@@ -24,5 +26,5 @@ from .move_goal import MoveGoal, check_move_goal, is_success, pose_errors, toler
 __all__ = [
     "CancelToken", "Cancelled", "EventSink", "MoveGoal", "Skill", "SkillContext", "SkillEvent", "SkillGoal",
     "SkillResult", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
-    "register_skill", "tolerance",
+    "load_skill_plugins", "register_skill", "tolerance",
 ]

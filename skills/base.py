@@ -1,5 +1,6 @@
 """The skill contract: validated goals, ``run(rig, goal, events) -> SkillResult``, cancellation, progress
-events and a registry.
+events, composition (:meth:`SkillContext.run_skill`) and a registry that installed packages extend
+through entry points (:mod:`skills.plugins`, group ``dexmove.skills``).
 
 A skill is a task-level primitive executed on a :class:`hardware.rig.Rig` (simulated or real: the skill
 cannot tell). Writing a new one takes a few lines::
@@ -19,11 +20,20 @@ cannot tell). Writing a new one takes a few lines::
 moves* (:meth:`Skill.check_goal`), emits the ``start``/``done`` events, turns a cancellation into a
 clean ``cancelled`` result with the robot stopped, and reports expected failures (devices, safety,
 stale sensors) as a failed result instead of an exception. Bugs still raise.
+
+**Composition.** Inside ``execute`` a skill runs another as one of its steps with
+``ctx.run_skill(skill_or_name, goal)``, which returns the sub-skill's :class:`SkillResult`. The sub-skill
+runs on the same rig with the caller's cancel token; its events reach the caller's event sink with the
+caller's name in front (``SkillEvent.skill == "nudge_sideways/move_object_to_pose"``; nested deeper,
+``"a/b/c"``). A cancellation during the sub-skill stops the robot there and raises :class:`Cancelled` in
+the caller, whose run then ends ``cancelled`` too; a sub-skill that failed (a device or safety fault
+latches the rig's stop) returns its failed result for the caller to judge.
 """
 
 from __future__ import annotations
 
 import abc
+import dataclasses
 import importlib
 import threading
 import time
@@ -35,6 +45,8 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from hardware.errors import ConfigError, DeviceError, RegistryError
 from hardware.rig import Rig
+
+from .plugins import SKILL_GROUP, entry_point_names, find_plugin, load_all, load_plugin
 
 __all__ = [
     "PHASES",
@@ -52,6 +64,7 @@ __all__ = [
     "BUILTIN_SKILLS",
     "available_skills",
     "get_skill",
+    "load_skill_plugins",
     "skill_class",
     "register_skill",
 ]
@@ -77,12 +90,19 @@ PHASES: tuple[str, ...] = ("perceive", "contact", "push", "verify")
 
 @dataclass(frozen=True)
 class SkillEvent:
-    """A progress event for user interfaces (:data:`SkillEventKind`)."""
+    """A progress event for user interfaces (:data:`SkillEventKind`). ``skill`` is the skill that emitted
+    it; an event of a sub-skill carries the path from the outermost skill (``"nudge_sideways/
+    move_object_to_pose"``, :meth:`SkillContext.run_skill`)."""
 
     skill: str
     kind: SkillEventKind
     time_s: float
     data: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def path(self) -> tuple[str, ...]:
+        """The skills from the outermost to the one that emitted the event."""
+        return tuple(self.skill.split("/"))
 
 
 EventSink = Callable[[SkillEvent], None]
@@ -154,6 +174,27 @@ class SkillContext:
         if self.cancel_token.cancelled:
             raise Cancelled(self.cancel_token.reason)
 
+    def run_skill(self, skill: Skill | str, goal: SkillGoal | dict[str, Any], **options: Any) -> SkillResult:
+        """Run ``skill`` (an instance, or a registered name built with ``options``) on this rig as a step of
+        the running skill, and return its result. Its events are forwarded with this skill's name in front;
+        it shares the cancel token: a cancellation raises :class:`Cancelled` here once it has stopped. A bad
+        ``goal`` raises ConfigError before the sub-skill moves (see :meth:`Skill.run`)."""
+        if not isinstance(skill, str) and options:
+            raise ConfigError(f"skill {self.skill!r}: run_skill takes options only with a skill name, not with "
+                              f"an instance of {type(skill).__name__}")
+        sub = get_skill(skill, **options) if isinstance(skill, str) else skill
+        self.check()
+        sink = self._forward if self._events is not None else None
+        result = sub.run(self.rig, goal, events=sink, cancel=self.cancel_token)
+        if result.status == "cancelled":
+            raise Cancelled(self.cancel_token.reason or result.message)
+        return result
+
+    def _forward(self, event: SkillEvent) -> None:
+        """A sub-skill's event, re-labelled with this skill's name in front, to this skill's sink."""
+        if self._events is not None:
+            self._events(dataclasses.replace(event, skill=f"{self.skill}/{event.skill}"))
+
 
 class Skill(abc.ABC, Generic[G]):
     """A task-level primitive. Subclasses set ``goal_type`` and implement :meth:`execute`; they may
@@ -208,7 +249,8 @@ class Skill(abc.ABC, Generic[G]):
 
 BUILTIN_SKILLS: dict[str, str] = {"move_object_to_pose": "skills.dexmove", "single_contact_push": "skills.single_contact_push"}
 """The built-in skills: name -> the module that registers it, imported when the skill is first asked for (so
-``import skills`` does not load the networks' and the hand model's dependencies)."""
+``import skills`` does not load the networks' and the hand model's dependencies). Other packages add skills
+through the ``dexmove.skills`` entry points (:mod:`skills.plugins`)."""
 _REGISTRY: dict[str, type[Skill]] = {}
 
 
@@ -231,13 +273,32 @@ def get_skill(name: str, **options: Any) -> Skill:
 
 
 def skill_class(name: str) -> type[Skill]:
-    """The class of the skill ``name`` (a built-in one is imported on first use)."""
+    """The class of the skill ``name``: registered, built in (imported on first use) or from an installed
+    plugin (its entry point loaded on first use; :class:`~skills.plugins.PluginError` if it is broken)."""
     if name not in _REGISTRY and name in BUILTIN_SKILLS:
         importlib.import_module(BUILTIN_SKILLS[name])
+    if name not in _REGISTRY:
+        plugin = find_plugin(SKILL_GROUP, name)
+        if plugin is not None:
+            load_plugin(plugin, "skill", Skill, _register, _registered)
     if name not in _REGISTRY:
         raise RegistryError(f"unknown skill {name!r}; registered skills: {available_skills()}")
     return _REGISTRY[name]
 
 
 def available_skills() -> list[str]:
-    return sorted(set(_REGISTRY) | set(BUILTIN_SKILLS))
+    """Registered, built-in and installed plugin skills (plugins are listed without being imported)."""
+    return sorted(set(_REGISTRY) | set(BUILTIN_SKILLS) | set(entry_point_names(SKILL_GROUP)))
+
+
+def load_skill_plugins() -> dict[str, str]:
+    """Import every installed skill plugin now; ``{name: problem}`` for those that cannot be used."""
+    return load_all(SKILL_GROUP, "skill", Skill, _register, _registered, set(BUILTIN_SKILLS))
+
+
+def _register(name: str, cls: type[Skill]) -> None:
+    register_skill(name)(cls)
+
+
+def _registered(name: str) -> bool:
+    return name in _REGISTRY

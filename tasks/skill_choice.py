@@ -3,7 +3,9 @@
 ``DEFAULT_SKILL`` is the skill tasks use by default (see its docstring). :func:`choose_skill` with no name
 builds it; only when its checkpoints are not installed at all (:class:`dexmove.errors.CheckpointsAbsent`)
 does it fall back to the next of ``SKILL_PREFERENCE``, and it says so in the returned warning. A damaged
-checkpoint, or a skill named explicitly that cannot be built, is an error (exit 2 in the CLI).
+checkpoint, or a skill named explicitly that cannot be built, is an error (exit 2 in the CLI), and so is a
+skill whose goals are not poses (:class:`~skills.move_goal.MoveGoal`): the task layer sends every skill a
+``MoveGoal``. A skill from an installed plugin (``docs/plugins.md``) is chosen by its name like a built-in.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from dexmove.errors import CheckpointsAbsent
-from hardware.errors import RegistryError
-from skills import Skill, available_skills, get_skill
+from hardware.errors import ConfigError, RegistryError
+from skills import MoveGoal, Skill, available_skills, get_skill
+from skills.base import skill_class
 
 __all__ = ["DEFAULT_SKILL", "SKILL_PREFERENCE", "SkillChoice", "choose_skill", "make_skill"]
 
@@ -40,6 +43,10 @@ def choose_skill(name: str | None = None, **options: Any) -> SkillChoice:
     """The skill ``name``; with no name the default, or - only when its checkpoints are absent - the next of
     ``SKILL_PREFERENCE``, with a warning saying why."""
     if name:
+        goal_type = skill_class(name).goal_type
+        if not issubclass(MoveGoal, goal_type):
+            raise ConfigError(f"skill {name!r} takes {goal_type.__name__} goals, but tasks move objects to poses "
+                              f"(MoveGoal): choose a skill that does, e.g. {', '.join(SKILL_PREFERENCE)}")
         return SkillChoice(get_skill(name, **options))
     absent: list[str] = []
     for cand in SKILL_PREFERENCE:

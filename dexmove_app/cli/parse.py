@@ -13,7 +13,7 @@ from ._common import console, print_json, run_cli
 
 __all__ = ["parse", "parser_options"]
 
-ParserOpt = Annotated[str, typer.Option("--parser", help="Goal parser backend: offline (default) or llm.")]
+ParserOpt = Annotated[str, typer.Option("--parser", help="Goal parser backend: offline (default), llm, or an installed plugin's (docs/plugins.md).")]
 ModelOpt = Annotated[str | None, typer.Option(
     "--model", help="llm parser: a local model folder or a model name in the local Hugging Face cache.")]
 CacheOpt = Annotated[Path | None, typer.Option(

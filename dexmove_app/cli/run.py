@@ -21,7 +21,7 @@ SimOpt = Annotated[bool, typer.Option("--sim/--no-sim", help="Run in simulation 
 HardwareOpt = Annotated[Path | None, typer.Option("--hardware", help="Hardware configuration file (real robot).")]
 VideoOpt = Annotated[Path | None, typer.Option("--video", help="Record the elbow camera to this .mp4/.avi (sim).")]
 SkillOpt = Annotated[str | None, typer.Option(
-    "--skill", help="Skill that moves the objects (default: move_object_to_pose, DexMove, the task layer's DEFAULT_SKILL; single_contact_push for the faster pusher).")]
+    "--skill", help="Skill that moves the objects (default: move_object_to_pose, DexMove, the task layer's DEFAULT_SKILL; single_contact_push for the faster pusher, or an installed plugin's move skill: docs/plugins.md).")]
 AttemptsOpt = Annotated[int, typer.Option("--max-attempts", help="Failed moves allowed per object before giving up.")]
 SeedOpt = Annotated[int, typer.Option(help="Simulation seed.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print goals and results as JSON.")]

@@ -23,7 +23,7 @@ def tui(
     layout: Annotated[Path | None, typer.Option(
         "--layout", help="Layout YAML to load at start (':tidy' or Ctrl+T runs it).")] = None,
     skill: Annotated[str | None, typer.Option(
-        "--skill", help="Skill that moves the objects (default: move_object_to_pose, DexMove, the task layer's DEFAULT_SKILL; single_contact_push for the faster pusher).")] = None,
+        "--skill", help="Skill that moves the objects (default: move_object_to_pose, DexMove, the task layer's DEFAULT_SKILL; single_contact_push for the faster pusher, or an installed plugin's move skill: docs/plugins.md).")] = None,
     max_attempts: Annotated[int, typer.Option("--max-attempts", help="Failed moves allowed per object.")] = 3,
     confirm: Annotated[bool, typer.Option(
         "--confirm/--no-confirm", help="Ask before running parsed goals in simulation (always on hardware).")] = True,

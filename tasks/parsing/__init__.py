@@ -5,10 +5,11 @@ from .base import (
            GoalParser,
            available_parsers,
            get_parser,
+           load_parser_plugins,
            parse_command,
            register_parser,
            validate_goals,
 )
 
-__all__ = ["DEFAULT_PARSER", "GoalParser", "available_parsers", "get_parser", "parse_command", "register_parser",
-           "validate_goals"]
+__all__ = ["DEFAULT_PARSER", "GoalParser", "available_parsers", "get_parser", "load_parser_plugins", "parse_command",
+           "register_parser", "validate_goals"]

@@ -3,7 +3,8 @@
 Every backend returns goals whose objects exist in the scene and whose outlines stay on the table
 (:func:`validate_goals`), or raises :class:`~tasks.goals.ClarificationError` / ConfigError; nothing moves
 while parsing. Backends: ``offline`` (:mod:`tasks.parsing.offline`, the default, deterministic) and
-``llm`` (:mod:`tasks.parsing.llm`, a local transformers model).
+``llm`` (:mod:`tasks.parsing.llm`, a local transformers model); installed packages add theirs through the
+``dexmove.parsers`` entry points (:mod:`skills.plugins`), loaded when their name is first asked for.
 """
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ import numpy as np
 
 from hardware.errors import ConfigError, RegistryError
 from hardware.scene import Scene
+from skills.plugins import PARSER_GROUP, entry_point_names, find_plugin, load_all, load_plugin
 
 from ..goals import ClarificationError, GoalSet, SceneState
 from ..placement import on_table
 
-__all__ = ["DEFAULT_PARSER", "MAX_COMMAND_CHARS", "GoalParser", "available_parsers", "get_parser", "parse_command", "register_parser",
-           "validate_goals"]
+__all__ = ["DEFAULT_PARSER", "MAX_COMMAND_CHARS", "GoalParser", "available_parsers", "get_parser",
+           "load_parser_plugins", "parse_command", "register_parser", "validate_goals"]
 
 DEFAULT_PARSER = "offline"
 MAX_COMMAND_CHARS = 10_000
@@ -56,13 +58,30 @@ def register_parser(name: str) -> Callable[[type[GoalParser]], type[GoalParser]]
 
 
 def available_parsers() -> list[str]:
-    return sorted(set(_REGISTRY) | set(_BUILTIN_MODULES))
+    """Registered, built-in and installed plugin parsers (plugins are listed without being imported)."""
+    return sorted(set(_REGISTRY) | set(_BUILTIN_MODULES) | set(entry_point_names(PARSER_GROUP)))
+
+
+def load_parser_plugins() -> dict[str, str]:
+    """Import every installed goal-parser plugin now; ``{name: problem}`` for those that cannot be used."""
+    return load_all(PARSER_GROUP, "goal parser", GoalParser, _register, _registered, set(_BUILTIN_MODULES))
+
+
+def _register(name: str, cls: type[GoalParser]) -> None:
+    register_parser(name)(cls)
+
+
+def _registered(name: str) -> bool:
+    return name in _REGISTRY
 
 
 def get_parser(name: str = DEFAULT_PARSER, **options: Any) -> GoalParser:
-    """An instance of the parser ``name``; RegistryError listing the known ones otherwise."""
+    """An instance of the parser ``name`` (built in, registered or from an installed plugin); RegistryError
+    listing the known ones otherwise, :class:`~skills.plugins.PluginError` for a broken plugin."""
     if name not in _REGISTRY and name in _BUILTIN_MODULES:
         importlib.import_module(_BUILTIN_MODULES[name])
+    if name not in _REGISTRY and (plugin := find_plugin(PARSER_GROUP, name)) is not None:
+        load_plugin(plugin, "goal parser", GoalParser, _register, _registered)
     if name not in _REGISTRY:
         raise RegistryError(f"unknown goal parser {name!r}; known: {', '.join(available_parsers())}")
     return _REGISTRY[name](**options)

@@ -1,4 +1,5 @@
-"""The skill contract: goal validation before motion, events, cancellation, failures, registry."""
+"""The skill contract: goal validation before motion, events, cancellation, failures, composition
+(``SkillContext.run_skill``), registry."""
 
 from __future__ import annotations
 
@@ -48,6 +49,31 @@ class LiftWrist(Skill[MoveGoal]):
             rig.clock.sleep(1 / 30)
             ctx.step(z=z)
         return SkillResult(True, "lifted", metrics={"z": z})
+
+
+@register_skill("test_lift_twice")
+class LiftTwice(Skill[MoveGoal]):
+    """Runs ``test_lift_wrist`` twice as a sub-skill (by name, then as an instance) and reports both."""
+
+    goal_type = MoveGoal
+
+    def __init__(self, steps: int = 2, sub_goal: dict | None = None):
+        self.steps = steps
+        self.sub_goal = sub_goal
+
+    def execute(self, rig, goal, ctx):
+        first = ctx.run_skill("test_lift_wrist", self.sub_goal or goal, steps=self.steps)
+        second = ctx.run_skill(LiftWrist(steps=self.steps), goal)
+        return SkillResult(first.success and second.success, "lifted twice",
+                           metrics={"z": second.metrics["z"], "statuses": f"{first.status},{second.status}"})
+
+
+@register_skill("test_bad_composition")
+class BadComposition(LiftTwice):
+    """Passes options together with a skill instance: refused."""
+
+    def execute(self, rig, goal, ctx):
+        return ctx.run_skill(LiftWrist(), goal, steps=3)
 
 
 @pytest.fixture(scope="module")
@@ -109,6 +135,51 @@ def test_device_failure_becomes_failed_result(rig):
     r.clear_stop()
     with pytest.raises(SafetyError):  # SafetyError is what the arm raised; the skill turned it into a result
         r.arm.command_wrist_pose(Pose3D(np.array([0.0, 0.0, float("nan")]), np.array([0.0, 1.0, 0.0, 0.0])))
+
+
+def test_run_skill_nests_the_sub_skills_events_and_returns_its_result(rig):
+    world, r = rig
+    events = []
+    z0 = world.wrist_pose().position[2]
+    res = get_skill("test_lift_twice").run(r, MoveGoal(object="book", x=0.0, y=0.0), events.append)
+    assert res.success and res.metrics["statuses"] == "succeeded,succeeded"
+    assert res.metrics["z"] > z0 + 0.02 + 1e-3  # the second run started above, where the first one left the wrist
+    assert [(e.skill, e.kind) for e in events if e.kind in ("start", "done")] == [
+        ("test_lift_twice", "start"), ("test_lift_twice/test_lift_wrist", "start"),
+        ("test_lift_twice/test_lift_wrist", "done"), ("test_lift_twice/test_lift_wrist", "start"),
+        ("test_lift_twice/test_lift_wrist", "done"), ("test_lift_twice", "done")]
+    steps = [e for e in events if e.kind == "step"]
+    assert len(steps) == 4 and all(e.path == ("test_lift_twice", "test_lift_wrist") for e in steps)
+    assert res.duration_s == pytest.approx(4 / 30, abs=1e-6)
+
+
+def test_cancelling_a_sub_skill_cancels_its_caller(rig):
+    world, r = rig
+    token = CancelToken()
+    seen = []
+
+    def on_event(e):
+        seen.append((e.skill, e.kind))
+        if e.kind == "step":
+            token.cancel("operator pressed stop")
+
+    res = get_skill("test_lift_twice", steps=10).run(r, MoveGoal(object="book", x=0.0, y=0.0), on_event, token)
+    assert res.status == "cancelled" and "operator pressed stop" in res.message
+    assert seen.count(("test_lift_twice/test_lift_wrist", "step")) == 1  # the second sub-skill never ran
+    assert seen.count(("test_lift_twice/test_lift_wrist", "start")) == 1
+    assert seen[-1] == ("test_lift_twice", "done") and r.arm.stopped
+    r.clear_stop()
+
+
+def test_run_skill_checks_the_sub_goal_and_its_options(rig):
+    world, r = rig
+    wrist = world.wrist_pose().position.copy()
+    with pytest.raises(ConfigError, match="test_lift_wrist.*invalid goal|unknown object 'piano'"):
+        get_skill("test_lift_twice", sub_goal={"object": "piano", "x": 0.0, "y": 0.0}).run(
+            r, MoveGoal(object="book", x=0.0, y=0.0))
+    np.testing.assert_array_equal(world.wrist_pose().position, wrist)
+    with pytest.raises(ConfigError, match="run_skill takes options only with a skill name"):
+        get_skill("test_bad_composition").run(r, MoveGoal(object="book", x=0.0, y=0.0))
 
 
 def test_registry_lists_known_skills():

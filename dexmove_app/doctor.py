@@ -23,7 +23,7 @@
     ``{"available": bool, "DISPLAY": str | None, "WAYLAND_DISPLAY": str | None}``: whether the
     interactive MuJoCo viewer can open a window.
 ``optional``
-    Optional hardware and scaling libraries (pyrealsense2, franky, can, cv2.aruco, ray):
+    Optional hardware, scaling and export libraries (pyrealsense2, franky, can, cv2.aruco, ray, pyarrow):
     ``{"purpose", "available", "version", "install"}``; ``install`` is the hint for a missing one.
 ``missing_required`` / ``ok``
     Names of required packages that do not import; ``ok`` is True when there are none.
@@ -130,6 +130,7 @@ OPTIONAL_LIBRARIES: tuple[OptionalSpec, ...] = (
         "pip install 'opencv-python-headless>=4.9'",
     ),
     OptionalSpec("ray", "ray", ("ray",), "parallel workers", SCALE_HINT),
+    OptionalSpec("pyarrow", "pyarrow", ("pyarrow",), "LeRobot dataset export", install_hint("pyarrow")),
 )
 
 _PROBE_SCRIPT = """

@@ -39,7 +39,7 @@ REQUIRED = {
     "python-can",
     "transformers",
 }
-OPTIONAL = {"pyrealsense2", "franky", "can", "cv2.aruco", "ray"}
+OPTIONAL = {"pyrealsense2", "franky", "can", "cv2.aruco", "ray", "pyarrow"}
 
 
 @pytest.fixture(scope="module")

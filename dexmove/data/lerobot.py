@@ -71,8 +71,9 @@ from hardware.allegro import FINGERS, JOINT_NAMES
 from hardware.errors import ConfigError
 from hardware.geometry import wrap_angle
 from hardware.optional import require
+from hardware.tactile_layout import NUM_CHANNELS, NUM_MARKERS
 
-from .schema import FRAME_HZ, REQUIRED
+from .schema import FRAME_HZ, HAND_DIM, NUM_FINGERS, REQUIRED
 from .store import STEP_CHUNK_FRAMES, EpisodeStore, object_name
 
 CODEBASE_VERSION = "v3.0"
@@ -116,14 +117,15 @@ class Feature:
 
 
 FEATURES: tuple[Feature, ...] = (
-    Feature("observation.state", ("a_hand", "wrist_rot6d", "wrist_pos"), (25,), JOINT_NAMES + _WRIST_NAMES,
+    Feature("observation.state", ("a_hand", "wrist_rot6d", "wrist_pos"), (HAND_DIM,), JOINT_NAMES + _WRIST_NAMES,
             "measured hand joint angles (rad), wrist rotation (6-D) and position (m), table frame"),
-    Feature("action", ("a_hand_plan", "wrist_rot6d_plan", "wrist_pos_plan"), (25,),
+    Feature("action", ("a_hand_plan", "wrist_rot6d_plan", "wrist_pos_plan"), (HAND_DIM,),
             JOINT_NAMES + _WRIST_NAMES, "the commanded hand joint angles, wrist rotation and position"),
-    Feature("observation.tactile", ("tactile",), (len(FINGERS), 33, 4), ("finger", "marker", "channel"),
+    Feature("observation.tactile", ("tactile",), (NUM_FINGERS, NUM_MARKERS, NUM_CHANNELS),
+            ("finger", "marker", "channel"),
             "tactile field V per finger (normalised to [-1, 1]): shear dir x, shear dir y, shear "
             "magnitude, normal"),
-    Feature("observation.force", ("force",), (len(FINGERS),), FINGERS,
+    Feature("observation.force", ("force",), (NUM_FINGERS,), FINGERS,
             "G: per-finger sensor indentation depth (m)"),
     Feature("observation.environment_state", ("obj_pose",), (3,), ("obj_x", "obj_y", "obj_yaw"),
             "object pose in the table frame (m, m, rad; yaw unwrapped along the episode)"),

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Iterator
 from types import ModuleType
 from typing import Any, TypeVar
 
-from hardware.errors import ConfigError
+from hardware.errors import ConfigError, DexMoveError
 from hardware.optional import require
 
 J = TypeVar("J")
@@ -73,7 +73,9 @@ def ray_map(ray: ModuleType, fn: Callable[[J], R], jobs: Iterable[J], window: in
     """``fn(job)`` for every job as Ray tasks of one CPU, at most ``window`` in flight; results in job
     order (``ordered``) or as they finish. ``max_calls`` > 0 replaces a worker process after that many
     tasks (native memory that a simulation leaves behind). Stopping the iteration cancels the tasks
-    still queued."""
+    still queued. A task that raised a :class:`~hardware.errors.DexMoveError` re-raises it here as it
+    was (its message, not Ray's remote traceback, so the CLI prints one line); any other exception
+    keeps Ray's wrapper and traceback."""
     remote = ray.remote(num_cpus=1, max_calls=max_calls)(fn)
     it = iter(jobs)
     pending = [remote.remote(job) for job in itertools.islice(it, max(1, window))]
@@ -85,7 +87,13 @@ def ray_map(ray: ModuleType, fn: Callable[[J], R], jobs: Iterable[J], window: in
                 ready, _ = ray.wait(pending, num_returns=1)
                 ref = ready[0]
                 pending.remove(ref)
-            result = ray.get(ref)
+            try:
+                result = ray.get(ref)
+            except ray.exceptions.RayTaskError as e:
+                cause = getattr(e, "cause", None)
+                if isinstance(cause, DexMoveError):
+                    raise cause from None
+                raise
             nxt = next(it, _DONE)
             if nxt is not _DONE:
                 pending.append(remote.remote(nxt))

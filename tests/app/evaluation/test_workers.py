@@ -45,6 +45,10 @@ def _refuse(job: int) -> int:
     raise ConfigError(f"job {job} refused")
 
 
+def _divide_by_zero(job: int) -> float:
+    return job / 0
+
+
 def _wall_free(rec: dict) -> dict:
     """A trial record without its wall-clock durations (the record's and the skill's own)."""
     return {k: v for k, v in rec.items() if k != "wall_s"} | {
@@ -67,9 +71,12 @@ def test_run_jobs_keeps_job_order_or_yields_as_finished(ray_cluster) -> None:
     assert list(run_jobs(_slow_square, [], ray="auto")) == []
 
 
-def test_an_error_in_a_ray_task_keeps_its_type(ray_cluster) -> None:
-    with pytest.raises(ConfigError, match="job 1 refused"):
-        list(run_jobs(_refuse, [1, 2], ray="auto"))
+def test_an_error_in_a_ray_task_is_raised_as_it_was(ray_cluster) -> None:
+    with pytest.raises(ConfigError) as err:
+        list(run_jobs(_refuse, [1, 2], ray="auto", ordered=True))
+    assert type(err.value) is ConfigError and str(err.value) == "job 1 refused"  # no remote traceback
+    with pytest.raises(ZeroDivisionError):  # a bug keeps Ray's wrapper (and its traceback)
+        list(run_jobs(_divide_by_zero, [1], ray="auto"))
 
 
 def test_eval_on_ray_equals_local_workers(ray_cluster) -> None:

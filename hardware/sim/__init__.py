@@ -21,6 +21,7 @@ from .devices import (  # noqa: E402
 )
 from .factory import SimRigSettings, build_sim, build_sim_rig, make_sim_rig  # noqa: E402
 from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
+from .view import ViewCamera  # noqa: E402
 from .world import ContactInfo, SimWorld  # noqa: E402
 
 __all__ = [
@@ -39,6 +40,7 @@ __all__ = [
     "SimWorld",
     "TactileModelConfig",
     "TrackerNoiseConfig",
+    "ViewCamera",
     "WorldConfig",
     "build_sim",
     "build_sim_rig",

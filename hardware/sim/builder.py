@@ -37,6 +37,10 @@ if TYPE_CHECKING:
 DEFAULT_OBJECT_FRICTION = 0.5
 TABLE_RGBA = (0.72, 0.62, 0.50, 1.0)
 PATCH_RGBA = (0.95, 0.80, 0.25, 1.0)
+FLOOR_HALF_SIZE_M = 30.0
+"""Half the side of the floor plane as drawn (m; a plane collides everywhere whatever its size). The side
+cameras look out almost to the horizon - their top rows reach the floor about 20 m away - and a shorter
+floor left a black band of empty space across the top of their images."""
 
 
 @dataclass(frozen=True)
@@ -168,7 +172,8 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
                  castshadow=False)
 
     # Floor: catches objects that leave the table.
-    wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[8, 8, 0.1], pos=[0, 0, config.floor_z_m],
+    wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[FLOOR_HALF_SIZE_M, FLOOR_HALF_SIZE_M, 0.1],
+                pos=[0, 0, config.floor_z_m],
                 rgba=[0.35, 0.35, 0.38, 1], contype=COLLIDE_SURFACE, conaffinity=COLLIDE_OBJECT | COLLIDE_HAND)
 
     # Table top: tiles flush at z = 0. Surfaces collide with objects only through explicit pairs.

@@ -57,6 +57,7 @@ class ContactStep:
         ctx.phase("perceive")
         obs = observer.read()
         cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
+        ctx.emit("info", object=name, cloud=cloud)  # the cloud D the contact policy sees, for recordings
         towards = run.towards(obs.obj_pose2d, cfg.swing_reach_m)
         tol = tolerance(run.start, run.goal.pose, cfg.success_rule)
         target = self.push.shown(obs.obj_pose, towards, run.goal, tol)

@@ -123,6 +123,7 @@ class PushLoop:
         arrays = s.history.arrays()
         forces = self.force.plan(arrays, s.target)
         s.plan = self.policy.predict(arrays, s.target, forces, seed=self.config.seed + run.chunks)
+        s.forces = np.asarray(forces, np.float32)
         if s.plan.expert is not None and self.recorder is not None and hasattr(self.recorder, "label"):
             self.recorder.label(s.plan.expert, forces)
         run.chunks += 1
@@ -136,5 +137,22 @@ class PushLoop:
         rig.arm.command_wrist_pose(Pose3D(np.clip(plan.wrist_pos[k].astype(float), s.ws_lo, s.ws_hi), quat))
         s.k += 1
         rig.clock.sleep(CONTROL_PERIOD_S)
-        ctx.step(obj=[float(v) for v in obs.obj_pose], force_mm=(obs.force * 1e3).round(2).tolist(),
-                 in_contact=obs.in_contact.tolist(), error_m=s.error_m)
+        ctx.step(**self.telemetry(s, obs, k))
+
+    @staticmethod
+    def telemetry(s: PushState, obs: Observation, k: int) -> dict:
+        """What one executed step reports (read by user interfaces and recordings, never by the skill):
+        ``obj`` (x, y, yaw) tracked, ``force_mm`` (4,) measured G, ``in_contact`` (4,), ``error_m``,
+        ``tactile`` (4, 33, 4) the field V, ``wrist_pos`` (3,) measured, ``planned_force_mm`` (4,) the
+        chunk's G for this step, and on a chunk's first step ``chunk``: its ``wrist_pos`` (T_f, 3) m,
+        ``a_hand`` (T_f, 16) rad and ``force_mm`` (T_f, 4)."""
+        out = {"obj": [float(v) for v in obs.obj_pose], "force_mm": (obs.force * 1e3).round(2).tolist(),
+               "in_contact": obs.in_contact.tolist(), "error_m": s.error_m, "tactile": obs.tactile.copy(),
+               "wrist_pos": np.asarray(obs.wrist_pos, float).copy()}
+        if s.forces is not None and len(s.forces):
+            out["planned_force_mm"] = (s.forces[min(k, len(s.forces) - 1)] * 1e3).round(3).tolist()
+        if k == 0 and s.plan is not None:
+            out["chunk"] = {"wrist_pos": np.asarray(s.plan.wrist_pos, float).copy(),
+                            "a_hand": np.asarray(s.plan.a_hand, float).copy(),
+                            "force_mm": None if s.forces is None else s.forces * 1e3}
+        return out

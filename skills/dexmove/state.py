@@ -73,6 +73,8 @@ class PushState:
     ws_hi: np.ndarray
     """(3,) the arm's workspace, 1 mm inside: a predicted wrist position is held within it."""
     plan: HandPlan | None = None
+    forces: np.ndarray | None = None
+    """(T_f, 4) the planned G of ``plan``'s chunk, indentation per finger (m), for telemetry."""
     k: int = 0
     """The next step of ``plan`` to execute."""
     target: np.ndarray = field(default_factory=lambda: np.zeros(3, np.float32))

@@ -76,6 +76,23 @@ def test_closed_loop_pushes_the_book_to_its_target(sim):
     assert any(e.kind == "step" and e.data.get("in_contact") and any(e.data["in_contact"]) for e in events)
 
 
+def test_push_steps_report_the_field_the_planned_forces_and_each_chunk(sim):
+    world, rig = sim
+    x0, y0 = world.object_pose("book").position[:2]
+    events = []
+    res = skill().run(rig, MoveGoal(object="book", x=float(x0) + 0.08, y=float(y0), yaw=0.0), events.append)
+    push = [e.data for e in events if e.kind == "step" and e.data.get("phase") == "push"]
+    assert push and all(np.shape(d["tactile"]) == (4, 33, 4) and len(d["planned_force_mm"]) == 4 for d in push)
+    chunks = [d["chunk"] for d in push if "chunk" in d]
+    assert len(chunks) == res.metrics["chunks"]  # one report per planned chunk, on its first step
+    assert all(np.shape(c["wrist_pos"]) == (5, 3) and np.shape(c["force_mm"]) == (5, 4) for c in chunks)
+    # HoldForce plans the last measured G: the first step of a chunk reports it, in mm
+    first = next(d for d in push if "chunk" in d)
+    assert np.allclose(first["planned_force_mm"], first["chunk"]["force_mm"][0], atol=1e-3)
+    clouds = [e.data for e in events if e.kind == "info" and e.data.get("cloud") is not None]
+    assert clouds and clouds[0]["object"] == "book" and np.shape(clouds[0]["cloud"])[1] == 3
+
+
 def test_a_stalled_push_recovers_then_reports_failure(sim):
     world, rig = sim
     x0, y0 = world.object_pose("book").position[:2]

@@ -1,13 +1,20 @@
-"""The simulated dry run (``dexmove sim dryrun``): a scripted straight push through the interfaces.
+"""The simulated dry run (``dexmove sim dryrun``): the product on the built-in scene, and a plumbing check.
 
-It exercises every role of the rig the way a skill will - tracker, arm, hand, tactile sensing,
-cameras, the 30 Hz clock - without any learned model: approach behind the object, descend, push it
-``push_m`` away from the robot (+x), retreat. It is a plumbing and physics check of the dry-run
-mode, not the DexMove policy (that is the "move object to pose" skill).
+**The dry run** (:func:`run_language_dryrun`): a language command - :data:`DEFAULT_COMMAND` - parsed
+against the tracked scene and carried out by the task executor with the DexMove skill (the default
+skill), like ``dexmove run``. :class:`LanguageDryRun` holds the goals, each object's start and final
+pose (read from the rig's tracker before and after) and the result.
+
+**The scripted push** (:func:`run_dryrun`, ``--scripted``): a straight push through the interfaces that
+exercises every role of the rig the way a skill will - tracker, arm, hand, tactile sensing, cameras, the
+30 Hz clock - without any learned model: approach behind the object, descend, push it ``push_m`` away
+from the robot (+x), retreat. It checks the plumbing and the physics, not the DexMove policy.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -20,8 +27,94 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
 from hardware.rig import Rig
 from hardware.scene.schema import Scene
+from skills.move_goal import is_success
+from tasks import ExecutorConfig, TaskExecutor, run_command
+from tasks.planner import yaw_symmetric
 
 from .snapshots import save_camera_snapshots
+
+DEFAULT_COMMAND = "move the large can to region 2 and the book next to it"
+"""Two objects, a region and a relation, on the built-in scene; the DexMove skill moves both in about
+25 s of simulated time. (The issue's "move the book to region 1 and the mouse next to it" has no
+collision-free order of moves on this scene: the keyboard, the mouse and the small can block the book.)"""
+MOVED_M = 0.005
+"""An object whose tracked position changed more than this (m), or its yaw more than ``MOVED_RAD``, moved."""
+MOVED_RAD = 0.035
+
+
+@dataclass(frozen=True)
+class ObjectOutcome:
+    """One object of a language dry run: tracked start and final pose (x, y in m, yaw in deg), its target
+    when it had one (its last goal), the errors against it and whether it got there by the paper's rule."""
+
+    object: str
+    start: tuple[float, float, float]
+    final: tuple[float, float, float]
+    target: tuple[float, float, float] | None = None
+    pos_err_m: float | None = None
+    yaw_err_deg: float | None = None
+    reached: bool | None = None
+
+    @property
+    def moved_m(self) -> float:
+        return float(np.hypot(self.final[0] - self.start[0], self.final[1] - self.start[1]))
+
+
+@dataclass
+class LanguageDryRun:
+    """The outcome of :func:`run_language_dryrun`."""
+
+    command: str
+    goals: list[dict]
+    """The parsed goals (``MoveGoal.to_dict``: object, x, y, yaw_deg, yaw_free, explanation)."""
+    objects: list[ObjectOutcome]
+    """Every goal's object, then every other object that moved."""
+    success: bool
+    status: str
+    message: str
+    skill: str
+    sim_s: float
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "objects": [{**asdict(o), "moved_m": round(o.moved_m, 4)} for o in self.objects]}
+
+
+def _pose_tuple(p) -> tuple[float, float, float]:
+    return (round(float(p.x), 4), round(float(p.y), 4), round(math.degrees(p.yaw), 2))
+
+
+def run_language_dryrun(rig: Rig, command: str = DEFAULT_COMMAND, skill: str | None = None, max_attempts: int = 3,
+                        events: Callable | None = None) -> LanguageDryRun:
+    """Parse ``command`` against the rig's scene and run it with ``skill`` (None: the default, DexMove).
+
+    ``events`` receives every :class:`~tasks.executor.TaskEvent`. A command that does not parse, or has no
+    collision-free plan, raises ConfigError before anything moves."""
+    wall0 = time.perf_counter()
+    t0 = rig.clock.now()
+    names = list(rig.tracker.object_names)
+    before = {n: o.pose2d for n, o in rig.tracker.read().objects.items()}
+    ex = TaskExecutor(rig, ExecutorConfig(skill=skill, max_attempts=max_attempts), events)
+    goals, report = run_command(rig, command, "offline", executor=ex)
+    after = {n: o.pose2d for n, o in rig.tracker.read().objects.items()}
+    last = {g.object: g for g in goals.goals}
+    outcomes: list[ObjectOutcome] = []
+    for name, g in last.items():
+        if yaw_symmetric(rig.scene, name):
+            g = g.model_copy(update={"yaw_free": True})
+        pos_err, yaw_err = g.errors(after[name])
+        outcomes.append(ObjectOutcome(name, _pose_tuple(before[name]), _pose_tuple(after[name]), _pose_tuple(g.pose),
+                                      round(pos_err, 4), round(math.degrees(yaw_err), 2),
+                                      bool(is_success(before[name], g, after[name]))))
+    for name in names:
+        if name in last:
+            continue
+        a, b = before[name], after[name]
+        if a.distance_to(b) > MOVED_M or abs(a.yaw_error_to(b)) > MOVED_RAD:
+            outcomes.append(ObjectOutcome(name, _pose_tuple(a), _pose_tuple(b)))
+    return LanguageDryRun(command, [g.to_dict() for g in goals.goals], outcomes, bool(report.success),
+                          str(report.status), str(report.message), str(report.skill),
+                          round(rig.clock.now() - t0, 3), round(time.perf_counter() - wall0, 2))
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ EXTRAS: dict[str, str] = {
     "pyrealsense2": "hardware",
     "franky": "hardware",
     "ray": "scale",
+    "rerun": "viz",
 }
 """Module -> the dexmove extra that installs it."""
 

@@ -15,6 +15,15 @@ A command body that calls the library is wrapped in :func:`run_cli` (a decorator
 :func:`cli_errors` (a context manager) so that expected errors print one message on stderr instead of
 a traceback. :func:`run_app` applies the same mapping around a whole Typer app; ``dexmove``'s
 ``main()`` uses it. Unexpected exceptions (bugs) are not caught and keep their traceback.
+
+**Output.** In a terminal, text wraps at the terminal's width; piped or redirected, it does not wrap at all
+(one line stays one line). ``--help`` is Rich's in a terminal and plain text, unwrapped, when piped
+(:func:`prepare_command`), and shows flags as flags either way.
+
+**Logging.** Every module logs through ``logging.getLogger(__name__)``; :func:`configure_logging` (the root
+options ``-v/--verbose``, ``--log-level``, ``--log-file``) sends the DexMove packages' records to stderr
+(warnings by default) and to a file, and :func:`log_command_start` writes what a long command was asked to
+do - the command line, versions, seed and configuration - at its start.
 """
 
 from __future__ import annotations
@@ -22,16 +31,22 @@ from __future__ import annotations
 import dataclasses
 import enum
 import functools
+import importlib.metadata
+import inspect
 import json
+import logging
 import math
+import platform
+import shlex
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from pathlib import PurePath
-from typing import Any, ParamSpec, TypeVar
+from pathlib import Path, PurePath
+from typing import Any, Literal, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
+from rich.logging import RichHandler
 from rich.text import Text
 
 from hardware.errors import ConfigError, DexMoveError, RegistryError
@@ -43,10 +58,14 @@ except ImportError:  # older Typer on top of click
 
 __all__ = [
     "ExitCode",
+    "LogLevel",
     "cli_errors",
+    "configure_logging",
     "console",
     "err_console",
     "exit_code_for",
+    "log_command_start",
+    "prepare_command",
     "print_json",
     "report_error",
     "run_app",
@@ -54,10 +73,22 @@ __all__ = [
     "to_jsonable",
 ]
 
-console = Console()
-"""Human-readable output (stdout)."""
-err_console = Console(stderr=True)
-"""Errors, warnings and progress (stderr), so that stdout stays parseable."""
+PIPED_WIDTH = 1000
+"""Width (columns) output is laid out at when it goes to a pipe or a file: wide enough that nothing wraps
+(tables take only the width their cells need)."""
+
+
+def _console(stderr: bool) -> Console:
+    stream = sys.stderr if stderr else sys.stdout
+    tty = stream.isatty()
+    return Console(stderr=stderr, soft_wrap=not tty, width=None if tty else PIPED_WIDTH)
+
+
+console = _console(stderr=False)
+"""Human-readable output (stdout): wrapped at the terminal's width, or not at all when piped."""
+err_console = _console(stderr=True)
+"""Errors, warnings, logging and progress (stderr), so that stdout stays parseable."""
+logger = logging.getLogger(__name__)
 
 
 class ExitCode(enum.IntEnum):
@@ -125,8 +156,11 @@ def run_app(app: typer.Typer, argv: Sequence[str] | None = None, prog_name: str 
 
     ``argv`` defaults to ``sys.argv[1:]``.
     """
+    global _INVOCATION
+    _INVOCATION = list(sys.argv[1:] if argv is None else argv)
     try:
-        result = app(args=None if argv is None else list(argv), prog_name=prog_name, standalone_mode=False)
+        command = prepare_command(app)
+        result = command.main(args=None if argv is None else list(argv), prog_name=prog_name, standalone_mode=False)
     except _UsageError as exc:  # bad option, missing argument, bad value; help for a bare group
         show = getattr(exc, "show", None)
         if callable(show):
@@ -176,3 +210,119 @@ def to_jsonable(obj: Any) -> Any:
 def print_json(obj: Any) -> None:
     """Write ``obj`` to stdout as indented, strict JSON (plain text, no colour), one document per call."""
     typer.echo(json.dumps(to_jsonable(obj), indent=2, allow_nan=False))
+
+
+# --- help -------------------------------------------------------------------------------------------
+
+
+def reflow(text: str | None, plain: bool) -> str | None:
+    """A docstring as help: the lines of each prose paragraph joined into one (the help formatter wraps them
+    at the terminal's width, not where the source broke them); a paragraph with indented lines (examples)
+    keeps its lines, marked for click's plain formatter with ``\\b`` when ``plain``."""
+    if not text:
+        return text
+    out = []
+    for para in inspect.cleandoc(text).split("\n\n"):
+        lines = para.splitlines()
+        if any(line[:1].isspace() for line in lines[1:]):
+            out.append(("\b\n" if plain else "") + para)
+        else:
+            out.append(" ".join(line.strip() for line in lines))
+    return "\n\n".join(out)
+
+
+def _walk(cmd: Any) -> Iterator[Any]:
+    yield cmd
+    for sub in getattr(cmd, "commands", {}).values():
+        yield from _walk(sub)
+
+
+def prepare_command(app: typer.Typer, plain: bool | None = None) -> Any:
+    """The click command of ``app``, its help ready for where it goes: Rich (wrapped at the terminal's width)
+    in a terminal, plain text not wrapped at all when ``plain`` (default: stdout is not a terminal); every
+    help paragraph reflowed (:func:`reflow`) and every flag shown as a flag (Typer prints ``<bool>`` after
+    flags in Rich help: an empty metavar stops it)."""
+    plain = (not sys.stdout.isatty()) if plain is None else plain
+    app.rich_markup_mode = None if plain else "rich"
+    root = typer.main.get_command(app)
+    if plain:
+        root.context_settings = {**root.context_settings, "max_content_width": PIPED_WIDTH,
+                                 "terminal_width": PIPED_WIDTH}
+    for cmd in _walk(root):
+        cmd.help = reflow(cmd.help, plain)
+        help_option = cmd.get_help_option(typer.Context(cmd))
+        for param in [*cmd.params, *([help_option] if help_option is not None else [])]:
+            if getattr(param, "is_flag", False) and not getattr(param, "count", False):
+                param.metavar = ""
+    return root
+
+
+# --- logging ----------------------------------------------------------------------------------------
+
+LogLevel = Literal["debug", "info", "warning", "error"]
+"""The levels ``--log-level`` takes."""
+LOG_PACKAGES = ("hardware", "dexmove", "skills", "tasks", "dexmove_app")
+"""The packages whose loggers :func:`configure_logging` sets up (third-party libraries keep their own)."""
+LOG_FORMAT = "%(asctime)s %(levelname)-7s %(name)s: %(message)s"
+
+
+def configure_logging(verbose: int = 0, level: LogLevel | None = None, file: Path | None = None) -> None:
+    """Log the DexMove packages to stderr at ``level`` (default: warnings; ``-v`` info, ``-vv`` debug) and,
+    with ``file``, to that file (appended) at that level or info, whichever says more. Calling it again
+    replaces what an earlier call set up."""
+    name = level or ("debug" if verbose >= 2 else "info" if verbose == 1 else "warning")
+    screen_level = getattr(logging, name.upper())
+    file_level = min(screen_level, logging.INFO) if file is not None else screen_level
+    handlers: list[logging.Handler] = [RichHandler(console=err_console, show_path=False, show_time=False,
+                                                   level=screen_level, markup=False, rich_tracebacks=False)]
+    if file is not None:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        fh = logging.FileHandler(file, encoding="utf-8")
+        fh.setLevel(file_level)
+        fh.setFormatter(logging.Formatter(LOG_FORMAT))
+        handlers.append(fh)
+    for pkg in LOG_PACKAGES:
+        lg = logging.getLogger(pkg)
+        for h in [h for h in lg.handlers if getattr(h, "_dexmove", False)]:
+            lg.removeHandler(h)
+            h.close()
+        for h in handlers:
+            h._dexmove = True  # type: ignore[attr-defined]
+            lg.addHandler(h)
+        lg.setLevel(min(screen_level, file_level))
+
+
+VERSIONED = ("dexmove", "numpy", "mujoco", "torch", "typer", "rerun-sdk")
+"""Distributions whose versions a long command logs at its start."""
+
+
+def versions() -> dict[str, str]:
+    """Python and the installed versions of :data:`VERSIONED` (without importing them)."""
+    out = {"python": platform.python_version()}
+    for dist in VERSIONED:
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+_INVOCATION: list[str] | None = None
+"""The arguments of the running ``dexmove`` command (set by :func:`run_app`)."""
+
+
+def command_line() -> str:
+    """The command as typed: ``dexmove`` and its arguments (under :func:`run_app`), else ``sys.argv``."""
+    if _INVOCATION is not None:
+        return shlex.join(["dexmove", *_INVOCATION])
+    return shlex.join(sys.argv)
+
+
+def log_command_start(seed: int | None = None, config: Any = None) -> None:
+    """Log (info) the command line, the versions, the seed and the configuration of a long command."""
+    logger.info("command line: %s", command_line())
+    logger.info("versions: %s", ", ".join(f"{k} {v}" for k, v in versions().items()))
+    if seed is not None:
+        logger.info("seed: %s", seed)
+    if config is not None:
+        logger.info("config: %s", json.dumps(to_jsonable(config), sort_keys=True, allow_nan=False, default=str))

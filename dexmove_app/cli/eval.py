@@ -17,7 +17,7 @@ from hardware.errors import ConfigError
 from hardware.scene.loader import Friction
 from skills.move_goal import SuccessRule
 
-from ._common import console, print_json, run_cli
+from ._common import console, err_console, log_command_start, print_json, run_cli
 
 __all__ = ["app"]
 
@@ -37,7 +37,8 @@ def eval_cmd(
     method: Annotated[str, typer.Option(help="Method to evaluate (see `dexmove eval methods`).")] = "dexmove",
     scene: Annotated[str | None, typer.Option(help="Builtin scene name or YAML path (instead of --friction).")] = None,
     friction: Annotated[Friction, typer.Option(help="A: bare table (builtin 'default'); B: tape strips ('fric_b').")] = "A",
-    trials: Annotated[int, typer.Option(help="Trials per object.")] = 3,
+    trials: Annotated[int, typer.Option(help="Trials per object (the total is this times the number of objects; "
+                                             "printed before starting).")] = 3,
     seed: Annotated[int, typer.Option(help="Seed of the trials (initial and target poses).")] = 0,
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects (default: all in the scene).")] = None,
     workers: Annotated[int, typer.Option(help="Parallel worker processes.")] = 1,
@@ -47,6 +48,12 @@ def eval_cmd(
     out: Annotated[Path | None, typer.Option(help="Resumable results file (JSON Lines, one trial a line).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the full report as JSON.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar on stderr.")] = True,
+    video: Annotated[Path | None, typer.Option("--video", help="Film each trial into this folder "
+                                                               "(<object>-<index>.mp4, with the overlay).")] = None,
+    only_failures: Annotated[bool, typer.Option("--only-failures", help="Keep the videos and recordings of the "
+                                                                        "trials that failed only.")] = False,
+    rerun: Annotated[Path | None, typer.Option("--rerun", help="A rerun recording (.rrd) of the trials, one subtree "
+                                                               "per trial (`dexmove replay FILE`).")] = None,
 ) -> None:
     """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
 
@@ -54,9 +61,13 @@ def eval_cmd(
     paper's rule on the true final pose (position within 10 % of the distance, yaw within 10 % of the
     rotation, floors 1 cm and 3 deg, no self-collision); time is from first contact to the end.
 
+    Recordings (--video, --rerun) render the simulated world apart from the skill's sensors, so they do not
+    change the results.
+
     Examples:
       dexmove eval --trials 3 --friction B --json
       dexmove eval --method single_contact_push --objects book,mouse --workers 2 --out results.jsonl
+      dexmove eval --trials 2 --objects book --video runs/videos --only-failures --rerun runs/eval.rrd
     """
     if ctx.invoked_subcommand is not None:
         return
@@ -66,14 +77,28 @@ def eval_cmd(
         TrialConfig,
         run_eval,
     )
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     if scene is not None and friction != "A":
         raise ConfigError("--scene and --friction both given: a scene file carries its own friction patches; "
                           "pass one of them")
+    if only_failures and video is None and rerun is None:
+        raise ConfigError("--only-failures applies to --video and --rerun: give one of them")
+    if rerun is not None and rerun.suffix.lower() != ".rrd":
+        raise ConfigError(f"--rerun {rerun}: the name must end in .rrd")
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
                      objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s})
-    report = run_eval(cfg, workers=workers, out=out, progress=progress)
+    log_command_start(seed=seed, config=cfg)
+    n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)
+    err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials "
+                      f"({method}, {workers} worker{'s' if workers != 1 else ''})")
+    report = run_eval(cfg, workers=workers, out=out, progress=progress, video_dir=video, rerun=rerun,
+                      only_failures=only_failures)
+    for path in report.get("recordings", {}).get("videos", []):
+        err_console.print(f"wrote {path}")
+    if report.get("recordings", {}).get("rerun"):
+        err_console.print(f"wrote {report['recordings']['rerun']}")
     if json_out:
         print_json(report)
         return
@@ -148,8 +173,8 @@ def suite_cmd(
                                                             "(repeat the option for several).")] = None,
     out: Annotated[Path | None, typer.Option(help="Resumable results directory: one JSONL file per run in "
                                                   "OUT/runs (default: the --report directory).")] = None,
-    json_file: Annotated[Path | None, typer.Option("--json", help="Write the suite result (raw trials "
-                                                               "included) to this JSON file.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the suite result (raw trials included) as "
+                                                          "JSON; --report DIR also writes it to DIR/suite.json.")] = False,
     report: Annotated[Path | None, typer.Option(help="Write report.md, suite.json and plots here.")] = None,
     skip_unavailable: Annotated[bool, typer.Option(help="Report methods that cannot run (no checkpoint) as "
                                                         "unavailable instead of failing.")] = False,
@@ -186,34 +211,41 @@ def suite_cmd(
         return
     if out is None and report is not None:
         out = report
+    log_command_start(seed=seed, config=cfg)
+    estimate = plan(table, cfg, s_per_trial, workers)
+    err_console.print(f"suite {table}: {_plan_summary(estimate)}")
     result = run_suite(table, cfg, SkillsBackend(), workers=workers, out=out, skip_unavailable=skip_unavailable,
                        progress=progress)
-    _suite_outputs(result, json_file, report)
+    _suite_outputs(result, json_out, report)
 
 
-def _suite_outputs(result: dict[str, Any], json_file: Path | None, report: Path | None) -> None:
+def _plan_summary(p: dict[str, Any]) -> str:
+    """One line of a suite plan: cells, distinct runs and trials to simulate."""
+    cells = sum(t["cells"] for t in p["tables"].values())
+    return f"{cells} cells, {p['runs']} runs, {p['trials']} trials to simulate (the --trials are per cell)"
 
 
+def _suite_outputs(result: dict[str, Any], json_out: bool, report: Path | None) -> None:
     from ..evaluation.suite_report import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         render_markdown,
         write_report,
     )
 
-    if json_file is not None:
-        json_file.parent.mkdir(parents=True, exist_ok=True)
-        json_file.write_text(json.dumps(result, indent=1, allow_nan=False))
     if report is not None:
         files = write_report(result, report)
-        console.print(f"report: {files['report']} (raw JSON {files['json']})")
-    else:
-        console.print(Markdown(render_markdown(result)))
+        (err_console if json_out else console).print(f"report: {files['report']} (raw JSON {files['json']})")
+    if json_out:
+        print_json(result)
+    elif report is None:
+        text = render_markdown(result)
+        console.print(Markdown(text) if console.is_terminal else text, markup=False)
 
 
 @app.command("suite-report")
 @run_cli
 def suite_report_cmd(
-    suite_json: Annotated[Path, typer.Argument(help="A suite result saved by `dexmove eval suite --json` or "
-                                                    "`--report` (suite.json).")],
+    suite_json: Annotated[Path, typer.Argument(help="A suite result: the suite.json of `dexmove eval suite "
+                                                    "--report DIR`, or what `--json` printed.")],
     report: Annotated[Path, typer.Option(help="Directory for report.md, suite.json and the plots.")],
 ) -> None:
     """Render the suite report again from a saved suite result.
@@ -229,4 +261,4 @@ def suite_report_cmd(
         raise ConfigError(f"{suite_json}: cannot read a suite result: {e}") from None
     if not isinstance(result, dict) or "cells" not in result or "tables" not in result:
         raise ConfigError(f"{suite_json}: not a suite result (expected the keys 'cells' and 'tables')")
-    _suite_outputs(result, None, report)
+    _suite_outputs(result, False, report)

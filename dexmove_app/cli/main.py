@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -21,9 +23,10 @@ from . import record as record_cli
 from . import synth as synth_cli
 from . import tactile as tactile_cli
 from . import train as train_cli
-from ._common import run_app
+from ._common import LogLevel, configure_logging, run_app
 from .doctor import doctor
 from .parse import parse as parse_cmd
+from .replay import replay as replay_cmd
 from .report import report as report_cmd
 from .run import run as run_cmd
 from .tidy import tidy as tidy_cmd
@@ -35,10 +38,11 @@ HELP = (
     "DexMove: tactile, non-prehensile pushing of tabletop objects with an Allegro hand on a Franka arm, "
     "in MuJoCo simulation or on the real robot (Allegro over CAN, Franka FR3, RealSense, tactile cameras, ArUco).\n\n"
     "Exit codes: 0 done; 1 ran and failed; 2 bad input (invalid scene file, config or option); "
-    "130 interrupted."
+    "130 interrupted.\n\n"
+    "Shell completion: `dexmove --install-completion` (bash, zsh, fish, PowerShell)."
 )
 
-app = typer.Typer(name="dexmove", help=HELP, no_args_is_help=True, add_completion=False)
+app = typer.Typer(name="dexmove", help=HELP, no_args_is_help=True, add_completion=True)
 app.add_typer(sim.app, name="sim")
 app.add_typer(bench.app, name="bench")
 app.add_typer(tactile_cli.app, name="tactile")
@@ -54,6 +58,7 @@ app.command("run")(run_cmd)
 app.command("tidy")(tidy_cmd)
 app.command("tui")(tui_cmd)
 app.command("report")(report_cmd)
+app.command("replay")(replay_cmd)
 
 
 def _print_version(value: bool) -> None:
@@ -67,8 +72,15 @@ def _root(
     version: bool = typer.Option(
         False, "--version", help="Print the version and exit.", callback=_print_version, is_eager=True
     ),
+    verbose: Annotated[int, typer.Option(
+        "--verbose", "-v", count=True, show_default=False,
+        help="Log more on stderr: -v progress and decisions (info), -vv everything (debug).")] = 0,
+    log_level: Annotated[LogLevel | None, typer.Option("--log-level", help="Log level on stderr (overrides -v).")] = None,
+    log_file: Annotated[Path | None, typer.Option("--log-file", help="Also log to this file (appended; at least info: "
+                                                                     "the command line, versions, seed and config).")] = None,
 ) -> None:
-    """Root options (the help text is ``HELP``)."""
+    """Root options (the help text is ``HELP``): logging for every command."""
+    configure_logging(verbose, log_level, log_file)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -12,14 +14,19 @@ from rich.text import Text
 from hardware.errors import ConfigError
 
 from ..events import event_lines
-from ._common import console, err_console, print_json, run_cli
+from ._common import console, err_console, log_command_start, print_json, run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
 
-__all__ = ["build_task_rig", "print_event", "report_and_exit", "run"]
+__all__ = ["TaskRig", "build_task_rig", "print_event", "report_and_exit", "run"]
 
 SimOpt = Annotated[bool, typer.Option("--sim/--no-sim", help="Run in simulation (the default without --hardware).")]
 HardwareOpt = Annotated[Path | None, typer.Option("--hardware", help="Hardware configuration file (real robot).")]
-VideoOpt = Annotated[Path | None, typer.Option("--video", help="Record the elbow camera to this .mp4/.avi (sim).")]
+VideoOpt = Annotated[Path | None, typer.Option(
+    "--video", help="Film the run (simulation) to this .mp4/.avi with the overlay: targets, phase, force bars. "
+                    "Rendered from the world, apart from the skill's sensors: it changes nothing.")]
+RerunOpt = Annotated[Path | None, typer.Option(
+    "--rerun", help="Write a rerun recording (.rrd) of the run: the scene in 3D, point cloud, tactile fields, "
+                    "forces, action chunks, phases (`dexmove replay FILE`).")]
 SkillOpt = Annotated[str | None, typer.Option(
     "--skill", help="Skill that moves the objects (default: move_object_to_pose, DexMove, the task layer's DEFAULT_SKILL; single_contact_push for the faster pusher).")]
 AttemptsOpt = Annotated[int, typer.Option("--max-attempts", help="Failed moves allowed per object before giving up.")]
@@ -27,40 +34,45 @@ SeedOpt = Annotated[int, typer.Option(help="Simulation seed.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print goals and results as JSON.")]
 
 
+@dataclass
+class TaskRig:
+    """A connected rig for a task command, the simulated world behind it (None on the real robot) and the
+    watch of its run (pass ``watch.task_event`` as the executor's events)."""
+
+    rig: Any
+    world: Any
+    watch: Any
+
+
 @contextmanager
-def build_task_rig(scene: Any, sim: bool, hardware: Path | None, video: Path | None, seed: int,
-                   cameras: bool = False):
-    """A connected rig on ``scene`` (a Scene): simulated by default; with ``video`` the elbow camera records."""
+def build_task_rig(scene: Any, sim: bool, hardware: Path | None, seed: int, video: Path | None = None,
+                   rerun: Path | None = None, name: str = "") -> Iterator[TaskRig]:
+    """A connected rig on ``scene`` (a Scene): simulated by default, without cameras (the skill perceives the
+    object from its scene model at the tracked pose); ``video`` and ``rerun`` watch the run without taking part
+    (:mod:`dexmove_app.viz`). The events are printed as they come."""
     from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         SimRigSettings,
         build_sim_rig,
     )
 
     from ..rig import build_rig  # lazy: only this command needs it (`dexmove --help` stays fast)
+    from ..viz import make_watch  # lazy: only this command needs it (`dexmove --help` stays fast)
 
+    if video is not None and video.suffix.lower() not in (".mp4", ".avi"):
+        raise ConfigError(f"--video {video}: unsupported extension {video.suffix!r}; use one of ['.avi', '.mp4']")
+    world = None
     if hardware is not None:
         rig = build_rig("hardware", hardware_config=hardware, scene=scene)
     elif not sim:
         raise ConfigError("--no-sim needs --hardware CONFIG (the real robot); without it DexMove simulates")
     else:
-        _, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=cameras or video is not None), scene=scene)
-    recorder = None
-    if video is not None:
-        from dexmove.recording.video import (  # lazy: only this command needs it (`dexmove --help` stays fast)
-            RecordingClock,
-            VideoRecorder,
-        )
-
-        cam = rig.cameras["elbow"]
-        recorder = VideoRecorder(video, 15.0, (cam.intrinsics.width, cam.intrinsics.height))
-        rig.clock = RecordingClock(rig.clock, cam, recorder)
-    try:
-        with rig:
-            yield rig
-    finally:
-        if recorder is not None:
-            recorder.close()
-            err_console.print(f"wrote {video} ({recorder.frames} frames)")
+        world, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=False), scene=scene)
+    watch = make_watch(world, rig.scene, video, None, rerun, forward=print_event, recording_name=name)
+    with rig, watch.attached(rig):
+        yield TaskRig(rig, world, watch)
+    for path in (video, rerun):
+        if path is not None:
+            err_console.print(f"wrote {path}")
 
 
 def print_event(e: Any) -> None:
@@ -94,23 +106,28 @@ def run(
     max_attempts: AttemptsOpt = 3,
     seed: SeedOpt = 0,
     video: VideoOpt = None,
+    rerun: RerunOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Parse a language command and execute it (simulation by default).
 
-    Plans the moves, pushes, verifies, retries and reports each step. The command is grounded against the tracked poses; an unknown or ambiguous reference exits 2
-    before anything moves. Exit 0 when every goal was reached, 1 when the task ran and failed.
+    Plans the moves, pushes, verifies, retries and reports each step. The command is grounded against the
+    tracked poses; an unknown or ambiguous reference exits 2 before anything moves. Exit 0 when every goal
+    was reached, 1 when the task ran and failed.
 
     Examples:
       dexmove run "move the large can 10 cm forward" --json
       dexmove run "sort the cans by size"
       dexmove run "hand the drill to bob grip first" --scene workshop --video out/handover.mp4
+      dexmove run "move the book 10 cm forward" --rerun out/book.rrd
     """
-    _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, json_out)
+    _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun, json_out)
 
 
 @run_cli
-def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, json_out) -> None:
+def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun,
+         json_out) -> None:
+    from hardware.sim import ViewCamera  # lazy: only this command needs it (`dexmove --help` stays fast)
     from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         ExecutorConfig,
         TaskExecutor,
@@ -121,7 +138,14 @@ def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attemp
 
     options = parser_options(parser, model, llm_cache)
     scene_obj = load_scene_arg(scene)
-    with build_task_rig(scene_obj, sim, hardware, video, seed, cameras=parser == "llm") as rig:
-        ex = TaskExecutor(rig, ExecutorConfig(skill=skill, max_attempts=max_attempts), print_event)
-        goals, report = run_command(rig, text, parser, executor=ex, **options)
+    config = ExecutorConfig(skill=skill, max_attempts=max_attempts)
+    log_command_start(seed=seed, config={"text": text, "scene": scene_obj.name, "parser": parser, "executor": config,
+                                         "hardware": hardware})
+    with build_task_rig(scene_obj, sim, hardware, seed, video, rerun, name=f"dexmove run: {text}") as t:
+        image = None
+        if parser == "llm" and t.world is not None:  # the image-text parser sees the elbow view, not a rig camera
+            with ViewCamera(t.world, "elbow") as view:
+                image = view.render()
+        ex = TaskExecutor(t.rig, config, t.watch.task_event)
+        goals, report = run_command(t.rig, text, parser, executor=ex, image=image, **options)
     report_and_exit(goals.goals, report, json_out)

@@ -7,17 +7,17 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, print_json, run_cli
+from ._common import console, log_command_start, print_json, run_cli
 from .run import (
     AttemptsOpt,
     HardwareOpt,
     JsonOpt,
+    RerunOpt,
     SeedOpt,
     SimOpt,
     SkillOpt,
     VideoOpt,
     build_task_rig,
-    print_event,
     report_and_exit,
 )
 
@@ -33,6 +33,7 @@ def tidy(
     seed: SeedOpt = 0,
     plan_only: Annotated[bool, typer.Option("--plan-only", help="Print the ordered moves; move nothing.")] = False,
     video: VideoOpt = None,
+    rerun: RerunOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Tidy the desk to a layout file (all listed objects to their places).
@@ -45,12 +46,13 @@ def tidy(
     Examples:
       dexmove tidy tasks/data/desk_tidy.yaml --json
       dexmove tidy tasks/data/desk_tidy.yaml --plan-only
+      dexmove tidy tasks/data/desk_tidy.yaml --video out/tidy.mp4 --rerun out/tidy.rrd
     """
-    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, json_out)
+    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out)
 
 
 @run_cli
-def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, json_out) -> None:
+def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out) -> None:
     from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         ExecutorConfig,
         SceneState,
@@ -68,6 +70,8 @@ def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, js
             for i, m in enumerate(moves):
                 console.print(f"{i + 1}. {m.kind} {m.object} -> ({m.target.x:+.3f}, {m.target.y:+.3f}) m - {m.reason}")
         return
-    with build_task_rig(lay.scene, sim, hardware, video, seed) as rig:
-        report = run_tidy(rig, lay, ExecutorConfig(skill=skill, max_attempts=max_attempts), print_event)
+    config = ExecutorConfig(skill=skill, max_attempts=max_attempts)
+    log_command_start(seed=seed, config={"layout": str(layout), "executor": config, "hardware": hardware})
+    with build_task_rig(lay.scene, sim, hardware, seed, video, rerun, name=f"dexmove tidy {layout}") as t:
+        report = run_tidy(t.rig, lay, config, t.watch.task_event)
     report_and_exit(lay.goals(), report, json_out)

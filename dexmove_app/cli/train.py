@@ -13,7 +13,7 @@ from hardware.errors import ConfigError
 
 from ._common import console, print_json, run_cli
 
-app = typer.Typer(help="Train the contact policy, TaFo-Net or DexMove-Policy (paper Sec. 4).",
+app = typer.Typer(help="Train the contact policy, TaFo-Net or DexMove-Policy on episode stores (the paper, section 4).",
                   no_args_is_help=True)
 
 

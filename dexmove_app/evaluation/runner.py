@@ -20,10 +20,16 @@ skill's ``time_s`` metric (first contact to the end, as in the paper), else its 
 on its spec (a fresh rig seeded by the trial), so the results are the same for any number of workers
 (``wall_s`` aside). **Resume.** With ``out``, each finished trial is appended to a JSONL file
 (:mod:`.results`); re-running with the same file skips the finished ones.
+
+**Recordings.** With a :class:`TrialRecording`, each trial is filmed (``<video_dir>/<object>-<index>.mp4``)
+and/or logged for rerun (one ``.rrd`` per trial in ``rerun_parts``, merged by :func:`merge_rerun_parts` into
+one recording with a subtree ``trials/<object>-<index>`` per trial); with ``only_failures`` the files of
+the trials that succeeded are removed. Recordings render the world itself: they change no result.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import multiprocessing as mp
 import time
@@ -42,13 +48,54 @@ from hardware.sim import SimRigSettings, build_sim_rig
 from skills.move_goal import MoveGoal, SuccessRule, is_success
 
 from ..rig import load_scene_arg
+from ..viz import make_watch
 from .backend import SkillBackend, SkillsBackend
 from .methods import get_method
 from .results import ResultsFile
 from .stats import summarize
 from .trials import TrialConfig, TrialSpec, generate_trials, trial_scene
 
-__all__ = ["FRICTION_SCENES", "EvalConfig", "run_eval", "run_trial"]
+__all__ = ["FRICTION_SCENES", "EvalConfig", "TrialRecording", "merge_rerun_parts", "run_eval", "run_trial"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrialRecording:
+    """What to record of each trial (see the module docstring); paths as strings so workers can take it."""
+
+    video_dir: str | None = None
+    rerun_parts: str | None = None
+    """Folder of the per-trial ``.rrd`` files (merged at the end of :func:`run_eval`)."""
+    only_failures: bool = False
+
+    def video(self, trial: TrialSpec) -> Path | None:
+        return None if self.video_dir is None else Path(self.video_dir) / f"{trial_file_stem(trial)}.mp4"
+
+    def rerun(self, trial: TrialSpec) -> Path | None:
+        return None if self.rerun_parts is None else Path(self.rerun_parts) / f"{trial_file_stem(trial)}.rrd"
+
+
+def trial_file_stem(trial: TrialSpec) -> str:
+    """``large_can-3`` for the trial ``large can/3``: a file name for its recordings."""
+    return f"{trial.object.replace(' ', '_').replace('/', '_')}-{trial.index}"
+
+
+def merge_rerun_parts(parts: Path, out: Path, stems: list[str]) -> Path | None:
+    """The per-trial recordings ``parts/<stem>.rrd`` that exist, as one recording ``out`` (the parts are
+    removed); None when there is none (every trial succeeded, with ``only_failures``)."""
+    import rerun as rr  # lazy: rerun-sdk is optional (the viz extra), needed only with --rerun
+
+    files = [parts / f"{k}.rrd" for k in stems if (parts / f"{k}.rrd").exists()]
+    if not files:
+        logger.warning("rerun: no trial recorded into %s (only failures are kept, and none failed)", out)
+        return None
+    streams = [rr.chunk.RrdReader(f).stream() for f in files]
+    merged = streams[0] if len(streams) == 1 else rr.chunk.LazyChunkStream.merge(*streams)
+    merged.write_rrd(out, application_id="dexmove", recording_id=f"dexmove-eval-{out.stem}")
+    for f in files:
+        f.unlink()
+    return out
 
 
 
@@ -109,8 +156,9 @@ def trial_goal(trial: TrialSpec, scene: Scene, cfg: EvalConfig) -> MoveGoal:
 
 
 def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = None,
-              scene: Scene | None = None) -> dict[str, Any]:
-    """Run one trial on a fresh simulated rig; the JSON-ready record of its outcome."""
+              scene: Scene | None = None, recording: TrialRecording | None = None) -> dict[str, Any]:
+    """Run one trial on a fresh simulated rig; the JSON-ready record of its outcome (with ``recording`` and
+    a video kept of it: ``video``, its path)."""
     backend = backend or SkillsBackend()
     scene = scene or load_scene_arg(cfg.scene_arg)
     method = get_method(cfg.method)
@@ -130,11 +178,20 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
                 collided.extend(f"{a}/{b}" for a, b, _ in hits)
 
     goal = trial_goal(trial, scene, cfg)
+    rec = recording or TrialRecording()
+    stem = trial_file_stem(trial)
+    observed = make_watch(world, world.scene, rec.video(trial), None, rec.rerun(trial), prefix=f"trials/{stem}",
+                          recording_name=f"trial {trial.key}")
+
+    def events(event: Any) -> None:
+        watch(event)
+        observed.skill_event(event)
+
     wall0 = time.perf_counter()
-    with rig:
+    with rig, observed.attached(rig):
         skill = backend.make_skill(method, {**method.options, **cfg.method_options})
         try:
-            res = skill.run(rig, goal, events=watch)
+            res = skill.run(rig, goal, events=events)
             status, message, metrics, duration = res.status, res.message, dict(res.metrics), res.duration_s
         except ConfigError as e:  # the method refused the goal before moving
             status, message, metrics, duration = "rejected", str(e), {}, 0.0
@@ -146,7 +203,14 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
     time_s = metrics.get("time_s")
     if time_s is None or not math.isfinite(float(time_s)):
         time_s = duration if status != "rejected" else None
-    return {
+    files = {k: p for k, p in (("video", rec.video(trial)), ("rerun", rec.rerun(trial))) if p is not None}
+    if success and rec.only_failures:
+        for p in files.values():
+            p.unlink(missing_ok=True)
+        files = {}
+    logger.info("trial %s: %s (%s) %.1f cm %.1f deg", trial.key, "ok" if success else "failed", status,
+                100 * pos_err, math.degrees(yaw_err))
+    record = {
         "key": trial.key, **trial.to_dict(), "method": cfg.method, "success": success, "status": status,
         "skill_success": status == "succeeded", "message": message,
         "final": [round(v, 6) for v in final.as_array().tolist()], "pos_err_m": round(pos_err, 5),
@@ -155,21 +219,28 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
         "control_steps": steps[0], "wall_s": round(time.perf_counter() - wall0, 3),
         "metrics": {k: v for k, v in metrics.items() if isinstance(v, bool | int | float | str) or v is None},
     }
+    if "video" in files:
+        record["video"] = str(files["video"])
+    return record
 
 
 _WORKER_SCENE: dict[str, Scene] = {}
 
 
-def _work(job: tuple[TrialSpec, EvalConfig, SkillBackend]) -> dict[str, Any]:
-    trial, cfg, backend = job
+def _work(job: tuple[TrialSpec, EvalConfig, SkillBackend, TrialRecording | None]) -> dict[str, Any]:
+    trial, cfg, backend, recording = job
     if cfg.scene_arg not in _WORKER_SCENE:
         _WORKER_SCENE[cfg.scene_arg] = load_scene_arg(cfg.scene_arg)
-    return run_trial(trial, cfg, backend, _WORKER_SCENE[cfg.scene_arg])
+    return run_trial(trial, cfg, backend, _WORKER_SCENE[cfg.scene_arg], recording)
 
 
 def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int = 1, out: str | Path | None = None,
-             progress: bool = False, on_trial: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
-    """Run (or resume, with ``out``) the evaluation ``cfg``; the aggregated report (JSON-ready)."""
+             progress: bool = False, on_trial: Callable[[dict[str, Any]], None] | None = None,
+             video_dir: Path | None = None, rerun: Path | None = None, only_failures: bool = False) -> dict[str, Any]:
+    """Run (or resume, with ``out``) the evaluation ``cfg``; the aggregated report (JSON-ready).
+
+    ``video_dir``: a video per trial run now (resumed trials are not re-run, so not filmed); ``rerun``: one
+    rerun recording of the trials run now; ``only_failures``: keep the recordings of failed trials only."""
     backend = backend or SkillsBackend()
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
@@ -179,6 +250,13 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
     store = ResultsFile.open(out, cfg.identity()) if out is not None else None
     done: dict[str, dict[str, Any]] = dict(store.done) if store else {}
     todo = [t for t in trials if t.key not in done]
+    logger.info("%d trials (%d per object, %d objects), %d to run, %d workers", len(trials), cfg.trials,
+                len({t.object for t in trials}), len(todo), workers)
+    parts = None if rerun is None else Path(rerun).with_name(Path(rerun).stem + ".parts")
+    recording = None
+    if video_dir is not None or rerun is not None:
+        recording = TrialRecording(None if video_dir is None else str(video_dir), None if parts is None else str(parts),
+                                   only_failures)
 
     def finished(rec: dict[str, Any]) -> None:
         done[rec["key"]] = rec
@@ -191,21 +269,29 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
     with bar as advance:
         if workers == 1 or len(todo) <= 1:
             for t in todo:
-                finished(run_trial(t, cfg, backend, scene))
+                finished(run_trial(t, cfg, backend, scene, recording))
                 advance(done[t.key])
         else:
             ctx = mp.get_context("spawn")
             with ctx.Pool(min(workers, len(todo)), maxtasksperchild=WORKER_TRIALS) as pool:
-                for rec in pool.imap_unordered(_work, [(t, cfg, backend) for t in todo]):
+                for rec in pool.imap_unordered(_work, [(t, cfg, backend, recording) for t in todo]):
                     finished(rec)
                     advance(rec)
     records = [done[t.key] for t in trials]
+    merged = None
+    if parts is not None and todo:
+        merged = merge_rerun_parts(parts, Path(rerun), [trial_file_stem(t) for t in todo])
+        if parts.exists() and not any(parts.iterdir()):
+            parts.rmdir()
     report: dict[str, Any] = {
         "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None
         else None, "seed": cfg.seed, "trials_per_object": cfg.trials, "success_rule": cfg.success_rule,
         "clutter": cfg.trial.clutter, "resumed_trials": len(trials) - len(todo),
     }
     report.update(summarize(records))
+    if recording is not None:
+        report["recordings"] = {"videos": [r["video"] for r in records if "video" in r],
+                                "rerun": None if merged is None else str(merged)}
     report["trials"] = records
     return report
 

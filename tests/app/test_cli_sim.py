@@ -43,16 +43,16 @@ def test_missing_scene_file_exits_2(tmp_path):
     assert "nope.yaml" in res.output
 
 
-def test_dryrun_json_reports_the_push():
-    res = runner.invoke(app, ["sim", "dryrun", "--json", "--push-cm", "8"])
+def test_scripted_dryrun_json_reports_the_push():
+    res = runner.invoke(app, ["sim", "dryrun", "--scripted", "--json", "--push-cm", "8"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     assert out["moved"] and out["object"] == "book"
     assert 0.05 < out["displacement_m"] < 0.11
 
 
-def test_dryrun_unknown_object_exits_2():
-    res = runner.invoke(app, ["sim", "dryrun", "--object", "teapot"])
+def test_scripted_dryrun_unknown_object_exits_2():
+    res = runner.invoke(app, ["sim", "dryrun", "--scripted", "--object", "teapot"])
     assert res.exit_code == 2
     assert "teapot" in res.output and "book" in res.output
 
@@ -79,18 +79,18 @@ def test_sim_view_snapshot_writes_png(tmp_path):
 
 
 @pytest.mark.render
-def test_dryrun_snapshots(tmp_path):
-    res = runner.invoke(app, ["sim", "dryrun", "--snapshot-dir", str(tmp_path)])
+def test_scripted_dryrun_snapshots(tmp_path):
+    res = runner.invoke(app, ["sim", "dryrun", "--scripted", "--snapshot-dir", str(tmp_path)])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "dryrun_book_panel.png").exists()
     assert (tmp_path / "dryrun_book_elbow.png").exists()
 
 
 @pytest.mark.render
-def test_dryrun_video_is_written_and_does_not_change_the_run(tmp_path):
-    plain = json.loads(runner.invoke(app, ["sim", "dryrun", "--json"]).stdout)
+def test_scripted_dryrun_video_is_written_and_does_not_change_the_run(tmp_path):
+    plain = json.loads(runner.invoke(app, ["sim", "dryrun", "--scripted", "--json"]).stdout)
     video = tmp_path / "run.mp4"
-    res = runner.invoke(app, ["sim", "dryrun", "--json", "--video", str(video), "--video-fps", "10"])
+    res = runner.invoke(app, ["sim", "dryrun", "--scripted", "--json", "--video", str(video), "--video-fps", "10"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["end_xy_yaw"] == plain["end_xy_yaw"]
     import cv2
@@ -106,3 +106,39 @@ def test_dryrun_video_bad_extension_exits_2(tmp_path):
     res = runner.invoke(app, ["sim", "dryrun", "--video", str(tmp_path / "run.gif")])
     assert res.exit_code == 2
     assert ".gif" in res.output
+
+
+@pytest.mark.render
+def test_dryrun_moves_the_objects_of_the_default_command_with_dexmove_and_films_it(tmp_path):
+    pytest.importorskip("rerun")
+    video, gif, rrd = tmp_path / "d.mp4", tmp_path / "d.gif", tmp_path / "d.rrd"
+    res = runner.invoke(app, ["sim", "dryrun", "--json", "--video", str(video), "--gif", str(gif), "--rerun", str(rrd)])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["command"] == "move the large can to region 2 and the book next to it"
+    assert [g["object"] for g in out["goals"]] == ["large can", "book"]
+    assert out["skill"] == "move_object_to_pose" and out["success"] and out["status"] == "succeeded"
+    goals = {o["object"]: o for o in out["objects"] if o["target"] is not None}
+    assert set(goals) == {"large can", "book"} and all(o["reached"] for o in goals.values())
+    assert goals["book"]["moved_m"] > 0.2  # the book went most of the way across the table
+    assert goals["book"]["final"] != goals["book"]["start"]
+    import cv2
+    from PIL import Image
+
+    cap = cv2.VideoCapture(str(video))
+    frames = 0
+    while cap.read()[0]:
+        frames += 1
+    assert abs(frames - 15 * out["sim_s"]) <= 3  # 15 frames per simulated second
+    assert 0 < gif.stat().st_size < 1_000_000 and Image.open(gif).n_frames > 20
+    from dexmove_app.viz.replay import summarize_recording
+
+    summary = summarize_recording(rrd)
+    assert "/world/objects/book" in summary.rows and "/forces/thumb/planned" in summary.rows
+    assert summary.sim_end_s == pytest.approx(out["sim_s"], abs=0.2)
+
+
+def test_dryrun_command_that_cannot_be_planned_exits_2_before_moving():
+    res = runner.invoke(app, ["sim", "dryrun", "--no-video", "--command", "move the teapot to region 1"])
+    assert res.exit_code == 2
+    assert "teapot" in res.output

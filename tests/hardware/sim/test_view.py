@@ -14,8 +14,9 @@ def test_a_table_point_projects_onto_the_object_that_renders_there():
     with ViewCamera(world, "elbow") as view:
         rgb = view.render().astype(int)
         top = world.object_pose("book").position + np.array([0.0, 0.0, 0.015])  # the book's top face
-        (u, v), front = view.project(top[None])[0][0], view.project(top[None])[1][0]
-    assert front
+        uv, front = view.project(top[None])
+    assert front[0]
+    u, v = uv[0]
     r, g, b = rgb[int(round(v)), int(round(u))]
     assert b > 150 and r < 80 and g < 80  # the blue book, not the table around it
 

@@ -1,10 +1,8 @@
-"""Record a camera to a video file while a simulated run advances time.
+"""Write RGB frames to a video file with OpenCV (``mp4v`` for ``.mp4``, ``MJPG`` for ``.avi``).
 
-:class:`RecordingClock` wraps the rig's clock: each time the run lets time pass, the frames due at the
-video's rate are captured from one :class:`~hardware.interfaces.DepthCamera` (at the end of that
-sleep, so frame times jitter by up to one sleep) and written with OpenCV (``mp4v`` for ``.mp4``,
-``MJPG`` for ``.avi``). Any code written against the clock - the dry run,
-later the skills - is recorded without knowing it.
+Runs are filmed by :class:`dexmove_app.viz.video.RunVideo`, which renders the simulated world through a
+:class:`hardware.sim.ViewCamera` (never one of the rig's cameras, which would change what the skills
+perceive) and writes the frames here; ``dexmove data show`` writes re-simulated episodes here too.
 """
 
 from __future__ import annotations
@@ -15,7 +13,6 @@ import cv2
 import numpy as np
 
 from hardware.errors import ConfigError
-from hardware.interfaces import Clock, DepthCamera
 
 FOURCC = {".mp4": "mp4v", ".avi": "MJPG"}
 
@@ -43,25 +40,3 @@ class VideoRecorder:
 
     def close(self) -> None:
         self._writer.release()
-
-
-class RecordingClock(Clock):
-    """A clock that records ``camera`` into ``recorder`` at the recorder's fps (of clock time)."""
-
-    def __init__(self, clock: Clock, camera: DepthCamera, recorder: VideoRecorder):
-        self.clock, self.camera, self.recorder = clock, camera, recorder
-        self.period_s = 1.0 / recorder.fps
-        self._next_s = clock.now()
-
-    def now(self) -> float:
-        return self.clock.now()
-
-    def sleep(self, duration_s: float) -> None:
-        """Sleep as asked (never split, so the run is unchanged), then capture the frames now due."""
-        self.clock.sleep(duration_s)
-        now = self.clock.now()
-        if now + 1e-9 >= self._next_s:
-            frame = self.camera.capture_color()
-            while now + 1e-9 >= self._next_s:  # a long sleep repeats the frame to keep the video's time
-                self.recorder.write(frame)
-                self._next_s += self.period_s

@@ -1,7 +1,7 @@
 """The paper's reported numbers, copied from its text, for the suite report to print beside ours.
 
-Source: *DexMove: Tactile-Guided Non-Prehensile Manipulation with Dexterous Hands* (the project's
-reference, ``shared/reference/dexmove-paper.txt``), Sec. 5.1-5.4, Tables 1-4 and the markerless
+Source: *DexMove: Tactile-Guided Non-Prehensile Manipulation with Dexterous Hands* (anonymous authors,
+manuscript under double-blind review: :data:`CITATION`), Sec. 5.1-5.4, Tables 1-4 and the markerless
 paragraph of Sec. 5.3. All figures are real-robot results, 30 trials per cell. Success rates in percent,
 times in seconds, Err-MSE as printed (the paper does not state its unit; it adds noise to the field
 normalised to [-1, 1]). The uneven-surface results of Sec. 5.3 appear only in its Fig. 6, not in the
@@ -16,8 +16,9 @@ from __future__ import annotations
 
 __all__ = ["CITATION", "MARKERLESS", "PAPER_ROWS", "TABLE1", "TABLE2", "TABLE3", "TABLE4", "UNEVEN_NOTE"]
 
-CITATION = ("DexMove: Tactile-Guided Non-Prehensile Manipulation with Dexterous Hands, Sec. 5 "
-            "(shared/reference/dexmove-paper.txt); real-robot results, 30 trials per cell")
+CITATION = ("DexMove: Tactile-Guided Non-Prehensile Manipulation with Dexterous Hands (anonymous authors, "
+            "manuscript under double-blind review), Sec. 5, Tables 1-4; real-robot results, 30 trials per cell")
+"""How reports cite the paper: by its title and sections, which every reader can look up (not a file path)."""
 
 PAPER_ROWS: dict[str, tuple[str, ...]] = {
     "dexmove": ("DexMove",),

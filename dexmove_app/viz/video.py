@@ -38,7 +38,7 @@ class VideoConfig:
     """Draw targets, the phase and the force bars."""
     gif_fps: float = 4.0
     """GIF frames per simulated second."""
-    gif_width: int = 320
+    gif_width: int = 400
     """GIF width (px); the height keeps the camera's aspect ratio."""
     gif_speed: float = 2.0
     """The GIF plays this many times faster than the run (simulated time)."""

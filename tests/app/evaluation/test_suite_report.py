@@ -71,6 +71,9 @@ def test_report_states_numbers_and_disagreements():
     assert "**wrist_only not run**: no checkpoint" in text and "| **wrist_only** (sim) | n/a |" in text
     assert "Err-MSE unavailable: no TaFo-Net checkpoint given" in text
     assert "dexmove is ahead of every other method that ran" in text
+    # the paper is cited by its title and sections, not by a file the reader does not have
+    assert "DexMove: Tactile-Guided Non-Prehensile Manipulation with Dexterous Hands" in text
+    assert "Sec. 5" in text and "shared/" not in text and ".txt" not in text
 
 
 def test_no_ranking_claim_without_dexmove():

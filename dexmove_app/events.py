@@ -3,13 +3,19 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:  # the formatter reads events; it needs no task machinery to import
     from tasks.executor import TaskEvent
 
-__all__ = ["Line", "Style", "event_lines"]
+__all__ = ["EVENTS_LOGGER", "Line", "Style", "event_lines", "log_event"]
+
+EVENTS_LOGGER = "dexmove_app.events"
+"""The logger :func:`log_event` writes to: task progress for log files (the CLI prints the same lines on
+stderr already, so its screen handler leaves these records out)."""
+logger = logging.getLogger(EVENTS_LOGGER)
 
 Style = Literal["", "dim", "cyan", "green", "red", "yellow"]
 """A line's colour (rich style names): plans dim, steps cyan, results green or red, warnings yellow."""
@@ -45,3 +51,10 @@ def event_lines(e: TaskEvent) -> list[Line]:
     if e.kind == "info":
         return [Line(str(d.get("message", "")), "yellow")]
     return []
+
+
+def log_event(e: TaskEvent) -> None:
+    """Log the lines of ``e`` (info; red and yellow lines - failures, drift, warnings - as warnings): the plan,
+    each step and its result, re-plans and the skill's messages end up in ``--log-file``."""
+    for line in event_lines(e):
+        logger.log(logging.WARNING if line.style in ("red", "yellow") else logging.INFO, "%s", line.text)

@@ -22,6 +22,7 @@ Every clamp, refusal and stop is a :class:`SafetyEvent` in :attr:`SafetyMonitor.
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 from collections.abc import Callable
@@ -45,6 +46,8 @@ from .types import ArmState, HandState, TactileFrame, TrackerFrame
 __all__ = ["SafeArm", "SafeClock", "SafeHand", "SafeRig", "SafetyConfig", "SafetyEvent", "SafetyLog", "SafetyMonitor",
            "WatchedTactile", "WatchedTracker", "clear_estop", "default_sources", "make_safe_rig", "read_estop",
            "trigger_estop"]
+
+logger = logging.getLogger(__name__)
 
 LimitMode = Literal["clamp", "refuse"]
 EventKind = Literal["clamped", "refused", "stale", "estop", "stopped"]
@@ -108,6 +111,9 @@ class SafetyLog:
     def add(self, event: SafetyEvent) -> None:
         with self._lock:
             self._events.append(event)
+        # a clamp is routine (debug); a refusal, a stale sensor, an e-stop or a stop is worth a warning
+        logger.log(logging.DEBUG if event.kind == "clamped" else logging.WARNING, "safety %s (%s): %s",
+                   event.kind, event.device, event.message)
         for cb in list(self.listeners):
             cb(event)
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import abc
 import importlib
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -35,6 +36,8 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from hardware.errors import ConfigError, DeviceError, RegistryError
 from hardware.rig import Rig
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "PHASES",
@@ -141,6 +144,8 @@ class SkillContext:
 
     def phase(self, name: Phase, **data: Any) -> None:
         """Enter a new phase (:data:`Phase`)."""
+        if name != self.current_phase:
+            logger.debug("%s: phase %s at t=%.2f s", self.skill, name, self.rig.clock.now())
         self.current_phase = name
         self.emit("phase", phase=name, **data)
 
@@ -190,6 +195,7 @@ class Skill(abc.ABC, Generic[G]):
         ctx = SkillContext(self.name, rig, events, cancel)
         t0 = rig.clock.now()
         wall0 = time.perf_counter()
+        logger.info("%s: start, goal %s", self.name, g.model_dump())
         ctx.emit("start", goal=g.model_dump())
         try:
             result = self.execute(rig, g, ctx)
@@ -202,6 +208,8 @@ class Skill(abc.ABC, Generic[G]):
             result = SkillResult(False, f"{type(e).__name__}: {e}", status="failed")
         result.duration_s = rig.clock.now() - t0
         result.metrics.setdefault("wall_s", time.perf_counter() - wall0)
+        logger.info("%s: %s in %.1f s (%.1f s wall) - %s", self.name, result.status, result.duration_s,
+                    result.metrics["wall_s"], result.message)
         ctx.emit("done", result=result.to_dict())
         return result
 

@@ -19,6 +19,7 @@ Backends (:data:`BACKENDS`) keep a bounded window of units in flight (``2 x work
 from __future__ import annotations
 
 import itertools
+import logging
 import multiprocessing as mp
 import os
 import time
@@ -34,6 +35,8 @@ from hardware.optional import require
 from ..data.store import EpisodeStore
 from .config import SynthConfig
 from .pipeline import UnitResult, run_unit
+
+logger = logging.getLogger(__name__)
 
 BACKENDS = ("serial", "local", "ray")
 
@@ -169,6 +172,8 @@ def synthesize(out: str | Path, config: SynthConfig, episodes: int, seed: int = 
         store = EpisodeStore.create(out, dataset_config(config, seed), flush_every=10**9, exist_ok=resume)
     t0 = time.perf_counter()
     prog = Progress(store.num_episodes, episodes, 0, 0, 0, 0, 0.0, store.num_episodes)
+    logger.info("synthesis into %s: %d of %d episodes stored, backend %s with %d worker(s), seed %d", out,
+                store.num_episodes, episodes, backend, workers, seed)
     try:
         if store.num_episodes >= episodes:
             return prog
@@ -189,6 +194,8 @@ def synthesize(out: str | Path, config: SynthConfig, episodes: int, seed: int = 
                 prog.replay_ok += int(res.stats.get("replay_ok", 0))
                 prog.episodes = store.num_episodes
                 prog.elapsed_s = time.perf_counter() - t0
+                logger.debug("unit %s: %d episode(s) stored, %d/%d in the store", res.unit_id, len(take),
+                             prog.episodes, episodes)
                 if on_progress:
                     on_progress(prog)
                 if store.num_episodes >= episodes or (max_units is not None and prog.units >= max_units):
@@ -199,4 +206,6 @@ def synthesize(out: str | Path, config: SynthConfig, episodes: int, seed: int = 
                 close()
     finally:
         store.close()
+    logger.info("synthesis: %d episodes in %s after %d units (%.1f s)", prog.episodes, out, prog.units,
+                prog.elapsed_s)
     return prog

@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import json
+import logging
 import math
 import time
 from pathlib import Path
@@ -45,6 +46,8 @@ from ..nets.flow import EMA, FlowNet, reflow_pairs
 from ..nets.normalize import StatsAccumulator
 from .ddp import DistContext, setup, teardown
 from .specs import dataset_fingerprint, window_spec
+
+logger = logging.getLogger(__name__)
 
 
 class _LossModule(nn.Module):
@@ -272,10 +275,15 @@ def _train(network, data, out, config, steps, reflow_steps, resume, overrides, v
                 rec["train_loss"] = last_loss
                 rec["phase"] = "reflow" if reflow else "main"
                 history.append(rec)
+                if ctx.is_main:
+                    logger.info("%s step %d/%d (%s): train loss %.4g, val loss %.4g", network, done, total,
+                                rec["phase"], last_loss, rec["val_loss"])
                 if log is not None and ctx.is_main:
                     log(rec)
             if done % tc.ckpt_every == 0 or done == total:
                 checkpoint(done)
+                if ctx.is_main:
+                    logger.info("%s: checkpoint at step %d in %s", network, done, out)
             if bar is not None:
                 bar.update(done, last_loss, history[-1] if history else None, reflow)
     finally:

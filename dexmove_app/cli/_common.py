@@ -51,6 +51,8 @@ from rich.text import Text
 
 from hardware.errors import ConfigError, DexMoveError, RegistryError
 
+from ..events import EVENTS_LOGGER
+
 try:  # Typer >= 0.2x vendors click: its usage errors derive from typer.TyperException
     from typer import TyperException as _UsageError
 except ImportError:  # older Typer on top of click
@@ -58,6 +60,7 @@ except ImportError:  # older Typer on top of click
 
 __all__ = [
     "ExitCode",
+    "working",
     "LogLevel",
     "cli_errors",
     "configure_logging",
@@ -89,6 +92,18 @@ console = _console(stderr=False)
 err_console = _console(stderr=True)
 """Errors, warnings, logging and progress (stderr), so that stdout stays parseable."""
 logger = logging.getLogger(__name__)
+
+
+@contextmanager
+def working(what: str) -> Iterator[None]:
+    """Progress for a command that works a while without a bar of its own: a spinner on stderr in a terminal,
+    else one line saying what it is doing (so a log or a pipe shows it started)."""
+    if err_console.is_terminal:
+        with err_console.status(what):
+            yield
+    else:
+        err_console.print(f"{what} ...", markup=False, highlight=False)
+        yield
 
 
 class ExitCode(enum.IntEnum):
@@ -273,8 +288,10 @@ def configure_logging(verbose: int = 0, level: LogLevel | None = None, file: Pat
     name = level or ("debug" if verbose >= 2 else "info" if verbose == 1 else "warning")
     screen_level = getattr(logging, name.upper())
     file_level = min(screen_level, logging.INFO) if file is not None else screen_level
-    handlers: list[logging.Handler] = [RichHandler(console=err_console, show_path=False, show_time=False,
-                                                   level=screen_level, markup=False, rich_tracebacks=False)]
+    screen = RichHandler(console=err_console, show_path=False, show_time=False, level=screen_level, markup=False,
+                         rich_tracebacks=False)
+    screen.addFilter(lambda record: record.name != EVENTS_LOGGER)  # printed as they happen already
+    handlers: list[logging.Handler] = [screen]
     if file is not None:
         file.parent.mkdir(parents=True, exist_ok=True)
         fh = logging.FileHandler(file, encoding="utf-8")

@@ -10,7 +10,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from hardware.errors import ConfigError
 
-from ._common import console, err_console, print_json, run_cli
+from ._common import console, err_console, log_command_start, print_json, run_cli
 
 app = typer.Typer(help="Record demonstrations into a DexMove episode store.", no_args_is_help=True)
 
@@ -42,6 +42,10 @@ def demo(
     """
     if sim == (hardware is not None):
         raise ConfigError("record demo: give exactly one of --sim or --hardware RIG.yaml")
+    log_command_start(seed=seed, config={"out": str(out), "sim": sim, "hardware": hardware, "scene": scene,
+                                         "episodes": episodes, "objects": objects, "tactile_noise": tactile_noise,
+                                         "object": object_name, "target": target, "seconds": seconds,
+                                         "resume": resume})
     if sim:
         _sim(out, scene, episodes, seed, objects, tactile_noise, resume, json_out)
     else:
@@ -118,7 +122,8 @@ def _hardware(out, rig_config, object_name, target, seconds, resume, json_out) -
 @run_cli
 def rollouts(
     out: Annotated[Path, typer.Option(help="Episode store directory (created; --resume continues it).")],
-    trials: Annotated[int, typer.Option(help="Trials per object of the scene.")] = 50,
+    trials: Annotated[int, typer.Option(help="Trials per object of the scene (the total, this times the number of "
+                                             "objects, is printed before starting).")] = 50,
     method: Annotated[str, typer.Option(help="Evaluation method that drives the skill (`dexmove eval methods`).")] = "replan",
     scene: Annotated[str, typer.Option(help="Builtin scene name or YAML path.")] = "default",
     seed: Annotated[int, typer.Option(help="Trial seed (the benchmark `dexmove eval` uses 0).")] = 1,
@@ -146,12 +151,17 @@ def rollouts(
         RolloutConfig,
         record_rollouts,
     )
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     options: dict = {"max_recoveries": max_recoveries}
     if expert_share:
         options["expert_share"] = expert_share
     cfg = RolloutConfig(method=method, scene=scene, trials_per_object=trials, seed=seed, keep=keep,
                         method_options=options)
+    log_command_start(seed=seed, config={"out": str(out), "workers": workers, "resume": resume, "rollouts": cfg})
+    n_objects = len(load_scene_arg(scene).objects)
+    err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials ({method}, "
+                      f"{workers} worker{'s' if workers != 1 else ''})")
     ok = [0, 0]
     with Progress(TextColumn("rollouts"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[last]}"), console=err_console, transient=json_out) as bar:

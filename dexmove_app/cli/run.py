@@ -13,7 +13,7 @@ from rich.text import Text
 
 from hardware.errors import ConfigError
 
-from ..events import event_lines
+from ..events import event_lines, log_event
 from ._common import console, err_console, log_command_start, print_json, run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
 
@@ -76,9 +76,10 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, seed: int, vide
 
 
 def print_event(e: Any) -> None:
-    """Human-readable progress on stderr (:func:`dexmove_app.events.event_lines`)."""
+    """Human-readable progress on stderr (:func:`dexmove_app.events.event_lines`), and the same in the log."""
     for line in event_lines(e):
         err_console.print(Text(line.text, line.style))
+    log_event(e)
 
 
 def report_and_exit(goals: list, report: Any, json_out: bool) -> None:

@@ -10,7 +10,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 
 from hardware.errors import ConfigError
 
-from ._common import console, err_console, print_json, run_cli
+from ._common import console, err_console, log_command_start, print_json, run_cli
 
 app = typer.Typer()  # help: the callback's docstring (a help= here would hide its examples)
 
@@ -74,6 +74,8 @@ def synth(
             err_console.print(f"[yellow]--resume: continuing {out} with the settings and seed it was made with "
                               f"(seed {stored[1]}); the other synthesis options are ignored[/]")
         cfg, seed = stored
+    log_command_start(seed=seed, config={"out": str(out), "episodes": episodes, "workers": workers, "ray": ray,
+                                         "resume": resume, "synth": cfg})
     backend = "serial" if workers == 1 and ray is None else "local" if ray is None else "ray"
     address = None if ray in (None, "local") else ray
     columns = [TextColumn("[bold]synth[/]"), BarColumn(), TextColumn("{task.completed}/{task.total} episodes"),

@@ -11,7 +11,7 @@ import typer
 
 from hardware.errors import ConfigError
 
-from ._common import console, print_json, run_cli
+from ._common import console, log_command_start, print_json, run_cli
 
 app = typer.Typer(help="Train the contact policy, TaFo-Net or DexMove-Policy on episode stores (the paper, section 4).",
                   no_args_is_help=True)
@@ -88,6 +88,9 @@ def _run(network: str, data, out, config, steps, resume, batch_size, seed, threa
     if channel_weights is not None:
         net_over["channel_weights"] = list(channel_weights)
     net_over.update(net_fields or {})
+    log_command_start(seed=seed, config={"network": network, "data": [str(d) for d in data], "out": str(out),
+                                         "preset": config.value, "steps": steps, "reflow_steps": reflow_steps,
+                                         "resume": resume, "init": init, "variant": net_over, **overrides})
     res = train(network, data, out, config.value, steps=steps, reflow_steps=reflow_steps, resume=resume,
                 overrides=overrides, device=device, threads=threads, log=log, variant=net_over or None, init=init)
     if json_out:

@@ -17,10 +17,13 @@ safety layer's monitor.
 from __future__ import annotations
 
 import abc
+import logging
 import math
 from typing import Any, Self
 
 from ..errors import NotConnectedError, SafetyError, StaleSensorError
+
+logger = logging.getLogger(__name__)
 
 FUTURE_STAMP_TOLERANCE_S = 0.05
 """How far (s) a stamp may lie ahead of the clock and still count as fresh: clocks of one machine
@@ -86,6 +89,7 @@ class Device:
         if not self._connected:
             self._connect()
             self._connected = True
+            logger.debug("%s %r connected", type(self).__name__, self.name)
 
     def close(self) -> None:
         """Release the device (idempotent). Actuators stop before they let go."""
@@ -94,6 +98,7 @@ class Device:
                 self._close()
             finally:
                 self._connected = False
+                logger.debug("%s %r closed", type(self).__name__, self.name)
 
     def _connect(self) -> None:  # noqa: B027 - optional hook
         """Device-specific opening."""
@@ -148,12 +153,16 @@ class Actuator(Device):
 
     def stop(self, reason: str = "stop requested") -> None:
         """Halt at once (hold the measured position) and refuse commands until :meth:`clear_stop`."""
+        if not self._stopped:
+            logger.warning("%s %r stopped: %s", type(self).__name__, self.name, reason)
         self._stopped = True
         self._stop_reason = reason
         if self._connected:
             self._halt()
 
     def clear_stop(self) -> None:
+        if self._stopped:
+            logger.info("%s %r: stop cleared", type(self).__name__, self.name)
         self._stopped = False
         self._stop_reason = ""
 

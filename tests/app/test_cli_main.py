@@ -195,3 +195,75 @@ def test_print_json_writes_strict_json(capsys: pytest.CaptureFixture[str]) -> No
 def test_to_jsonable_rejects_unknown_types() -> None:
     with pytest.raises(TypeError, match="object"):
         to_jsonable(object())
+
+
+# --- help, output width, logging ---------------------------------------------------------------
+
+
+def test_rich_help_shows_flags_as_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    from dexmove_app.cli._common import prepare_command
+
+    cmd = prepare_command(app, plain=False)
+    assert cmd.main(["eval", "--help"], prog_name="dexmove", standalone_mode=False) == 0
+    out = capsys.readouterr().out
+    assert "--json" in out and "--only-failures" in out and "<int>" in out  # options that take values keep their type
+    assert "<bool>" not in out
+
+
+def test_piped_help_is_plain_with_paragraphs_on_one_line_and_examples_kept(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "<bool>" not in out and "╭" not in out  # plain text, flags without a type
+    assert "every method faces the same ones. Success is the paper's rule on the true final pose" in out
+    assert "\n    dexmove eval --trials 3 --friction B --json\n" in out  # an example stays on its own line
+
+
+def test_piped_output_is_not_wrapped(capsys: pytest.CaptureFixture[str]) -> None:
+    _common.console.print("word " * 60)
+    _common.err_console.print("word " * 60)
+    captured = capsys.readouterr()
+    assert captured.out.count("\n") == 1 and captured.err.count("\n") == 1
+
+
+def test_reflow_joins_prose_lines_and_keeps_indented_blocks() -> None:
+    text = "First line\ngoes on.\n\nA paragraph that\nbreaks here.\n\nExamples:\n  a --b\n  c"
+    assert _common.reflow(text, plain=False) == "First line goes on.\n\nA paragraph that breaks here.\n\nExamples:\n  a --b\n  c"
+    assert _common.reflow(text, plain=True).endswith("\b\nExamples:\n  a --b\n  c")
+
+
+def test_shell_completion_is_offered(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--install-completion" in out and "--show-completion" in out
+
+
+def test_log_file_gets_the_command_line_versions_seed_and_config(tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / "run.log"
+    argv = ["--log-file", str(log), "sim", "dryrun", "--no-video", "--seed", "3", "--command",
+            "move the small can 10 cm forward"]
+    assert main(argv) == 0
+    text = log.read_text()
+    assert f"command line: dexmove --log-file {log} sim dryrun --no-video --seed 3" in text
+    assert "versions: python" in text and "mujoco" in text and "seed: 3" in text
+    assert '"command": "move the small can 10 cm forward"' in text
+    assert "plan 1: place small can" in text  # the task's progress, from its events
+    assert "move_object_to_pose: succeeded" in text  # the skill's outcome
+    err = capsys.readouterr().err
+    assert "command line:" not in err  # info goes to the file; the screen shows warnings unless -v
+
+
+def test_verbose_logs_info_on_stderr_and_a_bad_level_is_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["-v", "eval", "--method", "single_contact_push", "--trials", "1", "--objects", "book",
+                 "--timeout-s", "0.3", "--no-progress", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert "command line:" in err and "trial book/0" in err
+    assert main(["--log-level", "loud", "doctor"]) == ExitCode.BAD_INPUT
+
+
+def test_eval_suite_json_is_a_flag(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "suite", "--help"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.strip().startswith("--json"))
+    assert "<path>" not in line and "Print the suite result" in line
+    assert main(["eval", "suite", "table1", "--json", "--plan", "--trials", "3"]) == 0
+    assert json.loads(capsys.readouterr().out)["trials"] > 0

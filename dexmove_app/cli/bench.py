@@ -5,11 +5,15 @@ from __future__ import annotations
 from typing import Annotated
 
 import typer
-from rich.progress import Progress
+from rich.progress import Progress, TextColumn, TimeElapsedColumn
 
-from ._common import console, err_console, print_json, run_cli
+from hardware.errors import ConfigError
 
-app = typer.Typer(help="Benchmarks of the simulator and, later, the networks.", no_args_is_help=True)
+from ._common import console, err_console, log_command_start, print_json, run_cli, working
+
+app = typer.Typer(help="Benchmarks: the simulator, synthesis, the networks' latency, the tactile pipeline, the "
+                       "parser, the Allegro driver, evaluation, perception and tasks; each states its goal.",
+                  no_args_is_help=True)
 
 
 @app.command("sim")
@@ -31,7 +35,8 @@ def sim(
     from ..benchmarks.sim import bench_sim  # lazy: only this command needs it (`dexmove --help` stays fast)
     from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
-    res = bench_sim(load_scene_arg(scene), seconds=seconds, camera_frames=camera_frames)
+    with working(f"timing the simulator ({seconds:g} simulated s per measurement)"):
+        res = bench_sim(load_scene_arg(scene), seconds=seconds, camera_frames=camera_frames)
     if json_out:
         print_json(res)
         return
@@ -62,7 +67,8 @@ def synth(
         bench_synth,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    res = bench_synth(units=units, workers=workers, seed=seed)
+    with working(f"synthesising {units} units on 1 and {workers} workers"):
+        res = bench_synth(units=units, workers=workers, seed=seed)
     if json_out:
         print_json(res)
         return
@@ -73,35 +79,56 @@ def synth(
         console.print(f"{m['workers']} workers: {m['episodes_per_core_s']:.2f} episodes/core-s, speed-up {res['speedup']}x")
 
 
+LATENCY_BUDGET_S = 30.0
+"""Default wall-time budget of `dexmove bench latency` (s): it answers within a minute on a loaded 2-core CPU."""
+
+
 @app.command("latency")
 @run_cli
 def latency(
-    repeats: Annotated[int, typer.Option(help="Timed action chunks per config.")] = 200,
+    repeats: Annotated[int, typer.Option(help="Timed action chunks per config, at most (see --budget-s).")] = 200,
     threads: Annotated[int, typer.Option(help="torch CPU threads.")] = 2,
     config: Annotated[list[str] | None, typer.Option("--config", help="Preset(s) to time (default: small and paper).")] = None,
+    budget_s: Annotated[float, typer.Option(help="Wall seconds for all timings together (0: no limit); each "
+                                                 "measurement stops at its share, after 3 samples.")] = LATENCY_BUDGET_S,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Latency of one action chunk (TaFo-Net + DexMove-Policy, 10-step sampler) and of the contact policy,
     batch 1, against a plain eager implementation of the same networks.
 
-    Goal for the small config on a 2-core CPU: chunk median <= 10 ms, p99 <= 15 ms.
+    Goal for the small config on a 2-core CPU: chunk median <= 10 ms, p99 <= 15 ms. Progress on stderr; the
+    run keeps to --budget-s (30 s by default; tracing the paper config can add 15 s), so it answers within a minute on a loaded machine; the number
+    of samples behind each figure is reported.
 
     Examples:
       dexmove bench latency --json
-      dexmove bench latency --config small --repeats 500
+      dexmove bench latency --config small --repeats 500 --budget-s 0
     """
     from dexmove.nets.latency import (
         bench_latency,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    res = bench_latency(tuple(config or ("small", "paper")), repeats=repeats, threads=threads)
+    if budget_s < 0:
+        raise ConfigError(f"--budget-s must be >= 0 (0: no limit), got {budget_s}")
+    presets = tuple(config or ("small", "paper"))
+    with Progress(TextColumn("[bold]latency[/]"), TextColumn("{task.description}"), TimeElapsedColumn(),
+                  console=err_console, transient=True) as bar:
+        job = bar.add_task("building the networks", total=None)
+        res = bench_latency(presets, repeats=repeats, threads=threads, budget_s=budget_s or float("inf"),
+                            progress=lambda name, what: bar.update(job, description=f"{name}: {what}"))
     if json_out:
         print_json(res)
         return
     for name, r in res["configs"].items():
         console.print(f"{name}: chunk median {r['chunk_ms_median']:.2f} ms, p99 {r['chunk_ms_p99']:.2f} ms "
                       f"(eager {r['eager_chunk_ms_median']:.2f} ms, {r['speedup_vs_eager']:.1f}x); "
-                      f"TaFo-Net {r['tafonet_ms_median']:.2f} ms; contact {r['contact_ms_median']:.1f} ms")
+                      f"TaFo-Net {r['tafonet_ms_median']:.2f} ms; contact {r['contact_ms_median']:.1f} ms "
+                      f"[{r['samples']['chunk']} chunks timed]")
+    if "small" in res["configs"]:
+        r = res["configs"]["small"]
+        ok = r["chunk_ms_median"] <= 10.0 and r["chunk_ms_p99"] <= 15.0
+        console.print(f"{'[green]PASS[/]' if ok else '[red]FAIL[/]'} small config: chunk median <= 10 ms and "
+                      f"p99 <= 15 ms")
 
 
 @app.command("tactile")
@@ -125,7 +152,8 @@ def tactile(
         bench_tactile,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed, calib_presses=calib_presses)
+    with working(f"rendering {frames} presses and timing the tactile pipeline for {seconds:g} s"):
+        res = bench_tactile(num_frames=frames, seconds=seconds, seed=seed, calib_presses=calib_presses)
     if json_out:
         print_json(res)
         return
@@ -157,7 +185,8 @@ def parse(
     )
 
     options = {"model": model} if parser == "llm" and model else {}
-    res = run_parse_bench(commands or COMMANDS_FILE, parser, **options)
+    with working(f"parsing the command set ({parser} parser)"):
+        res = run_parse_bench(commands or COMMANDS_FILE, parser, **options)
     if json_out:
         print_json(res)
         return
@@ -178,7 +207,7 @@ def allegro(
     """The Allegro CAN driver against its firmware simulator (python-can virtual bus, 30 Hz sine targets).
 
     Goals on a 2-core CPU: joint state at the hand's 333 Hz, no dropped sets, reaction (last pose frame to
-    last torque frame) p95 < 3 ms.
+    last torque frame) p95 < 3 ms; each is reported PASS or FAIL (`goals` and `pass` in the JSON).
 
     Examples:
       dexmove bench allegro --json
@@ -187,7 +216,8 @@ def allegro(
         bench_allegro,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    res = bench_allegro(seconds)
+    with working(f"streaming to the Allegro firmware simulator for {seconds:g} s"):
+        res = bench_allegro(seconds)
     if json_out:
         print_json(res)
         return
@@ -197,13 +227,17 @@ def allegro(
                   f"max {res['reaction_ms_max']:.2f} ms")
     console.print(f"tracking error (1 Hz sine, simulated joints): rms {res['tracking_error_rad_rms']:.3f} rad, "
                   f"max {res['tracking_error_rad_max']:.3f} rad")
+    for g in res["goals"].values():
+        console.print(f"{'[green]PASS[/]' if g['ok'] else '[red]FAIL[/]'} {g['goal']}: measured {g['value']:.4g}")
+    console.print("[green]every goal met[/]" if res["pass"] else "[red]some goals were not met[/]")
 
 
 @app.command("eval")
 @run_cli
 def eval_bench(
     method: Annotated[str, typer.Option(help="Evaluation method.")] = "single_contact_push",
-    trials: Annotated[int, typer.Option(help="Trials per object.")] = 2,
+    trials: Annotated[int, typer.Option(help="Trials per object, for each worker count (the total is printed "
+                                             "before starting).")] = 2,
     workers: Annotated[str, typer.Option(help="Comma-separated worker counts to compare.")] = "1,2",
     objects: Annotated[str | None, typer.Option(help="Comma-separated objects (default: all).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
@@ -220,10 +254,16 @@ def eval_bench(
     from ..evaluation.bench import (
         bench_eval,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
+    from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     counts = tuple(int(w) for w in workers.split(",") if w.strip())
     names = tuple(o.strip() for o in objects.split(",") if o.strip()) if objects else None
-    res = bench_eval(SkillsBackend(), method=method, trials=trials, workers=counts, objects=names)
+    n_objects = len(names) if names else len(load_scene_arg(None).objects)
+    total = trials * n_objects
+    err_console.print(f"{trials} trials per object x {n_objects} objects = {total} trials per run; runs with "
+                      f"{', '.join(map(str, counts))} worker(s): {total * len(counts)} trials in all")
+    with working(f"evaluating {method}"):
+        res = bench_eval(SkillsBackend(), method=method, trials=trials, workers=counts, objects=names)
     if json_out:
         print_json(res)
         return
@@ -248,7 +288,8 @@ def perception_bench(
         bench_perception,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    res = bench_perception([o.strip() for o in objects.split(",") if o.strip()], repeats=repeats)
+    with working(f"perceiving {objects} ({repeats} clouds each)"):
+        res = bench_perception([o.strip() for o in objects.split(",") if o.strip()], repeats=repeats)
     if json_out:
         print_json(res)
         return
@@ -283,6 +324,7 @@ def tasks_bench(
     )
 
 
+    log_command_start(config={"skill": skill, "limit": limit})
     with Progress(console=err_console, transient=True) as bar:
         job = bar.add_task("commands", total=None)
         res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(cameras=False), scene=scene)[1],

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from ._common import console, err_console, print_json, run_cli
+from ._common import console, err_console, print_json, run_cli, working
 
 app = typer.Typer(help="Inspect episode datasets made by `dexmove synth` and build the open-loop trajectory library.",
                   no_args_is_help=True)
@@ -75,7 +75,9 @@ def show(
         render_episode,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    console.print(f"wrote {render_episode(path, episode, out)}")
+    with working(f"re-simulating episode {episode} of {path}"):
+        written = render_episode(path, episode, out)
+    console.print(f"wrote {written}")
 
 
 @app.command("library")

@@ -50,7 +50,9 @@ def check(
 ) -> None:
     """Validate a hardware configuration; with --connect, check each device and say what is wrong.
 
-    Exit 0 when every device is fine, 1 when one failed, 2 for an invalid configuration file.
+    Without --connect, a device whose vendor library is not installed here shows "not installed" with the
+    command that installs it (the configuration is still valid). Exit 0 when every device is fine, 1 when
+    one failed, 2 for an invalid configuration file.
 
     Examples:
       dexmove hw check hardware/drivers/data/example_rig.yaml
@@ -78,8 +80,13 @@ def checks_table(results, title: str) -> Table:
     for col in ("role", "name", "driver", "ok", "detail"):
         table.add_column(col, overflow="fold")
     for r in results:
-        table.add_row(Text(r.role), Text(r.name), Text(r.type_name),
-                      Text("yes", style="green") if r.ok else Text("no", style="red"), Text(r.detail))
+        if not r.ok:
+            status = Text("no", style="red")
+        elif not r.installed:
+            status = Text("not installed", style="yellow")
+        else:
+            status = Text("yes", style="green")
+        table.add_row(Text(r.role), Text(r.name), Text(r.type_name), status, Text(r.detail))
     return table
 
 

@@ -1,18 +1,21 @@
 """Check a hardware configuration device by device (``dexmove hw check CONFIG --connect``).
 
 Without ``connect`` each device is only constructed from its section (no vendor library is imported,
-nothing is opened). With ``connect`` each device is opened on its own, read once and closed, and the
+nothing is opened) and its vendor library is looked for: a valid section whose library is not installed
+here is reported ``installed=False`` with the command that installs it. With ``connect`` each device is opened on its own, read once and closed, and the
 result says what is wrong (library missing, no camera with that serial, silent CAN bus, ...). A device
 that fails does not hide the others.
 """
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
 
 from ..errors import DexMoveError
+from ..optional import install_hint
 from . import build
 from .clock import WallClock
 from .config import HardwareConfig
@@ -25,7 +28,20 @@ class DeviceCheck:
     name: str
     type_name: str
     ok: bool
+    """Without ``connect``: the section is valid; with it: the device opened and was read."""
     detail: str
+    installed: bool = True
+    """The driver's vendor library can be imported here (looked up, not imported)."""
+
+
+def library_installed(module: str | None) -> bool:
+    """Whether ``module`` (a top-level package) is installed, without importing it."""
+    if module is None:
+        return True
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
 
 
 def _readers() -> dict[str, Callable]:
@@ -64,7 +80,13 @@ def check_hardware(cfg: HardwareConfig, connect: bool = False,
         if role == "camera":
             cameras[name] = device
         if not connect:
-            out.append(DeviceCheck(role, name, type_name, True, f"configured ({DRIVERS[(role, type_name)].summary})"))
+            entry = DRIVERS[(role, type_name)]
+            if library_installed(entry.library):
+                out.append(DeviceCheck(role, name, type_name, True, f"configured ({entry.summary})"))
+            else:
+                out.append(DeviceCheck(role, name, type_name, True, f"configured ({entry.summary}), but its library "
+                                       f"{entry.library!r} is not installed here: {install_hint(entry.library)}",
+                                       installed=False))
             continue
         try:
             device.connect()

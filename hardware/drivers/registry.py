@@ -28,18 +28,22 @@ class DriverEntry:
     type_name: str
     target: str
     summary: str
+    library: str | None = None
+    """The vendor library (an importable module) the driver needs at connect time; None: only DexMove's own."""
 
 
 DRIVERS: dict[tuple[str, str], DriverEntry] = {
     (e.role, e.type_name): e
     for e in (
-        DriverEntry("arm", "franka_fr3", "hardware.drivers.franka:FrankaArm", "Franka FR3 via franky-control"),
+        DriverEntry("arm", "franka_fr3", "hardware.drivers.franka:FrankaArm", "Franka FR3 via franky-control",
+                    "franky"),
         DriverEntry("hand", "allegro_v4_can", "hardware.drivers.allegro_can:AllegroCanHand",
-                    "Allegro Hand V4 over CAN (python-can)"),
-        DriverEntry("camera", "realsense", "hardware.drivers.realsense:RealSenseCamera", "RealSense D4xx via pyrealsense2"),
+                    "Allegro Hand V4 over CAN (python-can)", "can"),
+        DriverEntry("camera", "realsense", "hardware.drivers.realsense:RealSenseCamera", "RealSense D4xx via pyrealsense2",
+                    "pyrealsense2"),
         DriverEntry("tactile", "tactile_usb", "hardware.drivers.tactile_usb",
-                    "vision-based tactile fingertips on USB cameras (OpenCV)"),
-        DriverEntry("tracker", "aruco", "hardware.drivers.aruco:ArucoTracker", "ArUco markers on the objects"),
+                    "vision-based tactile fingertips on USB cameras (OpenCV)", "cv2"),
+        DriverEntry("tracker", "aruco", "hardware.drivers.aruco:ArucoTracker", "ArUco markers on the objects", "cv2"),
     )
 }
 

@@ -32,3 +32,30 @@ def test_bench_latency_reports_the_issue_keys():
     small = res["configs"]["small"]
     assert small["sample_steps"] == 10 and small["speedup_vs_eager"] > 0
     assert res["threads"] == 1
+
+
+def test_timings_stop_at_their_deadline_after_the_minimum_samples():
+    import time
+
+    from dexmove.nets.latency import MIN_SAMPLES, _timed
+
+    calls = []
+
+    def slow():
+        calls.append(1)
+        time.sleep(0.01)
+
+    t0 = time.perf_counter()
+    out = _timed(slow, repeats=1000, warmup=50, deadline_s=t0 + 0.1, min_warmup=2)
+    assert time.perf_counter() - t0 < 0.3  # not 1050 calls of 10 ms
+    assert MIN_SAMPLES <= len(out) <= 10 and np.all(out >= 9.0)
+    calls.clear()
+    out = _timed(slow, repeats=1000, warmup=50, deadline_s=time.perf_counter() - 1.0, min_warmup=4)
+    assert len(out) == MIN_SAMPLES and len(calls) == 4 + MIN_SAMPLES  # past the deadline: the minimum only
+
+
+def test_bench_latency_keeps_to_its_budget_and_says_how_many_samples():
+    res = bench_latency(("small",), repeats=10_000, warmup=2, threads=1, budget_s=2.0)
+    small = res["configs"]["small"]
+    assert res["budget_s"] == 2.0 and set(small["samples"]) == {"chunk", "untraced", "eager", "tafonet", "contact"}
+    assert 3 <= small["samples"]["chunk"] < 10_000  # stopped by the budget, not by --repeats

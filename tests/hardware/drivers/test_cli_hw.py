@@ -19,6 +19,29 @@ def test_check_validates_the_example(capsys):
     assert '"role": "hand"' in out and '"ok": true' in out
 
 
+def test_check_says_which_vendor_libraries_are_not_installed(monkeypatch, capsys):
+    from hardware.drivers import check
+
+    monkeypatch.setattr(check, "library_installed", lambda module: module not in ("franky", "pyrealsense2"))
+    results = {r.name: r for r in check_hardware(load_hardware_config(EXAMPLE_CONFIG))}
+    assert not results["arm"].installed and "'franky' is not installed" in results["arm"].detail
+    assert "pip install 'dexmove[hardware]'" in results["elbow"].detail and not results["elbow"].installed
+    assert results["hand"].installed and results["tracker"].installed
+    assert main(["hw", "check", str(EXAMPLE_CONFIG)]) == 0  # the configuration itself is valid
+    table = " ".join(capsys.readouterr().out.split())
+    assert "not installed" in table and "arm arm franka_fr3 yes" not in table
+
+
+def test_library_lookup_does_not_import():
+    import sys
+
+    from hardware.drivers.check import library_installed
+
+    assert library_installed("json") and library_installed(None)
+    assert not library_installed("no_such_vendor_library_xyz")
+    assert "no_such_vendor_library_xyz" not in sys.modules
+
+
 def test_check_bad_file_exits_2_with_file_and_line(tmp_path, capsys):
     bad = tmp_path / "rig.yaml"
     bad.write_text(EXAMPLE_CONFIG.read_text().replace("relative_dynamics_factor: 0.1", "relative_dynamics_factor: 3"))

@@ -30,3 +30,12 @@ def test_readme_python_examples_run_and_print_what_they_say():
         expected = [line.split("#", 1)[1].strip() for line in code.splitlines() if line.startswith("print(")]
         printed = out.getvalue().strip().splitlines()
         assert printed == expected
+
+
+def test_readme_shows_the_dry_run_gif_and_it_is_small():
+    text = README.read_text()
+    m = re.search(r"!\[[^\]]*\]\((docs/images/[^)]+\.gif)\)", text)
+    assert m, "the README shows no GIF"
+    gif = README.parent / m.group(1)
+    assert gif.exists() and 10_000 < gif.stat().st_size < 1_000_000
+    assert text.index(m.group(0)) < text.index("## What DexMove is")  # on the first screen

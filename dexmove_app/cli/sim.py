@@ -162,10 +162,11 @@ def dryrun(
         DEFAULT_COMMAND,
         run_language_dryrun,
     )
+    from ..events import log_event  # lazy: only this command needs it (`dexmove --help` stays fast)
     from .run import print_event  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     text = command or DEFAULT_COMMAND
-    watch = make_watch(world, world.scene, video, gif, rerun, forward=None if json_out else print_event,
+    watch = make_watch(world, world.scene, video, gif, rerun, forward=log_event if json_out else print_event,
                        video_config=vcfg, recording_name=f"dexmove sim dryrun: {text}")
     if not json_out:
         err_console.print(f"[bold]dry run[/] on scene {world.scene.name!r}: {text!r}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -166,3 +167,14 @@ def test_replay_says_what_a_recording_holds_and_how_to_open_it_without_a_display
     assert res.exit_code == 0 and "no display here" in res.output and "rerun" in res.output
     res = CliRunner().invoke(app, ["replay", str(tmp_path / "missing.rrd")])
     assert res.exit_code == 2 and "missing.rrd" in res.output
+
+
+def test_run_and_tidy_refuse_recording_files_of_the_wrong_kind_before_anything_moves(tmp_path):
+    pytest.importorskip("rerun")
+    runner = CliRunner()
+    res = runner.invoke(app, ["run", COMMAND, "--video", str(tmp_path / "r.gif")])
+    assert res.exit_code == 2 and ".gif" in res.output
+    layout = Path(__file__).resolve().parents[2] / "tasks" / "data" / "desk_tidy.yaml"
+    res = runner.invoke(app, ["tidy", str(layout), "--rerun", str(tmp_path / "t.txt")])
+    assert res.exit_code == 2 and "must end in .rrd" in res.output
+    assert not list(tmp_path.iterdir())

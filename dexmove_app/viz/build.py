@@ -21,6 +21,8 @@ def make_watch(world: SimWorld | None, scene: Scene | None, video: Path | None =
     """A :class:`~.observe.Watch` with a :class:`~.video.RunVideo` (``video`` and/or ``gif``, simulation
     only) and a :class:`~.rerun_log.RerunLog` (``rerun``) of the run on ``world`` (None: the real robot) and
     ``scene``; ``forward`` gets every task event as well."""
+    if rerun is not None and Path(rerun).suffix.lower() != ".rrd":  # checked before any file is opened
+        raise ConfigError(f"rerun recording {rerun}: the name must end in .rrd")
     observers: list[RunObserver] = []
     try:
         if video is not None or gif is not None:

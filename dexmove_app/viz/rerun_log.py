@@ -147,17 +147,15 @@ class RerunLog(RunObserver):
     """Writes a run to ``path`` (see the module docstring). ``world``: the simulated world (None on hardware)."""
 
     def __init__(self, path: Path, scene: Scene, world: SimWorld | None = None, prefix: str = "",
-                 config: RerunConfig | None = None, recording_name: str | None = None,
-                 stream: rr.RecordingStream | None = None):
+                 config: RerunConfig | None = None, recording_name: str | None = None):
         self.path, self.scene, self.world = Path(path), scene, world
         self.config = config or RerunConfig()
         self.prefix = prefix.strip("/")
         if Path(path).suffix.lower() != ".rrd":
             raise ConfigError(f"rerun recording {path}: the name must end in .rrd")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec = stream or rr.RecordingStream(APPLICATION_ID)
-        if stream is None:
-            self.rec.save(str(self.path))
+        self.rec = rr.RecordingStream(APPLICATION_ID)
+        self.rec.save(str(self.path))
         if recording_name:
             self.rec.send_recording_name(recording_name)
         self._next_scene_s = self._next_tactile_s = -np.inf

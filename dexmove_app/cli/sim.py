@@ -181,6 +181,11 @@ def dryrun(
         raise typer.Exit(1)
 
 
+def _pose(p) -> str:
+    """``(x, y, yaw)`` in m, m, deg as the dry run prints it."""
+    return f"({p[0]:+.3f}, {p[1]:+.3f}, {p[2]:+.0f})"
+
+
 def _print_language_dryrun(result, written: list[Path]) -> None:
     console.print("[bold]goals[/]")
     for g in result.goals:
@@ -188,11 +193,10 @@ def _print_language_dryrun(result, written: list[Path]) -> None:
                       f"[dim]({g['explanation']})[/]")
     console.print("[bold]objects[/] (x m, y m, yaw deg)")
     for o in result.objects:
-        pose = lambda p: f"({p[0]:+.3f}, {p[1]:+.3f}, {p[2]:+.0f})"  # noqa: E731 - a local formatter
-        line = f"  {o.object}: {pose(o.start)} -> {pose(o.final)}, moved {o.moved_m * 100:.1f} cm"
+        line = f"  {o.object}: {_pose(o.start)} -> {_pose(o.final)}, moved {o.moved_m * 100:.1f} cm"
         if o.target is not None:
             mark = "[green]reached[/]" if o.reached else "[red]missed[/]"
-            line += f"; target {pose(o.target)}: {mark} ({o.pos_err_m * 100:.1f} cm, {o.yaw_err_deg:.1f} deg)"
+            line += f"; target {_pose(o.target)}: {mark} ({o.pos_err_m * 100:.1f} cm, {o.yaw_err_deg:.1f} deg)"
         else:
             line += " [yellow](not a goal)[/]"
         console.print(line)

@@ -18,6 +18,7 @@ EXTRAS: dict[str, str] = {
     "franky": "hardware",
     "ray": "scale",
     "pyarrow": "lerobot",
+    "rerun": "viz",
 }
 """Module -> the dexmove extra that installs it."""
 

@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from ._common import console, err_console, print_json, run_cli
+from ._common import console, err_console, print_json, run_cli, working
 
 app = typer.Typer(help="Inspect episode datasets made by `dexmove synth` or `dexmove record`, build the open-loop "
                        "trajectory library, and export them (LeRobot).",
@@ -76,7 +76,9 @@ def show(
         render_episode,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-    console.print(f"wrote {render_episode(path, episode, out)}")
+    with working(f"re-simulating episode {episode} of {path}"):
+        written = render_episode(path, episode, out)
+    console.print(f"wrote {written}")
 
 
 @app.command("library")

@@ -1,27 +1,33 @@
-"""The long-horizon executor: run a task's moves with a skill, verify, retry, re-plan, report, stop.
+"""The long-horizon executor: run a task's moves with a skill, watch every object, retry, re-plan, report.
 
-:class:`TaskExecutor` takes goals (from a parser, a sorting rule or a layout) and runs them in
-*stages*: consecutive goals for different objects form one stage, whose order the planner
-(:mod:`tasks.planner`) chooses so nothing is pushed through anything else; a goal for an object that is
-already in the stage starts a new stage ("move the book to region 1 and then rotate it"). Within a stage,
-every step:
+:class:`TaskExecutor` takes goals (from a parser, a sorting rule or a layout) and runs them in *stages*:
+consecutive goals for different objects form one stage, whose order the planner (:mod:`tasks.planner`)
+chooses so nothing is pushed through anything else (routing around, or parking what is in the way and
+putting it back afterwards); a goal for an object already in the stage starts a new one. Every step:
 
-1. reads the tracker; objects that moved although nobody pushed them (drift > ``drift_m`` /
-   ``drift_rad``) are reported with a ``replan`` event, and the plan is made afresh from the tracked
-   poses (so a placed object that was knocked off its target is queued again);
-2. runs the skill on the planned move (``get_skill(skill).run(rig, goal, events, cancel)``);
-3. verifies the object's tracked pose against the target with the success rule (paper Sec. 5.1,
-   relative to where the goal started; yaw ignored for upright cylinders) and retries up to
-   ``max_attempts`` times per object.
+1. **watch** - every object's tracked pose and tilt; objects that moved although nobody pushed them
+   (drift) are reported with a ``replan`` event, and the plan is made afresh from the tracked poses;
+2. **plan** - the next move of the plan, which is followed while the world is as it predicted (the move
+   succeeded, nothing drifted or was disturbed, the next corridor is still clear); otherwise the plan is
+   made afresh from the tracked poses (:func:`tasks.planner.plan_all`);
+3. **move** - the skill runs the move (``skill.run(rig, goal, events, cancel)``);
+4. **check** - the moved object against its target (the success rule of paper Sec. 5.1, relative to
+   where the goal started; yaw free for upright cylinders), and **every other object** against its pose
+   before the move: one moved more than ``disturbed_m`` or turned more than ``disturbed_deg`` is reported
+   by name with the move that did it (an :class:`~tasks.report.Incident`) and is put back where it was
+   (or, with a target of its own, re-planned); one tilted past ``toppled_deg`` or lost right after the
+   move has **toppled** - reported, taken out of the plan, never retried.
 
-A stage ends when every object is verified at its target or out of attempts. :class:`TaskEvent`\\ s
-(``plan``, ``step_start``, ``skill``, ``step_done``, ``replan``, ``done``) let a UI follow along; a
-:class:`~skills.CancelToken` stops the run at once (the skill stops the robot) and the report says
-``cancelled``.
+A move is retried up to ``max_attempts`` times, and not again after ``max_no_progress`` attempts that
+brought the object no closer. A task succeeds only when every goal is verified and every parked or
+disturbed object is back (:class:`~tasks.report.TaskReport`); a task for which no plan exists is
+``refused`` before anything moves. :class:`TaskEvent`\\ s let a UI follow along; a
+:class:`~skills.CancelToken` stops the run at once (the skill stops the robot).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -35,10 +41,22 @@ from skills import CancelToken, Skill, SkillEvent, SkillResult
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
 from .goals import SceneState
-from .planner import Move, MoveKind, PlannerConfig, PlanningError, is_done, next_move, plan_all, yaw_symmetric
+from .planner import (
+    Move,
+    PlannerConfig,
+    PlanningError,
+    eased_home,
+    is_done,
+    move_is_clear,
+    plan_all,
+    yaw_symmetric,
+)
+from .report import Incident, ObjectOutcome, StepResult, StepStatus, TaskReport
 from .skill_choice import choose_skill
 
 __all__ = ["ExecutorConfig", "StepResult", "TaskEvent", "TaskExecutor", "TaskReport"]
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -48,20 +66,28 @@ class ExecutorConfig:
     skill_options: dict[str, Any] = field(default_factory=dict)
     max_attempts: int = 3
     """Failed moves allowed per object and stage before it is given up (retries are bounded)."""
+    max_no_progress: int = 2
+    """Failed attempts that brought the object no closer to its target (by ``progress_fraction``) after which
+    it is not retried: what cannot work is not tried again."""
+    progress_fraction: float = 0.25
     drift_m: float = 0.01
     """An object not being moved that shifts more than this (m) or ``drift_rad`` counts as drifted."""
     drift_rad: float = math.radians(3.0)
+    disturbed_m: float = 0.02
+    """An object another move shifted more than this (m) or turned more than ``disturbed_deg`` is disturbed:
+    reported, and put back where it was."""
+    disturbed_deg: float = 10.0
+    toppled_deg: float = 30.0
+    """An object tilted more than this (deg) after a move has toppled."""
     success_rule: SuccessRule = "paper"
     park_tolerance_m: float = 0.03
-    """A park move only needs to end this close (m) to its spot."""
+    """A park or via move only needs to end this close (m) to its spot."""
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
 
 TaskEventKind = Literal["plan", "step_start", "skill", "step_done", "replan", "info", "done"]
 """``plan`` (the ordered moves), ``step_start`` / ``step_done`` (one move), ``skill`` (the skill's own event in
 ``skill_event``), ``replan`` (objects drifted), ``info`` (``data["message"]`` for people), ``done``."""
-StepStatus = Literal["succeeded", "failed", "cancelled"]
-"""How one move or a whole task ended."""
 
 
 @dataclass(frozen=True)
@@ -75,49 +101,13 @@ class TaskEvent:
     skill_event: SkillEvent | None = None
 
 
-@dataclass
-class StepResult:
-    """One executed move: the object, where it was sent, whether it got there, errors (m, deg), time (s)."""
+@dataclass(frozen=True)
+class Seen:
+    """One object as the tracker sees it: planar pose (m, rad), tilt of its z axis (deg), lost or not."""
 
-    object: str
-    kind: MoveKind
-    target: Pose2D
-    success: bool
-    pos_err_m: float
-    yaw_err_deg: float
-    time_s: float
-    attempt: int
-    status: StepStatus
-    message: str = ""
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"object": self.object, "kind": self.kind, "success": self.success,
-                "pos_err_m": round(self.pos_err_m, 4), "yaw_err_deg": round(self.yaw_err_deg, 2),
-                "time_s": round(self.time_s, 3), "attempt": self.attempt, "status": self.status,
-                "target": {"x": round(self.target.x, 4), "y": round(self.target.y, 4),
-                           "yaw_deg": round(math.degrees(self.target.yaw), 2)},
-                "message": self.message}
-
-
-@dataclass
-class TaskReport:
-    """The outcome of a task: its goals, every step, and whether every goal was reached."""
-
-    goals: list[MoveGoal]
-    results: list[StepResult] = field(default_factory=list)
-    success: bool = False
-    status: StepStatus = "failed"
-    message: str = ""
-    final: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """Per goal object: the final position error (m) and yaw error (deg) against its last goal."""
-    skill: str = ""
-    """The registered name of the skill that moved the objects (the default may fall back, see
-    :data:`tasks.skill_choice.SKILL_PREFERENCE`)."""
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"goals": [g.to_dict() for g in self.goals], "results": [r.to_dict() for r in self.results],
-                "success": self.success, "status": self.status, "message": self.message, "final": self.final,
-                "skill": self.skill}
+    pose: Pose2D
+    tilt_deg: float
+    lost: bool
 
 
 def stages(goals: list[MoveGoal]) -> list[dict[str, MoveGoal]]:
@@ -130,10 +120,20 @@ def stages(goals: list[MoveGoal]) -> list[dict[str, MoveGoal]]:
     return out
 
 
+@dataclass
+class _Watch:
+    """What the executor keeps across the stages of one task."""
+
+    start: dict[str, Seen]
+    toppled: dict[str, str] = field(default_factory=dict)
+    """Object -> the move during which it toppled."""
+    restores: set[str] = field(default_factory=set)
+    """Objects without a goal that were parked or disturbed: they must be back where they started."""
+    disturbed_by: dict[str, str] = field(default_factory=dict)
+
+
 class TaskExecutor:
     """Runs goals on a rig with a skill; see the module docstring. ``events``: a callback for TaskEvents."""
-
-    _task_start: dict[str, Pose2D]
 
     def __init__(self, rig: Rig, config: ExecutorConfig | None = None,
                  events: Callable[[TaskEvent], None] | None = None, cancel: CancelToken | None = None,
@@ -152,6 +152,8 @@ class TaskExecutor:
         """Why the skill is not the default one (its checkpoints are not installed), for people; None."""
         self.previous: dict[str, Pose2D] = {}
         self.last_object: str | None = None
+        self._watch: _Watch | None = None
+        self._goal_objects: set[str] = set()
 
     # ------------------------------------------------------------------ state
     @property
@@ -161,16 +163,26 @@ class TaskExecutor:
             self._skill, self.skill_warning = choice.skill, choice.warning
         return self._skill
 
+    def seen(self) -> dict[str, Seen]:
+        """Every scene object as the tracker sees it now."""
+        frame = self.rig.tracker.read()
+        out = {}
+        for n in self.scene.object_names:
+            obj = frame[n]
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(obj.pose.rotation[2, 2])))))
+            out[n] = Seen(obj.pose2d, tilt, bool(obj.lost))
+        return out
+
     def poses(self) -> dict[str, Pose2D]:
         """Tracked planar poses of every scene object (m, rad)."""
-        frame = self.rig.tracker.read()
-        return {n: frame[n].pose2d for n in self.scene.object_names}
+        return {n: s.pose for n, s in self.seen().items()}
 
     def scene_state(self) -> SceneState:
         """What a parser should ground the next command against: tracked poses and this session's history."""
         return SceneState(self.scene, self.poses(), dict(self.previous), self.last_object)
 
-    def emit(self, kind: TaskEventKind, step: int | None = None, skill_event: SkillEvent | None = None, **data: Any) -> None:
+    def emit(self, kind: TaskEventKind, step: int | None = None, skill_event: SkillEvent | None = None,
+             **data: Any) -> None:
         if self._events is not None:
             self._events(TaskEvent(kind, self.rig.clock.now(), data, step, skill_event))
 
@@ -188,18 +200,24 @@ class TaskExecutor:
     # ------------------------------------------------------------------ run
     def run(self, goals: list[MoveGoal]) -> TaskReport:
         """Execute ``goals`` (see the module docstring); returns the report, never raises for a failed move.
-
-        A plan that cannot be found before anything moved raises PlanningError (a ConfigError)."""
-        report = TaskReport(list(goals))
+        A task with no plan before anything moved is returned ``refused``."""
         if not goals:
             raise ConfigError("nothing to do: no goals")
-        moves = [m.to_dict() for m in self.plan(goals)]
+        goals = [self._with_symmetry(g) for g in goals]
+        self._goal_objects = {g.object for g in goals}
+        report = TaskReport(list(goals))
+        self._watch = _Watch(self.seen())
+        wall0 = time.perf_counter()
+        try:
+            moves = [m.to_dict() for m in self.plan(goals)]
+        except PlanningError as exc:
+            report.status = "refused"
+            self._finish(report, wall0, message=f"could not be done: {exc}")
+            return report
         report.skill = self.skill.name  # built (checkpoints loaded) before anything moves
         if self.skill_warning:
             self.emit("info", message=self.skill_warning)
         self.emit("plan", moves=moves, skill=report.skill)
-        wall0 = time.perf_counter()
-        self._task_start = self.poses()
         try:
             for stage in stages(goals):
                 if not self._run_stage(stage, report):
@@ -208,92 +226,145 @@ class TaskExecutor:
             self._finish(report, wall0)
         return report
 
-    def _finish(self, report: TaskReport, wall0: float) -> None:
-        poses = self.poses()
-        last = {g.object: g for g in report.goals}
-        ok = True
-        for name, g in last.items():
-            g = self._with_symmetry(g)
-            pos_err, yaw_err = g.errors(poses[name])
-            reached = is_success(self._task_start[name], g, poses[name], False, self.config.success_rule)
-            report.final[name] = {"pos_err_m": round(pos_err, 4), "yaw_err_deg": round(math.degrees(yaw_err), 2),
-                                  "reached": reached}
-            ok = ok and reached
-            if name in self._task_start and poses[name].distance_to(self._task_start[name]) > self.config.drift_m:
-                self.previous[name] = self._task_start[name]
-        if report.status != "cancelled":
-            report.success = ok
-            report.status = "succeeded" if report.success else "failed"
-        report.message = report.message or (
-            "every goal reached" if report.success else "some goals were not reached")
-        self.emit("done", report=report.to_dict(), wall_s=time.perf_counter() - wall0)
-
-    def _run_stage(self, stage: dict[str, MoveGoal], report: TaskReport) -> bool:
-        """Run one stage; False when the task must stop (cancelled)."""
-        targets = {n: g.pose for n, g in stage.items()}
-        starts = self.poses()
-        attempts = {n: 0 for n in targets}
-        failures = {n: 0 for n in targets}
-        verified: dict[str, Pose2D] = {}
-        active = dict(targets)
-        expected = dict(starts)
-        limit = (self.config.max_attempts + 2) * len(self.scene.object_names) + 2
-        for step in range(limit):
-            if self.cancel.cancelled:
-                report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
-                return False
-            poses = self.poses()
-            drifted = [n for n, p in poses.items() if p.distance_to(expected[n]) > self.config.drift_m or (
-                not yaw_symmetric(self.scene, n) and abs(expected[n].yaw_error_to(p)) > self.config.drift_rad)]
-            if drifted and step > 0:
-                self.emit("replan", step, drifted=drifted,
-                          off_target=[n for n in drifted if n in active and not self._done(n, poses[n], active[n])])
-            for n in [n for n in verified if poses[n].distance_to(verified[n]) > self.config.drift_m or (
-                    not yaw_symmetric(self.scene, n) and abs(verified[n].yaw_error_to(poses[n])) > self.config.drift_rad)]:
-                verified.pop(n)  # knocked off its target: queue it again
-            pending = {n: t for n, t in active.items() if n not in verified}
-            try:
-                move = next_move(self.scene, poses, pending, self.config.planner) if pending else None
-            except PlanningError as exc:
-                self.emit("info", step, message=f"cannot continue: {exc}")
-                report.message = str(exc)
-                return True
-            if move is None:
-                return True
-            name = move.object
-            if move.home is not None and name not in active:  # a bystander parked out of the way
-                active[name] = move.home
-                attempts[name], failures[name] = 0, 0
-                self.emit("info", step, message=f"{name} is in the way: parking it, it goes back afterwards")
-            if failures[name] >= self.config.max_attempts:
-                self.emit("info", step, message=f"{name}: failed {failures[name]} times; giving up on it")
-                active.pop(name)
-                continue
-            attempts[name] += 1
-            result, expected = self._step(step, move, poses, starts[name], attempts[name])
-            report.results.append(result)
-            failures[name] += 0 if result.success else 1
-            if result.success and move.kind == "place":
-                verified[name] = expected[name]
-            self.last_object = name
-            if result.status == "cancelled":
-                report.status, report.message = "cancelled", result.message
-                return False
-        self.emit("info", message=f"stage stopped after {limit} steps")
-        return True
-
     def _with_symmetry(self, goal: MoveGoal) -> MoveGoal:
         """``goal`` with a free yaw when its object is an upright cylinder (its yaw cannot be seen or matter)."""
         if goal.yaw_free or not yaw_symmetric(self.scene, goal.object):
             return goal
         return goal.model_copy(update={"yaw_free": True})
 
+    # ------------------------------------------------------------------ one stage
+    def _run_stage(self, stage: dict[str, MoveGoal], report: TaskReport) -> bool:
+        """Run one stage; False when the task must stop (cancelled)."""
+        w = self._watch
+        assert w is not None
+        active = {n: g.pose for n, g in stage.items() if n not in w.toppled}
+        starts = self.poses()
+        attempts = {n: 0 for n in self.scene.object_names}
+        failures = dict(attempts)
+        stuck = dict(attempts)
+        given_up: set[str] = set()
+        verified: dict[str, Pose2D] = {}
+        expected = dict(starts)
+        queue: list[Move] = []
+        limit = (self.config.max_attempts + 2) * len(self.scene.object_names) + 4
+        for step in range(limit):
+            if self.cancel.cancelled:
+                report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
+                return False
+            before = self.seen()
+            poses = {n: s.pose for n, s in before.items()}
+            if self._note_drift(step, poses, expected, active, verified):
+                queue.clear()
+            pending = {n: t for n, t in active.items() if n not in verified and n not in given_up and n not in w.toppled}
+            pending.update({n: eased_home(self.scene, poses, n, t, self.config.planner)
+                            for n, t in pending.items() if n in w.restores})
+            try:
+                move = self._next_move(queue, poses, pending)
+            except PlanningError as exc:
+                self.emit("info", step, message=f"cannot continue: {exc}")
+                return True
+            if move is None:
+                return True
+            name = move.object
+            if move.home is not None and name not in active:  # a bystander parked out of the way
+                active[name] = move.home
+                w.restores.add(name)
+                self.emit("info", step, message=f"{name} is in the way: parking it, it goes back afterwards")
+            attempts[name] += 1
+            result, after = self._step(step, move, poses, starts.get(name, poses[name]), attempts[name])
+            report.results.append(result)
+            if result.status == "cancelled":
+                report.status, report.message = "cancelled", result.message
+                return False
+            incidents = len(report.incidents)
+            self._check_others(step, result, before, after, active, report)
+            if not result.success or len(report.incidents) > incidents:
+                queue.clear()  # the world is not as the plan predicted
+            if not result.success:
+                failures[name] += 1
+                stuck[name] += self._no_progress(poses[name], after[name].pose, move.target)
+                if failures[name] >= self.config.max_attempts or stuck[name] >= self.config.max_no_progress:
+                    given_up.add(name)
+                    why = "no progress" if stuck[name] >= self.config.max_no_progress else "failed"
+                    self.emit("info", step, message=f"{name}: {why} in {failures[name]} attempt(s) (last: "
+                              f"{result.message}); giving up on it")
+            elif move.kind == "place":
+                verified[name] = after[name].pose
+            expected = {n: s.pose for n, s in after.items()}
+            self.last_object = name
+        self.emit("info", message=f"stage stopped after {limit} steps")
+        return True
+
+    def _next_move(self, queue: list[Move], poses: dict[str, Pose2D], pending: dict[str, Pose2D]) -> Move | None:
+        """The plan's next move while it still fits the tracked ``poses``, else the first of a fresh plan (the
+        rest goes to ``queue``); None when nothing is pending."""
+        if queue and queue[0].object in pending and move_is_clear(self.scene, poses, queue[0], self.config.planner):
+            return queue.pop(0)
+        plan = plan_all(self.scene, poses, pending, self.config.planner) if pending else []
+        queue[:] = plan[1:]
+        return plan[0] if plan else None
+
+    def _note_drift(self, step: int, poses: dict[str, Pose2D], expected: dict[str, Pose2D],
+                    active: dict[str, Pose2D], verified: dict[str, Pose2D]) -> bool:
+        """Objects that moved since the last check although nobody pushed them: re-plan (and re-queue a placed
+        one that was knocked off its target). True when any did."""
+        moved = [n for n, p in poses.items() if self._shifted(n, expected[n], p, self.config.drift_m,
+                                                              math.degrees(self.config.drift_rad))]
+        if moved and step > 0:
+            self.emit("replan", step, drifted=moved,
+                      off_target=[n for n in moved if n in active and not self._done(n, poses[n], active[n])])
+        for n in [n for n in verified if self._shifted(n, verified[n], poses[n], self.config.drift_m,
+                                                         math.degrees(self.config.drift_rad))]:
+            verified.pop(n)  # knocked off its target: queue it again
+        return bool(moved) and step > 0
+
+    def _check_others(self, step: int, result: StepResult, before: dict[str, Seen], after: dict[str, Seen],
+                      active: dict[str, Pose2D], report: TaskReport) -> None:
+        """Compare every object with its pose before the move: toppled ones leave the plan; disturbed ones
+        without a target of their own are put back where they were."""
+        w = self._watch
+        assert w is not None
+        cfg = self.config
+        for n in self.scene.object_names:
+            b, a = before[n], after[n]
+            if n in w.toppled:
+                continue
+            if a.tilt_deg > cfg.toppled_deg or (a.lost and not b.lost):
+                inc = Incident(n, "toppled", result.label, a.pose.distance_to(b.pose), self._turn_deg(n, b.pose, a.pose),
+                               a.tilt_deg)
+                w.toppled[n] = result.label
+                active.pop(n, None)
+            elif n != result.object and self._shifted(n, b.pose, a.pose, cfg.disturbed_m, cfg.disturbed_deg):
+                inc = Incident(n, "disturbed", result.label, a.pose.distance_to(b.pose),
+                               self._turn_deg(n, b.pose, a.pose), a.tilt_deg)
+                w.disturbed_by.setdefault(n, result.label)
+                if n not in active:  # no target of its own: back to where it was before this move
+                    active[n] = b.pose
+                    w.restores.add(n)
+            else:
+                continue
+            report.incidents.append(inc)
+            logger.warning(inc.message)
+            self.emit("info", step, message=inc.message)
+
+    def _no_progress(self, before: Pose2D, after: Pose2D, target: Pose2D) -> int:
+        """1 when a failed attempt brought the object less than ``progress_fraction`` of the way closer."""
+        d0 = before.distance_to(target) + 0.1 * abs(before.yaw_error_to(target))
+        d1 = after.distance_to(target) + 0.1 * abs(after.yaw_error_to(target))
+        return int(d1 > (1.0 - self.config.progress_fraction) * d0)
+
+    def _shifted(self, name: str, a: Pose2D, b: Pose2D, dist_m: float, turn_deg: float) -> bool:
+        return a.distance_to(b) > dist_m or self._turn_deg(name, a, b) > turn_deg
+
+    def _turn_deg(self, name: str, a: Pose2D, b: Pose2D) -> float:
+        return 0.0 if yaw_symmetric(self.scene, name) else abs(math.degrees(a.yaw_error_to(b)))
+
     def _done(self, name: str, pose: Pose2D, target: Pose2D) -> bool:
         return is_done(self.scene, name, pose, target, self.config.planner)
 
     def _step(self, step: int, move: Move, poses: dict[str, Pose2D], start: Pose2D,
-              attempt: int) -> tuple[StepResult, dict[str, Pose2D]]:
-        """Run and verify one move; returns the result and every object's pose at verification."""
+              attempt: int) -> tuple[StepResult, dict[str, Seen]]:
+        """Run and verify one move; returns the result and every object as seen after it."""
         name = move.object
         goal = self._with_symmetry(MoveGoal.at(name, move.target, move.reason))
         target = goal.pose
@@ -306,24 +377,70 @@ class TaskExecutor:
             res: SkillResult = self.skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
-        after = self.poses()
-        final = after[name]
+        after = self.seen()
+        final = after[name].pose
         pos_err, yaw_err = goal.errors(final)
+        w = self._watch
         if move.kind in ("park", "via"):
             ok = pos_err <= self.config.park_tolerance_m
+            msg = res.message if not ok else f"{move.kind} point reached within {self.config.park_tolerance_m * 100:.1f} cm"
+        elif w is not None and name in w.restores and name not in self._goal_objects:  # back where it was
+            home = w.start[name].pose
+            ok = not self._shifted(name, home, final, self.config.disturbed_m, self.config.disturbed_deg)
+            msg = (f"back within {self.config.disturbed_m * 100:.1f} cm / {self.config.disturbed_deg:.0f} deg of "
+                   "where it was" if ok else f"{final.distance_to(home) * 100:.1f} cm from where it was")
         else:
             ok = is_success(start, goal, final, bool(res.metrics.get("self_collision", False)), self.config.success_rule)
-        if res.status == "cancelled":
-            ok = False
-        tol = tolerance(start, target, self.config.success_rule)
-        if move.kind in ("park", "via"):
-            msg = res.message if not ok else f"{move.kind} point reached within {self.config.park_tolerance_m * 100:.1f} cm"
-        else:
+            tol = tolerance(start, target, self.config.success_rule)
             msg = res.message if not ok else (f"verified within {tol.pos_m * 100:.1f} cm / "
                                               f"{math.degrees(tol.yaw_rad):.1f} deg")
+        status: StepStatus = "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed")
         skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)
-        result = StepResult(name, move.kind, target, ok, pos_err, math.degrees(yaw_err),
-                            float(skill_time) if skill_time is not None else res.duration_s, attempt,
-                            "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed"), msg)
+        result = StepResult(name, move.kind, target, ok and status != "cancelled", pos_err, math.degrees(yaw_err),
+                            float(skill_time) if skill_time is not None else res.duration_s, attempt, status, msg)
         self.emit("step_done", step, result=result.to_dict())
         return result, after
+
+    # ------------------------------------------------------------------ the outcome
+    def _finish(self, report: TaskReport, wall0: float, message: str | None = None) -> None:
+        """Every object's outcome from the tracked poses, the one truthful status and its summary line."""
+        w = self._watch
+        assert w is not None
+        now = self.seen()
+        last = {g.object: g for g in report.goals}
+        ok = report.status not in ("cancelled", "refused")
+        for name in self.scene.object_names:
+            outcome = self._outcome(name, w, now[name], last.get(name))
+            report.objects[name] = outcome
+            ok = ok and outcome.status in ("placed", "restored", "untouched")
+            if outcome.goal is not None:
+                pos_err, yaw_err = outcome.goal.errors(outcome.final)
+                report.final[name] = {"pos_err_m": round(pos_err, 4), "yaw_err_deg": round(math.degrees(yaw_err), 2),
+                                      "reached": outcome.status == "placed"}
+            if outcome.moved:
+                self.previous[name] = w.start[name].pose
+        if report.status not in ("cancelled", "refused"):
+            report.success = ok
+            report.status = "succeeded" if ok else "failed"
+        report.message = message or (report.message if report.status == "cancelled" else report.summary())
+        self.emit("done", report=report.to_dict(), wall_s=time.perf_counter() - wall0)
+
+    def _outcome(self, name: str, w: _Watch, now: Seen, goal: MoveGoal | None) -> ObjectOutcome:
+        start = w.start[name].pose
+        cfg = self.config
+        if name in w.toppled:
+            return ObjectOutcome(start, now.pose, "toppled", goal, f"toppled during '{w.toppled[name]}'")
+        if goal is not None:
+            if is_success(start, goal, now.pose, False, cfg.success_rule):
+                return ObjectOutcome(start, now.pose, "placed", goal)
+            pos_err, yaw_err = goal.errors(now.pose)
+            return ObjectOutcome(start, now.pose, "failed", goal, f"is {pos_err * 100:.1f} cm / "
+                                 f"{math.degrees(yaw_err):.0f} deg from its goal")
+        if self._shifted(name, start, now.pose, cfg.disturbed_m, cfg.disturbed_deg):
+            by = w.disturbed_by.get(name)
+            where = f"{now.pose.distance_to(start) * 100:.1f} cm from where it was"
+            return ObjectOutcome(start, now.pose, "disturbed", None,
+                                 f"left {where}" + (f" (moved during '{by}')" if by else ""))
+        if name in w.restores:
+            return ObjectOutcome(start, now.pose, "restored", None, "put back where it was")
+        return ObjectOutcome(start, now.pose, "untouched", None)

@@ -55,11 +55,11 @@ def _inflate(outline: np.ndarray, by_m: float) -> np.ndarray:
 def blockers(outline: np.ndarray, others: Mapping[str, np.ndarray], gap_m: float = 0.0) -> list[str]:
     """Names of the obstacles that ``outline`` (grown by ``gap_m``) overlaps."""
     grown = _inflate(outline, gap_m)
-    cg, rg = grown.mean(0), np.linalg.norm(grown - grown.mean(0), axis=1).max()
+    lo, hi = grown.min(0), grown.max(0)
     hits = []
     for name, other in others.items():
-        co = other.mean(0)
-        if np.linalg.norm(co - cg) > rg + np.linalg.norm(other - co, axis=1).max():
+        olo, ohi = other.min(0), other.max(0)  # boxes apart: the outlines are too (cheap test first)
+        if olo[0] > hi[0] or olo[1] > hi[1] or ohi[0] < lo[0] or ohi[1] < lo[1]:
             continue
         if overlap_depth(grown, other) > 1e-4:
             hits.append(name)
@@ -128,3 +128,8 @@ def region_slot(scene: Scene, region: Region, local_outline: np.ndarray, yaw: fl
     if spot is not None and region.contains(spot.xy):
         return spot
     return None
+
+
+def target_key(name: str) -> str:
+    """The key under which the target outline of object ``name`` is reserved among obstacles."""
+    return f"target of {name}"

@@ -1,285 +1,312 @@
-"""Order the moves of a multi-object task so that no object is pushed through another.
+"""Order the moves of a task so that no object is pushed through another: a search over plans.
 
-Given the current poses and a target per object, :func:`next_move` picks what to do next:
+Given every object's current pose and a target per object, :func:`plan_all` finds a short sequence of
+:class:`~tasks.moves.Move`\\ s that brings each object to its target, each move's corridor (the outline the
+object and the hand sweep, :func:`tasks.moves.corridor`) clear of the other objects where they stand at
+that point of the plan. The moves tried from a state, in this order:
 
-1. a **direct** move of a pending object whose *swept corridor* (the convex hull of its outline at the
-   start, at the target and at intermediate poses, grown by ``clearance_m``) touches no other object
-   where it is now (an object that already stands that close to another - pushes land within a
-   centimetre, and a neighbour's push can nudge it - may move away from it or along it, not into it:
-   :func:`~tasks.placement.path_blockers`); among those, the first in the targets' order. Occupied
-   targets are thereby freed first: an object whose target is covered by another waits until that one
-   has left. A long object turned far over a short distance is instead sent to a **turn via** point
-   first (:func:`turn_via_spot`): it turns half-way while travelling there and the rest on its way back.
-2. otherwise a **via** move: the first leg of a detour found by a grid search around the objects in the
-   way (:mod:`tasks.routing`), when the target itself is free;
-3. otherwise a **park** move: an object goes to a temporary spot - free, on the table, off every other
-   pending object's target and path, reachable by a clear corridor - preferring objects that sit on someone
-   else's target (this breaks cycles such as a swap) and spots from which their own target is reachable
-   past the objects that stay (a detour around a fixed obstacle).
-4. otherwise (``move_bystanders``) an object without a target that is in the way is parked and gets its
-   old pose as a target, so it is put back afterwards;
-5. if nothing works, :class:`PlanningError` names each pending object and what is in its way.
+1. **place** a pending object whose corridor to its target is clear (a long object turned far over a short
+   distance goes through a **turn via** point instead: it turns half-way while travelling);
+2. **via**: the first leg of a detour around the objects in the way (:mod:`tasks.routing`), when the target
+   itself is free - travelling at the start yaw, or turning first and travelling at the target yaw;
+3. **park** an object that stands in some pending object's corridor or on its target - a pending one, or a
+   bystander (an object without a target), which then gets its old pose as a target and is put back
+   afterwards - at a free spot on the table off every pending target and corridor that it can reach.
 
-The executor calls :func:`next_move` again after every move with the tracked poses, so an object that
-drifted is planned from where it really is (re-planning). :func:`plan_all` simulates the whole sequence
-(assuming every move lands exactly) to show and validate a plan before anything moves.
+The search is best-first on (moves so far + objects still away from their targets), over at most
+``PlannerConfig.search_nodes`` states, and returns the plan with the fewest moves it finds. When no plan
+exists within that budget, :class:`~tasks.moves.PlanningError` (the task could not be done: exit 1) names
+each pending object, what blocks it, and what stopped the search (e.g. no free spot to park a blocker).
+
+:func:`next_move` is the first move of the plan from the current poses: the executor asks again after
+every move with the tracked poses, so an object that drifted is planned from where it really is.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Literal
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, replace
 
-import numpy as np
-from scipy.spatial import ConvexHull, QhullError
-
-from hardware.errors import ConfigError
-from hardware.geometry import Pose2D
+from hardware.geometry import Pose2D, wrap_angle
 from hardware.scene import Scene
-from hardware.scene.polygon import convex_hull_2d, polygon_distance
-from hardware.scene.schema import CylinderObject
-from skills.move_goal import wrap_angle as wrap
 
-from .placement import PlacementConfig, _offsets, blockers, on_table, path_blockers
+from .moves import (
+    HAND_DEPTH_M,
+    HAND_WIDTH_M,
+    TURN_MARGIN_M,
+    Move,
+    MoveKind,
+    PlannerConfig,
+    PlanningError,
+    corridor,
+    hand_points,
+    is_done,
+    outlines,
+    turn_via_spot,
+    yaw_symmetric,
+)
+from .placement import _offsets, blockers, on_table, path_blockers, target_key
 from .routing import route
 
-__all__ = ["Move", "MoveKind", "PlannerConfig", "PlanningError", "corridor", "is_done", "next_move", "plan_all",
-           "turn_via_spot"]
-
-
-MoveKind = Literal["place", "via", "park"]
-"""``place``: an object to its target; ``via``: to a point on a detour; ``park``: out of the way."""
-
-
-class PlanningError(ConfigError):
-    """No order of moves reaches the targets without pushing objects through each other."""
+__all__ = ["HAND_DEPTH_M", "HAND_WIDTH_M", "Move", "MoveKind", "PlannerConfig", "PlanningError", "TURN_MARGIN_M",
+           "corridor", "eased_home", "hand_points", "is_done", "move_is_clear", "next_move", "plan_all", "turn_via_spot", "yaw_symmetric"]
 
 
 @dataclass(frozen=True)
-class PlannerConfig:
-    clearance_m: float = 0.01
-    """Gap kept between a moving object's corridor and the others, m."""
-    done_pos_m: float = 0.01
-    """An object within this distance (m) and ``done_yaw_rad`` of its target needs no move."""
-    done_yaw_rad: float = math.radians(3.0)
-    park_step_m: float = 0.04
-    """Grid step of the parking-spot search, m."""
-    park_max_radius_m: float = 0.45
-    placement: PlacementConfig = field(default_factory=lambda: PlacementConfig(gap_m=0.02))
-    detours: bool = True
-    """Route around objects in the way with a grid search (:mod:`tasks.routing`) before parking anything."""
-    move_bystanders: bool = True
-    """When nothing else works, park an object without a target that is in the way, and put it back after."""
-    turn_via: bool = True
-    """Turn a long object on the way (:func:`turn_via_spot`) instead of in place."""
-    turn_via_min_rad: float = math.radians(30.0)
-    """A turn at least this large (rad) over less than ``turn_via_max_distance_m`` counts as in place."""
-    turn_via_max_distance_m: float = 0.1
-    turn_via_min_length_m: float = 0.16
-    """Only objects whose footprint is at least this long (m) turn on the way."""
-    turn_via_legs_m: tuple[float, ...] = (0.2, 0.15)
-    """Distances (m) from the start tried for the via point, longest first."""
-    turn_via_clearance_m: float = 0.03
-    """Gap (m) the two legs' corridors keep from the other objects (room for the fingers)."""
+class _State:
+    poses: dict[str, Pose2D]
+    targets: dict[str, Pose2D]
+    moves: tuple[Move, ...] = ()
+    homes: frozenset[str] = frozenset()
+    """Bystanders parked by the plan: their target is where they were."""
+
+    def key(self) -> tuple:
+        return tuple(sorted((n, round(p.x, 2), round(p.y, 2), round(math.degrees(p.yaw) / 5)) for n, p in
+                            self.poses.items())) + tuple(sorted(self.targets))
+
+    def apply(self, move: Move) -> _State:
+        poses = {**self.poses, move.object: move.target}
+        targets, homes = self.targets, self.homes
+        if move.home is not None:
+            targets = {**targets, move.object: move.home}
+            homes = homes | {move.object}
+        return _State(poses, targets, (*self.moves, move), homes)
 
 
-@dataclass(frozen=True)
-class Move:
-    """One step of a plan: ``object`` to ``target`` (m, rad); ``kind`` ``place`` (its final target),
-    ``via`` (a waypoint of a detour) or ``park`` (a temporary spot), and why."""
+@dataclass
+class _Search:
+    """One search (see the module docstring); remembers why moves were impossible, for the refusal."""
 
-    object: str
-    target: Pose2D
-    kind: MoveKind
-    reason: str = ""
-    home: Pose2D | None = None
-    """For a bystander parked out of the way: where it must go back to (the caller adds it as a target)."""
+    scene: Scene
+    cfg: PlannerConfig
+    blocked: dict[str, list[str]] = field(default_factory=dict)
+    no_spot: set[str] = field(default_factory=set)
+    _corridors: dict[tuple, object] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
-        return {"object": self.object, "x": round(self.target.x, 4), "y": round(self.target.y, 4),
-                "yaw_deg": round(math.degrees(self.target.yaw), 2), "kind": self.kind, "reason": self.reason}
+    def corridor(self, name: str, a: Pose2D, b: Pose2D):
+        """:func:`~tasks.moves.corridor` with this search's hand, remembered (states share many moves)."""
+        key = (name, round(a.x, 4), round(a.y, 4), round(a.yaw, 4), round(b.x, 4), round(b.y, 4), round(b.yaw, 4))
+        out = self._corridors.get(key)
+        if out is None:
+            out = self._corridors[key] = corridor(self.scene, name, a, b, hand=self.cfg.hand_shape)
+        return out
+
+    def pending(self, s: _State) -> list[str]:
+        return [n for n, t in s.targets.items() if not is_done(self.scene, n, s.poses[n], t, self.cfg)]
+
+    def cost(self, s: _State) -> int:
+        return len(s.moves) + len(self.pending(s))
+
+    def run(self, start: _State) -> list[Move]:
+        if not self.pending(start):
+            return []
+        frontier = [(self.cost(start), 0, start)]
+        seen = {start.key()}
+        tie = 1
+        for _ in range(self.cfg.search_nodes):
+            if not frontier:
+                break
+            _, _, state = heapq.heappop(frontier)
+            for chain in self.successors(state, first=not state.moves):
+                child = state
+                for move in chain:
+                    child = child.apply(move)
+                if not self.pending(child):
+                    return list(child.moves)
+                k = child.key()
+                if k in seen or len(child.moves) >= self.cfg.max_plan_moves:
+                    continue
+                seen.add(k)
+                heapq.heappush(frontier, (self.cost(child), tie, child))
+                tie += 1
+        raise PlanningError(self.refusal(start))
+
+    def successors(self, s: _State, first: bool) -> Iterator[tuple[Move, ...]]:
+        """The moves that may come next, each as a chain (a detour's legs go together)."""
+        pending = self.pending(s)
+        blocked: dict[str, list[str]] = {}
+        places = []
+        for name in pending:
+            hit = self.corridor_blockers(s, name, s.poses[name], s.targets[name])
+            if not hit:
+                places.append((self.place(s, name),))
+            else:
+                blocked[name] = hit
+        if first:
+            self.blocked = dict(blocked)
+        if places:  # a clear move is never worse than a detour or a park: those wait until none is left
+            yield from places
+            return
+        if self.cfg.detours:
+            for name in blocked:
+                legs = self.detour(s, name)
+                if legs:
+                    yield legs
+        for who, parked_for in self.in_the_way(s, pending, blocked).items():
+            if who not in s.targets and not self.cfg.move_bystanders:
+                continue
+            spots = self.parking_spots(s, who, pending)
+            if not spots and first:
+                self.no_spot.add(who)
+            for spot in spots:
+                home = None if who in s.targets else s.poses[who]
+                why = (f"it blocks {', '.join(parked_for)}; parking it" +
+                       (" and putting it back afterwards" if home is not None else ""))
+                yield (Move(who, spot, "park", why, home=home),)
+
+    def corridor_blockers(self, s: _State, name: str, a: Pose2D, b: Pose2D) -> list[str]:
+        obj = self.scene.object(name)
+        return path_blockers(self.corridor(name, a, b), obj.footprint(a),
+                             outlines(self.scene, s.poses, name), self.cfg.clearance_m)
+
+    def place(self, s: _State, name: str) -> Move:
+        target = s.targets[name]
+        via = turn_via_spot(self.scene, name, s.poses, target, self.cfg) if self.cfg.turn_via else None
+        if via is not None:
+            turn = math.degrees(abs(wrap_angle(target.yaw - s.poses[name].yaw)))
+            return Move(name, via, "via", f"turning {turn:.0f} deg on the way rather than in place")
+        why = "back where it was" if name in s.homes else "path clear"
+        return Move(name, target, "place", why)
+
+    def detour(self, s: _State, name: str) -> tuple[Move, ...]:
+        """A routed detour to the (free) target, at the start yaw or the target yaw: its via legs then the
+        place; empty when there is none. Via points that leave the hand room (``via_clearance_m``) are tried
+        first, then any that keep ``clearance_m``."""
+        obj = self.scene.object(name)
+        others = outlines(self.scene, s.poses, name)
+        target = s.targets[name]
+        if blockers(obj.footprint(target), others, 0.0):
+            return ()
+        start = s.poses[name]
+        starts = [start]
+        if not yaw_symmetric(self.scene, name) and abs(wrap_angle(target.yaw - start.yaw)) > math.radians(10):
+            turned = Pose2D(start.x, start.y, target.yaw)  # turn where it stands, then travel
+            if not self.corridor_blockers(s, name, start, turned):
+                starts.append(turned)
+        around = ", ".join(self.blocked.get(name, []) or ["the others"])
+        gaps = dict.fromkeys((self.cfg.via_clearance_m, self.cfg.clearance_m))  # roomy first, then tight
+        for gap, a in ((g, a) for g in gaps for a in starts):
+            legs = route(self.scene, name, a, target, others,
+                         self.corridor, self.cfg.clearance_m,
+                         self.cfg.placement.table_margin_m, via_clearance_m=gap)
+            if legs is not None and 1 < len(legs) <= self.cfg.max_detour_legs:
+                points = ([] if a is start else [a]) + legs[:-1]
+                vias = tuple(Move(name, p, "via", f"detour around {around}") for p in points)
+                return (*vias, Move(name, target, "place", "back where it was" if name in s.homes else "path clear"))
+        return ()
+
+    def in_the_way(self, s: _State, pending: list[str], blocked: dict[str, list[str]]) -> dict[str, list[str]]:
+        """Objects standing in a pending object's corridor or on its target -> whom they block."""
+        out: dict[str, list[str]] = {}
+        for name, hit in blocked.items():
+            for other in hit:
+                out.setdefault(other, []).append(name)
+        for name in pending:
+            target = self.scene.object(name).footprint(s.targets[name])
+            for other in blockers(target, outlines(self.scene, s.poses, name), 0.0):
+                out.setdefault(other, [])
+                if name not in out[other]:
+                    out[other].append(name)
+        return out
+
+    def parking_spots(self, s: _State, name: str, pending: list[str]) -> list[Pose2D]:
+        """Up to ``park_candidates`` free spots for ``name``: on the table, clear of the others, off every other
+        pending object's target and corridor, reachable by a clear corridor; those with a clear way on to
+        where ``name`` goes afterwards (its target, or back home for a bystander) past where the others will
+        be first, then nearest first (for a pending object, nearest to its way)."""
+        cfg, obj = self.cfg, self.scene.object(name)
+        start = s.poses[name]
+        others = outlines(self.scene, s.poses, name)
+        targets = {target_key(k): self.scene.object(k).footprint(s.targets[k]) for k in s.targets if k != name}
+        paths = {f"path of {k}": self.corridor(k, s.poses[k], s.targets[k])
+                 for k in pending if k != name}
+        staying = {k: o for k, o in others.items() if k not in pending}
+        later = {**staying, **targets}  # the table once the others are placed
+        here = obj.footprint(start)
+        goal = s.targets.get(name, start)  # a bystander goes back where it stands
+        found: list[tuple[bool, float, Pose2D]] = []
+        for dx, dy in _offsets(cfg.park_step_m, cfg.park_max_radius_m):
+            if math.hypot(dx, dy) < cfg.park_step_m:
+                continue
+            spot = Pose2D(start.x + dx, start.y + dy, start.yaw)
+            outline = obj.footprint(spot)
+            if not on_table(self.scene, outline, cfg.placement.table_margin_m):
+                continue
+            if blockers(outline, others, cfg.placement.gap_m / 2) or blockers(outline, targets, cfg.placement.gap_m / 2):
+                continue
+            if blockers(outline, paths, cfg.clearance_m):
+                continue
+            if path_blockers(self.corridor(name, start, spot), here, others, cfg.clearance_m):
+                continue
+            way_on = self.corridor(name, spot, goal)
+            shut = bool(path_blockers(way_on, outline, later, cfg.clearance_m))
+            score = math.hypot(dx, dy) + (spot.distance_to(goal) if name in s.targets else 0.0)
+            found.append((shut, score, spot))
+            enough = sum(not f[0] for f in found) >= cfg.park_candidates
+            if (enough and len(found) >= 4 * cfg.park_candidates) or len(found) >= 16 * cfg.park_candidates:
+                break
+        found.sort(key=lambda t: (t[0], t[1]))
+        return [p for _, _, p in found[: cfg.park_candidates]]
+
+    def refusal(self, start: _State) -> str:
+        detail = "; ".join(f"{n} blocked by {', '.join(b)}" for n, b in self.blocked.items()) or "no order found"
+        why = ""
+        if self.no_spot:
+            why = f"; no free spot to park {', '.join(sorted(self.no_spot))} out of the way"
+        return (f"no collision-free order of moves found within {self.cfg.search_nodes} planning steps: "
+                f"{detail}{why}")
 
 
-def yaw_symmetric(scene: Scene, name: str) -> bool:
-    """Whether the object's yaw does not matter (an upright cylinder)."""
-    return isinstance(scene.object(name), CylinderObject)
-
-
-def is_done(scene: Scene, name: str, pose: Pose2D, target: Pose2D, cfg: PlannerConfig) -> bool:
-    yaw_ok = yaw_symmetric(scene, name) or abs(wrap(pose.yaw - target.yaw)) <= cfg.done_yaw_rad
-    return pose.distance_to(target) <= cfg.done_pos_m and yaw_ok
-
-
-def corridor(scene: Scene, name: str, start: Pose2D, target: Pose2D, samples: int = 5) -> np.ndarray:
-    """Convex outline (K, 2) swept by ``name`` moving straight from ``start`` to ``target`` while turning."""
-    local = scene.object(name).local_footprint()
-    dyaw = 0.0 if yaw_symmetric(scene, name) else wrap(target.yaw - start.yaw)
-    pts = []
-    for t in np.linspace(0.0, 1.0, samples if abs(dyaw) > 1e-6 else 2):
-        p = Pose2D(start.x + t * (target.x - start.x), start.y + t * (target.y - start.y), start.yaw + t * dyaw)
-        pts.append(p.transform_points(local))
-    pts = np.concatenate(pts)
+def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
+             cfg: PlannerConfig | None = None) -> list[Move]:
+    """The moves that bring every object of ``targets`` to its target from ``poses``, simulated assuming each
+    lands exactly; PlanningError when none is found (nothing has moved). When no plan leaves room for the
+    whole hand, a second search allows ``cfg.tight_hand`` (two fingertips) before refusing."""
+    cfg = cfg or PlannerConfig()
+    start = _State(dict(poses), dict(targets))
     try:
-        return pts[ConvexHull(pts).vertices]  # counter-clockwise
-    except QhullError:  # degenerate (no motion along a flat outline): the slower exact hull
-        return convex_hull_2d(pts)
+        return _Search(scene, cfg).run(start)
+    except PlanningError:
+        if not (cfg.hand and cfg.tight_hand):
+            raise
+        tight = replace(cfg, hand_model=cfg.tight_hand, tight_hand=None)
+        try:
+            return _Search(scene, tight).run(start)
+        except PlanningError:
+            pass
+        raise
 
 
-def _outlines(scene: Scene, poses: Mapping[str, Pose2D], skip: str) -> dict[str, np.ndarray]:
-    return {n: scene.object(n).footprint(p) for n, p in poses.items() if n != skip}
+def move_is_clear(scene: Scene, poses: Mapping[str, Pose2D], move: Move, cfg: PlannerConfig | None = None) -> bool:
+    """Whether ``move``'s corridor from its object's pose in ``poses`` is clear of the others there."""
+    cfg = cfg or PlannerConfig()
+    obj, start = scene.object(move.object), poses[move.object]
+    hand = (cfg.tight_hand or cfg.hand_model) if cfg.hand else None  # the plan may have needed the tight hand
+    return not path_blockers(corridor(scene, move.object, start, move.target, hand=hand), obj.footprint(start),
+                             outlines(scene, poses, move.object), cfg.clearance_m)
+
+
+def eased_home(scene: Scene, poses: Mapping[str, Pose2D], name: str, home: Pose2D,
+               cfg: PlannerConfig | None = None) -> Pose2D:
+    """Where ``name`` goes back to: ``home``, or when another object now stands within the clearance of it,
+    the nearest spot within ``cfg.restore_slack_m`` that keeps the clearance (``home`` if there is none)."""
+    cfg = cfg or PlannerConfig()
+    obj = scene.object(name)
+    others = outlines(scene, poses, name)
+    if not blockers(obj.footprint(home), others, cfg.clearance_m):
+        return home
+    for dx, dy in _offsets(0.005, cfg.restore_slack_m):
+        spot = Pose2D(home.x + dx, home.y + dy, home.yaw)
+        outline = obj.footprint(spot)
+        if on_table(scene, outline, cfg.placement.table_margin_m) and not blockers(outline, others, cfg.clearance_m):
+            return spot
+    return home
 
 
 def next_move(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
               cfg: PlannerConfig | None = None) -> Move | None:
     """The next move towards ``targets`` from ``poses`` (every object's current pose), or None when done."""
-    cfg = cfg or PlannerConfig()
-    pending = [n for n, t in targets.items() if not is_done(scene, n, poses[n], t, cfg)]
-    if not pending:
-        return None
-    blocked: dict[str, list[str]] = {}
-    for name in pending:
-        hit = path_blockers(corridor(scene, name, poses[name], targets[name]),
-                            scene.object(name).footprint(poses[name]), _outlines(scene, poses, name), cfg.clearance_m)
-        if not hit:
-            via = turn_via_spot(scene, name, poses, targets[name], cfg) if cfg.turn_via else None
-            if via is not None:
-                turn = math.degrees(abs(wrap(targets[name].yaw - poses[name].yaw)))
-                return Move(name, via, "via", f"turning {turn:.0f} deg on the way rather than in place")
-            return Move(name, targets[name], "place", "path clear")
-        blocked[name] = hit
-    target_outlines = {n: scene.object(n).footprint(targets[n]) for n in pending}
-    if cfg.detours:
-        for name in pending:
-            target_free = not blockers(target_outlines[name], _outlines(scene, poses, name), 0.0)
-            if not target_free:
-                continue
-            via = route(scene, name, poses[name], targets[name], _outlines(scene, poses, name),
-                        lambda n, a, b: corridor(scene, n, a, b), cfg.clearance_m, cfg.placement.table_margin_m)
-            if via is not None and len(via) > 1:
-                return Move(name, via[0], "via", f"detour around {', '.join(blocked[name])} "
-                                                 f"({len(via) - 1} more segment(s) to go)")
-
-    def in_the_way(name: str) -> bool:
-        """Whether ``name`` sits on another pending object's target or path."""
-        own = scene.object(name).footprint(poses[name])
-        return any(name in hit for k, hit in blocked.items() if k != name) or bool(
-            blockers(own, {k: v for k, v in target_outlines.items() if k != name}, 0.0))
-
-    order = sorted(pending, key=lambda n: (not in_the_way(n), pending.index(n)))
-    for name in order:
-        spot = _parking_spot(scene, name, poses, targets, pending, target_outlines, cfg, in_the_way(name))
-        if spot is not None:
-            why = ", ".join(blocked[name])
-            return Move(name, spot, "park", f"its way to its target is blocked by {why}; parking it")
-    if cfg.move_bystanders:
-        for name in pending:
-            for other in blocked[name]:
-                if other in targets:
-                    continue
-                with_home = {**targets, other: poses[other]}
-                spot = _parking_spot(scene, other, poses, with_home, pending, target_outlines, cfg, True, True)
-                if spot is not None:
-                    return Move(other, spot, "park", f"it blocks the way of {name}; parking it and putting it "
-                                "back afterwards", home=poses[other])
-    detail = "; ".join(f"{n} blocked by {', '.join(b)}" for n, b in blocked.items())
-    raise PlanningError(f"no collision-free order of moves found: {detail}")
-
-
-def turn_via_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], target: Pose2D,
-                  cfg: PlannerConfig) -> Pose2D | None:
-    """A via point for turning a long object on the way, or None when its move is not an in-place turn or
-    no via point is clear.
-
-    A long object (keyboard, book) turned far over a short distance must be orbited by the fingers and
-    slips off (on the benchmark's lone-object trials of the keyboard and book, 30-90 deg turns over
-    < 15 cm succeeded 19 of 48 times, over 30-45 cm 25 of 25); the DexMove skill swings such goals out
-    itself (``skills.dexmove.swing``) but not when other objects lie near its two legs, as on a crowded desk. The
-    planner then looks further: a point ``turn_via_legs_m`` from the start in one of 24 directions, at
-    the start's yaw plus half the turn, on the table, whose two legs (start to it, it to the target)
-    sweep corridors ``turn_via_clearance_m`` clear of every other object. Among the clear points of the
-    longest leg that has any, the one farthest from the other objects."""
-    obj = scene.object(name)
-    start = poses[name]
-    dyaw = wrap(target.yaw - start.yaw)
-    if yaw_symmetric(scene, name) or abs(dyaw) < cfg.turn_via_min_rad or \
-            start.distance_to(target) >= cfg.turn_via_max_distance_m:
-        return None
-    local = obj.local_footprint()
-    if float(np.ptp(local, axis=0).max()) < cfg.turn_via_min_length_m:
-        return None
-    others = _outlines(scene, poses, name)
-    here = obj.footprint(start)
-    for leg in cfg.turn_via_legs_m:
-        best: tuple[float, Pose2D] | None = None
-        for a in np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False):
-            spot = Pose2D(start.x + leg * math.cos(a), start.y + leg * math.sin(a), start.yaw + dyaw / 2.0)
-            outline = obj.footprint(spot)
-            if not on_table(scene, outline, cfg.placement.table_margin_m):
-                continue
-            if path_blockers(corridor(scene, name, start, spot), here, others, cfg.turn_via_clearance_m) or \
-                    path_blockers(corridor(scene, name, spot, target), outline, others, cfg.turn_via_clearance_m):
-                continue
-            room = min((polygon_distance(outline, o) for o in others.values()), default=math.inf)
-            if best is None or room > best[0] + 1e-9:
-                best = (room, spot)
-        if best is not None:
-            return best[1]
-    return None
-
-
-def _parking_spot(scene: Scene, name: str, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
-                  pending: list[str], target_outlines: dict[str, np.ndarray], cfg: PlannerConfig,
-                  frees_others: bool, returning: bool = False) -> Pose2D | None:
-    """A temporary spot for ``name``; unless parking it frees someone else, only a spot from which its own
-    target is reachable past the objects that stay (a detour) - a park that helps nobody is no progress."""
-    obj = scene.object(name)
-    start = poses[name]
-    others_now = _outlines(scene, poses, name)
-    others_targets = {f"target of {k}": v for k, v in target_outlines.items() if k != name}
-    fixed = {n: o for n, o in others_now.items() if n not in pending}
-    others_paths = {f"path of {k}": corridor(scene, k, poses[k], targets[k]) for k in pending if k != name}
-    best: tuple[float, Pose2D] | None = None
-    for dx, dy in _offsets(cfg.park_step_m, cfg.park_max_radius_m):
-        spot = Pose2D(start.x + dx, start.y + dy, start.yaw)
-        if math.hypot(dx, dy) < cfg.park_step_m:
-            continue
-        outline = obj.footprint(spot)
-        if not on_table(scene, outline, cfg.placement.table_margin_m):
-            continue
-        if blockers(outline, others_now, cfg.placement.gap_m / 2) or blockers(outline, others_targets, 0.0):
-            continue
-        if blockers(outline, others_paths, cfg.clearance_m):
-            continue
-        if path_blockers(corridor(scene, name, start, spot), obj.footprint(start), others_now, cfg.clearance_m):
-            continue
-        onward = corridor(scene, name, spot, targets[name])
-        onward_clear = not blockers(onward, fixed, cfg.clearance_m)
-        if not (onward_clear or frees_others):
-            continue
-        if returning and (not onward_clear or blockers(onward, others_targets, cfg.clearance_m)):
-            continue  # a bystander must be able to go back past the others' targets
-        score = math.hypot(dx, dy) + spot.distance_to(targets[name]) + (0.0 if onward_clear else 10.0)
-        if best is None or score < best[0] - 1e-9:
-            best = (score, spot)
-    return None if best is None else best[1]
-
-
-def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
-             cfg: PlannerConfig | None = None, max_moves: int | None = None) -> list[Move]:
-    """The whole sequence of moves, simulated assuming each lands exactly; PlanningError if it does not end."""
-    cfg = cfg or PlannerConfig()
-    current = dict(poses)
-    limit = max_moves if max_moves is not None else 8 * len(targets) + 8
-    moves: list[Move] = []
-    while True:
-        move = next_move(scene, current, targets, cfg)
-        if move is None:
-            return moves
-        if len(moves) >= limit:
-            raise PlanningError(f"the plan did not finish within {limit} moves: {[m.object for m in moves]}")
-        moves.append(move)
-        current[move.object] = move.target
-        if move.home is not None:
-            targets = {**targets, move.object: move.home}
+    plan = plan_all(scene, poses, targets, cfg)
+    return plan[0] if plan else None

@@ -26,10 +26,14 @@ __all__ = ["route"]
 
 def route(scene: Scene, name: str, start: Pose2D, target: Pose2D, others: Mapping[str, np.ndarray],
           corridor_fn, clearance_m: float = 0.01, table_margin_m: float = 0.01, step_m: float = 0.03,
-          max_expansions: int = 4000) -> list[Pose2D] | None:
+          max_expansions: int = 4000, via_clearance_m: float | None = None) -> list[Pose2D] | None:
     """Via points from ``start`` to ``target`` for ``name`` past ``others`` (outlines, table frame, m).
 
-    ``corridor_fn(name, a, b)`` gives the swept outline of a straight move (the planner's ``corridor``)."""
+    ``corridor_fn(name, a, b)`` gives the swept outline of a straight move (the planner's ``corridor``).
+    The grid's cells (so every via point) keep ``via_clearance_m`` (default ``clearance_m``) from the others,
+    so the hand has room beside and behind the object on the way; every leg's corridor is checked clear, and
+    a path whose legs cannot all be cleared is None."""
+    via_gap = clearance_m if via_clearance_m is None else via_clearance_m
     local = scene.object(name).local_footprint()
 
     def clear(a: Pose2D, b: Pose2D) -> bool:
@@ -43,7 +47,7 @@ def route(scene: Scene, name: str, start: Pose2D, target: Pose2D, others: Mappin
     def free(cell: tuple[int, int]) -> bool:
         if cell not in free_cache:
             outline = pose(cell).transform_points(local)
-            free_cache[cell] = on_table(scene, outline, table_margin_m) and not blockers(outline, others, clearance_m)
+            free_cache[cell] = on_table(scene, outline, table_margin_m) and not blockers(outline, others, via_gap)
         return free_cache[cell]
 
     def h(cell: tuple[int, int]) -> float:
@@ -84,9 +88,9 @@ def route(scene: Scene, name: str, start: Pose2D, target: Pose2D, others: Mappin
     via: list[Pose2D] = []
     i = 0
     while i < len(path) - 1:
-        j = len(path) - 1
-        while j > i + 1 and not clear(path[i], path[j]):
-            j -= 1
+        j = next((k for k in range(len(path) - 1, i, -1) if clear(path[i], path[k])), None)
+        if j is None:
+            return None
         via.append(path[j])
         i = j
     return via

@@ -21,7 +21,7 @@ from skills.move_goal import MoveGoal
 
 from .goals import SceneState
 from .parsing.grounding import _size
-from .placement import PlacementConfig, region_slot
+from .placement import PlacementConfig, region_slot, target_key
 
 __all__ = ["SORT_RULES", "SortRule", "assign_regions", "sort_goals"]
 
@@ -68,6 +68,6 @@ def sort_goals(state: SceneState, objects: list[ObjectBase], mapping: dict[str, 
         spot = region_slot(state.scene, region, obj.local_footprint(), state.pose(obj.name).yaw, fixed, cfg)
         if spot is None:
             raise ConfigError(f"region {region.name!r} has no free place left for {obj.name!r}")
-        fixed[f"target of {obj.name}"] = obj.footprint(spot)
+        fixed[target_key(obj.name)] = obj.footprint(spot)
         goals.append(MoveGoal.at(obj.name, spot, f"{obj.name} to {region.name}"))
     return goals

@@ -293,8 +293,13 @@ def configure_logging(verbose: int = 0, level: LogLevel | None = None, file: Pat
     name = level or ("debug" if verbose >= 2 else "info" if verbose == 1 else "warning")
     screen_level = getattr(logging, name.upper())
     file_level = min(screen_level, logging.INFO) if file is not None else screen_level
-    screen = RichHandler(console=err_console, show_path=False, show_time=False, level=screen_level, markup=False,
-                         rich_tracebacks=False)
+    if err_console.is_terminal:
+        screen: logging.Handler = RichHandler(console=err_console, show_path=False, show_time=False,
+                                              level=screen_level, markup=False, rich_tracebacks=False)
+    else:  # piped: plain lines (Rich would pad each record to the unwrapped console width)
+        screen = logging.StreamHandler(sys.stderr)
+        screen.setLevel(screen_level)
+        screen.setFormatter(logging.Formatter("%(levelname)-8s %(message)s"))
     screen.addFilter(lambda record: record.name != EVENTS_LOGGER)  # printed as they happen already
     handlers: list[logging.Handler] = [screen]
     if file is not None:

@@ -302,18 +302,33 @@ def perception_bench(
 @run_cli
 def tasks_bench(
     skill: Annotated[str | None, typer.Option(help="Move skill (default: the task layer's default).")] = None,
-    limit: Annotated[int | None, typer.Option(help="Run only the first N commands.")] = None,
+    limit: Annotated[int | None, typer.Option(help="Run only the first N commands (the command set).")] = None,
+    random: Annotated[int | None, typer.Option("--random", help="Instead of the command set: N seeded random "
+                                               "desks, each with a layout and --commands commands.")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the random desks.")] = 0,
+    workers: Annotated[int, typer.Option(help="Worker processes for --random.")] = 1,
+    commands: Annotated[int, typer.Option(help="Single commands per random desk.")] = 2,
+    out: Annotated[str, typer.Option(help="Folder for --random: results.jsonl (resumable) and failures/ "
+                                          "(scene + layout of each failed task, for dexmove tidy).")]
+    = "runs/random_desks",
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
-    """Run every goal-producing command of the command set end to end in simulation (a fresh rig each).
+    """Run tasks end to end in simulation, a fresh rig each: the command set, or --random N desks.
 
-    Reports the fraction of commands whose every goal was reached, per kind, and the failures.
+    The command set: every goal-producing command of the parser benchmark; reports the fraction whose every
+    goal was reached. --random: seeded random desks of 5-9 objects (flat, tall, long, light, heavy,
+    compound, mesh), judged on the simulator's true final state: task success, goals reached, neighbours
+    disturbed, toppled, refused, wrong object, per category. Goal (issue 23): >= 90 % task success, a
+    neighbour toppled in <= 2 % of tasks, no wrong-object move; the command set 100 %.
 
     Examples:
       dexmove bench tasks --skill single_contact_push --json
-      dexmove bench tasks --limit 10
+      dexmove bench tasks --random 100 --seed 0 --workers 2 --json
     """
-
+    log_command_start(config={"skill": skill, "limit": limit, "random": random, "seed": seed, "workers": workers})
+    if random is not None:
+        _random_desks(random, seed, workers, commands, out, skill, json_out)
+        return
     from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         SimRigSettings,
         build_sim_rig,
@@ -323,8 +338,6 @@ def tasks_bench(
         run_execution_bench,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
 
-
-    log_command_start(config={"skill": skill, "limit": limit})
     with Progress(console=err_console, transient=True) as bar:
         job = bar.add_task("commands", total=None)
         res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(cameras=False), scene=scene)[1],
@@ -337,3 +350,32 @@ def tasks_bench(
                   f"({res['sim_s']:.0f} s simulated, {res['wall_s']:.0f} s wall)")
     for f in res["failures"]:
         console.print(f"[red]failed[/] {f['scene']}: {f['text']!r}: {f['why']}")
+
+
+def _random_desks(desks: int, seed: int, workers: int, commands: int, out: str, skill: str | None,
+                  json_out: bool) -> None:
+    from ..benchmarks.random_desks import (
+        run_random_desks,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
+
+    with Progress(*Progress.get_default_columns(), TextColumn("{task.fields[last]}"), TimeElapsedColumn(),
+                  console=err_console, transient=True) as bar:
+        job = bar.add_task("random desks", total=None, last="")
+
+        def progress(done: int, total: int, rec: dict) -> None:
+            bar.update(job, completed=done, total=total, last=f"{rec['key']}: {'ok' if rec['success'] else 'FAILED'}")
+
+        res = run_random_desks(desks, seed, out, workers, commands, skill, on_task=progress)
+    if json_out:
+        print_json(res)
+        return
+    pct = lambda v: "-" if v is None else f"{v * 100:.1f}%"  # noqa: E731
+    console.print(f"{res['tasks']} tasks on {desks} random desks (seed {seed}): task success {pct(res['task_success'])}, "
+                  f"goals reached {pct(res['goals_reached'])}, neighbours disturbed {pct(res['neighbours_disturbed'])}, "
+                  f"toppled {pct(res['toppled'])}, refused {pct(res['refused'])}, wrong object {res['wrong_object']}, "
+                  f"mean task {res['mean_task_s']} s (simulated)")
+    for kind, row in res["per_category"].items():
+        console.print(f"  {kind}: {row['goals']} goals, {pct(row['reached'])} reached")
+    for f in res["failures"]:
+        console.print(f"[red]failed[/] {f['key']}: {f['text'] or 'layout'}: {f['message']}")
+    console.print(f"results and failures (replay with dexmove tidy): {res['out']}")

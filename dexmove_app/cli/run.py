@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -83,16 +84,31 @@ def print_event(e: Any) -> None:
 
 
 def report_and_exit(goals: list, report: Any, json_out: bool) -> None:
-    out = {"goals": [g.to_dict() for g in goals], "results": [r.to_dict() for r in report.results],
-           "success": report.success, "status": report.status, "final": report.final, "message": report.message,
-           "skill": report.skill}
+    """Print the outcome - every object that moved, start -> final, and the one summary line - or the whole
+    report as JSON; exit 1 unless the task succeeded."""
     if json_out:
-        print_json(out)
+        print_json({**report.to_dict(), "goals": [g.to_dict() for g in goals]})
     else:
+        for line in outcome_lines(report):
+            console.print(line)
         style = "green" if report.success else "red"
-        console.print(f"[{style}]{report.status}[/]: {report.message}")
+        console.print(Text.assemble((report.status, style), f": {report.message}"))
     if not report.success:
         raise typer.Exit(1)
+
+
+def outcome_lines(report: Any) -> list[Text]:
+    """One line per object that moved (or should have): ``book  (-0.150, -0.220, 0) -> (0.380, 0.280, 0)  placed``."""
+    out = []
+    style = {"placed": "green", "restored": "green", "failed": "red", "disturbed": "yellow", "toppled": "red"}
+    for name, o in report.objects.items():
+        if not o.moved and o.goal is None:
+            continue
+        a, b = o.start, o.final
+        out.append(Text.assemble((f"{name}", "bold"), f"  ({a.x:+.3f}, {a.y:+.3f}, {math.degrees(a.yaw):+.0f} deg) -> "
+                                 f"({b.x:+.3f}, {b.y:+.3f}, {math.degrees(b.yaw):+.0f} deg)  ",
+                                 (o.status, style.get(o.status, "")), f"  {o.note}" if o.note else ""))
+    return out
 
 
 def run(

@@ -217,10 +217,19 @@ class DexMoveApp(App[None]):
         if self.busy:
             self.log_line("busy: a task is running (Esc stops it)", "yellow")
             return
+        self._clear_outcome()
         self._parsing = True
         self.state = "parsing"
         self._status()
         self._parse(text)
+
+    def _clear_outcome(self) -> None:
+        """Forget the previous command's outcome on screen: a new command starts from a clean panel."""
+        self.report = None
+        panel = self._q("#execution", ExecutionPanel)
+        panel.clear_results()
+        panel.set_step("")
+        panel.set_phase("")
 
     def _meta(self, text: str) -> None:
         word, _, arg = text.partition(" ")
@@ -312,10 +321,11 @@ class DexMoveApp(App[None]):
             ClarificationError,  # lazy: tasks takes about 0.9 s to import; only this path needs it
         )
 
-        if isinstance(exc, ClarificationError):
-            t = Text.assemble(("needs clarification: ", "bold yellow"), str(exc))
+        if isinstance(exc, ClarificationError):  # a question to the person; nothing moved
+            t = Text.assemble(("question: ", "bold yellow"), str(exc))
             if exc.candidates:
-                t.append(f"\ncandidates: {', '.join(exc.candidates)}", "yellow")
+                t.append(f"\ndid you mean {' or '.join(repr(c) for c in exc.candidates[:4])}? Type the command "
+                         "again naming it.", "yellow")
             self.log_line(t)
         else:
             t = Text.assemble((f"{type(exc).__name__}: ", "bold red"), str(exc))
@@ -432,10 +442,12 @@ class DexMoveApp(App[None]):
         panel.set_phase("")
         style = {"succeeded": "bold green", "cancelled": "bold yellow"}.get(report.status, "bold red")
         summary = Text.assemble((f"{report.status}", style), f": {report.message}")
-        for name, f in report.final.items():
-            summary.append(f"\n  {name}: {'reached' if f['reached'] else 'not reached'}, "
-                           f"{f['pos_err_m'] * 100:.1f} cm, {f['yaw_err_deg']:.1f} deg",
-                           "green" if f["reached"] else "red")
+        for name, o in report.objects.items():  # every object that moved or should have: start -> final
+            if o.status == "untouched" and o.goal is None:
+                continue
+            good = o.status in ("placed", "restored")
+            summary.append(f"\n  {name}: {o.status}  ({o.start.x:+.3f}, {o.start.y:+.3f}) -> ({o.final.x:+.3f}, "
+                           f"{o.final.y:+.3f}) m" + (f"  {o.note}" if o.note else ""), "green" if good else "red")
         if report.status == "cancelled":
             clear = "type ':clear' when it is safe" if self.session.mode == "hardware" else "the next command clears it"
             summary.append(f"\nrobot stopped and holding; {clear}", "yellow")

@@ -71,10 +71,13 @@ def circle_polygon(center: tuple[float, float], radius: float, n: int = CIRCLE_S
 
 
 def _edge_normals(poly: np.ndarray) -> np.ndarray:
-    edges = np.roll(poly, -1, axis=0) - poly
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    lengths = np.linalg.norm(normals, axis=1)
-    return normals[lengths > 1e-12] / lengths[lengths > 1e-12, None]
+    edges = np.empty_like(poly, dtype=float)
+    edges[:-1] = poly[1:] - poly[:-1]
+    edges[-1] = poly[0] - poly[-1]
+    normals = edges[:, ::-1] * np.array([1.0, -1.0])  # (dy, -dx)
+    lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    keep = lengths > 1e-12
+    return normals[keep] / lengths[keep, None]
 
 
 def overlap_depth(a: np.ndarray, b: np.ndarray) -> float:

@@ -207,11 +207,24 @@ class Landmark(_Model):
         return [self.name, *self.aliases]
 
 
+class _Memo:
+    """Derived geometry an object computes once; never part of its equality (all memos compare equal)."""
+
+    footprint: np.ndarray | None = None
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Memo)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
 class ObjectBase(_Model):
     """Fields and geometry shared by every object shape (use for type hints and isinstance checks).
 
     See the module docstring for the object frames.
     """
+
+    _memo: _Memo = PrivateAttr(default_factory=lambda: _Memo())
 
     name: Name = Field(description="unique name; what language refers to")
     mass: Mass = Field(description="mass in kg, 0.001 .. 100")
@@ -274,9 +287,18 @@ class ObjectBase(_Model):
         """Pose on the table in metres and radians."""
         return Pose2D.from_degrees(*self.pose)
 
+    def model_copy(self, *, update: dict[str, Any] | None = None, deep: bool = False) -> Self:
+        out = super().model_copy(update=update, deep=deep)
+        out._memo = _Memo() if update else self._memo  # the shape may have changed
+        return out
+
     def local_footprint(self) -> np.ndarray:
-        """Convex outline (K, 2) CCW of the object seen from above, object frame, m."""
-        return convex_hull_2d(self._outline_points())
+        """Convex outline (K, 2) CCW of the object seen from above, object frame, m (computed once, read-only)."""
+        if self._memo.footprint is None:
+            hull = convex_hull_2d(self._outline_points())
+            hull.setflags(write=False)
+            self._memo.footprint = hull
+        return self._memo.footprint
 
     def footprint(self, pose: Pose2D | None = None) -> np.ndarray:
         """Convex outline (K, 2) CCW on the table, table frame, m, at ``pose`` (default: ``pose2d``)."""

@@ -37,7 +37,7 @@ from skills.move_goal import MoveGoal
 
 from ..goals import ClarificationError, GoalSet, SceneState
 from ..handover import HandoverConfig, handover_goal
-from ..placement import PlacementConfig, find_free_spot
+from ..placement import PlacementConfig, find_free_spot, target_key
 from ..sorting import SORT_RULES, assign_regions, sort_goals
 from . import numbers, spatial
 from .base import GoalParser, register_parser
@@ -213,7 +213,7 @@ class OfflineParser(GoalParser):
             new = self._clause(verb, rest, work, reserved)
             for g in new:
                 obj = work.scene.object(g.object)
-                reserved[f"target of {g.object}"] = obj.footprint(g.pose)
+                reserved[target_key(g.object)] = obj.footprint(g.pose)
                 work.record_move(g.object, g.pose)
             goals += new
         explanation = "; ".join(g.explanation for g in goals)
@@ -273,15 +273,18 @@ class OfflineParser(GoalParser):
             if absolute:
                 _refuse_unused(target, "a turn to an absolute angle")
                 yaw = math.radians(_degrees(absolute))
-                return [MoveGoal.at(obj.name, Pose2D(cur.x, cur.y, yaw),
-                                f"turn {obj.name} to {math.degrees(yaw):.4g} deg")]
+                pose, shifted = spatial.turn_in_place(state, obj, Pose2D(cur.x, cur.y, yaw), self.config.placement,
+                                                      f"turn {obj.name}", reserved)
+                return [MoveGoal.at(obj.name, pose, f"turn {obj.name} to {math.degrees(yaw):.4g} deg{shifted}")]
             if yaw_change is None:
                 raise ClarificationError(f"rotate {obj.name} by how much? say e.g. 'by 45 degrees' or "
                                          "'90 degrees clockwise'", target, [])
             has_move = RE_DIST.search(target) or RE_DIRECTION.search(re.sub(r"clockwise|counter", "", target))
             if not has_move:
-                pose = Pose2D(cur.x, cur.y, cur.yaw + yaw_change)
-                return [MoveGoal.at(obj.name, pose, f"rotate {obj.name} by {math.degrees(yaw_change):.4g} deg")]
+                pose, shifted = spatial.turn_in_place(state, obj, Pose2D(cur.x, cur.y, cur.yaw + yaw_change),
+                                                      self.config.placement, f"rotate {obj.name}", reserved)
+                return [MoveGoal.at(obj.name, pose,
+                                    f"rotate {obj.name} by {math.degrees(yaw_change):.4g} deg{shifted}")]
 
         pose, why = self._place(obj, target, state, reserved)
         if yaw_change is not None:

@@ -22,7 +22,7 @@ from hardware.scene import Person, Region
 from hardware.scene.schema import ObjectBase
 
 from ..goals import ClarificationError, SceneState
-from ..placement import PlacementConfig, blockers, extents, find_free_spot, on_table, region_slot
+from ..placement import PlacementConfig, blockers, extents, find_free_spot, on_table, region_slot, target_key
 
 __all__ = [
     "NUMBER_WORDS",
@@ -44,9 +44,10 @@ SIDES = {"left": (0.0, 1.0), "right": (0.0, -1.0), "behind": (1.0, 0.0), "front"
 
 
 def obstacles(state: SceneState, moving: str, reserved: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
-    """Outlines of everything but ``moving`` at their current poses, plus the ``reserved`` targets."""
+    """Outlines of everything but ``moving`` at their current poses, plus the ``reserved`` targets
+    (but not ``moving``'s own earlier target, which it leaves)."""
     out = {n: state.footprint(n) for n in state.scene.object_names if n != moving}
-    out.update(reserved or {})
+    out.update({k: v for k, v in (reserved or {}).items() if k != target_key(moving)})
     return out
 
 
@@ -63,6 +64,28 @@ def check_free(state: SceneState, obj: ObjectBase, pose: Pose2D, cfg: PlacementC
         raise ConfigError(f"{what}: {obj.name!r} at ({pose.x:.3f}, {pose.y:.3f}) m would overlap "
                           f"{', '.join(sorted(h for h in hit))}")
     return pose
+
+
+TURN_SHIFT_M = 0.08
+"""How far (m) an object turned in place may be slid to turn clear of its neighbours."""
+
+
+def turn_in_place(state: SceneState, obj: ObjectBase, pose: Pose2D, cfg: PlacementConfig, what: str,
+                  reserved: dict[str, np.ndarray] | None = None) -> tuple[Pose2D, str]:
+    """``pose`` (the object turned where it stands) if it fits there, else the nearest pose within
+    ``TURN_SHIFT_M`` where the turned outline fits, with a note saying so; ConfigError when none does."""
+    others = obstacles(state, obj.name, reserved)
+    outline = obj.footprint(pose)
+    if on_table(state.scene, outline, cfg.table_margin_m) and not blockers(outline, others, cfg.gap_m / 4):
+        return pose, ""
+    hit = sorted(blockers(outline, others, cfg.gap_m / 4))
+    tight = PlacementConfig(gap_m=cfg.gap_m / 2, table_margin_m=cfg.table_margin_m, search_step_m=0.01)
+    spot = find_free_spot(state.scene, obj.local_footprint(), pose, others, tight, max_radius_m=TURN_SHIFT_M)
+    if spot is None:
+        raise ConfigError(f"{what}: no room to turn {obj.name!r} where it stands: turned, it would overlap "
+                          f"{', '.join(hit) or 'the table edge'}, and no spot within {TURN_SHIFT_M * 100:.0f} cm is free")
+    shift = spot.distance_to(pose)
+    return spot, f", shifted {shift * 100:.0f} cm to turn clear of {', '.join(hit) or 'the table edge'}"
 
 
 def find_region(state: SceneState, words: str) -> Region:

@@ -59,18 +59,26 @@ def test_swap_is_broken_with_a_parking_spot(scene):
 def test_detour_around_a_fixed_obstacle(scene):
     targets = {"b": Pose2D(0.35, 0.0, 0.0)}  # straight through c, which stays
     moves = plan_all(scene, _poses(scene), targets)
-    kinds = [m.kind for m in moves]
-    assert kinds[-1] == "place" and set(kinds[:-1]) == {"via"}  # a grid-search detour, nothing parked
-    _check_collision_free(scene, _poses(scene), moves, 0.01)
-    parked = plan_all(scene, _poses(scene), targets, PlannerConfig(detours=False))
-    assert [m.kind for m in parked] == ["park", "place"]  # without detours: a one-waypoint park
-    _check_collision_free(scene, _poses(scene), parked, 0.01)
+    assert {m.object for m in moves} == {"b"}  # around c: nothing else is moved
+    assert [m.kind for m in moves[:-1]] == ["via"] * (len(moves) - 1) and moves[-1].kind == "place"
+    assert len(moves) >= 2
+    final = _check_collision_free(scene, _poses(scene), moves, 0.01)
+    assert final["b"] == targets["b"] and final["c"] == _poses(scene)["c"]
+
+
+def test_without_detours_the_blocker_is_parked_and_put_back(scene):
+    targets = {"b": Pose2D(0.35, 0.0, 0.0)}
+    moves = plan_all(scene, _poses(scene), targets, PlannerConfig(detours=False))
+    assert [(m.object, m.kind) for m in moves] == [("c", "park"), ("b", "place"), ("c", "place")]
+    assert moves[0].home == _poses(scene)["c"]
+    final = _check_collision_free(scene, _poses(scene), moves, 0.01)
+    assert final["b"] == targets["b"] and final["c"] == _poses(scene)["c"]
 
 
 def test_done_objects_need_no_move_and_impossible_plans_fail(scene):
     assert next_move(scene, _poses(scene), {"a": Pose2D(-0.2, 0.005, 0.0)}) is None  # within 1 cm
     walled = load_scene_text(SCENE.replace("size: [0.06, 0.3, 0.05]", "size: [0.06, 0.79, 0.05]"))
-    with pytest.raises(PlanningError, match="no collision-free order of moves found: b blocked by c"):
+    with pytest.raises(PlanningError, match=r"no collision-free order of moves found .*: b blocked by c"):
         plan_all(walled, _poses(walled), {"b": Pose2D(0.35, 0.0, 0.0)}, PlannerConfig(park_max_radius_m=0.2))
 
 
@@ -101,52 +109,15 @@ def test_an_object_left_close_to_another_may_move_away_but_not_into_it(scene):
 
     poses = {**_poses(scene), "a": Pose2D(-0.0855, 0.0, 0.0)}  # 5 mm from b, inside the 1 cm clearance
     away = {"a": Pose2D(-0.3, 0.0, 0.0)}
-    assert [(m.object, m.kind) for m in plan_all(scene, poses, away)] == [("a", "place")]
+    no_hand = PlannerConfig(hand=False)  # the object alone: its own outline may leave a too-close neighbour
+    assert [(m.object, m.kind) for m in plan_all(scene, poses, away, no_hand)] == [("a", "place")]
     along = {"a": Pose2D(-0.0855, 0.25, 0.0)}  # sideways: the gap never shrinks
-    assert [(m.object, m.kind) for m in plan_all(scene, poses, along)] == [("a", "place")]
+    assert [(m.object, m.kind) for m in plan_all(scene, poses, along, no_hand)] == [("a", "place")]
     others = {"b": scene.object("b").footprint(poses["b"])}
     start = scene.object("a").footprint(poses["a"])
-    towards = corridor(scene, "a", poses["a"], Pose2D(-0.083, 0.0, 0.0))  # 2.5 mm closer
+    towards = corridor(scene, "a", poses["a"], Pose2D(-0.083, 0.0, 0.0), hand=False)  # 2.5 mm closer
     assert path_blockers(towards, start, others, 0.01) == ["b"]
-    assert path_blockers(corridor(scene, "a", poses["a"], away["a"]), start, others, 0.01) == []
-    far = {"a": Pose2D(-0.2, 0.0, 0.0)}  # where the object stood clear, nothing changes
-    assert path_blockers(corridor(scene, "a", far["a"], Pose2D(-0.087, 0.0, 0.0)),
-                         scene.object("a").footprint(far["a"]), others, 0.01) == ["b"]
-
-
-def test_a_long_object_turned_in_place_turns_on_the_way():
-    import math
-
-    import numpy as np
-
-    from hardware.scene import load_scene, resolve_scene
-    from tasks.placement import path_blockers
-    from tasks.planner import turn_via_spot
-
-    desk = load_scene(resolve_scene("default"))
-    poses = _poses(desk)
-    book = poses["book"]
-    target = Pose2D(book.x, book.y, book.yaw + math.pi)  # "spin the book around" on the crowded desk
-    cfg = PlannerConfig()
-    moves = plan_all(desk, poses, {"book": target}, cfg)
-    assert [m.kind for m in moves] == ["via", "place"]
-    via = moves[0].target
-    assert math.hypot(via.x - book.x, via.y - book.y) == pytest.approx(0.2, abs=1e-9)  # the longer leg fits
-    assert abs(via.yaw - (book.yaw + math.pi / 2)) < 1e-9  # half the turn on each leg
-    others = {n: desk.object(n).footprint(p) for n, p in poses.items() if n != "book"}
-    for a, b in ((book, via), (via, target)):
-        assert not path_blockers(corridor(desk, "book", a, b), desk.object("book").footprint(a), others,
-                                 cfg.turn_via_clearance_m)
-    _check_collision_free(desk, poses, moves, 0.0)
-    # not for a small turn, a far goal, a short object, or with the option off
-    assert turn_via_spot(desk, "book", poses, Pose2D(book.x, book.y, book.yaw + math.radians(20)), cfg) is None
-    assert turn_via_spot(desk, "book", poses, Pose2D(book.x, book.y + 0.12, book.yaw + 1.0), cfg) is None
-    lego = poses["lego"]
-    assert turn_via_spot(desk, "lego", poses, Pose2D(lego.x, lego.y, lego.yaw + 1.5), cfg) is None
-    off = PlannerConfig(turn_via=False)
-    assert [m.kind for m in plan_all(desk, poses, {"book": target}, off)] == ["place"]
-    # boxed in: no leg is clear, so it turns in place as before
-    walls = PlannerConfig(turn_via_clearance_m=0.5)
-    assert turn_via_spot(desk, "book", poses, target, walls) is None
-    assert [m.kind for m in plan_all(desk, poses, {"book": target}, walls)] == ["place"]
-    assert np.isfinite(via.x) and desk.table.contains((via.x, via.y))
+    assert path_blockers(corridor(scene, "a", poses["a"], away["a"], hand=False), start, others, 0.01) == []
+    # with the hand: pushing a away from b needs the fingers between them, where there is no room
+    with_hand = corridor(scene, "a", poses["a"], away["a"], hand=True)
+    assert path_blockers(with_hand, start, others, 0.01) == ["b"]

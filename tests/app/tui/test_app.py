@@ -103,6 +103,10 @@ def test_stop_key_halts_a_running_task(make_session):
             session.config.__dict__["sim_speed"] = 0.0  # the next command clears the stop and runs
             await _type(pilot, "move the book 4 cm back")
             await _until(pilot, lambda: app.report is not None and app.report.status == "succeeded")
+            assert "succeeded" in str(app.query_one("#step", Static).render())
+            await _type(pilot, "move the can to region 1")  # a new command clears the old outcome
+            await _until(pilot, lambda: "question:" in _log(app))
+            assert app.report is None and "succeeded" not in str(app.query_one("#step", Static).render())
 
     asyncio.run(scenario())
 
@@ -116,8 +120,8 @@ def test_bad_command_shows_the_clarification_and_the_app_goes_on(make_session):
             await _until(pilot, lambda: app.state == "idle")
             assert app.focused is app.query_one("#command")  # typing goes to the command line from the start
             await _type(pilot, "move the can to region 1")
-            await _until(pilot, lambda: "needs clarification" in _log(app))
-            assert "large can, small can" in _log(app)
+            await _until(pilot, lambda: "question:" in _log(app))  # asked, never guessed
+            assert "'large can' or 'small can'" in _log(app)
             assert "which can" in str(app.query_one("#task", Static).render())
             assert not isinstance(app.screen, ConfirmScreen) and app.state == "idle"
             before = session.snapshot().poses

@@ -1,0 +1,134 @@
+"""Issue 23's failures, each a test: a blocked command clears the way, a toppled neighbour is reported and never
+retried, a parked object left out of place fails the task, and the outcome lists every object.
+
+The skill here is a test-only "teleport" that puts the object at its goal in the simulator (and, when told,
+knocks a neighbour over or refuses a move), so the task layer's logic is tested without the cost and noise
+of real pushes. The production code never sees the simulator: this skill lives in the test.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hardware.geometry import Pose3D
+from hardware.scene import load_scene_text
+from hardware.sim import SimRigSettings, build_sim_rig
+from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from tasks import ExecutorConfig, PlanningError, TaskExecutor, run_command
+from tasks.planner import PlannerConfig
+
+DESK = """\
+name: corridor
+table: {size: [1.0, 0.8]}
+regions:
+  - {name: region 1, center: [0.38, 0.0], size: [0.12, 0.12]}
+objects:
+  - {name: mug, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [-0.15, 0.0, 0]}
+  - {name: bottle, shape: cylinder, size: [0.045, 0.12], mass: 0.2, pose: [0.1, 0.0, 0]}
+  - {name: shelf, shape: box, size: [0.06, 0.3, 0.05], mass: 1.0, pose: [0.1, 0.25, 0]}
+  - {name: tray, shape: box, size: [0.06, 0.3, 0.05], mass: 1.0, pose: [0.1, -0.25, 0]}
+"""
+"""The mug's way to region 1 passes the bottle, which stands in the only gap between shelf and tray."""
+
+WORLD: dict = {}
+"""The simulated world of the running test, for the test-only skill (set by the fixture)."""
+
+
+@register_skill("test_outcomes_teleport")
+class Teleport(Skill[MoveGoal]):
+    """Puts the object at its goal. ``WORLD['topple']`` = (mover, victim): moving ``mover`` tips ``victim`` over;
+    ``WORLD['refuse']`` = (object, n): the object's n-th move and later ones fail without moving it."""
+
+    goal_type = MoveGoal
+
+    def check_goal(self, rig, goal):
+        check_move_goal(rig, goal)
+
+    def execute(self, rig, goal, ctx):
+        world = WORLD["world"]
+        counts = WORLD.setdefault("counts", {})
+        counts[goal.object] = counts.get(goal.object, 0) + 1
+        refuse = WORLD.get("refuse")
+        if refuse and refuse[0] == goal.object and counts[goal.object] >= refuse[1]:
+            return SkillResult(False, "slipped", metrics={"time_s": 0.1})
+        ctx.phase("push")
+        world.set_object_pose(goal.object, goal.pose)
+        topple = WORLD.get("topple")
+        if topple and topple[0] == goal.object:
+            p = world.object_pose(topple[1]).position
+            half = np.sqrt(0.5)  # 90 deg about x: lying on its side
+            world.set_object_pose(topple[1], Pose3D(np.array([p[0] + 0.05, p[1], 0.05]), np.array([half, half, 0, 0])))
+        rig.clock.sleep(0.1)
+        return SkillResult(True, "teleported", metrics={"time_s": 0.1})
+
+
+@pytest.fixture()
+def desk():
+    scene = load_scene_text(DESK)
+    world, rig = build_sim_rig(SimRigSettings(cameras=False), scene=scene)
+    WORLD.clear()
+    WORLD["world"] = world
+    with rig:
+        yield world, rig
+    WORLD.clear()
+
+
+def _executor(rig, **cfg):
+    return TaskExecutor(rig, ExecutorConfig(skill="test_outcomes_teleport", **cfg))
+
+
+def test_a_blocked_single_command_succeeds_by_parking_and_putting_back(desk):
+    world, rig = desk
+    bottle0 = world.object_pose("bottle").to_pose2d()
+    goals, report = run_command(rig, "move the mug to region 1", executor=_executor(rig))
+    kinds = [(r.object, r.kind) for r in report.results]
+    assert kinds == [("bottle", "park"), ("mug", "place"), ("bottle", "place")], kinds
+    assert report.success and report.status == "succeeded"
+    assert report.objects["mug"].status == "placed" and report.objects["bottle"].status == "restored"
+    assert report.objects["shelf"].status == "untouched" and report.objects["tray"].status == "untouched"
+    assert world.object_pose("bottle").to_pose2d().distance_to(bottle0) < 0.01
+    data = report.to_dict()  # every object of the scene, with start, final, goal and status
+    assert set(data["objects"]) == {"mug", "bottle", "shelf", "tray"}
+    assert data["objects"]["mug"]["goal"] is not None and data["objects"]["bottle"]["goal"] is None
+    json.dumps(data)
+
+
+def test_with_no_room_to_park_the_command_is_refused_before_anything_moves(desk):
+    world, rig = desk
+    before = {n: world.object_pose(n).to_pose2d() for n in ("mug", "bottle")}
+    cfg = PlannerConfig(move_bystanders=False)
+    goals, report = run_command(rig, "move the mug to region 1", executor=_executor(rig, planner=cfg))
+    assert report.status == "refused" and not report.success and report.results == []
+    assert "mug blocked by bottle" in report.message
+    assert all(world.object_pose(n).to_pose2d().distance_to(p) < 1e-6 for n, p in before.items())
+    from dexmove_app.cli._common import ExitCode, exit_code_for
+
+    assert exit_code_for(PlanningError("x")) == ExitCode.FAILED  # "could not be done", not "bad input"
+
+
+def test_a_toppled_neighbour_is_reported_taken_out_and_never_retried(desk):
+    world, rig = desk
+    WORLD["topple"] = ("mug", "tray")
+    goals = [MoveGoal(object="mug", x=-0.15, y=0.1), MoveGoal(object="bottle", x=0.3, y=0.0)]
+    report = _executor(rig).run(goals)
+    assert not report.success and report.status == "failed"
+    assert report.objects["tray"].status == "toppled"
+    assert "toppled during 'place mug'" in report.objects["tray"].note
+    toppled = [i for i in report.incidents if i.kind == "toppled"]
+    assert [i.object for i in toppled] == ["tray"] and "place mug" in toppled[0].message
+    assert "tray" not in [r.object for r in report.results]  # pushing cannot stand it up: never tried
+    assert report.objects["mug"].status == "placed" and report.objects["bottle"].status == "placed"
+    assert "tray" in report.summary()
+
+
+def test_the_outcome_fails_when_a_parked_object_is_not_put_back(desk):
+    world, rig = desk
+    WORLD["refuse"] = ("bottle", 2)  # the park works, the way back does not
+    goals, report = run_command(rig, "move the mug to region 1", executor=_executor(rig, max_attempts=2))
+    assert report.objects["mug"].status == "placed"
+    assert report.objects["bottle"].status == "disturbed"
+    assert not report.success and report.status == "failed"
+    assert "bottle" in report.summary() and "succeeded" not in report.summary()

@@ -12,8 +12,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hardware.sim.fr3 import COLLISION_GROUP, VISUAL_GROUP, Fr3Config, build_fr3, fr3_base_transform
-from hardware.sim.fr3_kinematics import fr3_forward_kinematics
+from hardware.models.fr3 import COLLISION_GROUP, VISUAL_GROUP, Fr3Config, build_fr3, fr3_base_transform
+from hardware.models.fr3_kinematics import fr3_forward_kinematics
 
 REF_RANGES_RAD = [(-2.7437, 2.7437), (-1.7837, 1.7837), (-2.9007, 2.9007), (-3.0421, -0.1518),
                   (-2.8065, 2.8065), (0.5445, 4.5169), (-3.0159, 3.0159)]

@@ -81,7 +81,7 @@ def fr3_forward_kinematics(q: np.ndarray, base_in_parent: np.ndarray | None = No
     """Flange pose for joint angles ``q`` (7,) (rad), shape (4, 4), translation in metres.
 
     In the base (link0) frame, or in the base's parent frame when ``base_in_parent`` (4, 4) is given
-    (for example :func:`hardware.sim.fr3.fr3_base_transform` of a config: the table frame).
+    (for example :func:`hardware.models.fr3.fr3_base_transform` of a config: the table frame).
     """
     flange = fr3_link_transforms(q)[-1]
     return flange if base_in_parent is None else np.asarray(base_in_parent, dtype=float) @ flange

@@ -7,7 +7,7 @@ the flange, where the hand's palm points); geoms ``fr3_link<i>_<part>`` (collisi
 ``fr3_link<i>_<part>_visual``.
 
 **Kinematics.** Each link body is placed by Franka's modified DH parameters
-(:mod:`hardware.sim.fr3_kinematics`): ``pos = (a, -sin(alpha) d, cos(alpha) d)``, ``quat = Rx(alpha)``,
+(:mod:`hardware.models.fr3_kinematics`): ``pos = (a, -sin(alpha) d, cos(alpha) d)``, ``quat = Rx(alpha)``,
 and every joint turns about its link's z axis, so the MuJoCo flange equals
 :func:`fr3_forward_kinematics` (the tests pin this to 1e-6).
 
@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..models.allegro_hand import COLLIDE_OBJECT, COLLIDE_SURFACE
+from .allegro_hand import COLLIDE_OBJECT, COLLIDE_SURFACE
 from .fr3_kinematics import (
     ARMATURE_KGM2,
     DAMPING_NMS_PER_RAD,

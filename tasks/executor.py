@@ -52,7 +52,7 @@ from .planner import (
     yaw_symmetric,
 )
 from .report import Incident, ObjectOutcome, StepResult, StepStatus, TaskReport
-from .skill_choice import choose_skill
+from .skill_choice import choose_skill, make_skill
 
 __all__ = ["ExecutorConfig", "StepResult", "TaskEvent", "TaskExecutor", "TaskReport"]
 
@@ -83,6 +83,21 @@ class ExecutorConfig:
     park_tolerance_m: float = 0.03
     """A park or via move only needs to end this close (m) to its spot."""
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    tall_skill: str | None = "single_contact_push"
+    """Skill for *tall* objects (height above ``TALL_RATIO`` times the narrowest width of the footprint) when no
+    ``skill`` is named; None: the task's skill moves every object. The pusher pushes with one fingertip near
+    the table; DexMove's learned contacts tip tall cans over (random desks: ``docs/tasks.md``)."""
+
+
+TALL_RATIO = 1.3
+"""An object whose height exceeds this times the narrowest width of its footprint is tall (it tips easily)."""
+
+
+def is_tall(obj: Any) -> bool:
+    """Whether a scene object is tall (:data:`TALL_RATIO`)."""
+    lo, hi = obj.local_bounds()
+    width = float(min(hi[0] - lo[0], hi[1] - lo[1]))
+    return float(hi[2] - lo[2]) > TALL_RATIO * width
 
 
 TaskEventKind = Literal["plan", "step_start", "skill", "step_done", "replan", "info", "done"]
@@ -154,6 +169,7 @@ class TaskExecutor:
         self.last_object: str | None = None
         self._watch: _Watch | None = None
         self._goal_objects: set[str] = set()
+        self._tall: Skill | None = None
 
     # ------------------------------------------------------------------ state
     @property
@@ -162,6 +178,14 @@ class TaskExecutor:
             choice = choose_skill(self.config.skill, **self.config.skill_options)
             self._skill, self.skill_warning = choice.skill, choice.warning
         return self._skill
+
+    def _skill_for(self, name: str) -> Skill:
+        """The skill that moves ``name``: ``config.tall_skill`` for a tall object when set, else the task's."""
+        if self.config.skill or self.config.tall_skill is None or not is_tall(self.scene.object(name)):
+            return self.skill
+        if self._tall is None:
+            self._tall = make_skill(self.config.tall_skill)
+        return self._tall
 
     def seen(self) -> dict[str, Seen]:
         """Every scene object as the tracker sees it now."""
@@ -215,6 +239,10 @@ class TaskExecutor:
             self._finish(report, wall0, message=f"could not be done: {exc}")
             return report
         report.skill = self.skill.name  # built (checkpoints loaded) before anything moves
+        tall = [n for n in self.scene.object_names if self._skill_for(n) is not self.skill]
+        if tall:
+            self.emit("info", message=f"tall objects ({', '.join(tall)}) are moved with {self._skill_for(tall[0]).name}: "
+                      "it pushes them low")
         if self.skill_warning:
             self.emit("info", message=self.skill_warning)
         self.emit("plan", moves=moves, skill=report.skill)
@@ -373,8 +401,9 @@ class TaskExecutor:
         def forward(e: SkillEvent) -> None:
             self.emit("skill", step, e)
 
+        skill = self._skill_for(name)
         try:
-            res: SkillResult = self.skill.run(self.rig, goal, forward, self.cancel)
+            res: SkillResult = skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
         after = self.seen()
@@ -397,7 +426,8 @@ class TaskExecutor:
         status: StepStatus = "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed")
         skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)
         result = StepResult(name, move.kind, target, ok and status != "cancelled", pos_err, math.degrees(yaw_err),
-                            float(skill_time) if skill_time is not None else res.duration_s, attempt, status, msg)
+                            float(skill_time) if skill_time is not None else res.duration_s, attempt, status, msg,
+                            skill.name)
         self.emit("step_done", step, result=result.to_dict())
         return result, after
 

@@ -69,7 +69,10 @@ class PlannerConfig:
     (``hand_model``)."""
     hand_model: HandModel = field(default_factory=HandModel)
     tight_hand: HandModel | None = TIGHT_HAND
-    """The smaller hand footprint a second search uses when none leaves room for ``hand_model``; None: refuse."""
+    """The smaller hand footprint a second search uses when none leaves room for ``hand_model``; None: skip."""
+    bare_fallback: bool = True
+    """When no plan leaves room even for ``tight_hand``, a last search with the objects' outlines alone (the
+    hand may nudge a neighbour: the executor watches every object and puts a disturbed one back)."""
 
     @property
     def hand_shape(self) -> HandModel | None:

@@ -25,6 +25,7 @@ every move with the tracked poses, so an object that drifted is planned from whe
 from __future__ import annotations
 
 import heapq
+import logging
 import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
@@ -49,6 +50,8 @@ from .moves import (
 )
 from .placement import _offsets, blockers, on_table, path_blockers, target_key
 from .routing import route
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["HAND_DEPTH_M", "HAND_WIDTH_M", "Move", "MoveKind", "PlannerConfig", "PlanningError", "TURN_MARGIN_M",
            "corridor", "eased_home", "hand_points", "is_done", "move_is_clear", "next_move", "plan_all", "turn_via_spot", "yaw_symmetric"]
@@ -263,27 +266,34 @@ def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Po
              cfg: PlannerConfig | None = None) -> list[Move]:
     """The moves that bring every object of ``targets`` to its target from ``poses``, simulated assuming each
     lands exactly; PlanningError when none is found (nothing has moved). When no plan leaves room for the
-    whole hand, a second search allows ``cfg.tight_hand`` (two fingertips) before refusing."""
+    whole hand, a second search allows ``cfg.tight_hand`` (two fingertips) and a third the objects' outlines
+    alone (``cfg.bare_fallback``) before refusing with the first search's reasons."""
     cfg = cfg or PlannerConfig()
     start = _State(dict(poses), dict(targets))
+    fallbacks = []
+    if cfg.hand and cfg.tight_hand is not None:
+        fallbacks.append(("two fingertips", replace(cfg, hand_model=cfg.tight_hand)))
+    if cfg.hand and cfg.bare_fallback:
+        fallbacks.append(("the objects' outlines alone", replace(cfg, hand=False)))
     try:
         return _Search(scene, cfg).run(start)
-    except PlanningError:
-        if not (cfg.hand and cfg.tight_hand):
-            raise
-        tight = replace(cfg, hand_model=cfg.tight_hand, tight_hand=None)
-        try:
-            return _Search(scene, tight).run(start)
-        except PlanningError:
-            pass
-        raise
+    except PlanningError as first:
+        for what, looser in fallbacks:
+            try:
+                plan = _Search(scene, looser).run(start)
+            except PlanningError:
+                continue
+            logger.info("no plan leaves room for the whole hand; planned with %s", what)
+            return plan
+        raise first
 
 
 def move_is_clear(scene: Scene, poses: Mapping[str, Pose2D], move: Move, cfg: PlannerConfig | None = None) -> bool:
     """Whether ``move``'s corridor from its object's pose in ``poses`` is clear of the others there."""
     cfg = cfg or PlannerConfig()
     obj, start = scene.object(move.object), poses[move.object]
-    hand = (cfg.tight_hand or cfg.hand_model) if cfg.hand else None  # the plan may have needed the tight hand
+    # the plan may have needed a fallback's looser footprint: check with the loosest one the planner may use
+    hand = None if not cfg.hand or cfg.bare_fallback else (cfg.tight_hand or cfg.hand_model)
     return not path_blockers(corridor(scene, move.object, start, move.target, hand=hand), obj.footprint(start),
                              outlines(scene, poses, move.object), cfg.clearance_m)
 

@@ -49,6 +49,8 @@ class StepResult:
     attempt: int
     status: StepStatus
     message: str = ""
+    skill: str = ""
+    """The registered name of the skill that ran the move."""
 
     @property
     def label(self) -> str:
@@ -59,7 +61,7 @@ class StepResult:
         return {"object": self.object, "kind": self.kind, "success": self.success,
                 "pos_err_m": round(self.pos_err_m, 4), "yaw_err_deg": round(self.yaw_err_deg, 2),
                 "time_s": round(self.time_s, 3), "attempt": self.attempt, "status": self.status,
-                "target": _xyd(self.target), "message": self.message}
+                "target": _xyd(self.target), "message": self.message, "skill": self.skill}
 
 
 @dataclass(frozen=True)

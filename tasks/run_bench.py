@@ -2,8 +2,9 @@
 
 For each command with expected goals (and no context), a fresh rig is built on its scene by the caller's
 ``make_rig(scene)``, the command is parsed against the tracked poses and executed with the skill. Reported:
-the fraction of commands whose every goal was reached (the success rule of Sec. 5.1), per kind, the
-failures (planning or execution) and the simulated and wall time.
+the fraction of commands that succeeded (every goal reached by the success rule of Sec. 5.1 *and* every
+parked or disturbed object back), per kind, the failures (planning or execution, with the task's summary
+line) and the simulated and wall time.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ def run_execution_bench(make_rig: Callable[[Scene], Rig], path: str | Path = COM
             ex = TaskExecutor(rig, config)
             try:
                 report = ex.run(parse_command(c["text"], ex.scene_state()).goals)
-                row.update(success=report.success, steps=len(report.results), final=report.final)
+                row.update(success=report.success, steps=len(report.results), final=report.final,
+                           status=report.status, message=report.message)
             except ConfigError as exc:  # no plan (or a goal the skill rejects) before anything moved
                 row.update(success=False, error=str(exc))
             row["sim_s"] = rig.clock.now() - sim0
@@ -57,6 +59,7 @@ def run_execution_bench(make_rig: Callable[[Scene], Rig], path: str | Path = COM
     n = len(rows)
     return {"success_rate": sum(r["success"] for r in rows) / n if n else 0.0, "n": n,
             "by_kind": {k: round(v[0] / v[1], 3) for k, v in sorted(kinds.items())},
-            "failures": [{k: r[k] for k in ("text", "scene") } | {"why": r.get("error") or r.get("final")}
+            "failures": [{k: r[k] for k in ("text", "scene")} | {"why": r.get("error") or r.get("message"),
+                                                                  "final": r.get("final")}
                          for r in rows if not r["success"]],
             "sim_s": sum(r["sim_s"] for r in rows), "wall_s": sum(r["wall_s"] for r in rows)}

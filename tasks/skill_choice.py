@@ -26,7 +26,8 @@ planner-based single-contact pusher (``single_contact_push``) on single moves (9
 trials, 7.6-7.9 s on seed 0, against 63.3 % for the pusher in the suite's Table 1 in 12-16 s) and on
 the task benchmark (``docs/tasks.md``). The pusher is faster (about half the wall time) and needs no
 checkpoints: ``--skill single_contact_push``, and the fallback, with a warning, when the DexMove
-checkpoints are not installed at all."""
+checkpoints are not installed at all. With no skill named, tall objects go to the pusher
+(``ExecutorConfig.tall_skill``)."""
 SKILL_PREFERENCE: tuple[str, ...] = (DEFAULT_SKILL, "single_contact_push")
 """Tried in order when no skill is named."""
 

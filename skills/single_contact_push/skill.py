@@ -97,7 +97,11 @@ class SingleContactPush(Skill[MoveGoal]):
         st = _Run(rig.clock.now())
         ctx.phase("perceive")
         rig.tactile.reset_reference()
-        first = self._read_object(rig, observer, st)
+        try:
+            first = self._read_object(rig, observer, st)
+        except _Stop as e:  # already toppled (or lost) before the first stroke: nothing to push
+            st.end_s = rig.clock.now()
+            return self._result(False, str(e), st.last_pose or rig.tracker.read()[name].pose2d, goal, st)
         if first.lost:
             st.end_s = rig.clock.now()
             return self._result(False, f"the tracker cannot see {name!r}", first.pose, goal, st)

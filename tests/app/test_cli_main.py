@@ -241,13 +241,13 @@ def test_log_file_gets_the_command_line_versions_seed_and_config(tmp_path: Path,
                                                                   capsys: pytest.CaptureFixture[str]) -> None:
     log = tmp_path / "run.log"
     argv = ["--log-file", str(log), "sim", "dryrun", "--no-video", "--seed", "3", "--command",
-            "move the small can 10 cm forward"]
+            "move the book 10 cm forward"]
     assert main(argv) == 0
     text = log.read_text()
     assert f"command line: dexmove --log-file {log} sim dryrun --no-video --seed 3" in text
     assert "versions: python" in text and "mujoco" in text and "seed: 3" in text
-    assert '"command": "move the small can 10 cm forward"' in text
-    assert "plan 1: place small can" in text  # the task's progress, from its events
+    assert '"command": "move the book 10 cm forward"' in text
+    assert "plan 1: place book" in text  # the task's progress, from its events
     assert "move_object_to_pose: succeeded" in text  # the skill's outcome
     err = capsys.readouterr().err
     assert "command line:" not in err  # info goes to the file; the screen shows warnings unless -v

@@ -15,7 +15,7 @@ from dexmove_app.viz import RunObserver, RunState, Watch, make_watch
 from hardware.geometry import Pose2D
 from hardware.sim import SimRigSettings, build_sim_rig
 
-COMMAND = "move the small can 10 cm forward"
+COMMAND = "move the book 10 cm forward"
 
 
 def _dryrun(tmp_path=None):
@@ -39,8 +39,8 @@ def test_a_recorded_run_ends_exactly_where_the_unrecorded_one_does_and_reads_bac
     from dexmove_app.viz.replay import summarize_recording
 
     summary = summarize_recording(files["rerun"])
-    for entity in ("/world/objects/small\\ can", "/world/hand/boxes", "/world/targets/small\\ can",
-                   "/world/cloud/small\\ can", "/world/chunk", "/tactile/index/image", "/tactile/index/shear",
+    for entity in ("/world/objects/book", "/world/hand/boxes", "/world/targets/book",
+                   "/world/cloud/book", "/world/chunk", "/tactile/index/image", "/tactile/index/shear",
                    "/forces/index/measured", "/forces/index/planned", "/phase", "/world/regions/region\\ 1"):
         assert summary.rows.get(entity, 0) > 0, entity
     assert summary.sim_start_s == pytest.approx(0.0, abs=0.05)

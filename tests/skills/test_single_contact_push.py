@@ -154,6 +154,18 @@ def test_invisible_object_fails_without_moving():
     assert np.allclose(world.commanded_wrist_pose().position, before)
 
 
+def test_an_object_already_toppled_fails_without_moving_or_raising():
+    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    with rig:
+        p = world.object_pose("large can").position
+        half = math.sqrt(0.5)  # lying on its side
+        world.set_object_pose("large can", Pose3D(np.array([p[0], p[1], 0.05]), np.array([half, half, 0.0, 0.0])))
+        before = world.commanded_wrist_pose().position.copy()
+        res = SingleContactPush().run(rig, MoveGoal(object="large can", x=p[0] + 0.05, y=p[1]))
+    assert not res.success and "toppled" in res.message
+    assert np.allclose(world.commanded_wrist_pose().position, before)
+
+
 def test_time_out_returns_a_failed_result():
     _, _, res, _ = _run(lambda f: MoveGoal(object="book", x=f["book"].pose2d.x + 0.3, y=f["book"].pose2d.y),
                         timeout_s=2.0)

@@ -132,3 +132,17 @@ def test_the_outcome_fails_when_a_parked_object_is_not_put_back(desk):
     assert report.objects["bottle"].status == "disturbed"
     assert not report.success and report.status == "failed"
     assert "bottle" in report.summary() and "succeeded" not in report.summary()
+
+
+def test_tall_objects_go_to_the_tall_skill_unless_a_skill_is_named(desk):
+    from tasks.executor import is_tall
+
+    world, rig = desk
+    scene = rig.scene
+    assert is_tall(scene.object("bottle")) and not is_tall(scene.object("mug")) and not is_tall(scene.object("shelf"))
+    report = TaskExecutor(rig, ExecutorConfig(tall_skill="test_outcomes_teleport")).run(
+        [MoveGoal(object="bottle", x=0.1, y=0.05)])
+    assert report.success and {r.skill for r in report.results} == {"test_outcomes_teleport"}
+    assert report.results[0].to_dict()["skill"] == "test_outcomes_teleport"
+    named = _executor(rig, tall_skill="single_contact_push").run([MoveGoal(object="bottle", x=0.1, y=0.0)])
+    assert {r.skill for r in named.results} == {"test_outcomes_teleport"}  # a named skill moves everything

@@ -25,6 +25,10 @@
 ``optional``
     Optional hardware, scaling and export libraries (pyrealsense2, franky, can, cv2.aruco, ray, pyarrow):
     ``{"purpose", "available", "version", "install"}``; ``install`` is the hint for a missing one.
+``plugins``
+    Installed skill and goal-parser plugins (entry points ``dexmove.skills`` / ``dexmove.parsers``), each
+    imported now: ``{"skills": {name: {"ok": bool, "problem": str | None}}, "parsers": {...}}``. A broken
+    plugin is reported here (it spares the others) and does not make ``ok`` False.
 ``missing_required`` / ``ok``
     Names of required packages that do not import; ``ok`` is True when there are none.
 
@@ -273,6 +277,19 @@ def _optional_report() -> dict[str, dict[str, Any]]:
     return out
 
 
+def _plugins_report() -> dict[str, dict[str, dict[str, Any]]]:
+    """Every installed plugin, imported: whether it can be used and, if not, why."""
+    from skills.base import load_skill_plugins  # lazy: plugins import their own dependencies
+    from skills.plugins import PARSER_GROUP, SKILL_GROUP, entry_point_names  # lazy: the skills package loads its built-ins; only this report needs it
+    from tasks.parsing.base import load_parser_plugins  # lazy: the task layer takes about 1 s to import
+
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for kind, group, load in (("skills", SKILL_GROUP, load_skill_plugins), ("parsers", PARSER_GROUP, load_parser_plugins)):
+        problems = load()
+        out[kind] = {n: {"ok": n not in problems, "problem": problems.get(n)} for n in entry_point_names(group)}
+    return out
+
+
 def collect_report() -> dict[str, Any]:
     """Inspect this machine; see the module docstring for the keys. Takes a few seconds (imports, probes)."""
     # The rendering probes run in subprocesses; start them first so they overlap with the imports.
@@ -296,6 +313,7 @@ def collect_report() -> dict[str, Any]:
         "rendering": rendering,
         "display": _display_report(),
         "optional": optional,
+        "plugins": _plugins_report(),
         "missing_required": missing,
         "ok": not missing,
     }

@@ -28,6 +28,9 @@ class SceneError(ConfigError):
         header = f"invalid scene file {path}: {len(self.problems)} problem(s)"
         super().__init__("\n  - ".join([header, *self.problems]))
 
+    def __reduce__(self):  # rebuilt from its own arguments when it crosses a process boundary
+        return (type(self), (self.path, self.problems))
+
 
 class DeviceError(DexMoveError, RuntimeError):
     """A device failed or was used outside its lifecycle (e.g. read before ``connect``)."""

@@ -36,6 +36,9 @@ class ClarificationError(ConfigError):
         self.phrase = phrase
         self.candidates = list(candidates or [])
 
+    def __reduce__(self):  # rebuilt from its own arguments when it crosses a process boundary
+        return (type(self), (str(self), self.phrase, self.candidates))
+
 
 class GoalSet(BaseModel):
     """The goals of one command, in order, and why (one sentence per goal, or a summary)."""

@@ -51,6 +51,9 @@ class LayoutError(ConfigError):
         self.problems = list(problems)
         super().__init__("\n  - ".join([f"invalid layout file {path}: {len(self.problems)} problem(s)", *self.problems]))
 
+    def __reduce__(self):  # rebuilt from its own arguments when it crosses a process boundary
+        return (type(self), (self.path, self.problems))
+
 
 class _M(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)

@@ -95,6 +95,21 @@ def _optional_table(report: dict[str, Any]) -> Table:
     return table
 
 
+def _plugins_table(report: dict[str, Any]) -> Table | Text:
+    rows = [(kind, name, status) for kind, plugins in report.get("plugins", {}).items()
+            for name, status in plugins.items()]
+    if not rows:
+        return Text("No skill or goal-parser plugins installed (docs/plugins.md).", style="dim")
+    table = Table(title="Plugins", title_justify="left")
+    table.add_column("kind")
+    table.add_column("name")
+    table.add_column("status", overflow="fold")
+    for kind, name, status in rows:
+        state = Text("ok", style="green") if status["ok"] else Text(status["problem"] or "broken", style="red")
+        table.add_row(*_cells(kind.rstrip("s"), name, state))
+    return table
+
+
 def render_report(report: dict[str, Any]) -> Group:
     """The doctor report as rich tables, with a one-line verdict."""
     if report["ok"]:
@@ -105,7 +120,8 @@ def render_report(report: dict[str, Any]) -> Group:
             "Run `bash install.sh` to install them.",
             style="bold red",
         )
-    return Group(_packages_table(report), _rendering_table(report), _optional_table(report), verdict)
+    return Group(_packages_table(report), _rendering_table(report), _optional_table(report),
+                 _plugins_table(report), verdict)
 
 
 @run_cli

@@ -66,6 +66,9 @@ class HardwareConfigError(ConfigError):
         super().__init__("\n  - ".join([f"invalid hardware config {path}: {len(self.problems)} problem(s)",
                                         *self.problems]))
 
+    def __reduce__(self):  # rebuilt from its own arguments when it crosses a process boundary
+        return (type(self), (self.path, self.problems))
+
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, SceneError
+from ..errors import ConfigError
 from ..rig import Rig
 from ..scene import Scene, load_scene, resolve_scene
 from .config import WorldConfig
@@ -55,15 +55,8 @@ def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, camer
 
 def build_sim(scene: Scene, config: WorldConfig | None = None, sensors: SimSensorsConfig | None = None,
               seed: int = 0, cameras: bool = True) -> tuple[SimWorld, Rig]:
-    """World and rig in one call. A scene with an object where the hand rests at its home pose is refused
-    (SceneError): the first step would fling the object off the table."""
+    """World and rig in one call."""
     world = SimWorld(scene, config, seed)
-    hit = world.objects_touching_hand()
-    if hit:
-        home = np.round(world.wrist_pose().position, 3).tolist()
-        raise SceneError(str(scene.source_path or scene.name), [f"{', '.join(hit)} stand(s) where the hand rests at its home pose (wrist at "
-                                      f"{home} m, fingers up to 24 cm below it): place it farther from "
-                                      f"({home[0]}, {home[1]}) or lower than the fingertips"])
     return world, make_sim_rig(world, sensors, cameras)
 
 

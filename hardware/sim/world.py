@@ -354,15 +354,6 @@ class SimWorld:
                 out.append((m.geom(c.geom1).name, m.geom(c.geom2).name, -c.dist_m))
         return out
 
-    def objects_touching_hand(self) -> list[str]:
-        """Names of the objects a hand geom touches or penetrates now (e.g. one standing under the home pose)."""
-        names = set()
-        for c in self.contacts():
-            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                if self.is_hand_geom[a] and self.geom_object_index[b] > 0:
-                    names.add(self.object_names[self.geom_object_index[b] - 1])
-        return sorted(names)
-
     def max_penetration(self) -> tuple[float, str]:
         """Deepest contact penetration (m, >= 0) and a description of the pair."""
         worst, desc = 0.0, ""

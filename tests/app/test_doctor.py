@@ -19,6 +19,7 @@ TOP_KEYS = {
     "dexmove",
     "python",
     "packages",
+    "plugins",
     "torch",
     "rendering",
     "display",
@@ -55,6 +56,7 @@ def test_doctor_json_has_the_documented_keys(json_run: tuple[int, dict[str, Any]
     assert report["dexmove"] == __version__
     assert set(report["packages"]) == REQUIRED
     assert set(report["optional"]) == OPTIONAL
+    assert set(report["plugins"]) == {"skills", "parsers"}
     assert set(report["rendering"]["backends"]) >= {"egl", "osmesa"}
     assert isinstance(report["torch"]["cuda_available"], bool)
     assert isinstance(report["display"]["available"], bool)

@@ -10,12 +10,10 @@ import numpy as np
 import pytest
 
 from dexmove_app.benchmarks.random_desks import judge, run_random_desks, summarize
-from hardware.errors import SceneError
 from hardware.geometry import Pose2D
 from hardware.scene import load_scene, load_scene_text
 from hardware.scene.desks import CATEGORIES, HOME_KEEP_OUT, TALL_OR_FLAT, random_desk, write_scene
 from hardware.scene.polygon import circle_polygon, polygon_distance
-from hardware.sim import build_sim
 from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
 from tasks import SceneState, parse_command
 from tasks.layout import load_layout
@@ -100,13 +98,6 @@ def test_the_judge_reads_the_true_final_state():
     assert not wrong["success"] and wrong["wrong_object"] == ["box"]
     short = judge(scene, start, start, flat, [goal], ("box",))
     assert not short["success"] and short["objects"]["box"]["status"] == "failed"
-
-
-def test_the_simulator_refuses_an_object_under_the_hands_home_pose():
-    scene = load_scene_text(SCENE.replace("pose: [-0.3, 0.0, 0]", "pose: [-0.35, 0.0, 0]").replace(
-        "size: [0.2, 0.15, 0.02]", "size: [0.06, 0.06, 0.2]"))
-    with pytest.raises(SceneError, match="book stand.* where the hand rests at its home pose"):
-        build_sim(scene, cameras=False)
 
 
 def test_the_benchmark_writes_failures_for_replay_and_resumes(tmp_path):

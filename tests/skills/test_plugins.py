@@ -138,6 +138,24 @@ def test_cli_reports_a_broken_plugin_in_one_line_and_lists_skills_for_a_typo(tmp
     assert "'relay_push'" in res.output
 
 
+def test_doctor_lists_each_plugin_and_names_the_broken_one(tmp_path, monkeypatch) -> None:
+    from rich.console import Console
+
+    from dexmove_app.cli.doctor import _plugins_table
+    from dexmove_app.doctor import _plugins_report
+
+    install(tmp_path, monkeypatch, {SKILL_GROUP: {"broken": "plugin_nowhere_at_all:Skill",
+                                                  "relay_push": f"{HERE}:RelayPush"}})
+    report = _plugins_report()
+    skills = report["skills"]
+    assert skills["relay_push"] == {"ok": True, "problem": None}
+    assert not skills["broken"]["ok"] and "No module named 'plugin_nowhere_at_all'" in skills["broken"]["problem"]
+    console = Console(width=200, record=True)
+    console.print(_plugins_table({"plugins": report}))
+    text = console.export_text()
+    assert "relay_push" in text and "broken" in text and "plugin_nowhere_at_all" in text
+
+
 def test_a_plugin_move_skill_runs_with_skill_name_in_the_cli(tmp_path, monkeypatch) -> None:
     install(tmp_path, monkeypatch, {SKILL_GROUP: {"relay_push": f"{HERE}:RelayPush"}})
     res = runner.invoke(app, ["run", "move the book 5 cm forward", "--skill", "relay_push", "--max-attempts", "1",

@@ -280,7 +280,11 @@ def _optional_report() -> dict[str, dict[str, Any]]:
 def _plugins_report() -> dict[str, dict[str, dict[str, Any]]]:
     """Every installed plugin, imported: whether it can be used and, if not, why."""
     from skills.base import load_skill_plugins  # lazy: plugins import their own dependencies
-    from skills.plugins import PARSER_GROUP, SKILL_GROUP, entry_point_names  # lazy: the skills package loads its built-ins; only this report needs it
+    from skills.plugins import (  # lazy: the skills package loads its built-ins; only this report needs it
+        PARSER_GROUP,
+        SKILL_GROUP,
+        entry_point_names,
+    )
     from tasks.parsing.base import load_parser_plugins  # lazy: the task layer takes about 1 s to import
 
     out: dict[str, dict[str, dict[str, Any]]] = {}

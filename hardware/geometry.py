@@ -259,6 +259,11 @@ class Pose3D:
         """Heading (rad) of the frame's x axis on the table plane."""
         return yaw_of_mat(self.rotation)
 
+    @property
+    def tilt(self) -> float:
+        """Angle (rad) of the frame's z axis from the vertical: 0 upright, pi/2 lying on its side."""
+        return math.acos(max(-1.0, min(1.0, float(self.rotation[2, 2]))))
+
     def to_pose2d(self) -> Pose2D:
         return Pose2D(float(self.position[0]), float(self.position[1]), self.yaw)
 

@@ -14,7 +14,6 @@ skill stops instead of acting on garbage.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -97,8 +96,7 @@ class Observer:
         pose2d = obj.pose2d
         if not (np.isfinite(pose2d.x) and np.isfinite(pose2d.y) and np.isfinite(pose2d.yaw)):
             raise SensorDataError(f"tracker returned a non-finite pose for {self.object_name!r}; stopping")
-        tilt = float(math.acos(np.clip(obj.pose.rotation[2, 2], -1.0, 1.0)))
-        return ObjectReading(pose2d, tilt, bool(obj.lost))
+        return ObjectReading(pose2d, obj.pose.tilt, bool(obj.lost))
 
     def read_tactile(self) -> TactileFrame:
         """The four fingertips (through the watchdog); SensorDataError on NaN data."""

@@ -193,8 +193,7 @@ class TaskExecutor:
         out = {}
         for n in self.scene.object_names:
             obj = frame[n]
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(obj.pose.rotation[2, 2])))))
-            out[n] = Seen(obj.pose2d, tilt, bool(obj.lost))
+            out[n] = Seen(obj.pose2d, math.degrees(obj.pose.tilt), bool(obj.lost))
         return out
 
     def poses(self) -> dict[str, Pose2D]:

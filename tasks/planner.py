@@ -18,8 +18,9 @@ The search is best-first on (moves so far + objects still away from their target
 exists within that budget, :class:`~tasks.moves.PlanningError` (the task could not be done: exit 1) names
 each pending object, what blocks it, and what stopped the search (e.g. no free spot to park a blocker).
 
-:func:`next_move` is the first move of the plan from the current poses: the executor asks again after
-every move with the tracked poses, so an object that drifted is planned from where it really is.
+:func:`next_move` is the first move of the plan from the current poses. The executor follows a plan while
+its next move still fits the tracked poses (:func:`move_is_clear`) and plans again from the tracked poses
+otherwise, so an object that drifted is planned from where it really is.
 """
 
 from __future__ import annotations

@@ -81,11 +81,6 @@ def judge(scene: Scene, start: dict[str, Pose2D], final: dict[str, Pose2D], tilt
             "toppled": [n for n, r in objects.items() if r["status"] == "toppled"]}
 
 
-def _tilt_deg(rotation) -> float:
-    """Angle (deg) of an object's z axis from the vertical."""
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(rotation[2, 2])))))
-
-
 def _xyd(p: Pose2D) -> list[float]:
     return [round(p.x, 4), round(p.y, 4), round(math.degrees(p.yaw), 2)]
 
@@ -117,7 +112,7 @@ def run_task(task: RandomTask, sim_seed: int, skill: str | None = None,
             rec.update(executor_success=False, message=str(exc), steps=[], refused=True)
         rec["sim_s"] = round(rig.clock.now() - sim0, 3)
         final = {n: world.object_pose(n).to_pose2d() for n in task.scene.object_names}
-        tilt = {n: _tilt_deg(world.object_pose(n).rotation) for n in task.scene.object_names}
+        tilt = {n: math.degrees(world.object_pose(n).tilt) for n in task.scene.object_names}
     rec.update(judge(task.scene, start, final, tilt, goals, task.named))
     rec["wall_s"] = round(time.perf_counter() - wall0, 3)
     return rec
@@ -163,13 +158,14 @@ def run_random_desks(desks: int, seed: int = 0, out: str | Path = "runs/random_d
                 "skill_options": skill_options or {}}
     store = ResultsFile.open(out / "results.jsonl", identity)
     done = dict(store.done)
+    by_key = {t.key: t for t, _ in tasks}
     todo = [(t, s, skill, skill_options or {}) for t, s in tasks if t.key not in done]
 
     def finished(rec: dict[str, Any]) -> None:
         done[rec["key"]] = rec
         store.append(rec)
         if not rec["success"]:
-            _write_failure(out / "failures", next(t for t, _ in tasks if t.key == rec["key"]), rec)
+            _write_failure(out / "failures", by_key[rec["key"]], rec)
         if on_task is not None:
             on_task(len(done), len(tasks), rec)
 

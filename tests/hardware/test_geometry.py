@@ -95,3 +95,18 @@ def test_rot_z_and_yaw():
 def test_pose3d_rejects_zero_quaternion():
     with pytest.raises(ValueError, match="quaternion"):
         Pose3D(np.zeros(3), np.zeros(4))
+
+
+def test_pose3d_tilt_is_the_z_axis_angle_from_vertical():
+    import math
+
+    import numpy as np
+
+    from hardware.geometry import Pose3D
+
+    assert Pose3D.identity().tilt == 0.0
+    half = math.sqrt(0.5)
+    on_side = Pose3D(np.zeros(3), np.array([half, half, 0.0, 0.0]))  # 90 deg about x
+    assert on_side.tilt == pytest.approx(math.pi / 2)
+    upside_down = Pose3D(np.zeros(3), np.array([0.0, 1.0, 0.0, 0.0]))
+    assert upside_down.tilt == pytest.approx(math.pi)

@@ -214,6 +214,9 @@ class SafeArm(_Guard, Arm):
     def _command(self, pose: Pose3D) -> Pose3D:  # command_wrist_pose is overridden whole
         return self.inner.command_wrist_pose(pose)
 
+    def reachable(self, pose: Pose3D) -> bool:
+        return self.workspace.contains(pose.position) and self.inner.reachable(pose)
+
     def read_state(self) -> ArmState:
         return self.inner.read_state()
 

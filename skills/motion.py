@@ -27,7 +27,7 @@ def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, to
     step; when it says so, the wrist holds where it is and the move ends (not arrived)."""
     if hand_targets_rad is not None:
         rig.hand.command_positions(hand_targets_rad)
-    rig.arm.command_wrist_pose(target)
+    target = rig.arm.command_wrist_pose(target)  # what was applied: an arm may clamp a target it cannot reach
     t_end = rig.clock.now() + timeout_s
     while rig.clock.now() < t_end:
         rig.clock.sleep(CONTROL_PERIOD_S)

@@ -144,6 +144,10 @@ class SynthConfig:
     """Appx. A.5.3: finger joints locked after contact; only the wrist moves."""
     keep_rejected: bool = False
     """Store replays that missed the target too (``success`` False)."""
+    arm_reach: bool = False
+    """Keep only plans the FR3 at its default base can follow (every ``ARM_REACH_STRIDE``-th wrist pose
+    within its joint limits and clear of the table; :mod:`hardware.arm_reach`). Off: the floating wrist's
+    workspace box only (the datasets shipped so far)."""
 
     def __post_init__(self) -> None:
         c, d, t = self.contact, self.directions, self.targets

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 
+from hardware.arm_reach import ArmReach
 from hardware.geometry import mat_to_rot6d, quat_to_mat, rot_z
+from hardware.models.fr3_ik import rest_posture
+from hardware.sim.config import WorldConfig
 
 from ..data.schema import POINT_CLOUD_SIZE
 from ..data.store import Episode
@@ -23,10 +26,10 @@ from ..hand_model.ik import HandIK
 from .config import SynthConfig
 from .contact import Contact, establish_contacts
 from .directions import feasible_directions
-from .instances import ObjectInstance, draw_instance
+from .instances import TABLE_SIZE_M, ObjectInstance, draw_instance
 from .replay import replay
 from .simulation import UnitWorld
-from .trajectory import Target, plan_episode, sample_target, within_limits
+from .trajectory import Target, arm_can_follow, plan_episode, sample_target, within_limits
 
 STAGES = ("instance", "contact", "directions", "plan", "replay")
 
@@ -51,6 +54,21 @@ def _ik() -> HandIK:
     return _IK
 
 
+_REACH: ArmReach | None = None
+
+
+def _arm_reach() -> ArmReach:
+    """The worker's FR3 reachability check (the simulated rig's default arm, rest posture at its home wrist
+    pose; built once per process)."""
+    global _REACH
+    if _REACH is None:
+        world = WorldConfig()
+        fr3 = world.fr3_for(TABLE_SIZE_M)
+        rest = rest_posture(fr3, world.home_wrist_pose)
+        _REACH = ArmReach(replace(fr3, rest_rad=tuple(rest.q_rad.tolist())), world.arm_reach)
+    return _REACH
+
+
 def point_cloud(rng: np.random.Generator, inst: ObjectInstance, target: Target) -> np.ndarray:
     """(N, 3) object surface points in the table frame at the episode's start pose (D)."""
     pts = inst.geometry.sample_surface(rng, POINT_CLOUD_SIZE)
@@ -73,6 +91,7 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
     inst = draw_instance(rng, config.objects, seed)
     uw = UnitWorld(inst)
     ik = _ik()
+    reach = _arm_reach() if config.arm_reach else None
     secs["instance"] += time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -108,6 +127,9 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
                     continue
                 if not within_limits(plan.qpos, uw.world.config.workspace, uw.world.config.arm_limits):
                     counts["plans_workspace"] += 1
+                    continue
+                if reach is not None and not arm_can_follow(plan.qpos, reach):
+                    counts["plans_arm_reach"] += 1
                     continue
                 t0 = time.perf_counter()
                 rep = replay(uw, plan, goal, config.replay, allow_abort=not config.keep_rejected)

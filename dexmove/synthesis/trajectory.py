@@ -185,6 +185,26 @@ def force_surrogate(inst: ObjectInstance, path: np.ndarray, tips: np.ndarray) ->
     return np.maximum(0.0, R_TIP - dist)
 
 
+ARM_REACH_STRIDE = 5
+"""With ``SynthConfig.arm_reach``, every this-many-th frame of a plan's wrist path is checked (and the last)."""
+
+
+def arm_can_follow(qpos: np.ndarray, reach) -> bool:
+    """Can the arm behind ``reach`` (a :class:`hardware.arm_reach.ArmReach`) hold the wrist path of ``qpos``
+    (T, 7 + 16: wrist position, quaternion, fingers)? Checked every :data:`ARM_REACH_STRIDE` frames,
+    warm-started along the path from the rest posture."""
+    frames = list(range(0, len(qpos), ARM_REACH_STRIDE))
+    if frames[-1] != len(qpos) - 1:
+        frames.append(len(qpos) - 1)
+    reach.reset()
+    for t in frames:
+        chk = reach.check(Pose3D(qpos[t, :3].astype(float), qpos[t, 3:7].astype(float)))
+        if not chk.reachable:
+            return False
+        reach.reset(chk.q_rad)
+    return True
+
+
 def within_limits(qpos: np.ndarray, workspace: WorkspaceBounds, limits: ArmLimits, slack: float = 0.9) -> bool:
     """The wrist trajectory stays in the workspace box and under ``slack`` x the arm's speed limits."""
     pos = qpos[:, :3]

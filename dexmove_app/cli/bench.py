@@ -10,6 +10,7 @@ from rich.progress import Progress, TextColumn, TimeElapsedColumn
 from hardware.errors import ConfigError
 
 from ._common import console, err_console, log_command_start, print_json, run_cli, working
+from .run import ArmOpt
 
 app = typer.Typer(help="Benchmarks: the simulator, synthesis, the networks' latency, the tactile pipeline, the "
                        "parser, the Allegro driver, evaluation, perception and tasks; each states its goal.",
@@ -24,9 +25,10 @@ def sim(
     camera_frames: Annotated[int, typer.Option(help="Frames per camera for the fps figure (0 skips cameras).")] = 5,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
-    """Physics steps/s and real-time factors, with and without tactile + tracking at 30 Hz; camera fps apart.
+    """Physics steps/s and real-time factors, with and without tactile + tracking at 30 Hz, on the floating
+    wrist and on the FR3; camera fps apart.
 
-    Goals on a 2-core CPU: physics alone >= 20x real time; with sensors >= 3x.
+    Goals on a 2-core CPU: physics alone >= 20x real time; with sensors >= 3x; on the FR3 with sensors >= 10x.
 
     Examples:
       dexmove bench sim --json
@@ -45,6 +47,9 @@ def sim(
     console.print(f"with tactile + tracking at 30 Hz: {res['realtime_factor_with_sensors']:.1f}x real time")
     for k, v in res["camera_fps"].items():
         console.print(f"camera {k}: {v:.1f} fps (colour + depth + segmentation)")
+    arm = res["arm"]
+    console.print(f"on the FR3 ({arm['arm_dof']} joints, servo IK at 30 Hz): physics {arm['realtime_factor']:.1f}x, "
+                  f"with tactile + tracking {arm['realtime_factor_with_sensors']:.1f}x real time")
 
 
 @app.command("synth")
@@ -312,6 +317,7 @@ def tasks_bench(
                                           "(scene + layout of each failed task, for dexmove tidy).")]
     = "runs/random_desks",
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    arm: ArmOpt = "floating",
 ) -> None:
     """Run tasks end to end in simulation, a fresh rig each: the command set, or --random N desks.
 
@@ -324,10 +330,12 @@ def tasks_bench(
     Examples:
       dexmove bench tasks --skill single_contact_push --json
       dexmove bench tasks --random 100 --seed 0 --workers 2 --json
+      dexmove bench tasks --arm fr3 --json
     """
-    log_command_start(config={"skill": skill, "limit": limit, "random": random, "seed": seed, "workers": workers})
+    log_command_start(config={"skill": skill, "limit": limit, "random": random, "seed": seed, "workers": workers,
+                              "arm": arm})
     if random is not None:
-        _random_desks(random, seed, workers, commands, out, skill, json_out)
+        _random_desks(random, seed, workers, commands, out, skill, json_out, arm)
         return
     from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         SimRigSettings,
@@ -340,7 +348,7 @@ def tasks_bench(
 
     with Progress(console=err_console, transient=True) as bar:
         job = bar.add_task("commands", total=None)
-        res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(cameras=False), scene=scene)[1],
+        res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(cameras=False, arm=arm), scene=scene)[1],
                                   config=ExecutorConfig(skill=skill), limit=limit,
                                   progress=lambda i, n, row: bar.update(job, completed=i, total=n))
     if json_out:
@@ -353,7 +361,7 @@ def tasks_bench(
 
 
 def _random_desks(desks: int, seed: int, workers: int, commands: int, out: str, skill: str | None,
-                  json_out: bool) -> None:
+                  json_out: bool, arm: str) -> None:
     from ..benchmarks.random_desks import (
         run_random_desks,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
@@ -365,7 +373,7 @@ def _random_desks(desks: int, seed: int, workers: int, commands: int, out: str, 
         def progress(done: int, total: int, rec: dict) -> None:
             bar.update(job, completed=done, total=total, last=f"{rec['key']}: {'ok' if rec['success'] else 'FAILED'}")
 
-        res = run_random_desks(desks, seed, out, workers, commands, skill, on_task=progress)
+        res = run_random_desks(desks, seed, out, workers, commands, skill, on_task=progress, arm=arm)
     if json_out:
         print_json(res)
         return

@@ -14,6 +14,7 @@ from rich.markdown import Markdown
 from rich.table import Table
 
 from hardware.errors import ConfigError
+from hardware.interfaces.arm import ArmKind as Arm
 from hardware.scene.loader import Friction
 from skills.move_goal import SuccessRule
 
@@ -55,6 +56,8 @@ def eval_cmd(
                                                                         "trials that failed only.")] = False,
     rerun: Annotated[Path | None, typer.Option("--rerun", help="A rerun recording (.rrd) of the trials, one subtree "
                                                                "per trial (`dexmove replay FILE`).")] = None,
+    arm: Annotated[Arm, typer.Option(help="What carries the hand: floating (a free wrist) or fr3 (the Franka "
+                                          "arm through IK; reach, link contacts and joint speeds reported).")] = "floating",
 ) -> None:
     """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
 
@@ -90,7 +93,7 @@ def eval_cmd(
         raise ConfigError(f"--rerun {rerun}: the name must end in .rrd")
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
                      objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,
-                     method_options={} if timeout_s is None else {"timeout_s": timeout_s})
+                     method_options={} if timeout_s is None else {"timeout_s": timeout_s}, arm=arm)
     log_command_start(seed=seed, config=cfg)
     n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)
     err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials "
@@ -129,6 +132,12 @@ def _print_report(report: dict[str, Any]) -> None:
     console.print(table)
     if report["resumed_trials"]:
         console.print(f"{report['resumed_trials']} trial(s) read back from the results file")
+    arm = report.get("arm_summary")
+    if arm:
+        console.print(f"FR3 arm: {arm['trials_with_link_contacts']}/{arm['trials']} trials with an arm link touching an "
+                      f"object or the table, {arm['trials_with_limit_hits']} with a joint at a limit, "
+                      f"{arm['trials_with_reach_clamps']} with unreachable wrist targets clamped; peak joint speed "
+                      f"{arm['peak_joint_speed_rad_s']:.2f} rad/s ({100 * arm['peak_joint_speed_fraction']:.0f} % of the limit)")
 
 
 @app.command("methods")

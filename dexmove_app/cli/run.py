@@ -13,6 +13,7 @@ import typer
 from rich.text import Text
 
 from hardware.errors import ConfigError
+from hardware.interfaces.arm import ArmKind
 
 from ..events import event_lines, log_event
 from ._common import console, err_console, log_command_start, print_json, run_cli
@@ -32,6 +33,9 @@ SkillOpt = Annotated[str | None, typer.Option(
     "--skill", help="Skill that moves the objects (default: move_object_to_pose, DexMove, the task layer's DEFAULT_SKILL; single_contact_push for the faster pusher, or an installed plugin's move skill: docs/plugins.md).")]
 AttemptsOpt = Annotated[int, typer.Option("--max-attempts", help="Failed moves allowed per object before giving up.")]
 SeedOpt = Annotated[int, typer.Option(help="Simulation seed.")]
+ArmOpt = Annotated[ArmKind, typer.Option(
+    "--arm", help="Simulation: what carries the hand, floating (a free wrist) or fr3 (the Franka arm through IK, "
+                  "targets it cannot reach clamped).")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print goals and results as JSON.")]
 
 
@@ -47,7 +51,7 @@ class TaskRig:
 
 @contextmanager
 def build_task_rig(scene: Any, sim: bool, hardware: Path | None, seed: int, video: Path | None = None,
-                   rerun: Path | None = None, name: str = "") -> Iterator[TaskRig]:
+                   rerun: Path | None = None, name: str = "", arm: ArmKind = "floating") -> Iterator[TaskRig]:
     """A connected rig on ``scene`` (a Scene): simulated by default, without cameras (the skill perceives the
     object from its scene model at the tracked pose); ``video`` and ``rerun`` watch the run without taking part
     (:mod:`dexmove_app.viz`). The events are printed as they come."""
@@ -67,7 +71,7 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, seed: int, vide
     elif not sim:
         raise ConfigError("--no-sim needs --hardware CONFIG (the real robot); without it DexMove simulates")
     else:
-        world, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=False), scene=scene)
+        world, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=False, arm=arm), scene=scene)
     watch = make_watch(world, rig.scene, video, None, rerun, forward=print_event, recording_name=name)
     with rig, watch.attached(rig):
         yield TaskRig(rig, world, watch)
@@ -122,6 +126,7 @@ def run(
     skill: SkillOpt = None,
     max_attempts: AttemptsOpt = 3,
     seed: SeedOpt = 0,
+    arm: ArmOpt = "floating",
     video: VideoOpt = None,
     rerun: RerunOpt = None,
     json_out: JsonOpt = False,
@@ -138,12 +143,12 @@ def run(
       dexmove run "hand the drill to bob grip first" --scene workshop --video out/handover.mp4
       dexmove run "move the book 10 cm forward" --rerun out/book.rrd
     """
-    _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun, json_out)
+    _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun, json_out, arm)
 
 
 @run_cli
 def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun,
-         json_out) -> None:
+         json_out, arm="floating") -> None:
     from hardware.sim import ViewCamera  # lazy: only this command needs it (`dexmove --help` stays fast)
     from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         ExecutorConfig,
@@ -158,7 +163,7 @@ def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attemp
     config = ExecutorConfig(skill=skill, max_attempts=max_attempts)
     log_command_start(seed=seed, config={"text": text, "scene": scene_obj.name, "parser": parser, "executor": config,
                                          "hardware": hardware})
-    with build_task_rig(scene_obj, sim, hardware, seed, video, rerun, name=f"dexmove run: {text}") as t:
+    with build_task_rig(scene_obj, sim, hardware, seed, video, rerun, name=f"dexmove run: {text}", arm=arm) as t:
         image = None
         if parser == "llm" and t.world is not None:  # the image-text parser sees the elbow view, not a rig camera
             with ViewCamera(t.world, "elbow") as view:

@@ -11,6 +11,7 @@ import typer
 from hardware.errors import ConfigError
 
 from ._common import console, err_console, log_command_start, print_json, run_cli
+from .run import ArmOpt
 
 app = typer.Typer(help="The MuJoCo tabletop world and the simulated (dry-run) rig.", no_args_is_help=True)
 
@@ -61,12 +62,14 @@ def view(
     scene: SceneArg = None,
     snapshot: Annotated[Path | None, typer.Option(help="Write a PNG panel of the simulated cameras (colour, depth, "
                                                         "segmentation) instead of opening the viewer.")] = None,
+    arm: ArmOpt = "floating",
 ) -> None:
     """Open the MuJoCo viewer when a display exists; otherwise (or with --snapshot) save camera PNGs.
 
     Examples:
       dexmove sim view
       dexmove sim view fric_b --snapshot out/fric_b.png
+      dexmove sim view --arm fr3 --snapshot out/fr3.png
     """
     from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         SimRigSettings,
@@ -74,7 +77,7 @@ def view(
     )
 
     has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    world, rig = build_sim_rig(SimRigSettings(scene=scene, cameras=True))
+    world, rig = build_sim_rig(SimRigSettings(scene=scene, cameras=True, arm=arm))
     world.advance(0.2)
     if snapshot is None and has_display:
         import mujoco.viewer  # lazy: only this command needs it (`dexmove --help` stays fast)

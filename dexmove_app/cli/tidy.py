@@ -9,6 +9,7 @@ import typer
 
 from ._common import console, log_command_start, print_json, run_cli
 from .run import (
+    ArmOpt,
     AttemptsOpt,
     HardwareOpt,
     JsonOpt,
@@ -31,6 +32,7 @@ def tidy(
     skill: SkillOpt = None,
     max_attempts: AttemptsOpt = 3,
     seed: SeedOpt = 0,
+    arm: ArmOpt = "floating",
     plan_only: Annotated[bool, typer.Option("--plan-only", help="Print the ordered moves; move nothing.")] = False,
     video: VideoOpt = None,
     rerun: RerunOpt = None,
@@ -48,11 +50,11 @@ def tidy(
       dexmove tidy tasks/data/desk_tidy.yaml --plan-only
       dexmove tidy tasks/data/desk_tidy.yaml --video out/tidy.mp4 --rerun out/tidy.rrd
     """
-    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out)
+    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out, arm)
 
 
 @run_cli
-def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out) -> None:
+def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out, arm="floating") -> None:
     from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         ExecutorConfig,
         SceneState,
@@ -72,6 +74,6 @@ def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, re
         return
     config = ExecutorConfig(skill=skill, max_attempts=max_attempts)
     log_command_start(seed=seed, config={"layout": str(layout), "executor": config, "hardware": hardware})
-    with build_task_rig(lay.scene, sim, hardware, seed, video, rerun, name=f"dexmove tidy {layout}") as t:
+    with build_task_rig(lay.scene, sim, hardware, seed, video, rerun, name=f"dexmove tidy {layout}", arm=arm) as t:
         report = run_tidy(t.rig, lay, config, t.watch.task_event)
     report_and_exit(lay.goals(), report, json_out)

@@ -41,9 +41,11 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from hardware.errors import ConfigError
+from hardware.interfaces.arm import ArmKind
 from hardware.scene import CylinderObject, Scene
 from hardware.scene.loader import FRICTION_SCENES, Friction
 from hardware.sim import SimRigSettings, build_sim_rig
+from hardware.sim.arm_servo import ArmWatch
 from skills.move_goal import MoveGoal, SuccessRule, is_success
 
 from ..rig import load_scene_arg
@@ -122,6 +124,9 @@ class EvalConfig:
     tracker_yaw_noise_rad: float = 0.0
     tracker_dropout_prob: float = 0.0
     tactile_noise_std: float = 0.0
+    arm: ArmKind = "floating"
+    """``floating`` wrist or the ``fr3`` arm (its reachability clamps, link contacts and joint speeds are
+    then measured per trial)."""
 
     def __post_init__(self) -> None:
         if self.friction not in FRICTION_SCENES:
@@ -161,14 +166,16 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
     settings = SimRigSettings(seed=trial.sim_seed, cameras=False, tactile_noise_std=cfg.tactile_noise_std,
                               tracker_position_noise_m=cfg.tracker_position_noise_m,
                               tracker_yaw_noise_rad=cfg.tracker_yaw_noise_rad,
-                              tracker_dropout_prob=cfg.tracker_dropout_prob)
+                              tracker_dropout_prob=cfg.tracker_dropout_prob, arm=cfg.arm)
     world, rig = build_sim_rig(settings, scene=trial_scene(scene, trial, cfg.trial.clutter))
     collided: list[str] = []
     steps = [0]
+    arm_watch = ArmWatch(world)
 
     def watch(event: Any) -> None:
         if event.kind == "step":
             steps[0] += 1
+            arm_watch.observe()
             if not collided:
                 hits = world.self_collisions(min_penetration_m=5e-4)
                 collided.extend(f"{a}/{b}" for a, b, _ in hits)
@@ -214,7 +221,10 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
         "self_collision": self_collision, "self_collision_pairs": collided[:4], "sim_time_s": round(duration, 3),
         "control_steps": steps[0], "wall_s": round(time.perf_counter() - wall0, 3),
         "metrics": {k: v for k, v in metrics.items() if isinstance(v, bool | int | float | str) or v is None},
+        "arm": cfg.arm,
     }
+    if world.arm_servo is not None:
+        record.update(arm_watch.summary(), arm_reach_clamps=rig.arm.reach.clamps)
     if "video" in files:
         record["video"] = str(files["video"])
     return record
@@ -280,7 +290,7 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
     report: dict[str, Any] = {
         "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None
         else None, "seed": cfg.seed, "trials_per_object": cfg.trials, "success_rule": cfg.success_rule,
-        "clutter": cfg.trial.clutter, "resumed_trials": len(trials) - len(todo),
+        "clutter": cfg.trial.clutter, "arm": cfg.arm, "resumed_trials": len(trials) - len(todo),
     }
     report.update(summarize(records))
     if recording is not None:

@@ -49,4 +49,23 @@ def summarize(trials: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     out = _cell(rows)
     names = list(dict.fromkeys(t["object"] for t in rows))
     out["per_object"] = {name: _cell([t for t in rows if t["object"] == name]) for name in names}
+    arm = arm_summary(rows)
+    if arm is not None:
+        out["arm_summary"] = arm
     return out
+
+
+def arm_summary(rows: list[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """Over the trials run on the FR3: how many had an arm link touching an object or the table, a joint at
+    a limit, a clamped (unreachable) wrist command; the peak joint speed. None when none ran on the arm."""
+    arm = [t for t in rows if "arm_link_contacts" in t]
+    if not arm:
+        return None
+    return {
+        "trials": len(arm),
+        "trials_with_link_contacts": sum(1 for t in arm if t["arm_link_contacts"] > 0),
+        "trials_with_limit_hits": sum(1 for t in arm if t["arm_limit_hits"] > 0),
+        "trials_with_reach_clamps": sum(1 for t in arm if t.get("arm_reach_clamps", 0) > 0),
+        "peak_joint_speed_rad_s": max(t["arm_peak_joint_speed_rad_s"] for t in arm),
+        "peak_joint_speed_fraction": max(t["arm_peak_joint_speed_fraction"] for t in arm),
+    }

@@ -16,18 +16,23 @@ Errors: a reflex or network error from franky latches the stop and raises
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 from types import ModuleType
 
 import numpy as np
 
+from ..arm_reach import ArmReach, ArmReachConfig
 from ..errors import ConfigError, DeviceError, StaleSensorError
 from ..geometry import Pose3D
 from ..interfaces import Arm
 from ..interfaces.arm import ArmLimits, WorkspaceBounds
+from ..models.fr3_ik import Fr3IkConfig
 from ..optional import require
 from ..types import ArmState
+
+logger = logging.getLogger(__name__)
 
 
 def to_xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -54,6 +59,10 @@ class FrankaConfig:
     limits: ArmLimits = field(default_factory=ArmLimits)
     stale_after_s: float = 0.1
     recover_on_connect: bool = True
+    reach: ArmReachConfig | None = field(default_factory=ArmReachConfig)
+    """The reachability check every wrist target passes before it is sent (:mod:`hardware.arm_reach`, the
+    same as the simulated FR3's): a target the arm cannot hold within the joint limits and clear of the
+    table is clamped to the nearest reachable pose on the way, or refused (``mode="refuse"``). None: off."""
 
     def __post_init__(self) -> None:
         if not 0 < self.relative_dynamics_factor <= 1:
@@ -73,6 +82,10 @@ class FrankaArm(Arm):
         self._target: Pose3D | None = None
         self._T_base_table = self.config.base_in_table.inverse()
         self._T_wrist_ee = self.config.wrist_in_flange.inverse()
+        self.reach: ArmReach | None = None
+        if self.config.reach is not None:
+            ik = Fr3IkConfig.for_rig(self.config.base_in_table, self.config.wrist_in_flange)
+            self.reach = ArmReach(ik, self.config.reach)
 
     # ------------------------------------------------------------------ lifecycle
     def _connect(self) -> None:
@@ -89,6 +102,13 @@ class FrankaArm(Arm):
                               "brakes are open") from e
         self.robot = robot
         self._target = None
+        if self.reach is not None:
+            ee = robot.current_cartesian_state.pose.end_effector_pose
+            start = self.reach.start_at(self.flange_to_table(Pose3D(np.asarray(ee.translation, float),
+                                                                    from_xyzw(ee.quaternion))))
+            if not start.reachable:
+                logger.warning("Franka %r: the IK model puts the measured wrist pose %s from anything it reaches: "
+                               "check base_in_table and wrist_in_flange", self.name, start.describe())
 
     def _close(self) -> None:
         try:
@@ -124,8 +144,13 @@ class FrankaArm(Arm):
         return DeviceError(f"Franka {self.name!r}: {what} failed ({type(e).__name__}: {e}); the arm is stopped, "
                            "call recover() after checking the robot")
 
+    def reachable(self, pose: Pose3D) -> bool:
+        return super().reachable(pose) and (self.reach is None or self.reach.reachable(pose))
+
     def _command(self, pose: Pose3D) -> Pose3D:
         fr = self._franky
+        if self.reach is not None:
+            pose, _ = self.reach.apply(pose, f"Franka {self.name!r}")
         T = self.table_to_flange(pose)
         motion = fr.CartesianMotion(fr.Affine(T.position, to_xyzw(T.quat)), fr.ReferenceType.Absolute)
         try:

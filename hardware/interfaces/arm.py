@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -16,6 +17,11 @@ from ..errors import ConfigError, SafetyError
 from ..geometry import Pose3D
 from ..types import ArmState
 from .base import Actuator
+
+ArmKind = Literal["floating", "fr3"]
+"""What carries the hand in simulation: ``floating`` - a speed-limited free wrist (mocap + weld), fast,
+reaches anywhere; ``fr3`` - the Franka FR3 with the hand on its flange, driven by differential IK and
+joint servos (:mod:`hardware.sim.arm_servo`)."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,12 @@ class Arm(Actuator):
         self.require_ready()
         self.workspace.check(pose.position, f"{type(self).__name__} {self.name!r}")
         return self._command(pose)
+
+    def reachable(self, pose: Pose3D) -> bool:
+        """Could the arm hold the wrist at ``pose`` (table frame)? The workspace box here; arms with a
+        kinematic model (the FR3, real or simulated) also check their joint limits and links
+        (:mod:`hardware.arm_reach`). A query: nothing moves and nothing is counted."""
+        return self.workspace.contains(pose.position)
 
     @abc.abstractmethod
     def _command(self, pose: Pose3D) -> Pose3D:

@@ -2,7 +2,8 @@
 
 Element names (unique): table surface geoms ``table_<i>`` / ``patch_<name>_<i>``, object bodies
 ``obj_<name>`` with free joints ``obj_<name>_free`` and geoms ``obj_<name>_<k>``, the commanded wrist
-``wrist_target`` (mocap), the hand (see :mod:`hardware.models.allegro_hand`) welded to it, cameras by name.
+``wrist_target`` (mocap), the hand (see :mod:`hardware.models.allegro_hand`) welded to it (``arm: floating``) or
+on the FR3's flange through the mount ``fr3_mount`` (``arm: fr3``, see :mod:`hardware.models.fr3`), cameras by name.
 
 **Surfaces and friction.** The table top is tiled into box geoms so that each friction patch (the
 paper's Fric. B tape strips) is its own geom, flush with the top (z = 0), with no second surface under
@@ -27,6 +28,7 @@ from ..models.allegro_hand import (
     COLLIDE_SURFACE,
     add_allegro_hand,
 )
+from ..models.fr3 import build_fr3
 from ..scene.schema import combine_friction
 from .config import CameraSpec, WorldConfig, default_cameras, object_body_name
 from .markers import add_marker_plates
@@ -227,22 +229,25 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
                               condim=config.object_condim,
                               friction=[f, f, config.torsional_friction_m, 0.0001, 0.0001])
 
-    # Commanded wrist (mocap) and the hand welded to it.
+    # Commanded wrist (mocap); the hand welded to it (floating) or on the FR3's flange.
     home = config.home_wrist_pose
     target = wb.add_body(name="wrist_target", mocap=True, pos=list(home.position), quat=list(home.quat))
     target.add_site(name="wrist_target_site", size=[0.006, 0, 0], rgba=[0, 1, 0, 0.5])
-    root = add_allegro_hand(spec, wb, config.hand)
-    root.pos = list(home.position)
-    root.quat = list(home.quat)
-    root.add_freejoint(name="hand_free")
+    if config.arm == "fr3":
+        root = _add_arm_and_hand(spec, config)
+    else:
+        root = add_allegro_hand(spec, wb, config.hand)
+        root.pos = list(home.position)
+        root.quat = list(home.quat)
+        root.add_freejoint(name="hand_free")
+        weld = spec.add_equality(name="wrist_weld", type=mujoco.mjtEq.mjEQ_WELD, name1="wrist_target",
+                                 name2="hand_root", objtype=mujoco.mjtObj.mjOBJ_BODY)
+        weld.solref = list(config.wrist_weld_solref)
+        # anchor (3), relative position (3), relative quaternion (4), torque scale: hand frame == wrist target
+        data = np.zeros(len(weld.data))
+        data[6], data[10] = 1.0, 1.0
+        weld.data = data
     root.add_site(name="wrist", size=[0.005, 0, 0], rgba=[0, 1, 0, 1])
-    weld = spec.add_equality(name="wrist_weld", type=mujoco.mjtEq.mjEQ_WELD, name1="wrist_target",
-                             name2="hand_root", objtype=mujoco.mjtObj.mjOBJ_BODY)
-    weld.solref = list(config.wrist_weld_solref)
-    # anchor (3), relative position (3), relative quaternion (4), torque scale: hand frame == wrist target
-    data = np.zeros(len(weld.data))
-    data[6], data[10] = 1.0, 1.0
-    weld.data = data
     # Hand links that touch by construction (not a self-collision): thumb base/proximal against the palm.
     if config.hand.self_collision:
         for a, b in (("palm", "th_proximal"), ("palm", "th_medial"), ("ff_base", "mf_base"),
@@ -256,6 +261,32 @@ def build_world_spec(scene: Scene, config: WorldConfig) -> mujoco.MjSpec:
     if markers is not None:
         add_marker_plates(spec, markers)
     return spec
+
+
+MOUNT_MASS_KG = 0.2
+"""The adapter plate between flange and hand (aluminium, about 80 mm across and 20 mm thick)."""
+
+
+def _add_arm_and_hand(spec: mujoco.MjSpec, config: WorldConfig):
+    """The FR3 at its base pose with the mount and the hand on its flange; returns ``hand_root``.
+
+    The arm and its load are gravity-compensated (``gravcomp``), as the FR3's controller does with the
+    hand's mass configured; the fingers are not (as on the floating wrist).
+    """
+    fr3 = config.fr3
+    build = build_fr3(spec, fr3.arm)
+    for name in build.link_names[1:]:
+        spec.body(name).gravcomp = 1.0
+    build.flange.gravcomp = 1.0
+    mount = fr3.mount.wrist_in_flange()
+    plate = build.flange.add_body(name=f"{fr3.arm.prefix}mount", pos=list(mount.position), quat=list(mount.quat),
+                                  gravcomp=1.0)
+    half = fr3.mount.length_m / 2
+    plate.add_geom(name=f"{fr3.arm.prefix}mount_plate", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                   size=[fr3.mount.radius_m, half, 0], pos=[0, 0, -half], mass=MOUNT_MASS_KG,
+                   rgba=list(fr3.arm.rgba_joint), contype=fr3.arm.contype, conaffinity=fr3.arm.conaffinity)
+    spec.add_exclude(name=f"{build.link_names[-1]}__mount", bodyname1=build.link_names[-1], bodyname2=plate.name)
+    return add_allegro_hand(spec, plate, config.hand)
 
 
 def apply_com_offsets(spec: mujoco.MjSpec, model: mujoco.MjModel, scene: Scene) -> bool:

@@ -2,15 +2,33 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import get_args
 
 import numpy as np
 
 from .. import allegro
+from ..arm_reach import ArmReachConfig
 from ..control import CONTROL_HZ
 from ..geometry import Pose3D
-from ..interfaces.arm import ArmLimits, WorkspaceBounds
+from ..interfaces.arm import ArmKind, ArmLimits, WorkspaceBounds
 from ..models.allegro_hand import HandModelConfig
+from ..models.fr3 import Fr3Config
+from ..models.fr3_ik import Fr3IkConfig
+
+ARM_KINDS: tuple[str, ...] = get_args(ArmKind)
+
+FR3_BASE_IN_TABLE_M = (-0.70, 0.0, 0.0)
+"""Default FR3 base (link0 mounting face) in the table frame (m): on the robot's side (-x), at the table
+top's level, 20 cm behind the near edge of the built-in 1.0 m table, 35 cm behind the home wrist pose. Nearer
+the table the home pose folds the elbow to its limit (joint 4 within 0.03 rad of it at 10 cm behind the
+edge); from here the arm holds the hand fingers-down out to x = about 0.05 m, the near half of the built-in
+table (``dexmove bench reach``). A per-rig calibration value: set ``WorldConfig.fr3``."""
+
+
+def default_fr3() -> Fr3IkConfig:
+    """The FR3 at :data:`FR3_BASE_IN_TABLE_M`, default mount and IK settings."""
+    return Fr3IkConfig(arm=Fr3Config(base_position_m=FR3_BASE_IN_TABLE_M))
 
 
 @dataclass(frozen=True)
@@ -73,6 +91,14 @@ class WorldConfig:
     torsional_friction_m: float = 0.005
     """Torsional friction coefficient (m) used when ``object_condim`` >= 4."""
     solver_iterations: int = 30
+    arm: ArmKind = "floating"
+    fr3: Fr3IkConfig = field(default_factory=default_fr3)
+    """The arm, its mount and IK when ``arm == "fr3"`` (its table box is replaced by the scene's table)."""
+    arm_reach: ArmReachConfig = field(default_factory=ArmReachConfig)
+    """The FR3's reachability check on every wrist command (clamp or refuse)."""
+    arm_ik_substeps: int | None = None
+    """Physics steps per IK tick of the simulated FR3 (joint targets are interpolated in between);
+    None: ``substeps`` (one tick per control period, 30 Hz)."""
 
     @property
     def timestep_s(self) -> float:
@@ -86,6 +112,15 @@ class WorldConfig:
             )
         if len(self.home_hand_rad) != allegro.NUM_JOINTS:
             raise ValueError(f"WorldConfig.home_hand_rad needs {allegro.NUM_JOINTS} values")
+        if self.arm not in ARM_KINDS:
+            raise ValueError(f"WorldConfig.arm must be one of {list(ARM_KINDS)}, got {self.arm!r}")
+        if self.arm_ik_substeps is not None and self.arm_ik_substeps < 1:
+            raise ValueError(f"WorldConfig.arm_ik_substeps must be >= 1, got {self.arm_ik_substeps}")
+
+    def fr3_for(self, table_size_m: tuple[float, float]) -> Fr3IkConfig:
+        """The FR3 IK config with the scene's table top (extents m) as its collision box."""
+        return replace(self.fr3, table_size_m=tuple(float(v) for v in table_size_m),
+                       table_thickness_m=self.table_thickness_m)
 
 
 def object_body_name(name: str) -> str:

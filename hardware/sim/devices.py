@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ..arm_reach import ArmReach
 from ..errors import DeviceError
 from ..geometry import Pose3D, axis_angle_to_quat, quat_mul
 from ..interfaces import Arm, Clock, DepthCamera, Hand, ObjectTracker, TactileSensor
@@ -70,15 +71,31 @@ class _Stallable:
 
 
 class SimArm(Arm):
-    """The floating wrist: a mocap target, moved at bounded speed, welded to the hand."""
+    """The wrist servo: the floating wrist (a mocap target moved at bounded speed, welded to the hand) or
+    the FR3 (the same speed-limited target through IK and joint servos). On the FR3 every target first
+    passes the reachability check the real driver runs (:mod:`hardware.arm_reach`): clamped to the nearest
+    reachable pose, or refused under ``WorldConfig.arm_reach.mode == "refuse"``."""
 
     def __init__(self, world: SimWorld, name: str = "sim_arm"):
         super().__init__(name, world.config.workspace, world.config.arm_limits)
         self.world = world
+        self.reach: ArmReach | None = None
+        if world.arm_servo is not None:
+            self.reach = ArmReach(world.arm_servo.ik.config, world.config.arm_reach)
+            self.reach.reset(world.arm_servo.joint_positions())
 
     def _command(self, pose: Pose3D) -> Pose3D:
+        if self.reach is not None:
+            pose, _ = self.reach.apply(pose, f"SimArm {self.name!r}")
         self.world.set_wrist_target(pose)
         return self.world.wrist_target
+
+    def reachable(self, pose: Pose3D) -> bool:
+        return super().reachable(pose) and (self.reach is None or self.reach.reachable(pose))
+
+    def joint_positions(self) -> np.ndarray | None:
+        """(7,) the FR3's joint angles (rad); None on the floating wrist."""
+        return None if self.world.arm_servo is None else self.world.arm_servo.joint_positions()
 
     def _halt(self) -> None:
         self.world.hold_wrist()

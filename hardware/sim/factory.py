@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
+from ..interfaces.arm import ArmKind
 from ..rig import Rig
 from ..scene import Scene, load_scene, resolve_scene
 from .config import WorldConfig
@@ -35,6 +36,8 @@ class SimRigSettings:
     tracker_position_noise_m: float = 0.0
     tracker_yaw_noise_rad: float = 0.0
     tracker_dropout_prob: float = 0.0
+    arm: ArmKind = "floating"
+    """What carries the hand (see :data:`hardware.sim.config.ArmKind`)."""
 
 
 def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, cameras: bool = True) -> Rig:
@@ -74,4 +77,5 @@ def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = 
         tracker=TrackerNoiseConfig(settings.tracker_position_noise_m, settings.tracker_yaw_noise_rad,
                                    settings.tracker_dropout_prob),
     )
-    return build_sim(scene, sensors=sensors, seed=settings.seed, cameras=settings.cameras)
+    return build_sim(scene, WorldConfig(arm=settings.arm), sensors=sensors, seed=settings.seed,
+                     cameras=settings.cameras)

@@ -7,16 +7,18 @@ Everything is deterministic: the same scene, config and seed give the same traje
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from .. import allegro
-from ..errors import RegistryError
+from ..errors import ConfigError, RegistryError
 from ..geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
 from ..models.allegro_hand import DIP_SITES, TIP_GEOMS, TIP_SITES
+from ..models.fr3_ik import rest_posture
+from .arm_servo import ArmServoState, Fr3Servo
 from .builder import apply_com_offsets, build_world_spec
 from .config import WorldConfig, object_body_name
 
@@ -50,10 +52,48 @@ class SimState:
     hand_goal: np.ndarray
     wrist_settled: bool
     hand_settled: bool
+    arm: ArmServoState | None = None
+
+
+HOME_REACH_TOL_M = 2e-3
+"""The FR3 must hold the home wrist pose within this (m) or the world refuses to build."""
+
+
+def _approach(p: np.ndarray, q: np.ndarray, target: Pose3D, linear_m_s: float, angular_rad_s: float,
+              dt: float) -> bool:
+    """Move position ``p`` (3,) and quaternion ``q`` (4,) in place towards ``target`` by at most ``dt`` at
+    the given speeds (straight line, shortest rotation); True when they arrived."""
+    dp = target.position - p
+    dist = float(np.linalg.norm(dp))
+    max_step = linear_m_s * dt
+    if dist > max_step:
+        dp *= max_step / dist
+    p += dp
+    settled = dist <= max_step
+    rotvec = quat_to_axis_angle(quat_mul(target.quat, quat_conj(q)))
+    ang = float(np.linalg.norm(rotvec))
+    max_rot = angular_rad_s * dt
+    if ang > max_rot:
+        rotvec *= max_rot / ang
+        settled = False
+    if ang > 0:
+        qn = quat_mul(axis_angle_to_quat(rotvec), q)
+        q[:] = qn / np.linalg.norm(qn)
+    return settled
+
+
+def _descendants(m: mujoco.MjModel, root: int) -> set[int]:
+    """Body ``root`` and every body below it."""
+    out = {root}
+    for b in range(m.nbody):  # parents come before children in a compiled model
+        if int(m.body_parentid[b]) in out and b != 0:
+            out.add(b)
+    return out
 
 
 class SimWorld:
-    """MuJoCo tabletop world with the tactile Allegro hand on a floating, speed-limited wrist."""
+    """MuJoCo tabletop world with the tactile Allegro hand on a floating, speed-limited wrist
+    (``config.arm == "floating"``) or on the FR3 (``"fr3"``, see :mod:`hardware.sim.arm_servo`)."""
 
     def __init__(self, scene: Scene, config: WorldConfig | None = None, seed: int = 0):
         self.scene = scene
@@ -81,14 +121,30 @@ class SimWorld:
         self.dip_site_ids = np.array([m.site(n).id for n in DIP_SITES])
         self.tip_geom_ids = np.array([m.geom(n).id for n in TIP_GEOMS])
         self.hand_root_id = m.body("hand_root").id
-        self._hand_qadr_free = int(m.jnt_qposadr[m.joint("hand_free").id])
-        self._hand_dadr_free = int(m.jnt_dofadr[m.joint("hand_free").id])
         self._mocap_id = int(m.body_mocapid[m.body("wrist_target").id])
-        hand_bodies = {self.hand_root_id}
-        for b in range(m.nbody):
-            if int(m.body_rootid[b]) == self.hand_root_id:
-                hand_bodies.add(b)
+        hand_bodies = _descendants(m, self.hand_root_id)
         self.is_hand_geom = np.array([int(m.geom_bodyid[g]) in hand_bodies for g in range(m.ngeom)])
+        self.arm_servo: Fr3Servo | None = None
+        self.is_arm_geom = np.zeros(m.ngeom, dtype=bool)
+        """(ngeom,) geoms of the arm's links and mount (not the hand's)."""
+        if self.config.arm == "fr3":
+            cfg = self.config
+            fr3 = cfg.fr3_for(scene.table.size)
+            home = rest_posture(fr3, cfg.home_wrist_pose)
+            if home.position_error_m > HOME_REACH_TOL_M or home.rotation_error_rad > 0.02:
+                raise ConfigError(
+                    f"the FR3 at base {list(cfg.fr3.arm.base_position_m)} m cannot hold the home wrist pose "
+                    f"{np.round(cfg.home_wrist_pose.position, 3).tolist()} m ({home.position_error_m * 1e3:.0f} mm "
+                    "away): move the arm's base or the home pose")
+            # the posture the IK's redundancy is pulled to: the rest posture at the home wrist pose
+            fr3 = replace(fr3, rest_rad=tuple(home.q_rad.tolist()))
+            self.arm_servo = Fr3Servo(m, self.data, fr3, cfg.arm_ik_substeps or cfg.substeps)
+            arm_bodies = _descendants(m, m.body(cfg.fr3.arm.prefix + "link0").id) - hand_bodies
+            self.is_arm_geom = np.array([int(m.geom_bodyid[g]) in arm_bodies for g in range(m.ngeom)])
+            self._arm_rest = home.q_rad
+        else:
+            self._hand_qadr_free = int(m.jnt_qposadr[m.joint("hand_free").id])
+            self._hand_dadr_free = int(m.jnt_dofadr[m.joint("hand_free").id])
         self.surface_geom_ids = np.array(
             [g for g in range(m.ngeom) if (m.geom(g).name.startswith(("table_", "patch_", "floor")))]
         )
@@ -122,7 +178,10 @@ class SimWorld:
         self._hand_settled = True
         self._wrist_settled = True
         self._wrist_target = self.config.home_wrist_pose
-        self._set_hand_free(self._wrist_target)
+        if self.arm_servo is not None:
+            self.arm_servo.place(self._wrist_target, self._arm_rest)
+        else:
+            self._set_hand_free(self._wrist_target)
         self.data.mocap_pos[self._mocap_id] = self._wrist_target.position
         self.data.mocap_quat[self._mocap_id] = self._wrist_target.quat
         mujoco.mj_forward(self.model, self.data)
@@ -131,7 +190,8 @@ class SimWorld:
         """A full copy of the simulation state (physics, mocap, servo targets) for :meth:`set_state`."""
         buf = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
         mujoco.mj_getState(self.model, self.data, buf, _STATE_SPEC)
-        return SimState(buf, self._wrist_target, self._hand_goal.copy(), self._wrist_settled, self._hand_settled)
+        arm = self.arm_servo.get_state() if self.arm_servo is not None else None
+        return SimState(buf, self._wrist_target, self._hand_goal.copy(), self._wrist_settled, self._hand_settled, arm)
 
     def set_state(self, state: SimState) -> None:
         """Restore a state from :meth:`get_state`: stepping on reproduces the same trajectory."""
@@ -139,6 +199,8 @@ class SimWorld:
         self._wrist_target = state.wrist_target
         self._hand_goal = state.hand_goal.copy()
         self._wrist_settled, self._hand_settled = state.wrist_settled, state.hand_settled
+        if self.arm_servo is not None and state.arm is not None:
+            self.arm_servo.set_state(state.arm)
         mujoco.mj_forward(self.model, self.data)  # derived quantities (poses, contacts) for readers
         mujoco.mj_setState(self.model, self.data, state.physics, _STATE_SPEC)  # mj_forward moved the warm start
 
@@ -150,7 +212,7 @@ class SimWorld:
                 mujoco.mj_step(self.model, self.data, nstep=n)
                 return
             if not self._wrist_settled:
-                self._advance_mocap(dt)
+                self._advance_wrist(dt)
             if not self._hand_settled:
                 self._advance_hand_targets(dt)
             mujoco.mj_step(self.model, self.data)
@@ -171,28 +233,24 @@ class SimWorld:
         self.data.qpos[a + 3:a + 7] = pose.quat
         self.data.qvel[self._hand_dadr_free:self._hand_dadr_free + 6] = 0.0
 
-    def _advance_mocap(self, dt: float) -> None:
+    def _advance_wrist(self, dt: float) -> None:
+        """One physics step of the wrist servo: the commanded pose (mocap) towards the target within the
+        speed limits, and on the FR3 the joint targets that follow it."""
         lim = self.config.arm_limits
-        p = self.data.mocap_pos[self._mocap_id]
-        q = self.data.mocap_quat[self._mocap_id]
-        dp = self._wrist_target.position - p
-        dist = float(np.linalg.norm(dp))
-        max_step = lim.max_linear_speed_m_s * dt
-        if dist > max_step:
-            dp *= max_step / dist
-        p += dp
-        settled = dist <= max_step
-        dq = quat_mul(self._wrist_target.quat, quat_conj(q))
-        rotvec = quat_to_axis_angle(dq)
-        ang = float(np.linalg.norm(rotvec))
-        max_rot = lim.max_angular_speed_rad_s * dt
-        if ang > max_rot:
-            rotvec *= max_rot / ang
-            settled = False
-        if ang > 0:
-            qn = quat_mul(axis_angle_to_quat(rotvec), q)
-            q[:] = qn / np.linalg.norm(qn)
+        p, q = self.data.mocap_pos[self._mocap_id], self.data.mocap_quat[self._mocap_id]
+        settled = _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s, lim.max_angular_speed_rad_s, dt)
+        if self.arm_servo is not None:
+            settled = not self.arm_servo.substep(self._commanded_in, dt) and settled
         self._wrist_settled = settled
+
+    def _commanded_in(self, duration_s: float) -> Pose3D:
+        """Where the commanded wrist will be ``duration_s`` from now."""
+        lim = self.config.arm_limits
+        p = self.data.mocap_pos[self._mocap_id].copy()
+        q = self.data.mocap_quat[self._mocap_id].copy()
+        if duration_s > 0:
+            _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s, lim.max_angular_speed_rad_s, duration_s)
+        return Pose3D(p, q)
 
     @property
     def wrist_target(self) -> Pose3D:
@@ -215,11 +273,14 @@ class SimWorld:
 
     def teleport_wrist(self, pose: Pose3D) -> None:
         """Place wrist, target and hand at ``pose`` at once (reset-time use only: ignores speed limits)."""
+        if self.arm_servo is not None:  # the nearest pose the arm holds
+            pose = self.arm_servo.place(pose, self.arm_servo.joint_positions()).wrist
+        else:
+            self._set_hand_free(pose)
         self._wrist_target = pose
         self._wrist_settled = True
         self.data.mocap_pos[self._mocap_id] = pose.position
         self.data.mocap_quat[self._mocap_id] = pose.quat
-        self._set_hand_free(pose)
         mujoco.mj_forward(self.model, self.data)
 
     def wrist_pose(self) -> Pose3D:
@@ -228,10 +289,29 @@ class SimWorld:
 
     def wrist_velocity(self) -> tuple[np.ndarray, np.ndarray]:
         """(linear m/s (3,), angular rad/s (3,)) of the wrist in the table frame."""
+        if self.arm_servo is not None:
+            v6 = np.zeros(6)
+            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self.hand_root_id, v6, 0)
+            return v6[3:].copy(), v6[:3].copy()
         a = self._hand_dadr_free
         v = self.data.qvel[a:a + 6]
         R = self.data.xmat[self.hand_root_id].reshape(3, 3)
         return v[:3].copy(), R @ v[3:6]
+
+    def arm_contacts(self) -> list[str]:
+        """Contacts of an arm link (not the hand) with an object or the table, as ``"arm geom/other geom"``
+        (none on the floating wrist)."""
+        if self.arm_servo is None:
+            return []
+        m, d = self.model, self.data
+        out = []
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if self.is_arm_geom[g1] != self.is_arm_geom[g2]:
+                arm, other = (g1, g2) if self.is_arm_geom[g1] else (g2, g1)
+                out.append(f"{m.geom(arm).name}/{m.geom(other).name}")
+        return out
 
     # ------------------------------------------------------------------ hand
     def _advance_hand_targets(self, dt: float) -> None:

@@ -2,8 +2,11 @@
 
 A candidate is feasible when its wrist is inside the arm's workspace, its fingertips stay above the table
 and, given the perceived object cloud, its palm and finger links stay clear of the object (fingertips may
-press in a little: that is the contact). Among the feasible ones the candidate nearest their median is
-used - a mode of the policy's distribution.
+press in a little: that is the contact). Among the feasible ones, those the arm can hold at the contact
+pose and above it (``Arm.reachable``: on an arm with a kinematic model, such as the FR3, its joint limits
+and links) come first, then those whose wrist the arm can still hold when it has carried the object to
+the push's end. When none is reachable the push is still tried (the arm clamps what it cannot reach).
+The candidate nearest the median of what is left is used - a mode of the policy's distribution.
 """
 
 from __future__ import annotations
@@ -13,12 +16,13 @@ import math
 import numpy as np
 
 from dexmove.hand_model import hand_clearance
+from hardware.geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_mul
 from hardware.rig import Rig
 
 from .config import MoveConfig
 from .planners import ContactCandidate
 
-__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "pick_contact"]
+__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "carried", "pick_contact"]
 
 MAX_WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above the
@@ -28,12 +32,14 @@ TIP_HEIGHT_ALLOWANCE_M = 0.06
 
 
 def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray | None = None,
-                 neighbours: np.ndarray | None = None) -> ContactCandidate | None:
+                 neighbours: np.ndarray | None = None,
+                 carry: tuple[Pose2D, Pose2D] | None = None) -> ContactCandidate | None:
     """The candidate to use among ``cands`` (K, 25) hand vectors - or, when none of the reachable ones is
     collision free with the object ``cloud`` (N, 3), the one least deep in it (flat objects often leave no
     candidate clear of their top surface's noisy points); None when none is reachable. Given ``neighbours``
     (M, 3), the other objects' points, the candidates whose hand keeps ``neighbour_clearance_m`` from them
-    come first."""
+    come first; given ``carry`` (the object's pose now and at the push's end), those whose wrist, carried
+    along with the object, stays reachable come first."""
     feasible, colliding = [], []
     for row in np.asarray(cands, dtype=float):
         if not np.all(np.isfinite(row)):
@@ -52,6 +58,11 @@ def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray
         return None
     if neighbours is not None and len(neighbours) and cfg.neighbour_clearance_m is not None:
         feasible = [r for r in feasible if _keeps_clear(ContactCandidate.from_vector(r), neighbours, cfg)] or feasible
+    if len(feasible) > 1:
+        feasible = [r for r in feasible if _arm_holds(rig, ContactCandidate.from_vector(r), cfg)] or feasible
+    if carry is not None and len(feasible) > 1:
+        feasible = [r for r in feasible
+                    if rig.arm.reachable(carried(ContactCandidate.from_vector(r).wrist_pose, *carry))] or feasible
     arr = np.stack(feasible)
     med = np.median(arr, axis=0)
     return ContactCandidate.from_vector(arr[int(np.argmin(np.linalg.norm(arr - med, axis=1)))])
@@ -63,6 +74,23 @@ def _reachable(rig: Rig, c: ContactCandidate, cfg: MoveConfig) -> bool:
         return False
     lowest_tip_z = c.wrist_pos[2] - MAX_WRIST_TO_TIP_M * max(0.0, -float(c.wrist_rotation[2, 2]))
     return lowest_tip_z >= cfg.min_tip_height_m - TIP_HEIGHT_ALLOWANCE_M
+
+
+def _arm_holds(rig: Rig, c: ContactCandidate, cfg: MoveConfig) -> bool:
+    """The arm can hold the wrist at the contact pose and ``approach_clearance_m`` above (where the descent
+    starts)."""
+    pose = c.wrist_pose
+    above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
+    return rig.arm.reachable(pose) and rig.arm.reachable(above)
+
+
+def carried(wrist: Pose3D, start: Pose2D, end: Pose2D) -> Pose3D:
+    """``wrist`` (table frame) moved rigidly with an object going from ``start`` to ``end`` (planar)."""
+    d = end.compose(start.inverse())
+    c, s = math.cos(d.yaw), math.sin(d.yaw)
+    x, y, z = wrist.position
+    pos = np.array([c * x - s * y + d.x, s * x + c * y + d.y, z])
+    return Pose3D(pos, quat_mul(axis_angle_to_quat(np.array([0.0, 0.0, d.yaw])), wrist.quat))
 
 
 def _collision_depth(c: ContactCandidate, cloud: np.ndarray | None, cfg: MoveConfig) -> float | None:

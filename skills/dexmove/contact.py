@@ -68,7 +68,7 @@ class ContactStep:
         if bind is not None:  # planners that use the object's shape (replan) get the cloud
             bind(cloud, obs.obj_pose.astype(np.float32))
         neighbours = neighbour_cloud(rig, name, seed=cfg.seed + run.recoveries)
-        choice = pick_contact(rig, cands, cfg, cloud, neighbours)
+        choice = pick_contact(rig, cands, cfg, cloud, neighbours, carry=(obs.obj_pose2d, towards))
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
             return "none"

@@ -64,6 +64,7 @@ def test_bench_sim_json_keys():
     for key in ("physics_steps_per_s", "realtime_factor", "realtime_factor_with_sensors", "camera_fps"):
         assert key in out
     assert out["physics_steps_per_s"] > 0 and out["realtime_factor"] > 0
+    assert out["arm"]["arm_dof"] == 7 and out["arm"]["realtime_factor_with_sensors"] > 0
 
 
 @pytest.mark.render

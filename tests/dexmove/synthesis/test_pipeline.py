@@ -89,3 +89,18 @@ def test_configs_stored_before_a_field_existed_keep_their_meaning():
     del old["targets"]["peak_rotation_speed_m_s"]
     cfg = SynthConfig.from_dict(old)
     assert cfg.targets.peak_rotation_speed_m_s == cfg.targets.peak_speed_m_s
+
+
+def test_with_arm_reach_only_plans_the_fr3_can_follow_are_kept():
+    from dexmove.synthesis.pipeline import _arm_reach
+    from dexmove.synthesis.trajectory import arm_can_follow
+
+    reach = _arm_reach()
+    down = np.array([0.0, 1.0, 0.0, 0.0])
+    path = lambda x0, x1: np.array([[x, 0.0, 0.25, *down] for x in np.linspace(x0, x1, 23)])  # noqa: E731
+    assert arm_can_follow(path(-0.40, -0.20), reach)  # in front of the arm
+    assert not arm_can_follow(path(-0.20, 0.45), reach)  # out to 1.15 m from its base
+    free, armed = run_unit(0, 0, TINY), run_unit(0, 0, TINY.with_overrides(arm_reach=True))
+    # the check draws no random numbers: the same plans, the reachable ones replayed
+    assert armed.stats["plans"] == free.stats["plans"]
+    assert armed.stats["replayed"] + armed.stats.get("plans_arm_reach", 0) == free.stats["replayed"]

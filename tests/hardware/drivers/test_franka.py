@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 
+from hardware.arm_reach import ArmReachConfig
 from hardware.drivers.franka import FrankaArm, FrankaConfig, from_xyzw, to_xyzw
 from hardware.drivers.standins.franky import make_franky
 from hardware.errors import ConfigError, DeviceError, SafetyError
@@ -100,3 +101,18 @@ def test_stop_sends_a_stop_motion_and_workspace_is_enforced(arm):
     arm.clear_stop()
     with pytest.raises(SafetyError, match="outside the workspace"):
         arm.command_wrist_pose(Pose3D(np.array([3.0, 0.0, 0.3]), DOWN))
+
+
+def test_the_driver_runs_the_same_reachability_check_as_the_simulated_arm():
+    far = Pose3D(np.array([0.5, 0.0, 0.2]), DOWN)  # 1.05 m from the base: beyond the FR3's reach
+    clamp = FrankaArm(FrankaConfig(address="10.0.0.2", base_in_table=BASE, wrist_in_flange=FLANGE),
+                      module=make_franky())
+    with clamp:
+        applied = clamp.command_wrist_pose(far)
+        assert clamp.reach.clamps == 1 and applied.position[0] < far.position[0]
+    refuse = FrankaArm(FrankaConfig(address="10.0.0.2", base_in_table=BASE, wrist_in_flange=FLANGE,
+                                    reach=ArmReachConfig(mode="refuse")), module=make_franky())
+    with refuse:
+        with pytest.raises(SafetyError, match="beyond the FR3's reach"):
+            refuse.command_wrist_pose(far)
+        assert refuse.robot.motions == []

@@ -299,3 +299,39 @@ def test_a_yaw_free_goal_is_measured_at_the_objects_own_yaw():
     final = Pose2D(0.1, 0.0, 1.2)
     assert MoveGoal.at("book", target).errors(final) == (0.0, pytest.approx(0.7))
     assert MoveGoal.at("book", target, yaw_free=True).errors(final) == (0.0, 0.0)
+
+
+def test_on_the_fr3_candidates_the_arm_can_reach_and_reachable_push_ends_come_first():
+    from hardware.geometry import Pose2D
+    from hardware.sim import SimRigSettings, build_sim_rig
+
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
+    beyond, near, nearer = row(0.40), row(-0.10), row(-0.30)  # the FR3 stands at x = -0.7: 0.40 is out of reach
+    _, floating = build_sim_rig(SimRigSettings(cameras=False))
+    _, arm = build_sim_rig(SimRigSettings(cameras=False, arm="fr3"))
+    with floating, arm:
+        assert abs(_pick(sk, floating, np.stack([beyond, near]))[1].position[0] - 0.40) < 1e-9  # the first: anywhere
+        assert abs(_pick(sk, arm, np.stack([beyond, near]))[1].position[0] + 0.10) < 1e-9
+        assert abs(_pick(sk, arm, np.stack([beyond]))[1].position[0] - 0.40) < 1e-9  # nothing better: tried clamped
+        # a 35 cm push away from the robot: carried along, -0.10 ends at 0.25 (out of reach), -0.30 at 0.05
+        carry = (Pose2D(-0.2, 0.0, 0.0), Pose2D(0.15, 0.0, 0.0))
+        for order in ([near, nearer], [nearer, near]):
+            assert abs(pick_contact(arm, np.stack(order), sk.config, carry=carry).wrist_pos[0] + 0.30) < 1e-9
+        back = (Pose2D(-0.2, 0.0, 0.0), Pose2D(-0.3, 0.0, 0.0))  # both stay in reach: the plain choice stands
+        plain = pick_contact(arm, np.stack([near, nearer]), sk.config).wrist_pos[0]
+        assert pick_contact(arm, np.stack([near, nearer]), sk.config, carry=back).wrist_pos[0] == plain
+
+
+def test_move_wrist_waits_for_the_pose_the_arm_applied_not_the_one_asked():
+    from hardware.sim import SimRigSettings, build_sim_rig
+    from skills.base import SkillContext
+    from skills.motion import move_wrist
+
+    _, rig = build_sim_rig(SimRigSettings(cameras=False, arm="fr3"))
+    with rig:
+        home = rig.arm.read_state().wrist_pose
+        far = type(home)(np.array([0.45, 0.0, 0.25]), home.quat)
+        t0 = rig.clock.now()
+        assert move_wrist(rig, SkillContext("test", rig, None, None), far, timeout_s=8.0, tol_m=0.01)  # the clamp
+        assert rig.clock.now() - t0 < 6.0 and rig.arm.reach.clamps == 1

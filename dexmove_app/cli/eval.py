@@ -58,6 +58,9 @@ def eval_cmd(
                                                                "per trial (`dexmove replay FILE`).")] = None,
     arm: Annotated[Arm, typer.Option(help="What carries the hand: floating (a free wrist) or fr3 (the Franka "
                                           "arm through IK; reach, link contacts and joint speeds reported).")] = "floating",
+    in_reach: Annotated[bool, typer.Option("--in-reach", help="Draw starts and targets only where the simulated "
+                                                             "FR3 can work an object (x -0.45..-0.05 m, y "
+                                                             "-0.3..0.3 m), for either arm.")] = False,
 ) -> None:
     """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
 
@@ -82,6 +85,7 @@ def eval_cmd(
         TrialConfig,
         run_eval,
     )
+    from ..evaluation.trials import IN_REACH_BOX_M  # lazy: only this command needs it
     from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     if scene is not None and friction != "A":
@@ -92,7 +96,8 @@ def eval_cmd(
     if rerun is not None and rerun.suffix.lower() != ".rrd":
         raise ConfigError(f"--rerun {rerun}: the name must end in .rrd")
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
-                     objects=_objects(objects), trial=TrialConfig(clutter=clutter), success_rule=rule,
+                     objects=_objects(objects),
+                     trial=TrialConfig(clutter=clutter, box_m=IN_REACH_BOX_M if in_reach else None), success_rule=rule,
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s}, arm=arm)
     log_command_start(seed=seed, config=cfg)
     n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)

@@ -141,10 +141,15 @@ class EvalConfig:
         return self.scene if self.scene is not None else FRICTION_SCENES[self.friction]
 
     def identity(self) -> dict[str, Any]:
-        """What a results file must match to be resumed (JSON-ready)."""
+        """What a results file must match to be resumed (JSON-ready). Options added later are left out at
+        their defaults, so files written before them still resume."""
         d = asdict(self)
         d["scene"] = self.scene_arg
         d["objects"] = list(self.objects) if self.objects else None
+        if d["arm"] == "floating":
+            del d["arm"]
+        if d["trial"]["box_m"] is None:
+            del d["trial"]["box_m"]
         return d
 
 

@@ -30,7 +30,8 @@ from hardware.interfaces.arm import WorkspaceBounds
 from hardware.scene import Scene
 from hardware.scene.polygon import polygon_distance
 
-__all__ = ["TrialConfig", "TrialSpec", "generate_trials", "split_trials", "trial_for", "trial_scene"]
+__all__ = ["IN_REACH_BOX_M", "TrialConfig", "TrialSpec", "generate_trials", "split_trials", "trial_for",
+           "trial_scene"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,9 @@ class TrialConfig:
     clearance_m: float = 0.03
     """With clutter: smallest gap between the object's footprint (start and target) and any other object's."""
     max_attempts: int = 5000
+    box_m: tuple[tuple[float, float], tuple[float, float]] | None = None
+    """((x0, y0), (x1, y1)) table-frame box (m) the start and target positions must both lie in; None: the
+    whole table. ``IN_REACH_BOX_M`` is where the simulated FR3 can work an object (``--in-reach``)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_distance_m <= self.max_distance_m:
@@ -56,6 +60,10 @@ class TrialConfig:
         if not 0 <= self.min_yaw_change_deg <= self.max_yaw_change_deg <= 180:
             raise ConfigError(f"TrialConfig: need 0 <= min_yaw_change_deg <= max_yaw_change_deg <= 180, got "
                               f"{self.min_yaw_change_deg}, {self.max_yaw_change_deg}")
+        if self.box_m is not None:
+            (x0, y0), (x1, y1) = self.box_m
+            if not (x0 < x1 and y0 < y1):
+                raise ConfigError(f"TrialConfig.box_m must be ((x0, y0), (x1, y1)) with x0 < x1, y0 < y1, got {self.box_m}")
         if self.margin_m < 0 or self.clearance_m < 0:
             raise ConfigError(f"TrialConfig: margin_m and clearance_m must be >= 0, got {self.margin_m}, "
                               f"{self.clearance_m}")
@@ -95,6 +103,18 @@ class TrialSpec:
                 "sim_seed": self.sim_seed}
 
 
+IN_REACH_BOX_M = ((-0.45, -0.30), (-0.05, 0.30))
+"""Start and target box (m) of ``dexmove eval --in-reach``: where the simulated FR3 at its default base
+(-0.70, 0, 0) can work an object from every side. It holds the hand fingers-down out to x = about
+0.05 m, the hand works up to about 10 cm beyond an object, and beyond |y| = 0.3 the far-side contacts
+leave its reach (``docs/hardware.md``)."""
+
+
+def _in_box(p: Pose2D, box: tuple[tuple[float, float], tuple[float, float]]) -> bool:
+    (x0, y0), (x1, y1) = box
+    return x0 <= p.x <= x1 and y0 <= p.y <= y1
+
+
 def _inside(scene: Scene, outline: np.ndarray, margin_m: float) -> bool:
     return bool(np.all(np.abs(outline) <= scene.table.half_extents - margin_m))
 
@@ -124,6 +144,8 @@ def trial_for(scene: Scene, object_name: str, index: int, seed: int, config: Tri
         target = Pose2D(start.x + dist * math.cos(heading), start.y + dist * math.sin(heading), yaw_t)
         lo, hi = ws.lower_m, ws.upper_m
         if not (lo[0] <= target.x <= hi[0] and lo[1] <= target.y <= hi[1]):
+            continue
+        if cfg.box_m is not None and not (_in_box(start, cfg.box_m) and _in_box(target, cfg.box_m)):
             continue
         if free(obj.footprint(start)) and free(obj.footprint(target)):
             sim_seed = int(rng.integers(0, 2**31 - 1))

@@ -94,3 +94,19 @@ def test_bench_eval_reports_throughput():
     res = bench_eval(SkillsBackend(), trials=1, workers=(1,), objects=("book",))
     (run,) = res["runs"]
     assert run["workers"] == 1 and run["trials"] == 1 and run["s_per_trial"] > 0 and run["sim_s_per_wall_s"] > 0
+
+
+def test_a_trial_on_the_fr3_reports_the_arm_and_old_results_files_still_resume(tmp_path):
+    from dexmove_app.evaluation.trials import IN_REACH_BOX_M, TrialConfig
+
+    cfg = _cfg(arm="fr3", trials=1, trial=TrialConfig(box_m=IN_REACH_BOX_M))
+    scene = load_scene_arg("default")
+    trial = trial_for(scene, "book", 0, 0, cfg.trial)
+    rec = run_trial(trial, cfg, SkillsBackend(), scene)
+    assert rec["arm"] == "fr3" and rec["arm_link_contacts"] == 0
+    assert rec["arm_limit_hits"] >= 0 and 0 < rec["arm_peak_joint_speed_rad_s"]
+    assert isinstance(rec["arm_reach_clamps"], int) and rec["control_steps"] > 30
+    # options added after a results file was written do not appear at their defaults
+    ident = _cfg().identity()
+    assert "arm" not in ident and "box_m" not in ident["trial"]
+    assert cfg.identity()["arm"] == "fr3" and cfg.identity()["trial"]["box_m"] == IN_REACH_BOX_M

@@ -83,3 +83,21 @@ def test_bad_requests_are_explained(scene):
     with pytest.raises(ConfigError, match="does not fit"):
         trial_for(scene, "keyboard", 0, 0, TrialConfig(min_distance_m=0.9, max_distance_m=1.0, max_attempts=200))
     assert math.isfinite(trial_for(scene, "keyboard", 0, 0).distance_m)
+
+
+def test_in_reach_trials_keep_start_and_target_in_the_box(scene):
+    from dexmove_app.evaluation.trials import IN_REACH_BOX_M
+
+    (x0, y0), (x1, y1) = IN_REACH_BOX_M
+    trials = generate_trials(scene, None, 4, seed=0, config=TrialConfig(box_m=IN_REACH_BOX_M))
+    for t in trials:
+        for p in (t.start, t.target):
+            assert x0 <= p.x <= x1 and y0 <= p.y <= y1
+    # the same random stream: a table trial that falls in the box is kept as it is, the others are redrawn
+    table = {t.key: t for t in generate_trials(scene, None, 4, seed=0)}
+    inside = [t for t in trials if t == table[t.key]]
+    assert inside and len(inside) < len(trials)
+    for t in inside:
+        assert all(x0 <= p.x <= x1 and y0 <= p.y <= y1 for p in (table[t.key].start, table[t.key].target))
+    with pytest.raises(ConfigError, match="box_m"):
+        TrialConfig(box_m=((0.1, 0.0), (-0.1, 0.2)))

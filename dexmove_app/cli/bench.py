@@ -146,9 +146,10 @@ def tactile(
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Tactile image pipeline on synthetic 640x480 frames: frames/s on one thread, marker and depth errors,
-    for the sparse Lucas-Kanade tracker and for Farneback flow.
+    for the sparse Lucas-Kanade tracker and for Farneback flow; frames/s with the four fingers side by side.
 
-    Goals on a 2-core CPU: >= 600 frames/s (sparse LK), marker error <= 0.2 px, depth error <= 0.05 mm RMS.
+    Goals on a 2-core CPU: >= 600 frames/s (sparse LK), marker error <= 0.2 px, depth error <= 0.05 mm RMS;
+    four fingers side by side >= 960 frames/s (2x the 480 of four sensors at 120 fps).
 
     Examples:
       dexmove bench tactile --json
@@ -164,6 +165,8 @@ def tactile(
         return
     console.print(f"sparse LK: {res['frames_per_s']:.0f} frames/s ({res['frames_per_cpu_s']:.0f} per CPU-s), marker "
                   f"error {res['marker_err_px']:.3f} px RMS, depth error {res['depth_err_mm']:.3f} mm RMS")
+    console.print(f"four fingers side by side on {res['four_finger_threads']} threads: "
+                  f"{res['four_finger_frames_per_s']:.0f} frames/s (four sensors at 120 fps need 480)")
     console.print(f"Farneback: {res['farneback_frames_per_s']:.0f} frames/s, marker error "
                   f"{res['farneback_marker_err_px']:.3f} px RMS (load average {res['load_avg_1min']})")
 

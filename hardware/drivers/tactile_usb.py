@@ -47,6 +47,7 @@ from ..tactile_vision import (
     ProcessorConfig,
     SensorModel,
     SensorModelConfig,
+    TactileBank,
     TactileProcessor,
     check_frame,
 )
@@ -77,6 +78,8 @@ class TactileUSBConfig(BaseModel):
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"
     drift_rate: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="reference drift compensation (0 = off)")
+    threads: int | None = Field(None, ge=1, le=16, description="threads processing the four fingers' frames side by "
+                                                               "side; null: one per core, at most four")
 
     @field_validator("fourcc")
     @classmethod
@@ -227,6 +230,7 @@ class USBTactileSensor(TactileSensor):
         self.processors: list[TactileProcessor] = []
         self.last_processed: list[ProcessedFrame | None] = [None] * len(FINGERS)
         self._readings: list = [None] * len(FINGERS)
+        self.bank: TactileBank | None = None
 
     def _connect(self) -> None:
         lut = self._lut or DepthLUT.load(self._base / self.config.lut)
@@ -234,6 +238,7 @@ class USBTactileSensor(TactileSensor):
                                               fps=self.config.fps))
         pcfg = ProcessorConfig(tracker=self.config.tracker, scales=self.scales, drift_rate=self.config.drift_rate)
         self.processors = [TactileProcessor(lut, pcfg, model) for _ in FINGERS]
+        self.bank = TactileBank(self.processors, self.config.threads)
         opened = []
         try:
             for cam in self.cameras:
@@ -248,6 +253,9 @@ class USBTactileSensor(TactileSensor):
     def _close(self) -> None:
         for cam in self.cameras:
             cam.release()
+        if self.bank is not None:
+            self.bank.close()
+            self.bank = None
 
     def _take_reference(self) -> None:
         for f, (cam, proc) in enumerate(zip(self.cameras, self.processors, strict=True)):
@@ -262,9 +270,9 @@ class USBTactileSensor(TactileSensor):
     def read(self) -> TactileFrame:
         self.require_connected()
         grabbed = [cam.grab() for cam in self.cameras]
-        for f, (cam, ok) in enumerate(zip(self.cameras, grabbed, strict=True)):
-            if ok and cam.retrieve():
-                out = self.processors[f].process(cam.frame)
+        frames = [cam.frame if ok and cam.retrieve() else None for cam, ok in zip(self.cameras, grabbed, strict=True)]
+        for f, out in enumerate(self.bank.process(frames)):  # the four fingers side by side
+            if out is not None:
                 self.last_processed[f] = out
                 self._readings[f] = out.reading
         stamp = min(cam.stamp_s for cam in self.cameras)

@@ -251,13 +251,15 @@ class DepthEstimator:
             raise RuntimeError("DepthEstimator: set_reference() first")
         return self._ref_bg
 
-    def relative_difference(self, image: np.ndarray, marker_px: np.ndarray) -> np.ndarray:
-        """Smoothed ``I / I_ref - 1`` of the inpainted images, 0 outside the cap; also kept in ``last_rel``."""
+    def relative_difference(self, image: np.ndarray, marker_px: np.ndarray,
+                            map_px: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Smoothed ``I / I_ref - 1`` of the inpainted images, 0 outside the cap; also kept in ``last_rel``.
+        ``map_px``: :meth:`image_to_map` of ``marker_px`` when the caller has it already."""
         if self._ref_bg is None:
             raise RuntimeError("DepthEstimator: set_reference() first")
         img = self.shrink(image)
         self.last_image = img
-        qu, qv = self.image_to_map(marker_px)
+        qu, qv = self.image_to_map(marker_px) if map_px is None else map_px
         moved = (qu != self._ref_mask_q[:, 0]) | (qv != self._ref_mask_q[:, 1])
         if moved.any():
             # each image is inpainted under its own markers: the moved ones leave their reference spot
@@ -319,9 +321,11 @@ class DepthEstimator:
         g = c[0] + c[1] * x0 + c[2] * y0 + c[3] * x0 * x0 + c[4] * x0 * y0 + c[5] * y0 * y0
         return float(max(g, 0.0)), u0 + float(x0), v0 + float(y0)
 
-    def sample(self, rel: np.ndarray, points_px: np.ndarray) -> np.ndarray:
-        """Depth (m) at full-resolution pixels (N, 2), nearest pixel of the map."""
-        qu, qv = self.image_to_map(points_px)
+    def sample(self, rel: np.ndarray, points_px: np.ndarray,
+               map_px: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Depth (m) at full-resolution pixels (N, 2), nearest pixel of the map (``map_px``: their map pixels,
+        when the caller has them)."""
+        qu, qv = self.image_to_map(points_px) if map_px is None else map_px
         return self.lut(rel[qv, qu])
 
     def depth_map(self, rel: np.ndarray | None = None) -> np.ndarray:

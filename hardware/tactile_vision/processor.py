@@ -149,13 +149,14 @@ class TactileProcessor:
         ok &= self.reference_found
         ok &= np.sum((pts - self.reference_px) ** 2, axis=1) <= cfg.max_displacement_px ** 2
         track_px = np.where(ok[:, None], pts, self.reference_px)
-        rel = self.depth.relative_difference(img, track_px)
+        q = self.depth.image_to_map(track_px)
+        rel = self.depth.relative_difference(img, track_px, q)
         # A tracked marker must still be visible: its contrast against the inpainted background.
-        contrast = self._current_contrast(track_px)
+        contrast = self._current_contrast(q)
         ok &= contrast >= cfg.min_contrast_ratio * self._ref_contrast
         disp = np.where(ok[:, None], pts - self.reference_px, 0.0)
         G, peak_px = self.depth.peak(rel)
-        ind = self.depth.sample(rel, track_px)
+        ind = self.depth.sample(rel, track_px, q)
         ind = np.where(ind >= cfg.depth_deadband_m, ind, 0.0)
         if G < cfg.depth_deadband_m:
             G = 0.0
@@ -170,10 +171,11 @@ class TactileProcessor:
             self._track_drift(img, in_contact, disp, ok)
         return ProcessedFrame(reading, track_px, disp, ind, peak_px)
 
-    def _current_contrast(self, points_px: np.ndarray) -> np.ndarray:
-        """Marker brightness above the current background (the reference background times 1 + rel)."""
+    def _current_contrast(self, map_px: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Marker brightness above the current background (the reference background times 1 + rel), at the
+        markers' map pixels."""
         d = self.depth
-        u, v = d.image_to_map(points_px)
+        u, v = map_px
         bg = d.reference_background[v, u] * (1.0 + d.last_rel[v, u])
         return d.last_image[v, u] - bg
 

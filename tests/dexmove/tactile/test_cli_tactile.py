@@ -50,6 +50,6 @@ def test_bench_tactile_json_has_the_figures():
                                  "--calib-presses", "8"])
     assert r.exit_code == 0, r.output
     res = json.loads(r.stdout)
-    for key in ("frames_per_s", "marker_err_px", "depth_err_mm", "farneback_frames_per_s"):
+    for key in ("frames_per_s", "marker_err_px", "depth_err_mm", "farneback_frames_per_s", "four_finger_frames_per_s"):
         assert res[key] is not None and res[key] >= 0
     assert res["marker_err_px"] < 0.2

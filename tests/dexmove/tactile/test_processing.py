@@ -127,3 +127,28 @@ def test_drift_compensation_follows_slow_illumination_change(model, true_lut, re
         g_follow = follow.process(brighter[i % 4]).reading.depth_m
     assert g_fixed > 3e-5  # the uncompensated sensor reads the LEDs' drift as a press
     assert g_follow < 0.3 * g_fixed
+
+
+def test_four_fingers_side_by_side_read_exactly_what_one_after_another_reads(model, true_lut, renderer,
+                                                                              reference_frames):
+    from hardware.tactile_vision import TactileBank
+
+    frames = [[renderer.render([p]).image for p in _presses(model, 4, seed)] for seed in (3, 4)]
+
+    def fresh():
+        ps = [TactileProcessor(true_lut, ProcessorConfig(drift_rate=0.1, drift_every=1), model) for _ in range(4)]
+        for p in ps:
+            p.set_reference(reference_frames)
+        return ps
+
+    one, side = fresh(), fresh()
+    with TactileBank(side, threads=2) as bank:
+        for rnd in frames:
+            expect = [p.process(f) for p, f in zip(one, rnd, strict=True)]
+            got = bank.process(rnd)
+            for e, g in zip(expect, got, strict=True):
+                np.testing.assert_array_equal(e.reading.field, g.reading.field)
+                assert e.reading.depth_m == g.reading.depth_m
+        assert bank.process([None, frames[0][1], None, None])[0::2] == [None, None]  # no new frame: nothing
+        with pytest.raises(ValueError, match="3 frames for 4 fingers"):
+            bank.process(frames[0][:3])

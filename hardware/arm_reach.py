@@ -2,10 +2,11 @@
 
 :class:`ArmReach` solves the arm's IK (:class:`hardware.models.fr3_ik.Fr3Ik`: joint limits with a margin,
 the arm's links clear of the table) for each commanded wrist pose, warm-started from the previous
-answer, and compares the pose the arm can hold with the one asked for. A pose the IK cannot hold within ``tol_m`` /
-``tol_rad`` is **clamped** to the last reachable pose on the way to it from the previous command (the clamp is counted
-and logged) or **refused** (:class:`~hardware.errors.SafetyError`, nothing moves), by ``mode`` - the
-safety layer's limit policy. Both :class:`~hardware.sim.devices.SimArm` (``arm: fr3``) and
+answer. A pose held only in another posture branch (joint 7 turned the other way round: a hand yaw near
+half a turn from home) is reached by a joint-space move when it is a new target, not a streamed step. A
+pose the IK cannot hold within ``tol_m`` / ``tol_rad`` is **clamped** to the last reachable pose on the
+way to it from the previous command (the clamp is counted and logged) or **refused**
+(:class:`~hardware.errors.SafetyError`, nothing moves), by ``mode`` - the safety layer's limit policy. Both :class:`~hardware.sim.devices.SimArm` (``arm: fr3``) and
 :class:`~hardware.drivers.franka.FrankaArm` run it inside ``command_wrist_pose``, so a pose that passes in
 simulation passes the real driver's check.
 """
@@ -20,7 +21,9 @@ import numpy as np
 
 from .errors import ConfigError, SafetyError
 from .geometry import Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
-from .models.fr3_ik import Fr3Ik, Fr3IkConfig
+from .control import CONTROL_PERIOD_S
+from .interfaces.arm import ArmLimits
+from .models.fr3_ik import Fr3Ik, Fr3IkConfig, Fr3IkSolution
 from .safety import LimitMode
 
 __all__ = ["ArmReach", "ArmReachConfig", "ReachCheck"]
@@ -40,6 +43,12 @@ class ArmReachConfig:
     """Halvings of the way from the previous answer to an unreachable pose (its clamp is then within
     1/64 of that way of the farthest reachable point on it)."""
     mode: LimitMode = "clamp"
+    branch_move_m: float = 0.05
+    branch_move_rad: float = 0.5
+    """A target at least this far (m) or turned this much (rad) from the previous one, which the arm can
+    hold only in another posture branch (joint 7 turned the other way round), is reached by a joint-space
+    move to that posture. Nearer targets - a streamed push - stay in the current branch (clamped at its
+    limit) rather than swing the hand round in contact."""
 
     def __post_init__(self) -> None:
         if not (self.tol_m > 0 and self.tol_rad > 0 and math.isfinite(self.tol_m) and math.isfinite(self.tol_rad)):
@@ -62,38 +71,94 @@ class ReachCheck:
     rotation_error_rad: float
     q_rad: np.ndarray
     """(7,) the joint angles that hold ``nearest``."""
+    branch_change: bool = False
+    """Reachable only in another posture branch than the previous answer's: the arm gets there by a
+    joint-space move to ``q_rad``, not by following the Cartesian path."""
 
     def describe(self) -> str:
         return f"{self.position_error_m * 1e3:.0f} mm / {math.degrees(self.rotation_error_rad):.1f} deg"
 
 
+SETTLE_TICKS = 15
+"""Servo ticks at a new target after its path, in :meth:`ArmReach._along` (half a second at 30 Hz)."""
+BRANCH_TURNS_RAD = (math.pi / 2, -math.pi / 2, math.pi, -math.pi)
+"""Joint-7 offsets of the rest posture tried as further IK seeds: a hand yaw near half a turn from home is
+reachable the other way round, where a local IK from the current posture runs into joint 7's limit."""
+
+
 class ArmReach:
     """The reachability check of one arm (stateful: warm-started; not thread-safe)."""
 
-    def __init__(self, ik: Fr3Ik | Fr3IkConfig | None = None, config: ArmReachConfig | None = None):
+    def __init__(self, ik: Fr3Ik | Fr3IkConfig | None = None, config: ArmReachConfig | None = None,
+                 limits: ArmLimits | None = None):
         self.ik = ik if isinstance(ik, Fr3Ik) else Fr3Ik(ik)
         self.config = config or ArmReachConfig()
+        self.limits = limits or ArmLimits()
+        """The wrist's speed limits (the path a new target is followed along is timed with them)."""
+        rest = self.ik.rest_rad
+        lo, hi = self.ik.lower_rad + 0.02, self.ik.upper_rad - 0.02
+        self._seeds = [rest.copy()]
+        for turn in BRANCH_TURNS_RAD:
+            q = rest.copy()
+            q[6] = float(np.clip(q[6] + turn, lo[6], hi[6]))
+            self._seeds.append(q)
         self.reset()
         self.clamps = 0
         """Commands clamped so far."""
         self.refusals = 0
+        self.branch_changes = 0
+        """Commands reached by a joint-space move to another posture branch."""
 
     def _ok(self, sol) -> bool:
         return sol.position_error_m <= self.config.tol_m and sol.rotation_error_rad <= self.config.tol_rad
 
-    def reachable(self, pose: Pose3D) -> bool:
-        """Can the arm hold ``pose``? (IK from the previous answer, then from the rest posture; no state
-        changes.)"""
-        it = self.config.iterations
-        return self._ok(self.ik.solve(pose, self._q, it)) or self._ok(self.ik.solve(pose, self.ik.rest_rad, it))
+    def _other_branch(self, pose: Pose3D):
+        """A solution from the rest posture or a joint-7-turned one (nearest the current joints), or None."""
+        best = None
+        for seed in self._seeds:
+            sol = self.ik.solve(pose, seed, self.config.iterations)
+            if self._ok(sol) and (best is None or np.abs(sol.q_rad - self._q).sum() < np.abs(best.q_rad - self._q).sum()):
+                best = sol
+        return best
 
-    def check(self, pose: Pose3D) -> ReachCheck:
-        """Is ``pose`` reachable (IK from the previous answer)? If not, the nearest reachable pose is the
-        last one on the way from the previous answer to ``pose`` (bisection, ``bisections`` steps)."""
+    def reachable(self, pose: Pose3D) -> bool:
+        """Can the arm hold ``pose`` in any posture branch? (No state changes.)"""
+        return self._ok(self.ik.solve(pose, self._q, self.config.iterations)) or self._other_branch(pose) is not None
+
+    def _along(self, pose: Pose3D) -> Fr3IkSolution:
+        """Where the arm's servo ends when it follows the straight, speed-limited Cartesian path from the
+        previous answer to ``pose``: the servo's own differential-IK steps (velocity limits included) at the
+        control rate, then :data:`SETTLE_TICKS` more at the target."""
+        start, q = self._pose, self._q
+        rel = quat_to_axis_angle(quat_mul(pose.quat, quat_conj(start.quat)))
+        dist, ang = float(np.linalg.norm(pose.position - start.position)), float(np.linalg.norm(rel))
+        lim = self.limits
+        moving = max(1, math.ceil(max(dist / lim.max_linear_speed_m_s, ang / lim.max_angular_speed_rad_s)
+                                  / CONTROL_PERIOD_S))
+        for k in range(1, moving + SETTLE_TICKS + 1):
+            f = min(1.0, k / moving)
+            probe = pose if f >= 1.0 else Pose3D(start.position + f * (pose.position - start.position),
+                                                 quat_mul(axis_angle_to_quat(f * rel), start.quat))
+            q = self.ik.step(q, probe, CONTROL_PERIOD_S)
+        wrist = self.ik.forward(q)
+        return Fr3IkSolution(q, wrist, float(np.linalg.norm(wrist.position - pose.position)),
+                             float(wrist.rotation_angle_to(pose)), moving + SETTLE_TICKS)
+
+    def check(self, pose: Pose3D, allow_branch_change: bool = True) -> ReachCheck:
+        """Is ``pose`` reachable from the previous answer? With ``allow_branch_change`` (a new target): by
+        following the Cartesian path there (:meth:`_along`), or else in another branch
+        (:data:`BRANCH_TURNS_RAD`, a joint-space move); without (a streamed step): IK warm-started at the
+        previous answer. If not, the nearest reachable pose is the last one on the way from the previous
+        answer to ``pose`` (bisection)."""
         cfg = self.config
-        sol = self.ik.solve(pose, self._q, cfg.iterations)
+        sol = self._along(pose) if allow_branch_change else self.ik.solve(pose, self._q, cfg.iterations)
         if self._ok(sol):
             return ReachCheck(True, sol.wrist, sol.position_error_m, sol.rotation_error_rad, sol.q_rad)
+        if allow_branch_change:
+            other = self._other_branch(pose)
+            if other is not None:
+                return ReachCheck(True, other.wrist, other.position_error_m, other.rotation_error_rad, other.q_rad,
+                                  branch_change=True)
         start, best_q, best = self._pose, self._q, None
         rel = quat_to_axis_angle(quat_mul(pose.quat, quat_conj(start.quat)))
         lo, hi = 0.0, 1.0
@@ -111,15 +176,21 @@ class ArmReach:
                           float(nearest.rotation_angle_to(pose)), best_q.copy())
 
     def apply(self, pose: Pose3D, who: str) -> tuple[Pose3D, ReachCheck]:
-        """The pose to command for ``pose``: itself when reachable, else the nearest reachable pose
-        (``clamp``) or :class:`SafetyError` (``refuse``, and the warm start is kept)."""
-        chk = self.check(pose)
+        """The pose to command for ``pose``: itself when reachable (``branch_change`` says whether the arm
+        must get there by a joint-space move: only for a target ``branch_move_m`` / ``branch_move_rad`` from
+        the previous one), else the nearest reachable pose (``clamp``) or :class:`SafetyError` (``refuse``,
+        and the warm start is kept)."""
+        cfg = self.config
+        far = float(np.linalg.norm(pose.position - self._pose.position)) >= cfg.branch_move_m or \
+            pose.rotation_angle_to(self._pose) >= cfg.branch_move_rad
+        chk = self.check(pose, allow_branch_change=far)
         if chk.reachable:
             self._q, self._pose = chk.q_rad, pose
+            self.branch_changes += chk.branch_change
             return pose, chk
         what = (f"{who}: wrist target {np.round(pose.position, 3).tolist()} m is beyond the FR3's reach (the nearest "
                 f"pose it can hold is {chk.describe()} away: joint limits or the table)")
-        if self.config.mode == "refuse":
+        if cfg.mode == "refuse":
             self.refusals += 1
             raise SafetyError(what + "; refused, nothing moved")
         self.clamps += 1

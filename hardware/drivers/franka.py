@@ -85,7 +85,7 @@ class FrankaArm(Arm):
         self.reach: ArmReach | None = None
         if self.config.reach is not None:
             ik = Fr3IkConfig.for_rig(self.config.base_in_table, self.config.wrist_in_flange)
-            self.reach = ArmReach(ik, self.config.reach)
+            self.reach = ArmReach(ik, self.config.reach, self.config.limits)
 
     # ------------------------------------------------------------------ lifecycle
     def _connect(self) -> None:
@@ -150,7 +150,14 @@ class FrankaArm(Arm):
     def _command(self, pose: Pose3D) -> Pose3D:
         fr = self._franky
         if self.reach is not None:
-            pose, _ = self.reach.apply(pose, f"Franka {self.name!r}")
+            pose, chk = self.reach.apply(pose, f"Franka {self.name!r}")
+            if chk.branch_change:  # held only in another posture branch: a joint-space move there
+                try:
+                    self.robot.move(fr.JointMotion([float(v) for v in chk.q_rad]), asynchronous=True)
+                except Exception as e:  # noqa: BLE001
+                    raise self._fail("joint move", e) from e
+                self._target = pose
+                return pose
         T = self.table_to_flange(pose)
         motion = fr.CartesianMotion(fr.Affine(T.position, to_xyzw(T.quat)), fr.ReferenceType.Absolute)
         try:

@@ -81,12 +81,15 @@ class SimArm(Arm):
         self.world = world
         self.reach: ArmReach | None = None
         if world.arm_servo is not None:
-            self.reach = ArmReach(world.arm_servo.ik.config, world.config.arm_reach)
+            self.reach = ArmReach(world.arm_servo.ik.config, world.config.arm_reach, world.config.arm_limits)
             self.reach.reset(world.arm_servo.joint_positions())
 
     def _command(self, pose: Pose3D) -> Pose3D:
         if self.reach is not None:
-            pose, _ = self.reach.apply(pose, f"SimArm {self.name!r}")
+            pose, chk = self.reach.apply(pose, f"SimArm {self.name!r}")
+            if chk.branch_change:  # held only in another posture branch: a joint-space move there
+                self.world.move_arm_joints(chk.q_rad, pose)
+                return self.world.wrist_target
         self.world.set_wrist_target(pose)
         return self.world.wrist_target
 

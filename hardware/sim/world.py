@@ -18,6 +18,7 @@ from ..errors import ConfigError, RegistryError
 from ..geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
 from ..models.allegro_hand import DIP_SITES, TIP_GEOMS, TIP_SITES
 from ..models.fr3_ik import rest_posture
+from ..models.fr3_kinematics import VELOCITY_LIMIT_RAD_S
 from .arm_servo import ArmServoState, Fr3Servo
 from .builder import apply_com_offsets, build_world_spec
 from .config import WorldConfig, object_body_name
@@ -238,9 +239,17 @@ class SimWorld:
         speed limits, and on the FR3 the joint targets that follow it."""
         lim = self.config.arm_limits
         p, q = self.data.mocap_pos[self._mocap_id], self.data.mocap_quat[self._mocap_id]
+        servo = self.arm_servo
+        if servo is not None and servo.in_joint_move:  # the command follows the joints' wrist pose
+            moving = servo.substep(self._commanded_in, dt)
+            if servo.commanded_pose is not None:
+                p[:], q[:] = servo.commanded_pose.position, servo.commanded_pose.quat
+            self._wrist_settled = False if moving else _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s,
+                                                                 lim.max_angular_speed_rad_s, dt)
+            return
         settled = _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s, lim.max_angular_speed_rad_s, dt)
-        if self.arm_servo is not None:
-            settled = not self.arm_servo.substep(self._commanded_in, dt) and settled
+        if servo is not None:
+            settled = not servo.substep(self._commanded_in, dt) and settled
         self._wrist_settled = settled
 
     def _commanded_in(self, duration_s: float) -> Pose3D:
@@ -259,11 +268,32 @@ class SimWorld:
 
     def set_wrist_target(self, pose: Pose3D) -> None:
         """Set the wrist target (no validation here: :class:`~hardware.sim.devices.SimArm` validates)."""
+        if self.arm_servo is not None:
+            self.arm_servo.end_joint_move()
+        self._wrist_target = Pose3D(np.array(pose.position, float), np.array(pose.quat, float))
+        self._wrist_settled = False
+
+    def move_arm_joints(self, q_goal_rad: np.ndarray, pose: Pose3D) -> None:
+        """The FR3 to joint angles ``q_goal_rad`` (7,) by a joint-space move, its wrist then at ``pose``
+        (their forward kinematics): as fast as the joint speed limits (90 %) and the wrist's linear and
+        angular speed limits allow, every joint arriving together."""
+        servo = self.arm_servo
+        if servo is None:
+            raise RuntimeError("move_arm_joints: the floating wrist has no joints")
+        lim = self.config.arm_limits
+        now = self.commanded_wrist_pose()
+        dq = np.abs(np.asarray(q_goal_rad, float) - servo.joint_targets())
+        duration = max(float(np.max(dq / (servo.ik.config.velocity_fraction * VELOCITY_LIMIT_RAD_S))),
+                       float(np.linalg.norm(pose.position - now.position)) / lim.max_linear_speed_m_s,
+                       now.rotation_angle_to(pose) / lim.max_angular_speed_rad_s)
+        servo.move_joints(q_goal_rad, duration)
         self._wrist_target = Pose3D(np.array(pose.position, float), np.array(pose.quat, float))
         self._wrist_settled = False
 
     def hold_wrist(self) -> None:
-        """Stop the wrist where the commanded (mocap) pose is now."""
+        """Stop the wrist where the commanded (mocap) pose is now (a joint-space move of the FR3 ends)."""
+        if self.arm_servo is not None:
+            self.arm_servo.end_joint_move()
         self._wrist_target = self.commanded_wrist_pose()
         self._wrist_settled = True
 

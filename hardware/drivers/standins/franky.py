@@ -53,6 +53,10 @@ def make_franky(start_translation=(0.4, 0.0, 0.4), start_quaternion_xyzw=(1.0, 0
         def __init__(self, relative_dynamics_factor=1.0):
             pass
 
+    class JointMotion:
+        def __init__(self, target, relative_dynamics_factor=1.0):
+            self.target = [float(v) for v in target]
+
     class Robot:
         def __init__(self, fci_hostname: str):
             if fci_hostname == "unreachable":
@@ -95,7 +99,7 @@ def make_franky(start_translation=(0.4, 0.0, 0.4), start_quaternion_xyzw=(1.0, 0
             if self.has_errors:
                 raise ControlException("libfranka: robot is in reflex mode; call recover_from_errors()")
             self.motions.append(motion)
-            if isinstance(motion, CartesianStopMotion):
+            if isinstance(motion, CartesianStopMotion | JointMotion):  # the stand-in has no joint model
                 self._goal = None
                 return
             t = motion.target
@@ -128,6 +132,6 @@ def make_franky(start_translation=(0.4, 0.0, 0.4), start_quaternion_xyzw=(1.0, 0
             return types.SimpleNamespace(pose=pose, velocity=vel)
 
     for obj in (ControlException, NetworkException, ReferenceType, Affine, Twist, CartesianMotion,
-                CartesianStopMotion, Robot):
+                CartesianStopMotion, JointMotion, Robot):
         setattr(mod, obj.__name__, obj)
     return mod

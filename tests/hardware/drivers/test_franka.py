@@ -116,3 +116,25 @@ def test_the_driver_runs_the_same_reachability_check_as_the_simulated_arm():
         with pytest.raises(SafetyError, match="beyond the FR3's reach"):
             refuse.command_wrist_pose(far)
         assert refuse.robot.motions == []
+
+
+def test_a_new_target_held_only_the_other_way_round_is_a_joint_move():
+    from hardware.geometry import quat_mul
+    from hardware.models.fr3_ik import Fr3Mount
+
+    base = Pose3D(np.array([-0.70, 0.0, 0.0]), np.array([1.0, 0.0, 0.0, 0.0]))  # the simulated rig's
+    mount = Fr3Mount().wrist_in_flange()
+    home = Pose3D(np.array([-0.35, 0.0, 0.30]), DOWN)
+    ee = base.inverse().compose(home).compose(mount.inverse())  # the robot starts at the sim's home pose
+    arm = FrankaArm(FrankaConfig(address="10.0.0.2", base_in_table=base, wrist_in_flange=mount),
+                    module=make_franky(tuple(ee.position), tuple(to_xyzw(ee.quat))))
+    with arm:
+        assert np.allclose(arm.read_state().wrist_pose.position, home.position, atol=1e-6)
+        half_turn = Pose3D(np.array([-0.17, 0.0, 0.22]), quat_mul(np.array([0.0, 0.0, 0.0, 1.0]), DOWN))
+        assert arm.command_wrist_pose(half_turn) == half_turn  # not clamped: reachable the other way round
+        assert arm.reach.branch_changes == 1 and arm.reach.clamps == 0
+        last = arm.robot.motions[-1]
+        assert type(last).__name__ == "JointMotion" and len(last.target) == 7
+        nearby = Pose3D(half_turn.position + np.array([0.01, 0.0, 0.0]), half_turn.quat)
+        arm.command_wrist_pose(nearby)  # a streamed step in the new branch: Cartesian again
+        assert type(arm.robot.motions[-1]).__name__ == "CartesianMotion" and arm.reach.branch_changes == 1

@@ -143,3 +143,27 @@ def test_arm_reach_config_is_checked():
     reach = ArmReach(Fr3IkConfig())
     ok = reach.check(Pose3D(np.array([0.4, 0.0, 0.3]), FINGERS_DOWN))
     assert ok.reachable and ok.position_error_m < 2e-3
+
+
+def test_hand_turns_near_half_a_turn_are_reached_by_a_joint_move_the_other_way_round(scene):
+    import math
+
+    world, rig = build_sim(scene, ARM, cameras=False)
+    with rig:
+        home = rig.arm.read_state().wrist_pose
+        for yaw_deg in (150, -150, 170, -120):  # joint 7's short way round runs into its limit
+            target = Pose3D(np.array([-0.17, 0.0, 0.22]),
+                            quat_mul(axis_angle_to_quat(np.array([0.0, 0.0, math.radians(yaw_deg)])), home.quat))
+            assert rig.arm.command_wrist_pose(target) == target
+            _settle(rig, 4.0)
+            assert np.linalg.norm(world.wrist_pose().position - target.position) < 2e-3, yaw_deg
+            assert world.wrist_pose().rotation_angle_to(target) < 0.02 and not rig.arm.read_state().moving
+        assert rig.arm.reach.branch_changes >= 1 and rig.arm.reach.clamps == 0
+        back = Pose3D(np.array([-0.17, 0.0, 0.22]), home.quat)
+        rig.arm.command_wrist_pose(back)
+        snap = world.get_state()  # a state taken during a move replays bit-exactly
+        world.step(40)
+        mid = world.data.qpos.copy()
+        world.set_state(snap)
+        world.step(40)
+        assert np.array_equal(world.data.qpos, mid)

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .control import CONTROL_PERIOD_S
 from .errors import ConfigError, SafetyError
 from .geometry import Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
-from .control import CONTROL_PERIOD_S
 from .interfaces.arm import ArmLimits
 from .models.fr3_ik import Fr3Ik, Fr3IkConfig, Fr3IkSolution
 from .safety import LimitMode

@@ -11,6 +11,7 @@ from hardware.errors import ConfigError
 
 from ._common import run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
+from .run import ArmOpt
 
 __all__ = ["tui"]
 
@@ -33,6 +34,7 @@ def tui(
     parser: ParserOpt = "offline",
     model: ModelOpt = None,
     llm_cache: CacheOpt = None,
+    arm: ArmOpt = "floating",
 ) -> None:
     """Open the terminal UI: type language commands, watch the map, the skill phases and the fingertips.
 
@@ -52,11 +54,12 @@ def tui(
       dexmove tui --layout tasks/data/desk_tidy.yaml
       dexmove tui --hardware my_rig.yaml --scene my_desk.yaml   (see hardware/drivers/data/example_rig.yaml)
     """
-    _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache)
+    _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache, arm)
 
 
 @run_cli
-def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache) -> None:
+def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache,
+         arm="floating") -> None:
 
     from ..tui import SessionConfig, run_tui  # lazy: only this command needs it (`dexmove --help` stays fast)
 
@@ -66,5 +69,5 @@ def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, par
         raise ConfigError(f"--layout {layout}: no such file")
     config = SessionConfig(scene=scene, hardware=hardware, seed=seed, skill=skill, max_attempts=max_attempts,
                            parser=parser, parser_options=parser_options(parser, model, llm_cache),
-                           confirm_in_sim=confirm, sim_speed=speed, layout=layout)
+                           confirm_in_sim=confirm, sim_speed=speed, layout=layout, arm=arm)
     run_tui(config)

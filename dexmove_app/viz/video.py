@@ -30,8 +30,9 @@ __all__ = ["RunVideo", "VideoConfig"]
 class VideoConfig:
     """How a run is filmed."""
 
-    camera: str = "elbow"
-    """The world camera to film from (elbow, left, right)."""
+    camera: str | None = None
+    """The world camera to film from (elbow, left, right); None: the elbow camera over the floating wrist,
+    the left one over the FR3 (from above the robot's elbow the arm hides the hand)."""
     fps: float = 15.0
     """Video frames per simulated second."""
     overlay: bool = True
@@ -65,7 +66,8 @@ class RunVideo(RunObserver):
         if gif is not None and Path(gif).suffix.lower() != ".gif":
             raise ConfigError(f"GIF file {gif}: the name must end in .gif")
         self.world, self.path, self.gif = world, None if path is None else Path(path), None if gif is None else Path(gif)
-        self.view = ViewCamera(world, cfg.camera)
+        camera = cfg.camera or ("elbow" if world.arm_servo is None else "left")
+        self.view = ViewCamera(world, camera)
         self.recorder = None if path is None else VideoRecorder(Path(path), cfg.fps, (self.view.width, self.view.height))
         self._gif_frames: list[Image.Image] = []
         self._gif_size = (cfg.gif_width, max(16, int(round(cfg.gif_width * self.view.height / self.view.width))))

@@ -23,7 +23,7 @@ FR3_BASE_IN_TABLE_M = (-0.70, 0.0, 0.0)
 top's level, 20 cm behind the near edge of the built-in 1.0 m table, 35 cm behind the home wrist pose. Nearer
 the table the home pose folds the elbow to its limit (joint 4 within 0.03 rad of it at 10 cm behind the
 edge); from here the arm holds the hand fingers-down out to x = about 0.05 m, the near half of the built-in
-table (``dexmove bench reach``). A per-rig calibration value: set ``WorldConfig.fr3``."""
+table (``docs/hardware.md``). A per-rig calibration value: set ``WorldConfig.fr3``."""
 
 
 def default_fr3() -> Fr3IkConfig:

@@ -13,6 +13,7 @@ hand) touching an object or the table, joints at their limits, and the peak join
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -35,8 +36,8 @@ class ArmServoState:
     q_from: np.ndarray
     q_to: np.ndarray
     phase: int
-    joint_goal: np.ndarray | None = None
-    joint_speed: np.ndarray | None = None
+    joint_move: tuple[np.ndarray, np.ndarray, float, float] | None = None
+    """(start, goal, duration s, elapsed s) of a joint-space move."""
 
 
 class Fr3Servo:
@@ -60,8 +61,7 @@ class Fr3Servo:
         self._step = np.zeros_like(self._q_to)
         self._phase = 0
         self._moving = False
-        self._joint_goal: np.ndarray | None = None
-        self._joint_speed: np.ndarray | None = None
+        self._joint_move: tuple[np.ndarray, np.ndarray, float, float] | None = None
         self.commanded_pose: Pose3D | None = None
         """During a joint-space move: the wrist pose of the current joint target (else None)."""
 
@@ -76,23 +76,23 @@ class Fr3Servo:
         self._step = np.zeros_like(self._q_to)
         self._phase = 0
         self._moving = False
-        self._joint_goal = self._joint_speed = self.commanded_pose = None
+        self._joint_move = self.commanded_pose = None
         return sol
 
     def move_joints(self, q_goal_rad: np.ndarray, duration_s: float) -> None:
-        """A joint-space move to ``q_goal_rad`` (7,) taking ``duration_s`` (every joint arrives together);
-        the Cartesian command is followed again once it has arrived."""
+        """A joint-space move to ``q_goal_rad`` (7,) in ``duration_s``: every joint on the same smooth
+        (cosine) profile, so the speeds start and end at zero and peak at pi/2 times their mean; the
+        Cartesian command is followed again once it has arrived."""
         q_goal = np.clip(np.asarray(q_goal_rad, float), self.ik.lower_rad, self.ik.upper_rad)
-        self._joint_goal = q_goal
-        self._joint_speed = np.maximum(np.abs(q_goal - self._q_to) / max(duration_s, 1e-6), 1e-6)
+        self._joint_move = (self._q_to.copy(), q_goal, max(float(duration_s), 1e-6), 0.0)
 
     def end_joint_move(self) -> None:
         """Drop a joint-space move: the Cartesian command is followed again from the current joint target."""
-        self._joint_goal = self._joint_speed = self.commanded_pose = None
+        self._joint_move = self.commanded_pose = None
 
     @property
     def in_joint_move(self) -> bool:
-        return self._joint_goal is not None
+        return self._joint_move is not None
 
     # ------------------------------------------------------------------ servo loop
     def substep(self, lookahead, dt_s: float) -> bool:
@@ -100,12 +100,12 @@ class Fr3Servo:
         ``duration_s`` from now. Returns True while the joint targets still move."""
         if self._phase == 0:
             self._q_from = self._q_to
-            if self._joint_goal is not None:
-                span = self._joint_speed * self.ticks * dt_s
-                self._q_to = self._q_from + np.clip(self._joint_goal - self._q_from, -span, span)
+            if self._joint_move is not None:
+                start, goal, duration, elapsed = self._joint_move
+                elapsed = min(elapsed + self.ticks * dt_s, duration)
+                self._q_to = start + (goal - start) * (0.5 - 0.5 * math.cos(math.pi * elapsed / duration))
                 self.commanded_pose = self.ik.forward(self._q_to)
-                if np.all(np.abs(self._joint_goal - self._q_to) < 1e-9):
-                    self._joint_goal = self._joint_speed = None
+                self._joint_move = None if elapsed >= duration else (start, goal, duration, elapsed)
             else:
                 self.commanded_pose = None
                 self._q_to = self.ik.step(self._q_from, lookahead((self.ticks - 1) * dt_s), self.ticks * dt_s)
@@ -120,15 +120,15 @@ class Fr3Servo:
         return self._moving or self._phase != 0
 
     def get_state(self) -> ArmServoState:
-        goal = None if self._joint_goal is None else self._joint_goal.copy()
-        speed = None if self._joint_speed is None else self._joint_speed.copy()
-        return ArmServoState(self._q_from.copy(), self._q_to.copy(), self._phase, goal, speed)
+        move = None if self._joint_move is None else (self._joint_move[0].copy(), self._joint_move[1].copy(),
+                                                         *self._joint_move[2:])
+        return ArmServoState(self._q_from.copy(), self._q_to.copy(), self._phase, move)
 
     def set_state(self, state: ArmServoState) -> None:
         self._q_from, self._q_to, self._phase = state.q_from.copy(), state.q_to.copy(), state.phase
-        self._joint_goal = None if state.joint_goal is None else state.joint_goal.copy()
-        self._joint_speed = None if state.joint_speed is None else state.joint_speed.copy()
-        self.commanded_pose = self.ik.forward(self._q_to) if self._joint_goal is not None else None
+        m = state.joint_move
+        self._joint_move = None if m is None else (m[0].copy(), m[1].copy(), m[2], m[3])
+        self.commanded_pose = self.ik.forward(self._q_to) if m is not None else None
         self._step = self._q_to - self._q_from
         self._moving = bool(np.max(np.abs(self._step)) > SETTLED_STEP_RAD)
 

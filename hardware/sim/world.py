@@ -56,6 +56,9 @@ class SimState:
     arm: ArmServoState | None = None
 
 
+JOINT_MOVE_SPEED_FRACTION = 0.5
+"""Peak joint speed of the FR3's joint-space moves, as a fraction of its limits (the servos overshoot a
+sudden speed by 10-20 %; the real robot stops on a limit violation)."""
 HOME_REACH_TOL_M = 2e-3
 """The FR3 must hold the home wrist pose within this (m) or the world refuses to build."""
 
@@ -275,15 +278,16 @@ class SimWorld:
 
     def move_arm_joints(self, q_goal_rad: np.ndarray, pose: Pose3D) -> None:
         """The FR3 to joint angles ``q_goal_rad`` (7,) by a joint-space move, its wrist then at ``pose``
-        (their forward kinematics): as fast as the joint speed limits (90 %) and the wrist's linear and
-        angular speed limits allow, every joint arriving together."""
+        (their forward kinematics), every joint arriving together on a smooth profile whose peak joint
+        speeds stay under :data:`JOINT_MOVE_SPEED_FRACTION` of the limits and whose mean wrist speeds stay
+        under the wrist's linear and angular limits."""
         servo = self.arm_servo
         if servo is None:
             raise RuntimeError("move_arm_joints: the floating wrist has no joints")
         lim = self.config.arm_limits
         now = self.commanded_wrist_pose()
         dq = np.abs(np.asarray(q_goal_rad, float) - servo.joint_targets())
-        duration = max(float(np.max(dq / (servo.ik.config.velocity_fraction * VELOCITY_LIMIT_RAD_S))),
+        duration = max(float(np.max(dq / (JOINT_MOVE_SPEED_FRACTION * VELOCITY_LIMIT_RAD_S))) * math.pi / 2,
                        float(np.linalg.norm(pose.position - now.position)) / lim.max_linear_speed_m_s,
                        now.rotation_angle_to(pose) / lim.max_angular_speed_rad_s)
         servo.move_joints(q_goal_rad, duration)

@@ -192,10 +192,14 @@ class Fr3Ik:
         """Joint angles (7,) after one velocity- and joint-limited step of ``dt_s`` from ``q_rad`` towards
         the wrist ``target``."""
         cfg = self.config
-        self.configuration.update(np.asarray(q_rad, float))
+        q = np.asarray(q_rad, float)
+        self.configuration.update(q)
         self._set_target(target)
-        v = mink.solve_ik(self.configuration, [self.frame_task, self.posture_task], dt_s, SOLVER,
-                          damping=cfg.damping, limits=self.limits_moving)
+        try:
+            v = mink.solve_ik(self.configuration, [self.frame_task, self.posture_task], dt_s, SOLVER,
+                              damping=cfg.damping, limits=self.limits_moving)
+        except mink.NoSolutionFound:  # the limits cannot all hold from here (e.g. a link pushed below the
+            return q.copy()           # clearance by a contact): hold this step rather than break them
         return np.clip(self.configuration.integrate(v, dt_s), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
 
     def solve(self, target: Pose3D, q0_rad: np.ndarray | None = None, iterations: int | None = None) -> Fr3IkSolution:
@@ -208,8 +212,11 @@ class Fr3Ik:
         n = cfg.solve_iterations if iterations is None else int(iterations)
         done = 0
         while done < n:
-            v = mink.solve_ik(self.configuration, [self.frame_task, self.posture_task], 1.0, SOLVER,
-                              damping=cfg.solve_damping, limits=self.limits_static)
+            try:
+                v = mink.solve_ik(self.configuration, [self.frame_task, self.posture_task], 1.0, SOLVER,
+                                  damping=cfg.solve_damping, limits=self.limits_static)
+            except mink.NoSolutionFound:  # no step keeps every limit from here: the answer is where it got
+                break
             self.configuration.integrate_inplace(v, 1.0)
             done += 1
             _, dp, dr = self._errors(target)

@@ -167,3 +167,14 @@ def test_hand_turns_near_half_a_turn_are_reached_by_a_joint_move_the_other_way_r
         world.set_state(snap)
         world.step(40)
         assert np.array_equal(world.data.qpos, mid)
+
+
+def test_an_infeasible_ik_step_holds_instead_of_raising():
+    ik = Fr3Ik(Fr3IkConfig())
+    q = ik.rest_rad.copy()
+    q[3] = -3.2  # beyond joint 4's range: no step can keep every limit
+    target = ik.forward(ik.rest_rad)
+    held = ik.step(q, target, 1 / 30)
+    assert np.all(np.isfinite(held))
+    sol = ik.solve(target, q, 5)
+    assert np.all(np.isfinite(sol.q_rad)) and sol.iterations <= 5

@@ -17,7 +17,8 @@ __all__ = ["bench_perception"]
 
 
 def bench_perception(objects: list[str], repeats: int = 3, config: ObjectCloudConfig | None = None) -> dict[str, Any]:
-    """Seconds to capture the three cameras and to run the cloud pipeline, per object (median)."""
+    """Seconds to capture the three cameras and to run the cloud pipeline, per object (median), and
+    ``perception_ms``: one whole perception call (capture + cloud), per object and the median over them."""
     world, rig = build_sim_rig(SimRigSettings())
     out: dict[str, Any] = {"objects": {}}
     with rig:
@@ -26,7 +27,7 @@ def bench_perception(objects: list[str], repeats: int = 3, config: ObjectCloudCo
         rig.clock.sleep(1.5)
         capture_views(rig.cameras)  # warm-up: renderer and open3d
         for name in objects:
-            cap, cloud, n = [], [], 0
+            cap, cloud, total, n = [], [], [], 0
             for _ in range(repeats):
                 t0 = time.perf_counter()
                 frames = capture_views(rig.cameras)
@@ -35,8 +36,13 @@ def bench_perception(objects: list[str], repeats: int = 3, config: ObjectCloudCo
                 t2 = time.perf_counter()
                 cap.append(t1 - t0)
                 cloud.append(t2 - t1)
+                total.append(t2 - t0)
                 n = c.counts["outliers"]
             out["objects"][name] = {"capture_s": round(statistics.median(cap), 4),
-                                    "cloud_s": round(statistics.median(cloud), 4), "points_before_sampling": n}
+                                    "cloud_s": round(statistics.median(cloud), 4),
+                                    "perception_ms": round(1e3 * statistics.median(total), 1),
+                                    "points_before_sampling": n}
+        per = [o["perception_ms"] for o in out["objects"].values()]  # one call: three views, fused, the cloud
+        out["perception_ms"] = round(statistics.median(per), 1) if per else None
         out["cameras"] = {k: [c.intrinsics.width, c.intrinsics.height] for k, c in rig.cameras.items()}
     return out

@@ -302,8 +302,9 @@ def perception_bench(
         print_json(res)
         return
     for name, r in res["objects"].items():
-        console.print(f"{name}: capture {r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s ({r['points_before_sampling']} "
-                      "points before sampling)")
+        console.print(f"{name}: capture {r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s, {r['perception_ms']:.0f} ms "
+                      f"a call ({r['points_before_sampling']} points before sampling)")
+    console.print(f"perception: {res['perception_ms']:.0f} ms a call (median over the objects)")
 
 
 @app.command("tasks")

@@ -143,3 +143,13 @@ def test_dryrun_command_that_cannot_be_planned_exits_2_before_moving():
     res = runner.invoke(app, ["sim", "dryrun", "--no-video", "--command", "move the teapot to region 1"])
     assert res.exit_code == 2
     assert "teapot" in res.output
+
+
+@pytest.mark.render
+def test_bench_perception_reports_milliseconds_per_call():
+    res = runner.invoke(app, ["bench", "perception", "--json", "--objects", "book", "--repeats", "1"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    book = out["objects"]["book"]
+    assert book["perception_ms"] >= 1e3 * (book["capture_s"] + book["cloud_s"]) - 1.0
+    assert out["perception_ms"] == book["perception_ms"] and book["points_before_sampling"] > 0

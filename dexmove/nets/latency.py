@@ -1,5 +1,6 @@
 """``dexmove bench latency``: time one action chunk (TaFo-Net + DexMove-Policy with the 10-step sampler)
-and one contact-policy inference, batch 1, for the ``small`` and ``paper`` configs.
+and one contact-policy inference, batch 1, for the **shipped checkpoints** (``shipped``: what the skill runs,
+:data:`dexmove.SHIPPED_CHECKPOINTS`) and, beside them, the ``small`` and ``paper`` configs.
 
 The optimised path is the inference API (``predict`` under ``torch.inference_mode``, the encoder memory
 and its cross-attention keys/values computed once per chunk). The reference is a plain eager
@@ -25,7 +26,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from .checkpoint import build_net
+from .checkpoint import build_net, load_checkpoint
 from .configs import preset
 from .features import POLICY_ARRAYS
 from .flow import euler_integrate
@@ -93,9 +94,23 @@ def chunk_eager(tafo: TaFoNet, policy: DexMovePolicy, x: dict[str, Any], steps: 
         return euler_integrate(lambda xt, t: policy(xt, t, cond), x0, steps)
 
 
+SHIPPED = "shipped"
+"""The name under which the shipped checkpoints are timed (beside the presets)."""
+
+
+def _networks(name: str) -> tuple[TaFoNet, DexMovePolicy, Any]:
+    """(TaFo-Net, DexMove-Policy, contact policy) of a preset (untrained) or, for :data:`SHIPPED`, as
+    shipped (safetensors + JSON config, no pickle)."""
+    if name == SHIPPED:
+        from dexmove import SHIPPED_CHECKPOINTS  # the package root: no import cycle at module load
+
+        return tuple(load_checkpoint(SHIPPED_CHECKPOINTS / n, n)[0].eval() for n in ("tafonet", "policy", "contact"))
+    return tuple(build_net(n, preset(n, name)).eval() for n in ("tafonet", "policy", "contact"))
+
+
 def _bench_preset(name: str, repeats: int, warmup: int, seed: int, budget_s: float = float("inf"),
                   progress: Progress | None = None) -> dict[str, Any]:
-    tafo, policy, contact = (build_net(n, preset(n, name)).eval() for n in ("tafonet", "policy", "contact"))
+    tafo, policy, contact = _networks(name)
     steps = policy.cfg.sample_steps
     x = _inputs(policy.cfg.t_p, policy.cfg.t_f, np.random.default_rng(seed))
     n_ref = max(20, repeats // 4)
@@ -136,21 +151,24 @@ def _bench_preset(name: str, repeats: int, warmup: int, seed: int, budget_s: flo
     }
 
 
-def bench_latency(presets: tuple[str, ...] = ("small", "paper"), repeats: int = 200, warmup: int = 20,
-                  threads: int = 2, seed: int = 0, budget_s: float = float("inf"),
+def bench_latency(presets: tuple[str, ...] = (SHIPPED, "small", "paper"), repeats: int = 200, warmup: int = 20,
+                  threads: int = 1, seed: int = 0, budget_s: float = float("inf"),
                   progress: Progress | None = None) -> dict[str, Any]:
     """Median and p99 chunk latency (ms), contact latency and the speed-up over the eager reference per
-    preset; the ``small`` figures are repeated at the top level. ``budget_s`` (wall seconds for all presets,
+    preset (:data:`SHIPPED`: the shipped checkpoints); the shipped figures (else the first preset's) are
+    repeated at the top level, with ``timed`` naming them. ``budget_s`` (wall seconds for all presets,
     shared equally) bounds the run (see the module docstring)."""
     torch.set_num_threads(threads)
     torch.manual_seed(seed)
     res: dict[str, Any] = {"threads": torch.get_num_threads(), "batch": 1, "budget_s": budget_s, "configs": {}}
     for name in presets:
         res["configs"][name] = _bench_preset(name, repeats, warmup, seed, budget_s / max(1, len(presets)), progress)
-    if "small" in res["configs"]:
+    top = SHIPPED if SHIPPED in res["configs"] else (presets[0] if presets else None)
+    if top is not None:
+        res["timed"] = top
         for k in ("chunk_ms_median", "chunk_ms_p99", "contact_ms_median"):
-            res[k] = res["configs"]["small"][k]
+            res[k] = res["configs"][top][k]
     return res
 
 
-__all__ = ["bench_latency", "chunk_eager", "chunk_fast"]
+__all__ = ["SHIPPED", "bench_latency", "chunk_eager", "chunk_fast"]

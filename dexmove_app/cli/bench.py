@@ -92,16 +92,20 @@ LATENCY_BUDGET_S = 30.0
 @run_cli
 def latency(
     repeats: Annotated[int, typer.Option(help="Timed action chunks per config, at most (see --budget-s).")] = 200,
-    threads: Annotated[int, typer.Option(help="torch CPU threads.")] = 2,
-    config: Annotated[list[str] | None, typer.Option("--config", help="Preset(s) to time (default: small and paper).")] = None,
+    threads: Annotated[int, typer.Option(help="torch CPU threads (1: the skill's setting on a shared 2-core machine).")] = 1,
+    config: Annotated[list[str] | None, typer.Option("--config", help="What to time: 'shipped' (the shipped "
+                                                                       "checkpoints) and/or presets (default: "
+                                                                       "shipped, small and paper).")] = None,
     budget_s: Annotated[float, typer.Option(help="Wall seconds for all timings together (0: no limit); each "
                                                  "measurement stops at its share, after 3 samples.")] = LATENCY_BUDGET_S,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
     """Latency of one action chunk (TaFo-Net + DexMove-Policy, 10-step sampler) and of the contact policy,
-    batch 1, against a plain eager implementation of the same networks.
+    batch 1, for the shipped checkpoints and beside them the small and paper presets, against a plain eager
+    implementation of the same networks.
 
-    Goal for the small config on a 2-core CPU: chunk median <= 10 ms, p99 <= 15 ms. Progress on stderr; the
+    Goal for the shipped networks on one thread of a 2-core CPU: chunk median <= 8 ms, p99 <= 12 ms (the
+    top-level chunk_ms_median / chunk_ms_p99). Progress on stderr; the
     run keeps to --budget-s (30 s by default; tracing the paper config can add 15 s), so it answers within a minute on a loaded machine; the number
     of samples behind each figure is reported.
 
@@ -115,7 +119,7 @@ def latency(
 
     if budget_s < 0:
         raise ConfigError(f"--budget-s must be >= 0 (0: no limit), got {budget_s}")
-    presets = tuple(config or ("small", "paper"))
+    presets = tuple(config or ("shipped", "small", "paper"))
     with Progress(TextColumn("[bold]latency[/]"), TextColumn("{task.description}"), TimeElapsedColumn(),
                   console=err_console, transient=True) as bar:
         job = bar.add_task("building the networks", total=None)
@@ -129,11 +133,11 @@ def latency(
                       f"(eager {r['eager_chunk_ms_median']:.2f} ms, {r['speedup_vs_eager']:.1f}x); "
                       f"TaFo-Net {r['tafonet_ms_median']:.2f} ms; contact {r['contact_ms_median']:.1f} ms "
                       f"[{r['samples']['chunk']} chunks timed]")
-    if "small" in res["configs"]:
-        r = res["configs"]["small"]
-        ok = r["chunk_ms_median"] <= 10.0 and r["chunk_ms_p99"] <= 15.0
-        console.print(f"{'[green]PASS[/]' if ok else '[red]FAIL[/]'} small config: chunk median <= 10 ms and "
-                      f"p99 <= 15 ms")
+    if "shipped" in res["configs"]:
+        r = res["configs"]["shipped"]
+        ok = r["chunk_ms_median"] <= 8.0 and r["chunk_ms_p99"] <= 12.0
+        console.print(f"{'[green]PASS[/]' if ok else '[red]FAIL[/]'} shipped networks: chunk median <= 8 ms and "
+                      f"p99 <= 12 ms ({res['threads']} thread{'s' if res['threads'] != 1 else ''})")
 
 
 @app.command("tactile")

@@ -59,3 +59,13 @@ def test_bench_latency_keeps_to_its_budget_and_says_how_many_samples():
     small = res["configs"]["small"]
     assert res["budget_s"] == 2.0 and set(small["samples"]) == {"chunk", "untraced", "eager", "tafonet", "contact"}
     assert 3 <= small["samples"]["chunk"] < 10_000  # stopped by the budget, not by --repeats
+
+
+def test_bench_latency_times_the_shipped_checkpoints_by_default():
+    from dexmove.nets.latency import SHIPPED
+
+    res = bench_latency((SHIPPED, "small"), repeats=3, warmup=1, threads=1, budget_s=6.0)
+    shipped, small = res["configs"][SHIPPED], res["configs"]["small"]
+    assert res["timed"] == SHIPPED and res["chunk_ms_median"] == shipped["chunk_ms_median"]
+    assert shipped["params"] != small["params"]  # the shipped policy is wider than the small preset
+    assert shipped["sample_steps"] == 10 and shipped["chunk_ms_p99"] >= shipped["chunk_ms_median"] > 0

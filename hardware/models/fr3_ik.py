@@ -226,12 +226,6 @@ class Fr3Ik:
         wrist, dp, dr = self._errors(target)
         return Fr3IkSolution(q, wrist, dp, dr, done)
 
-    def near_limit(self, q_rad: np.ndarray, margin_rad: float | None = None) -> np.ndarray:
-        """(7,) bool: joints within ``margin_rad`` (default: the IK's margin plus 0.02 rad) of a limit."""
-        margin = self.config.joint_margin_rad + 0.02 if margin_rad is None else margin_rad
-        q = np.asarray(q_rad, float)
-        return (q < JOINT_LOWER_RAD + margin) | (q > JOINT_UPPER_RAD - margin)
-
 
 @lru_cache(maxsize=16)
 def _rest_posture(config: Fr3IkConfig, position: tuple[float, ...], quat: tuple[float, ...]) -> Fr3IkSolution:

@@ -4,8 +4,10 @@ Each servo tick (every ``ticks`` physics steps: once per 30 Hz control period by
 the speed-limited wrist command (the mocap body) will have reached at the end of the tick, runs one
 velocity- and joint-limited IK step (:meth:`hardware.models.fr3_ik.Fr3Ik.step`) from the previous joint
 target, and the position servos then follow joint targets interpolated linearly over the tick's physics
-steps (with velocity feedforward). The IK integrates on the commanded joints, not the measured ones, so a push that deflects the arm
-is resisted by the servo stiffness as on the real robot, and no error accumulates.
+steps (with velocity feedforward). The IK integrates on the commanded joints, not the measured ones, so a
+push that deflects the arm is resisted by the servo stiffness as on the real robot, and no error
+accumulates. A joint-space move (:meth:`Fr3Servo.move_joints`, for a target held only in another posture
+branch: :mod:`hardware.arm_reach`) replaces the IK steps with a cosine profile until it arrives.
 
 :class:`ArmWatch` measures what a real run would worry about: control periods with an arm link (not the
 hand) touching an object or the table, joints at their limits, and the peak joint speed.
@@ -46,7 +48,6 @@ class Fr3Servo:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: Fr3IkConfig, ticks: int):
         self.model, self.data = model, data
         self.ik = Fr3Ik(config)
-        prefix = config.arm.prefix
         names = self.ik.joint_names
         self.qadr = np.array([model.joint(n).qposadr[0] for n in names])
         self.dadr = np.array([model.joint(n).dofadr[0] for n in names])
@@ -55,7 +56,6 @@ class Fr3Servo:
         self.lead_s = config.arm.kv()[0] / config.arm.kp_nm_per_rad[0]
         """kv / kp of the servos (s): the joint target leads by this times the target speed, so the servos
         track a moving target without lag (velocity feedforward, as the FR3's joint controller has)."""
-        self.link_names = tuple(f"{prefix}link{i}" for i in range(8)) + (f"{prefix}mount",)
         self._lead = 0.0
         self._q_from = self._q_to = self.ik.rest_rad.copy()
         self._step = np.zeros_like(self._q_to)

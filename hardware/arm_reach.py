@@ -22,7 +22,7 @@ import numpy as np
 from .control import CONTROL_PERIOD_S
 from .errors import ConfigError, SafetyError
 from .geometry import Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
-from .interfaces.arm import ArmLimits
+from .interfaces.arm import ArmLimits, WorkspaceBounds
 from .models.fr3_ik import Fr3Ik, Fr3IkConfig, Fr3IkSolution
 from .safety import LimitMode
 
@@ -82,6 +82,10 @@ class ReachCheck:
 SETTLE_TICKS = 15
 """Servo ticks at a new target after its path, in :meth:`ArmReach._along` (half a second at 30 Hz)."""
 BRANCH_TURNS_RAD = (math.pi / 2, -math.pi / 2, math.pi, -math.pi)
+SWEEP_SAMPLES = 12
+SWEEP_DIP_M = 0.02
+"""A joint-space move is checked at this many points of its path; the wrist may dip this far below the
+lower of its two ends."""
 """Joint-7 offsets of the rest posture tried as further IK seeds: a hand yaw near half a turn from home is
 reachable the other way round, where a local IK from the current posture runs into joint 7's limit."""
 
@@ -90,11 +94,13 @@ class ArmReach:
     """The reachability check of one arm (stateful: warm-started; not thread-safe)."""
 
     def __init__(self, ik: Fr3Ik | Fr3IkConfig | None = None, config: ArmReachConfig | None = None,
-                 limits: ArmLimits | None = None):
+                 limits: ArmLimits | None = None, workspace: WorkspaceBounds | None = None):
         self.ik = ik if isinstance(ik, Fr3Ik) else Fr3Ik(ik)
         self.config = config or ArmReachConfig()
         self.limits = limits or ArmLimits()
         """The wrist's speed limits (the path a new target is followed along is timed with them)."""
+        self.workspace = workspace or WorkspaceBounds()
+        """A joint-space move must keep the wrist in this box all the way (:meth:`_sweep_ok`)."""
         rest = self.ik.rest_rad
         lo, hi = self.ik.lower_rad + 0.02, self.ik.upper_rad - 0.02
         self._seeds = [rest.copy()]
@@ -112,14 +118,28 @@ class ArmReach:
     def _ok(self, sol) -> bool:
         return sol.position_error_m <= self.config.tol_m and sol.rotation_error_rad <= self.config.tol_rad
 
-    def _other_branch(self, pose: Pose3D):
-        """A solution from the rest posture or a joint-7-turned one (nearest the current joints), or None."""
+    def _other_branch(self, pose: Pose3D, swept: bool = False):
+        """A solution from the rest posture or a joint-7-turned one (nearest the current joints), or None;
+        with ``swept``, only one whose joint-space move from the current joints passes :meth:`_sweep_ok`."""
         best = None
         for seed in self._seeds:
             sol = self.ik.solve(pose, seed, self.config.iterations)
-            if self._ok(sol) and (best is None or np.abs(sol.q_rad - self._q).sum() < np.abs(best.q_rad - self._q).sum()):
+            if not self._ok(sol) or (swept and not self._sweep_ok(sol.q_rad, pose)):
+                continue
+            if best is None or np.abs(sol.q_rad - self._q).sum() < np.abs(best.q_rad - self._q).sum():
                 best = sol
         return best
+
+    def _sweep_ok(self, q_goal: np.ndarray, pose: Pose3D) -> bool:
+        """The straight joint-space path from the current joints to ``q_goal`` keeps the wrist in the
+        workspace box and no lower than both ends of the move less :data:`SWEEP_DIP_M` (the hand is not
+        swept down through what lies between them); checked at :data:`SWEEP_SAMPLES` points."""
+        floor = min(float(self._pose.position[2]), float(pose.position[2])) - SWEEP_DIP_M
+        for f in np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:-1]:
+            p = self.ik.forward(self._q + f * (q_goal - self._q)).position
+            if not self.workspace.contains(p) or p[2] < floor:
+                return False
+        return True
 
     def reachable(self, pose: Pose3D) -> bool:
         """Can the arm hold ``pose`` in any posture branch? (No state changes.)"""
@@ -155,7 +175,7 @@ class ArmReach:
         if self._ok(sol):
             return ReachCheck(True, sol.wrist, sol.position_error_m, sol.rotation_error_rad, sol.q_rad)
         if allow_branch_change:
-            other = self._other_branch(pose)
+            other = self._other_branch(pose, swept=True)
             if other is not None:
                 return ReachCheck(True, other.wrist, other.position_error_m, other.rotation_error_rad, other.q_rad,
                                   branch_change=True)

@@ -85,7 +85,7 @@ class FrankaArm(Arm):
         self.reach: ArmReach | None = None
         if self.config.reach is not None:
             ik = Fr3IkConfig.for_rig(self.config.base_in_table, self.config.wrist_in_flange)
-            self.reach = ArmReach(ik, self.config.reach, self.config.limits)
+            self.reach = ArmReach(ik, self.config.reach, self.config.limits, self.config.workspace)
 
     # ------------------------------------------------------------------ lifecycle
     def _connect(self) -> None:

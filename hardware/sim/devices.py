@@ -81,7 +81,8 @@ class SimArm(Arm):
         self.world = world
         self.reach: ArmReach | None = None
         if world.arm_servo is not None:
-            self.reach = ArmReach(world.arm_servo.ik.config, world.config.arm_reach, world.config.arm_limits)
+            self.reach = ArmReach(world.arm_servo.ik.config, world.config.arm_reach, world.config.arm_limits,
+                                  world.config.workspace)
             self.reach.reset(world.arm_servo.joint_positions())
 
     def _command(self, pose: Pose3D) -> Pose3D:

@@ -178,3 +178,18 @@ def test_an_infeasible_ik_step_holds_instead_of_raising():
     assert np.all(np.isfinite(held))
     sol = ik.solve(target, q, 5)
     assert np.all(np.isfinite(sol.q_rad)) and sol.iterations <= 5
+
+
+def test_a_joint_move_may_not_sweep_the_hand_down_or_out_of_the_workspace():
+    from hardware.models.fr3_ik import rest_posture
+
+    cfg = default_fr3()
+    rest = rest_posture(cfg, WorldConfig().home_wrist_pose).q_rad  # the simulated rig's rest posture
+    reach = ArmReach(replace(cfg, rest_rad=tuple(rest.tolist())))
+    home = reach.ik.forward(reach.ik.rest_rad)
+    turn = reach.ik.rest_rad.copy()
+    turn[6] += 1.5  # joint 7 only: the wrist turns in place
+    assert reach._sweep_ok(turn, reach.ik.forward(turn))
+    dip = reach.ik.rest_rad.copy()
+    dip[1] += 0.9  # the shoulder leans forward: the hand sweeps down, far below both ends of a level move
+    assert not reach._sweep_ok(dip, home)

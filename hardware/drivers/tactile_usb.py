@@ -78,8 +78,10 @@ class TactileUSBConfig(BaseModel):
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"
     drift_rate: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="reference drift compensation (0 = off)")
-    threads: int | None = Field(None, ge=1, le=16, description="threads processing the four fingers' frames side by "
-                                                               "side; null: one per core, at most four")
+    threads: int | None = Field(1, ge=1, le=16, description="threads processing the four fingers' frames side by "
+                                                            "side (1: one after another; on a 2-core machine two "
+                                                            "threads were slower, see dexmove bench tactile); null: "
+                                                            "one per core, at most four")
 
     @field_validator("fourcc")
     @classmethod

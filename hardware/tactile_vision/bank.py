@@ -2,8 +2,10 @@
 time on a small thread pool.
 
 Most of a frame's work is OpenCV (Lucas-Kanade, box and Gaussian filters, resizing), which releases the
-GIL, so on a multi-core machine the fingers' frames overlap; the numpy and Python glue between the calls
-does not, which caps the gain below the number of threads (``dexmove bench tactile`` measures it).
+GIL, so the fingers' frames can overlap; the numpy and Python glue between the calls does not. On the
+2-core development machine the glue wins: two threads processed 513 frames/s against 633 for one thread
+(idle machine), so the USB driver defaults to one thread (``TactileUSBConfig.threads``). Measure on the
+target machine with ``dexmove bench tactile`` (``four_finger_frames_per_s``) before raising it.
 OpenCV's own threads are set to one per call while the bank runs its pool, so the two do not
 oversubscribe the cores. Results come back in finger order and are the same as processing the fingers
 one after another (each processor keeps its own state and is used by one thread at a time).

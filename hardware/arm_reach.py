@@ -6,9 +6,9 @@ answer. A pose held only in another posture branch (joint 7 turned the other way
 half a turn from home) is reached by a joint-space move when it is a new target, not a streamed step. A
 pose the IK cannot hold within ``tol_m`` / ``tol_rad`` is **clamped** to the last reachable pose on the
 way to it from the previous command (the clamp is counted and logged) or **refused**
-(:class:`~hardware.errors.SafetyError`, nothing moves), by ``mode`` - the safety layer's limit policy. Both :class:`~hardware.sim.devices.SimArm` (``arm: fr3``) and
-:class:`~hardware.drivers.franka.FrankaArm` run it inside ``command_wrist_pose``, so a pose that passes in
-simulation passes the real driver's check.
+(:class:`~hardware.errors.SafetyError`, nothing moves), by ``mode`` - the safety layer's limit policy.
+Both :class:`~hardware.sim.devices.SimArm` (``arm: fr3``) and :class:`~hardware.drivers.franka.FrankaArm`
+run it inside ``command_wrist_pose``, so a pose that passes in simulation passes the real driver's check.
 """
 
 from __future__ import annotations
@@ -82,12 +82,19 @@ class ReachCheck:
 SETTLE_TICKS = 15
 """Servo ticks at a new target after its path, in :meth:`ArmReach._along` (half a second at 30 Hz)."""
 BRANCH_TURNS_RAD = (math.pi / 2, -math.pi / 2, math.pi, -math.pi)
+"""Joint-7 offsets of the rest posture tried as further IK seeds: a hand yaw near half a turn from home is
+reachable the other way round, where a local IK from the current posture runs into joint 7's limit."""
 SWEEP_SAMPLES = 12
 SWEEP_DIP_M = 0.02
 """A joint-space move is checked at this many points of its path; the wrist may dip this far below the
 lower of its two ends."""
-"""Joint-7 offsets of the rest posture tried as further IK seeds: a hand yaw near half a turn from home is
-reachable the other way round, where a local IK from the current posture runs into joint 7's limit."""
+
+
+def _between(start: Pose3D, end: Pose3D, rel_rotvec: np.ndarray, f: float) -> Pose3D:
+    """The pose a fraction ``f`` of the way from ``start`` to ``end``: straight line, and the rotation
+    ``rel_rotvec`` (axis-angle of end relative to start) scaled by ``f``."""
+    return Pose3D(start.position + f * (end.position - start.position),
+                  quat_mul(axis_angle_to_quat(f * rel_rotvec), start.quat))
 
 
 class ArmReach:
@@ -118,14 +125,17 @@ class ArmReach:
     def _ok(self, sol) -> bool:
         return sol.position_error_m <= self.config.tol_m and sol.rotation_error_rad <= self.config.tol_rad
 
-    def _other_branch(self, pose: Pose3D, swept: bool = False):
+    def _other_branch(self, pose: Pose3D, swept: bool = False, any_one: bool = False):
         """A solution from the rest posture or a joint-7-turned one (nearest the current joints), or None;
-        with ``swept``, only one whose joint-space move from the current joints passes :meth:`_sweep_ok`."""
+        with ``swept``, only one whose joint-space move from the current joints passes :meth:`_sweep_ok`;
+        with ``any_one``, the first found (enough to know one exists)."""
         best = None
         for seed in self._seeds:
             sol = self.ik.solve(pose, seed, self.config.iterations)
             if not self._ok(sol) or (swept and not self._sweep_ok(sol.q_rad, pose)):
                 continue
+            if any_one:
+                return sol
             if best is None or np.abs(sol.q_rad - self._q).sum() < np.abs(best.q_rad - self._q).sum():
                 best = sol
         return best
@@ -143,7 +153,8 @@ class ArmReach:
 
     def reachable(self, pose: Pose3D) -> bool:
         """Can the arm hold ``pose`` in any posture branch? (No state changes.)"""
-        return self._ok(self.ik.solve(pose, self._q, self.config.iterations)) or self._other_branch(pose) is not None
+        return self._ok(self.ik.solve(pose, self._q, self.config.iterations)) or \
+            self._other_branch(pose, any_one=True) is not None
 
     def _along(self, pose: Pose3D) -> Fr3IkSolution:
         """Where the arm's servo ends when it follows the straight, speed-limited Cartesian path from the
@@ -157,9 +168,7 @@ class ArmReach:
                                   / CONTROL_PERIOD_S))
         for k in range(1, moving + SETTLE_TICKS + 1):
             f = min(1.0, k / moving)
-            probe = pose if f >= 1.0 else Pose3D(start.position + f * (pose.position - start.position),
-                                                 quat_mul(axis_angle_to_quat(f * rel), start.quat))
-            q = self.ik.step(q, probe, CONTROL_PERIOD_S)
+            q = self.ik.step(q, pose if f >= 1.0 else _between(start, pose, rel, f), CONTROL_PERIOD_S)
         wrist = self.ik.forward(q)
         return Fr3IkSolution(q, wrist, float(np.linalg.norm(wrist.position - pose.position)),
                              float(wrist.rotation_angle_to(pose)), moving + SETTLE_TICKS)
@@ -184,9 +193,7 @@ class ArmReach:
         lo, hi = 0.0, 1.0
         for _ in range(cfg.bisections):
             mid = (lo + hi) / 2
-            probe = Pose3D(start.position + mid * (pose.position - start.position),
-                           quat_mul(axis_angle_to_quat(mid * rel), start.quat))
-            s = self.ik.solve(probe, best_q, cfg.iterations)
+            s = self.ik.solve(_between(start, pose, rel, mid), best_q, cfg.iterations)
             if self._ok(s):
                 lo, best_q, best = mid, s.q_rad, s
             else:

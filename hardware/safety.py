@@ -215,7 +215,7 @@ class SafeArm(_Guard, Arm):
         return self.inner.command_wrist_pose(pose)
 
     def reachable(self, pose: Pose3D) -> bool:
-        return self.workspace.contains(pose.position) and self.inner.reachable(pose)
+        return super().reachable(pose) and self.inner.reachable(pose)
 
     def read_state(self) -> ArmState:
         return self.inner.read_state()

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from hardware.models.allegro_hand import TIP_GEOMS
+from hardware.models.tree import body_descendants
 
 from .kinematics import kinematic_hand
 
@@ -38,14 +39,8 @@ class HandClearance:
     def __init__(self) -> None:
         self.hand = kinematic_hand()  # shared; posed by every call before it is read
         m = self.hand.model
-        body_of_root = self.hand.root_body_id
-        geoms = []
-        for g in range(m.ngeom):
-            b = int(m.geom_bodyid[g])
-            while b not in (0, body_of_root):
-                b = int(m.body_parentid[b])
-            if b == body_of_root:  # geoms of the hand (all of them hang below hand_root)
-                geoms.append(g)
+        hand_bodies = body_descendants(m, self.hand.root_body_id)  # all the hand's geoms hang below hand_root
+        geoms = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in hand_bodies]
         self.geoms = np.array(geoms)
         tip_ids = {m.geom(n).id for n in TIP_GEOMS}
         self.is_tip = np.array([g in tip_ids for g in geoms])

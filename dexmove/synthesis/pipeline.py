@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from hardware.arm_reach import ArmReach
 from hardware.geometry import mat_to_rot6d, quat_to_mat, rot_z
-from hardware.models.fr3_ik import rest_posture
 from hardware.sim.config import WorldConfig
 
 from ..data.schema import POINT_CLOUD_SIZE
@@ -63,9 +62,7 @@ def _arm_reach() -> ArmReach:
     global _REACH
     if _REACH is None:
         world = WorldConfig()
-        fr3 = world.fr3_for(TABLE_SIZE_M)
-        rest = rest_posture(fr3, world.home_wrist_pose)
-        _REACH = ArmReach(replace(fr3, rest_rad=tuple(rest.q_rad.tolist())), world.arm_reach)
+        _REACH = ArmReach(world.fr3_at_rest(TABLE_SIZE_M)[0], world.arm_reach)
     return _REACH
 
 

@@ -278,7 +278,7 @@ def _add_arm_and_hand(spec: mujoco.MjSpec, config: WorldConfig):
     for name in build.link_names[1:]:
         spec.body(name).gravcomp = 1.0
     build.flange.gravcomp = 1.0
-    mount = fr3.mount.wrist_in_flange()
+    mount = fr3.mount_pose()
     plate = build.flange.add_body(name=f"{fr3.arm.prefix}mount", pos=list(mount.position), quat=list(mount.quat),
                                   gravcomp=1.0)
     half = fr3.mount.length_m / 2

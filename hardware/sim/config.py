@@ -14,7 +14,7 @@ from ..geometry import Pose3D
 from ..interfaces.arm import ArmKind, ArmLimits, WorkspaceBounds
 from ..models.allegro_hand import HandModelConfig
 from ..models.fr3 import Fr3Config
-from ..models.fr3_ik import Fr3IkConfig
+from ..models.fr3_ik import Fr3IkConfig, Fr3IkSolution, rest_posture
 
 ARM_KINDS: tuple[str, ...] = get_args(ArmKind)
 
@@ -121,6 +121,14 @@ class WorldConfig:
         """The FR3 IK config with the scene's table top (extents m) as its collision box."""
         return replace(self.fr3, table_size_m=tuple(float(v) for v in table_size_m),
                        table_thickness_m=self.table_thickness_m)
+
+    def fr3_at_rest(self, table_size_m: tuple[float, float]) -> tuple[Fr3IkConfig, Fr3IkSolution]:
+        """:meth:`fr3_for` with its redundancy pulled to the rest posture at ``home_wrist_pose``
+        (:func:`~hardware.models.fr3_ik.rest_posture`), and that solution (its errors say whether the arm
+        holds the home pose at all)."""
+        fr3 = self.fr3_for(table_size_m)
+        home = rest_posture(fr3, self.home_wrist_pose)
+        return replace(fr3, rest_rad=tuple(home.q_rad.tolist())), home
 
 
 def object_body_name(name: str) -> str:

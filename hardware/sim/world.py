@@ -7,7 +7,7 @@ Everything is deterministic: the same scene, config and seed give the same traje
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -16,9 +16,10 @@ import numpy as np
 from .. import allegro
 from ..errors import ConfigError, RegistryError
 from ..geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle
+from ..interfaces.arm import ArmLimits
 from ..models.allegro_hand import DIP_SITES, TIP_GEOMS, TIP_SITES
-from ..models.fr3_ik import rest_posture
 from ..models.fr3_kinematics import VELOCITY_LIMIT_RAD_S
+from ..models.tree import body_descendants
 from .arm_servo import ArmServoState, Fr3Servo
 from .builder import apply_com_offsets, build_world_spec
 from .config import WorldConfig, object_body_name
@@ -60,23 +61,23 @@ JOINT_MOVE_SPEED_FRACTION = 0.5
 """Peak joint speed of the FR3's joint-space moves, as a fraction of its limits (the servos overshoot a
 sudden speed by 10-20 %; the real robot stops on a limit violation)."""
 HOME_REACH_TOL_M = 2e-3
-"""The FR3 must hold the home wrist pose within this (m) or the world refuses to build."""
+HOME_REACH_TOL_RAD = 0.02
+"""The FR3 must hold the home wrist pose within these (m, rad) or the world refuses to build."""
 
 
-def _approach(p: np.ndarray, q: np.ndarray, target: Pose3D, linear_m_s: float, angular_rad_s: float,
-              dt: float) -> bool:
+def _approach(p: np.ndarray, q: np.ndarray, target: Pose3D, lim: ArmLimits, dt: float) -> bool:
     """Move position ``p`` (3,) and quaternion ``q`` (4,) in place towards ``target`` by at most ``dt`` at
-    the given speeds (straight line, shortest rotation); True when they arrived."""
+    the speed limits ``lim`` (straight line, shortest rotation); True when they arrived."""
     dp = target.position - p
     dist = float(np.linalg.norm(dp))
-    max_step = linear_m_s * dt
+    max_step = lim.max_linear_speed_m_s * dt
     if dist > max_step:
         dp *= max_step / dist
     p += dp
     settled = dist <= max_step
     rotvec = quat_to_axis_angle(quat_mul(target.quat, quat_conj(q)))
     ang = float(np.linalg.norm(rotvec))
-    max_rot = angular_rad_s * dt
+    max_rot = lim.max_angular_speed_rad_s * dt
     if ang > max_rot:
         rotvec *= max_rot / ang
         settled = False
@@ -84,15 +85,6 @@ def _approach(p: np.ndarray, q: np.ndarray, target: Pose3D, linear_m_s: float, a
         qn = quat_mul(axis_angle_to_quat(rotvec), q)
         q[:] = qn / np.linalg.norm(qn)
     return settled
-
-
-def _descendants(m: mujoco.MjModel, root: int) -> set[int]:
-    """Body ``root`` and every body below it."""
-    out = {root}
-    for b in range(m.nbody):  # parents come before children in a compiled model
-        if int(m.body_parentid[b]) in out and b != 0:
-            out.add(b)
-    return out
 
 
 class SimWorld:
@@ -126,24 +118,21 @@ class SimWorld:
         self.tip_geom_ids = np.array([m.geom(n).id for n in TIP_GEOMS])
         self.hand_root_id = m.body("hand_root").id
         self._mocap_id = int(m.body_mocapid[m.body("wrist_target").id])
-        hand_bodies = _descendants(m, self.hand_root_id)
+        hand_bodies = body_descendants(m, self.hand_root_id)
         self.is_hand_geom = np.array([int(m.geom_bodyid[g]) in hand_bodies for g in range(m.ngeom)])
         self.arm_servo: Fr3Servo | None = None
         self.is_arm_geom = np.zeros(m.ngeom, dtype=bool)
         """(ngeom,) geoms of the arm's links and mount (not the hand's)."""
         if self.config.arm == "fr3":
             cfg = self.config
-            fr3 = cfg.fr3_for(scene.table.size)
-            home = rest_posture(fr3, cfg.home_wrist_pose)
-            if home.position_error_m > HOME_REACH_TOL_M or home.rotation_error_rad > 0.02:
+            fr3, home = cfg.fr3_at_rest(scene.table.size)
+            if home.position_error_m > HOME_REACH_TOL_M or home.rotation_error_rad > HOME_REACH_TOL_RAD:
                 raise ConfigError(
                     f"the FR3 at base {list(cfg.fr3.arm.base_position_m)} m cannot hold the home wrist pose "
                     f"{np.round(cfg.home_wrist_pose.position, 3).tolist()} m ({home.position_error_m * 1e3:.0f} mm "
                     "away): move the arm's base or the home pose")
-            # the posture the IK's redundancy is pulled to: the rest posture at the home wrist pose
-            fr3 = replace(fr3, rest_rad=tuple(home.q_rad.tolist()))
             self.arm_servo = Fr3Servo(m, self.data, fr3, cfg.arm_ik_substeps or cfg.substeps)
-            arm_bodies = _descendants(m, m.body(cfg.fr3.arm.prefix + "link0").id) - hand_bodies
+            arm_bodies = body_descendants(m, m.body(cfg.fr3.arm.prefix + "link0").id) - hand_bodies
             self.is_arm_geom = np.array([int(m.geom_bodyid[g]) in arm_bodies for g in range(m.ngeom)])
             self._arm_rest = home.q_rad
         else:
@@ -247,21 +236,19 @@ class SimWorld:
             moving = servo.substep(self._commanded_in, dt)
             if servo.commanded_pose is not None:
                 p[:], q[:] = servo.commanded_pose.position, servo.commanded_pose.quat
-            self._wrist_settled = False if moving else _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s,
-                                                                 lim.max_angular_speed_rad_s, dt)
+            self._wrist_settled = False if moving else _approach(p, q, self._wrist_target, lim, dt)
             return
-        settled = _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s, lim.max_angular_speed_rad_s, dt)
+        settled = _approach(p, q, self._wrist_target, lim, dt)
         if servo is not None:
             settled = not servo.substep(self._commanded_in, dt) and settled
         self._wrist_settled = settled
 
     def _commanded_in(self, duration_s: float) -> Pose3D:
         """Where the commanded wrist will be ``duration_s`` from now."""
-        lim = self.config.arm_limits
         p = self.data.mocap_pos[self._mocap_id].copy()
         q = self.data.mocap_quat[self._mocap_id].copy()
         if duration_s > 0:
-            _approach(p, q, self._wrist_target, lim.max_linear_speed_m_s, lim.max_angular_speed_rad_s, duration_s)
+            _approach(p, q, self._wrist_target, self.config.arm_limits, duration_s)
         return Pose3D(p, q)
 
     @property

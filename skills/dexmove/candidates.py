@@ -16,13 +16,13 @@ import math
 import numpy as np
 
 from dexmove.hand_model import hand_clearance
-from hardware.geometry import Pose2D, Pose3D, axis_angle_to_quat, quat_mul
+from hardware.geometry import Pose2D, Pose3D
 from hardware.rig import Rig
 
 from .config import MoveConfig
 from .planners import ContactCandidate
 
-__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "carried", "pick_contact"]
+__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "approach_pose", "carried", "pick_contact"]
 
 MAX_WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above the
@@ -76,21 +76,20 @@ def _reachable(rig: Rig, c: ContactCandidate, cfg: MoveConfig) -> bool:
     return lowest_tip_z >= cfg.min_tip_height_m - TIP_HEIGHT_ALLOWANCE_M
 
 
+def approach_pose(contact: Pose3D, cfg: MoveConfig) -> Pose3D:
+    """Where the descent to the ``contact`` wrist pose starts: ``approach_clearance_m`` above it."""
+    return Pose3D(contact.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), contact.quat)
+
+
 def _arm_holds(rig: Rig, c: ContactCandidate, cfg: MoveConfig) -> bool:
-    """The arm can hold the wrist at the contact pose and ``approach_clearance_m`` above (where the descent
-    starts)."""
+    """The arm can hold the wrist at the contact pose and at :func:`approach_pose` above it."""
     pose = c.wrist_pose
-    above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
-    return rig.arm.reachable(pose) and rig.arm.reachable(above)
+    return rig.arm.reachable(pose) and rig.arm.reachable(approach_pose(pose, cfg))
 
 
 def carried(wrist: Pose3D, start: Pose2D, end: Pose2D) -> Pose3D:
     """``wrist`` (table frame) moved rigidly with an object going from ``start`` to ``end`` (planar)."""
-    d = end.compose(start.inverse())
-    c, s = math.cos(d.yaw), math.sin(d.yaw)
-    x, y, z = wrist.position
-    pos = np.array([c * x - s * y + d.x, s * x + c * y + d.y, z])
-    return Pose3D(pos, quat_mul(axis_angle_to_quat(np.array([0.0, 0.0, d.yaw])), wrist.quat))
+    return end.compose(start.inverse()).to_pose3d().compose(wrist)
 
 
 def _collision_depth(c: ContactCandidate, cloud: np.ndarray | None, cfg: MoveConfig) -> float | None:

@@ -27,7 +27,7 @@ from ..motion import move_wrist
 from ..move_goal import tolerance
 from ..observation import Observer
 from ..perception_source import neighbour_cloud, object_cloud
-from .candidates import MAX_WRIST_TO_TIP_M, pick_contact
+from .candidates import MAX_WRIST_TO_TIP_M, approach_pose, pick_contact
 from .config import MoveConfig
 from .hand_safety import HandSafety
 from .planners import ContactPlanner
@@ -75,7 +75,7 @@ class ContactStep:
         a_hand, pose = self.safety.filter(choice.a_hand), choice.wrist_pose
         if self.recorder is not None:
             self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
-        above = Pose3D(pose.position + np.array([0.0, 0.0, cfg.approach_clearance_m]), pose.quat)
+        above = approach_pose(pose, cfg)
         if cfg.transit_clearance_m is not None and len(cloud):
             transit(rig, ctx, above, _clear_height(rig, cloud, neighbours, above) + cfg.transit_clearance_m)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)

@@ -181,11 +181,7 @@ def test_an_infeasible_ik_step_holds_instead_of_raising():
 
 
 def test_a_joint_move_may_not_sweep_the_hand_down_or_out_of_the_workspace():
-    from hardware.models.fr3_ik import rest_posture
-
-    cfg = default_fr3()
-    rest = rest_posture(cfg, WorldConfig().home_wrist_pose).q_rad  # the simulated rig's rest posture
-    reach = ArmReach(replace(cfg, rest_rad=tuple(rest.tolist())))
+    reach = ArmReach(WorldConfig().fr3_at_rest((1.0, 0.8))[0])  # the simulated rig's rest posture
     home = reach.ik.forward(reach.ik.rest_rad)
     turn = reach.ik.rest_rad.copy()
     turn[6] += 1.5  # joint 7 only: the wrist turns in place

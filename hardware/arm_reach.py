@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,6 +85,9 @@ SETTLE_TICKS = 15
 BRANCH_TURNS_RAD = (math.pi / 2, -math.pi / 2, math.pi, -math.pi)
 """Joint-7 offsets of the rest posture tried as further IK seeds: a hand yaw near half a turn from home is
 reachable the other way round, where a local IK from the current posture runs into joint 7's limit."""
+FOLLOW_STEP_M = 0.03
+FOLLOW_STEP_RAD = 0.25
+"""Largest step (m, rad) of the path :meth:`ArmReach.can_follow` checks."""
 SWEEP_SAMPLES = 12
 SWEEP_DIP_M = 0.02
 """A joint-space move is checked at this many points of its path; the wrist may dip this far below the
@@ -151,10 +155,36 @@ class ArmReach:
                 return False
         return True
 
+    def _hold(self, pose: Pose3D) -> Fr3IkSolution | None:
+        """A solution holding ``pose``: from the current joints, else in another posture branch; or None."""
+        sol = self.ik.solve(pose, self._q, self.config.iterations)
+        return sol if self._ok(sol) else self._other_branch(pose, any_one=True)
+
     def reachable(self, pose: Pose3D) -> bool:
         """Can the arm hold ``pose`` in any posture branch? (No state changes.)"""
-        return self._ok(self.ik.solve(pose, self._q, self.config.iterations)) or \
-            self._other_branch(pose, any_one=True) is not None
+        return self._hold(pose) is not None
+
+    def can_follow(self, path: Sequence[Pose3D]) -> bool:
+        """Can the arm hold ``path[0]`` (in any posture branch) and from there follow the poses of ``path``,
+        straight from each to the next, as a streamed push does - IK warm-started step by step, no
+        joint-space move - in steps of at most :data:`FOLLOW_STEP_M` / :data:`FOLLOW_STEP_RAD`? (No state
+        changes.)"""
+        if not len(path):
+            return True
+        sol = self._hold(path[0])
+        if sol is None:
+            return False
+        q = sol.q_rad
+        for start, end in zip(path[:-1], path[1:], strict=True):
+            rel = quat_to_axis_angle(quat_mul(end.quat, quat_conj(start.quat)))
+            n = max(1, math.ceil(max(float(np.linalg.norm(end.position - start.position)) / FOLLOW_STEP_M,
+                                     float(np.linalg.norm(rel)) / FOLLOW_STEP_RAD)))
+            for k in range(1, n + 1):
+                sol = self.ik.solve(_between(start, end, rel, k / n), q, self.config.iterations)
+                if not self._ok(sol):
+                    return False
+                q = sol.q_rad
+        return True
 
     def _along(self, pose: Pose3D) -> Fr3IkSolution:
         """Where the arm's servo ends when it follows the straight, speed-limited Cartesian path from the

@@ -195,6 +195,11 @@ class Pose2D:
         """Signed smallest yaw difference ``other.yaw - self.yaw`` (rad) in [-pi, pi]."""
         return float(wrap_angle(other.yaw - self.yaw))
 
+    def interpolate(self, other: Pose2D, f: float) -> Pose2D:
+        """The pose a fraction ``f`` of the way to ``other``: straight line, the shorter way round in yaw."""
+        return Pose2D(self.x + f * (other.x - self.x), self.y + f * (other.y - self.y),
+                      float(wrap_angle(self.yaw + f * self.yaw_error_to(other))))
+
     def to_pose3d(self, z: float = 0.0) -> Pose3D:
         return Pose3D(np.array([self.x, self.y, z]), axis_angle_to_quat([0.0, 0.0, self.yaw]))
 

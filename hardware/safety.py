@@ -25,7 +25,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -216,6 +216,9 @@ class SafeArm(_Guard, Arm):
 
     def reachable(self, pose: Pose3D) -> bool:
         return super().reachable(pose) and self.inner.reachable(pose)
+
+    def can_follow(self, path: Sequence[Pose3D]) -> bool:
+        return all(self.workspace.contains(p.position) for p in path) and self.inner.can_follow(path)
 
     def read_state(self) -> ArmState:
         return self.inner.read_state()

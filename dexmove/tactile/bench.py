@@ -12,8 +12,9 @@ by the sparse-LK pipeline and by the Farneback pipeline. Speed is measured on on
   second; ``frames_per_cpu_s`` per second of this process's CPU time (what the figure would be on an
   idle core; on a shared machine compare with ``load_avg_1min``);
 * ``four_finger_frames_per_s`` - frames per wall-clock second with four fingers processed side by side on
-  ``four_finger_threads`` threads (one per core, at most four), as the USB tactile driver does: the
-  figure to hold against 4 x 120 fps.
+  ``four_finger_threads`` threads (one per core, at most four), as the USB tactile driver does with
+  ``parallel: threads``; ``four_finger_processes_frames_per_s`` the same on ``four_finger_processes``
+  worker processes (``parallel: processes``). The figures to hold against 4 x 120 fps.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import time
 import cv2
 import numpy as np
 
-from hardware.tactile_vision import ProcessorConfig, SensorModel, TactileBank, TactileProcessor
+from hardware.tactile_vision import Parallel, ProcessorConfig, SensorModel, TactileProcessor, make_bank
 
 from .calibration import calibrate_lut
 from .renderer import Indenter, Press, SensorRenderer
@@ -79,13 +80,16 @@ def _speed(proc: TactileProcessor, images, min_seconds: float) -> tuple[float, f
             return n / dt, n / max(time.process_time() - c0, 1e-9)
 
 
-def _bank_speed(lut, model, reference, images, min_seconds: float, threads: int) -> float:
-    """Frames per wall-clock second of four fingers processed side by side (:class:`TactileBank`)."""
+def _bank_speed(lut, model, reference, images, min_seconds: float, workers: int,
+                parallel: Parallel = "threads") -> float:
+    """Frames per wall-clock second of four fingers processed side by side (:func:`make_bank`), the
+    worker processes' start not timed."""
     procs = [TactileProcessor(lut, ProcessorConfig(), model) for _ in range(4)]
-    for p in procs:
-        p.set_reference(reference)
     rounds = [images[i:i + 4] for i in range(0, len(images) - 3, 4)]
-    with TactileBank(procs, threads) as bank:
+    with make_bank(procs, workers, parallel) as bank:
+        for i in range(len(procs)):
+            bank.set_reference(i, reference)
+        bank.process(rounds[0])  # warm-up
         n, t0 = 0, time.perf_counter()
         while True:
             for frames in rounds:
@@ -120,6 +124,8 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
         lk, fb = res["lk"], res["farneback"]
         bank_threads = min(4, os.cpu_count() or 1)
         bank_fps = _bank_speed(lut, model, reference, images, seconds, bank_threads)
+        workers = min(4, os.cpu_count() or 1)
+        proc_fps = _bank_speed(lut, model, reference, images, seconds, workers, "processes")
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         return {
             "frames_per_s": round(lk[0][0], 1), "marker_err_px": round(lk[1], 4), "depth_err_mm": round(lk[3] * 1e3, 4),
@@ -129,6 +135,7 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
             "depth_err_all_mm": round(lk[4] * 1e3, 4), "presses": num_frames, "presses_between_markers": lk[5],
             "frames_per_cpu_s": round(lk[0][1], 1), "farneback_frames_per_cpu_s": round(fb[0][1], 1),
             "four_finger_frames_per_s": round(bank_fps, 1), "four_finger_threads": bank_threads,
+            "four_finger_processes_frames_per_s": round(proc_fps, 1), "four_finger_processes": workers,
             "load_avg_1min": round(load, 2), "threads": 1,
             "resolution": [model.config.width_px, model.config.height_px],
         }

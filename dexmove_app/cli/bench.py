@@ -170,7 +170,8 @@ def tactile(
     console.print(f"sparse LK: {res['frames_per_s']:.0f} frames/s ({res['frames_per_cpu_s']:.0f} per CPU-s), marker "
                   f"error {res['marker_err_px']:.3f} px RMS, depth error {res['depth_err_mm']:.3f} mm RMS")
     console.print(f"four fingers side by side on {res['four_finger_threads']} threads: "
-                  f"{res['four_finger_frames_per_s']:.0f} frames/s (four sensors at 120 fps need 480)")
+                  f"{res['four_finger_frames_per_s']:.0f} frames/s, on {res['four_finger_processes']} processes: "
+                  f"{res['four_finger_processes_frames_per_s']:.0f} frames/s (four sensors at 120 fps need 480)")
     console.print(f"Farneback: {res['farneback_frames_per_s']:.0f} frames/s, marker error "
                   f"{res['farneback_marker_err_px']:.3f} px RMS (load average {res['load_avg_1min']})")
 

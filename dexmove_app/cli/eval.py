@@ -59,8 +59,8 @@ def eval_cmd(
     arm: Annotated[Arm, typer.Option(help="What carries the hand: floating (a free wrist) or fr3 (the Franka "
                                           "arm through IK; reach, link contacts and joint speeds reported).")] = "floating",
     in_reach: Annotated[bool, typer.Option("--in-reach", help="Draw starts and targets only where the simulated "
-                                                             "FR3 can work an object (x -0.45..-0.05 m, y "
-                                                             "-0.3..0.3 m), for either arm.")] = False,
+                                                             "FR3 can work an object from every side (its outline "
+                                                             "within 0.65 m of the arm's base), for either arm.")] = False,
 ) -> None:
     """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
 
@@ -85,7 +85,7 @@ def eval_cmd(
         TrialConfig,
         run_eval,
     )
-    from ..evaluation.trials import IN_REACH_BOX_M  # lazy: only this command needs it
+    from ..evaluation.trials import IN_REACH_M  # lazy: only this command needs it
     from ..rig import load_scene_arg  # lazy: only this command needs it (`dexmove --help` stays fast)
 
     if scene is not None and friction != "A":
@@ -97,7 +97,7 @@ def eval_cmd(
         raise ConfigError(f"--rerun {rerun}: the name must end in .rrd")
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
                      objects=_objects(objects),
-                     trial=TrialConfig(clutter=clutter, box_m=IN_REACH_BOX_M if in_reach else None), success_rule=rule,
+                     trial=TrialConfig(clutter=clutter, reach_m=IN_REACH_M if in_reach else None), success_rule=rule,
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s}, arm=arm)
     log_command_start(seed=seed, config=cfg)
     n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)
@@ -140,7 +140,8 @@ def _print_report(report: dict[str, Any]) -> None:
     arm = report.get("arm_summary")
     if arm:
         console.print(f"FR3 arm: {arm['trials_with_link_contacts']}/{arm['trials']} trials with an arm link touching an "
-                      f"object or the table, {arm['trials_with_limit_hits']} with a joint at a limit, "
+                      f"object or the table, {arm['trials_with_self_contacts']} with two links touching, "
+                      f"{arm['trials_with_limit_hits']} with a joint at a limit, "
                       f"{arm['trials_with_reach_clamps']} with unreachable wrist targets clamped; peak joint speed "
                       f"{arm['peak_joint_speed_rad_s']:.2f} rad/s ({100 * arm['peak_joint_speed_fraction']:.0f} % of the limit)")
 

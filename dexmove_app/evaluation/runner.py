@@ -148,8 +148,8 @@ class EvalConfig:
         d["objects"] = list(self.objects) if self.objects else None
         if d["arm"] == "floating":
             del d["arm"]
-        if d["trial"]["box_m"] is None:
-            del d["trial"]["box_m"]
+        if d["trial"]["reach_m"] is None:
+            del d["trial"]["reach_m"]
         return d
 
 

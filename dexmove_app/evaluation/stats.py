@@ -56,14 +56,15 @@ def summarize(trials: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def arm_summary(rows: list[Mapping[str, Any]]) -> dict[str, Any] | None:
-    """Over the trials run on the FR3: how many had an arm link touching an object or the table, a joint at
-    a limit, a clamped (unreachable) wrist command; the peak joint speed. None when none ran on the arm."""
+    """Over the trials run on the FR3: how many had an arm link touching an object or the table, two of its
+    links touching, a joint at a limit, a clamped (unreachable) wrist command; the peak joint speed. None when none ran on the arm."""
     arm = [t for t in rows if "arm_link_contacts" in t]
     if not arm:
         return None
     return {
         "trials": len(arm),
         "trials_with_link_contacts": sum(1 for t in arm if t["arm_link_contacts"] > 0),
+        "trials_with_self_contacts": sum(1 for t in arm if t.get("arm_self_contacts", 0) > 0),
         "trials_with_limit_hits": sum(1 for t in arm if t["arm_limit_hits"] > 0),
         "trials_with_reach_clamps": sum(1 for t in arm if t.get("arm_reach_clamps", 0) > 0),
         "peak_joint_speed_rad_s": max(t["arm_peak_joint_speed_rad_s"] for t in arm),

@@ -29,8 +29,9 @@ from hardware.geometry import Pose2D
 from hardware.interfaces.arm import WorkspaceBounds
 from hardware.scene import Scene
 from hardware.scene.polygon import polygon_distance
+from hardware.sim.config import FR3_BASE_IN_TABLE_M
 
-__all__ = ["IN_REACH_BOX_M", "TrialConfig", "TrialSpec", "generate_trials", "split_trials", "trial_for",
+__all__ = ["IN_REACH_M", "IN_REACH_RADIUS_M", "REACH_ATTEMPTS_FACTOR", "TrialConfig", "TrialSpec", "generate_trials", "split_trials", "trial_for",
            "trial_scene"]
 
 
@@ -49,9 +50,12 @@ class TrialConfig:
     clearance_m: float = 0.03
     """With clutter: smallest gap between the object's footprint (start and target) and any other object's."""
     max_attempts: int = 5000
-    box_m: tuple[tuple[float, float], tuple[float, float]] | None = None
-    """((x0, y0), (x1, y1)) table-frame box (m) the start and target positions must both lie in; None: the
-    whole table. ``IN_REACH_BOX_M`` is where the simulated FR3 can work an object (``--in-reach``)."""
+    """Draws before giving up on a trial; :data:`REACH_ATTEMPTS_FACTOR` times more with ``reach_m`` (a
+    small working area rejects most draws of a long object)."""
+    reach_m: tuple[float, float, float] | None = None
+    """(x, y, radius) (m, table frame): the object's whole outline, at the start and at the target, lies
+    within ``radius`` of (x, y); None: the whole table. :data:`IN_REACH_M` is where the simulated FR3 can
+    work an object from every side (``--in-reach``)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_distance_m <= self.max_distance_m:
@@ -60,10 +64,9 @@ class TrialConfig:
         if not 0 <= self.min_yaw_change_deg <= self.max_yaw_change_deg <= 180:
             raise ConfigError(f"TrialConfig: need 0 <= min_yaw_change_deg <= max_yaw_change_deg <= 180, got "
                               f"{self.min_yaw_change_deg}, {self.max_yaw_change_deg}")
-        if self.box_m is not None:
-            (x0, y0), (x1, y1) = self.box_m
-            if not (x0 < x1 and y0 < y1):
-                raise ConfigError(f"TrialConfig.box_m must be ((x0, y0), (x1, y1)) with x0 < x1, y0 < y1, got {self.box_m}")
+        if self.reach_m is not None and not (len(self.reach_m) == 3 and all(math.isfinite(v) for v in self.reach_m)
+                                              and self.reach_m[2] > 0):
+            raise ConfigError(f"TrialConfig.reach_m must be (x, y, radius) in metres with radius > 0, got {self.reach_m}")
         if self.margin_m < 0 or self.clearance_m < 0:
             raise ConfigError(f"TrialConfig: margin_m and clearance_m must be >= 0, got {self.margin_m}, "
                               f"{self.clearance_m}")
@@ -103,16 +106,20 @@ class TrialSpec:
                 "sim_seed": self.sim_seed}
 
 
-IN_REACH_BOX_M = ((-0.45, -0.30), (-0.05, 0.30))
-"""Start and target box (m) of ``dexmove eval --in-reach``: where the simulated FR3 at its default base
-(-0.70, 0, 0) can work an object from every side. It holds the hand fingers-down out to x = about
-0.05 m, the hand works up to about 10 cm beyond an object, and beyond |y| = 0.3 the far-side contacts
-leave its reach (``docs/hardware.md``)."""
+IN_REACH_RADIUS_M = 0.65
+"""The reach of an object's outline from the FR3's base (m): the arm holds the hand fingers-down at every
+yaw out to 0.75-0.80 m from its base at the heights of a push (``docs/hardware.md``), and the wrist works up
+to about 10 cm beyond the object it pushes - on the far side of the object when it pushes it back."""
+REACH_ATTEMPTS_FACTOR = 40
+IN_REACH_M = (FR3_BASE_IN_TABLE_M[0], FR3_BASE_IN_TABLE_M[1], IN_REACH_RADIUS_M)
+"""``TrialConfig.reach_m`` of ``dexmove eval --in-reach``: where the simulated FR3 at its default base can
+work an object from every side."""
 
 
-def _in_box(p: Pose2D, box: tuple[tuple[float, float], tuple[float, float]]) -> bool:
-    (x0, y0), (x1, y1) = box
-    return x0 <= p.x <= x1 and y0 <= p.y <= y1
+def _in_reach(outline: np.ndarray, reach: tuple[float, float, float]) -> bool:
+    """Every point of ``outline`` (N, 2) within ``reach`` = (x, y, radius) (m)."""
+    x, y, r = reach
+    return bool(np.all(np.hypot(outline[:, 0] - x, outline[:, 1] - y) <= r))
 
 
 def _inside(scene: Scene, outline: np.ndarray, margin_m: float) -> bool:
@@ -134,7 +141,8 @@ def trial_for(scene: Scene, object_name: str, index: int, seed: int, config: Tri
         return _inside(scene, outline, cfg.margin_m) and all(
             polygon_distance(outline, o) >= cfg.clearance_m for o in others)
 
-    for _ in range(cfg.max_attempts):
+    attempts = cfg.max_attempts * (REACH_ATTEMPTS_FACTOR if cfg.reach_m is not None else 1)
+    for _ in range(attempts):
         start = Pose2D(float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy)), float(rng.uniform(-math.pi, math.pi)))
         dist = float(rng.uniform(cfg.min_distance_m, cfg.max_distance_m))
         heading = float(rng.uniform(-math.pi, math.pi))
@@ -145,15 +153,17 @@ def trial_for(scene: Scene, object_name: str, index: int, seed: int, config: Tri
         lo, hi = ws.lower_m, ws.upper_m
         if not (lo[0] <= target.x <= hi[0] and lo[1] <= target.y <= hi[1]):
             continue
-        if cfg.box_m is not None and not (_in_box(start, cfg.box_m) and _in_box(target, cfg.box_m)):
+        outlines = obj.footprint(start), obj.footprint(target)
+        if cfg.reach_m is not None and not all(_in_reach(o, cfg.reach_m) for o in outlines):
             continue
-        if free(obj.footprint(start)) and free(obj.footprint(target)):
+        if all(free(o) for o in outlines):
             sim_seed = int(rng.integers(0, 2**31 - 1))
             return TrialSpec(name, int(index), int(seed), start, target, sim_seed)
     raise ConfigError(
-        f"no trial for {name!r} in scene {scene.name!r} after {cfg.max_attempts} attempts: a "
+        f"no trial for {name!r} in scene {scene.name!r} after {attempts} attempts: a "
         f"{cfg.min_distance_m:.2f}-{cfg.max_distance_m:.2f} m move with margin {cfg.margin_m} m does not fit on the "
-        f"{scene.table.size[0]} x {scene.table.size[1]} m table" + (" among the other objects" if others else ""))
+        f"{scene.table.size[0]} x {scene.table.size[1]} m table" + (" among the other objects" if others else "")
+        + (f" within {cfg.reach_m[2]} m of ({cfg.reach_m[0]}, {cfg.reach_m[1]})" if cfg.reach_m is not None else ""))
 
 
 def generate_trials(scene: Scene, objects: list[str] | None, trials: int, seed: int,

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from types import ModuleType
 
@@ -146,6 +147,10 @@ class FrankaArm(Arm):
 
     def reachable(self, pose: Pose3D) -> bool:
         return super().reachable(pose) and (self.reach is None or self.reach.reachable(pose))
+
+    def can_follow(self, path: Sequence[Pose3D]) -> bool:
+        inside = all(self.workspace.contains(p.position) for p in path)  # the kinematic check is the reach's
+        return inside and (self.reach is None or self.reach.can_follow(path))
 
     def _command(self, pose: Pose3D) -> Pose3D:
         fr = self._franky

@@ -45,11 +45,13 @@ from ..tactile_vision import (
     DepthLUT,
     ProcessedFrame,
     ProcessorConfig,
+    ProcessTactileBank,
     SensorModel,
     SensorModelConfig,
     TactileBank,
     TactileProcessor,
     check_frame,
+    make_bank,
 )
 from ..types import TactileFrame
 
@@ -78,10 +80,14 @@ class TactileUSBConfig(BaseModel):
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"
     drift_rate: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="reference drift compensation (0 = off)")
-    threads: int | None = Field(1, ge=1, le=16, description="threads processing the four fingers' frames side by "
-                                                            "side (1: one after another; on a 2-core machine two "
-                                                            "threads were slower, see dexmove bench tactile); null: "
-                                                            "one per core, at most four")
+    threads: int | None = Field(1, ge=1, le=16, description="threads (or with parallel: processes, worker "
+                                                            "processes, at most four) processing the four fingers' "
+                                                            "frames side by side (1 thread: one after another; on a "
+                                                            "2-core machine two threads were slower, see dexmove "
+                                                            "bench tactile); null: one per core, at most four")
+    parallel: Literal["threads", "processes"] = Field("threads", description="run the fingers side by side on "
+                                                      "threads or on worker processes (which also run the Python "
+                                                      "glue side by side; about a second to start at connect)")
 
     @field_validator("fourcc")
     @classmethod
@@ -229,18 +235,20 @@ class USBTactileSensor(TactileSensor):
                                       else str(self._base / str(config.fingers[f].device)),
                                       config.width, config.height, config.fps, config.fourcc, config.loop_video,
                                       config.max_identical_frames, capture_factory, clock) for f in FINGERS]
-        self.processors: list[TactileProcessor] = []
         self.last_processed: list[ProcessedFrame | None] = [None] * len(FINGERS)
         self._readings: list = [None] * len(FINGERS)
-        self.bank: TactileBank | None = None
+        self.bank: TactileBank | ProcessTactileBank | None = None
 
     def _connect(self) -> None:
         lut = self._lut or DepthLUT.load(self._base / self.config.lut)
         model = SensorModel(SensorModelConfig(width_px=self.config.width, height_px=self.config.height,
                                               fps=self.config.fps))
         pcfg = ProcessorConfig(tracker=self.config.tracker, scales=self.scales, drift_rate=self.config.drift_rate)
-        self.processors = [TactileProcessor(lut, pcfg, model) for _ in FINGERS]
-        self.bank = TactileBank(self.processors, self.config.threads)
+        processors = [TactileProcessor(lut, pcfg, model) for _ in FINGERS]  # owned by the bank from here
+        workers = self.config.threads
+        if self.config.parallel == "processes" and workers is not None:
+            workers = min(workers, len(FINGERS))
+        self.bank = make_bank(processors, workers, self.config.parallel)
         opened = []
         try:
             for cam in self.cameras:
@@ -250,6 +258,8 @@ class USBTactileSensor(TactileSensor):
         except BaseException:
             for cam in opened:
                 cam.release()
+            self.bank.close()
+            self.bank = None
             raise
 
     def _close(self) -> None:
@@ -260,14 +270,14 @@ class USBTactileSensor(TactileSensor):
             self.bank = None
 
     def _take_reference(self) -> None:
-        for f, (cam, proc) in enumerate(zip(self.cameras, self.processors, strict=True)):
+        for f, cam in enumerate(self.cameras):
             frames = [cam.read().copy() for _ in range(self.config.reference_frames)]
-            found = proc.set_reference(frames)
+            found = self.bank.set_reference(f, frames)
             if found.sum() < len(found) // 2:
                 raise DeviceError(f"tactile camera {FINGERS[f]} ({cam.device!r}): only {int(found.sum())} of "
                                   f"{len(found)} markers found in the reference image; is the sensor lit and "
                                   f"unloaded, and is this a DexMove fingertip?")
-            self._readings[f] = proc.process(cam.frame).reading
+            self._readings[f] = self.bank.process([cam.frame if g == f else None for g in range(len(FINGERS))])[f].reading
 
     def read(self) -> TactileFrame:
         self.require_connected()

@@ -8,6 +8,7 @@ limits; a new target pre-empts the previous one.
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -98,6 +99,13 @@ class Arm(Actuator):
         kinematic model (the FR3, real or simulated) also check their joint limits and links
         (:mod:`hardware.arm_reach`). A query: nothing moves and nothing is counted."""
         return self.workspace.contains(pose.position)
+
+    def can_follow(self, path: Sequence[Pose3D]) -> bool:
+        """Could the arm carry the wrist through the poses of ``path`` (table frame), straight from each to
+        the next, without a joint-space move on the way (a push in contact)? Every pose in the workspace
+        box here (the box is convex); arms with a kinematic model also follow the path in one posture
+        branch (:meth:`hardware.arm_reach.ArmReach.can_follow`). A query: nothing moves, nothing is counted."""
+        return all(self.reachable(p) for p in path)
 
     @abc.abstractmethod
     def _command(self, pose: Pose3D) -> Pose3D:

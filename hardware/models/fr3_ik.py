@@ -44,6 +44,10 @@ READY_SEED_RAD = (0.0, -0.5, 0.0, -2.8, 0.0, 2.3, math.pi / 4)
 """Where :func:`rest_posture` starts: the arm facing the table (joints 1, 3, 5 at zero), elbow up and
 folded, the flange pointing down - the family of postures the FR3 works in over a table."""
 WRIST_SITE = "wrist"
+SELF_DETECTION_M = 0.1
+"""Link pairs farther apart than the self clearance plus this (m) do not enter an IK step's constraints."""
+SELF_CHECK_DISTMAX_M = 1e-3
+""":meth:`Fr3Ik._self_distance` needs only the sign: farther pairs are cut off here (cheaper)."""
 TABLE_GEOM = "table"
 
 
@@ -80,6 +84,10 @@ class Fr3IkConfig:
     """Joint speeds in :meth:`Fr3Ik.step` are limited to this fraction of the FR3's limits."""
     table_clearance_m: float = 0.02
     """Arm links (not the hand) keep this far above the table top."""
+    self_clearance_m: float = 0.01
+    """Every two arm links that are not neighbours keep this far apart: folded far enough, the flange
+    meets the forearm (or the forearm's strut the shoulder), and the servo then pushes a joint against it
+    at its torque limit while the wrist stays short of its target."""
     damping: float = 1e-2
     """Levenberg-Marquardt damping of the servo steps (:meth:`Fr3Ik.step`): keeps joint speeds bounded near
     the shoulder and wrist singularities (with 1e-4 joint 1 and 3 swung against each other at the velocity
@@ -135,7 +143,7 @@ class Fr3Ik:
 
     def __init__(self, config: Fr3IkConfig | None = None):
         self.config = cfg = config or Fr3IkConfig()
-        build = build_fr3(None, replace(cfg.arm, visual_geoms=False, self_collision=False))
+        build = build_fr3(None, replace(cfg.arm, visual_geoms=False, self_collision=True))
         spec = build.spec
         mount = cfg.mount_pose()
         plate = build.flange.add_body(name="mount", pos=list(mount.position), quat=list(mount.quat))
@@ -155,12 +163,19 @@ class Fr3Ik:
         self.posture_task.set_target(self.rest_rad)
         arm_geoms = [g for g in range(m.ngeom)
                      if m.geom_bodyid[g] != 0 and m.body(int(m.geom_bodyid[g])).name not in (build.base.name,)]
+        links = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]
+        chain = {int(b): i for i, b in enumerate(sorted({int(m.geom_bodyid[g]) for g in links}))}
+        apart = [([a], [b]) for i, a in enumerate(links) for b in links[i + 1:]
+                 if abs(chain[int(m.geom_bodyid[a])] - chain[int(m.geom_bodyid[b])]) >= 2]  # not neighbours
         self.limits_static = [
             mink.ConfigurationLimit(m, min_distance_from_limits=cfg.joint_margin_rad),
             mink.CollisionAvoidanceLimit(m, [(arm_geoms, [TABLE_GEOM])],
                                          minimum_distance_from_collisions=cfg.table_clearance_m,
                                          collision_detection_distance=cfg.table_clearance_m + 0.1),
+            mink.CollisionAvoidanceLimit(m, apart, minimum_distance_from_collisions=cfg.self_clearance_m,
+                                         collision_detection_distance=cfg.self_clearance_m + SELF_DETECTION_M),
         ]
+        self._self_pairs = list(self.limits_static[-1].geom_id_pairs)
         vmax = cfg.velocity_fraction * VELOCITY_LIMIT_RAD_S
         self.limits_moving = [*self.limits_static,
                               mink.VelocityLimit(m, {n: float(v) for n, v in zip(self.joint_names, vmax, strict=True)})]
@@ -182,6 +197,12 @@ class Fr3Ik:
     def _set_target(self, target: Pose3D) -> None:
         self.frame_task.set_target(mink.SE3.from_rotation_and_translation(
             mink.SO3(np.asarray(target.quat, float)), np.asarray(target.position, float)))
+
+    def _self_distance(self) -> float:
+        """The smallest distance (m) between two arm links that are not neighbours, now, capped at
+        :data:`SELF_CHECK_DISTMAX_M` (negative: they overlap)."""
+        m, d = self.model, self.configuration.data
+        return min(mujoco.mj_geomDistance(m, d, a, b, SELF_CHECK_DISTMAX_M, None) for a, b in self._self_pairs)
 
     def _errors(self, target: Pose3D) -> tuple[Pose3D, float, float]:
         w = self._wrist()
@@ -217,7 +238,11 @@ class Fr3Ik:
                                   damping=cfg.solve_damping, limits=self.limits_static)
             except mink.NoSolutionFound:  # no step keeps every limit from here: the answer is where it got
                 break
+            before = self.configuration.q.copy()
             self.configuration.integrate_inplace(v, 1.0)
+            if self._self_distance() < 0.0:  # a full step can jump past the linearised self-clearance limit
+                self.configuration.update(before)
+                break
             done += 1
             _, dp, dr = self._errors(target)
             if dp < cfg.tol_m and dr < cfg.tol_rad:

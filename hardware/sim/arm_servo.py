@@ -145,6 +145,11 @@ class Fr3Servo:
         """(7,) the servos' current targets (rad)."""
         return self.data.ctrl[self.actuators].copy()
 
+    def ik_target(self) -> np.ndarray:
+        """(7,) the joint angles the IK has reached at the end of this tick (rad), without the velocity
+        feedforward: where the next IK tick starts from."""
+        return self._q_to.copy()
+
 
 class ArmWatch:
     """Per control period: arm-link contacts, joints at a limit, joint speeds (see the module docstring)."""
@@ -158,6 +163,8 @@ class ArmWatch:
         self.peak_speed_rad_s = 0.0
         self.peak_speed_fraction = 0.0
         self.contact_pairs: list[str] = []
+        self.self_contact_periods = 0
+        self.self_contact_pairs: list[str] = []
         self.limit_joints: set[int] = set()
 
     def observe(self) -> None:
@@ -172,6 +179,11 @@ class ArmWatch:
             for p in pairs:
                 if p not in self.contact_pairs and len(self.contact_pairs) < 6:
                     self.contact_pairs.append(p)
+        own = self.world.arm_self_contacts()
+        if own:
+            self.self_contact_periods += 1
+            self.self_contact_pairs.extend(p for p in own if p not in self.self_contact_pairs)
+            del self.self_contact_pairs[6:]
         q = servo.joint_positions()
         at = (q < JOINT_LOWER_RAD + self.limit_margin_rad) | (q > JOINT_UPPER_RAD - self.limit_margin_rad)
         if np.any(at):
@@ -183,9 +195,11 @@ class ArmWatch:
 
     def summary(self) -> dict:
         """JSON-ready: ``arm_link_contacts`` (control periods with an arm link touching an object or the
-        table), ``arm_limit_hits`` (periods with a joint within the margin of a limit), peak joint speed."""
+        table), ``arm_self_contacts`` (periods with two of its links touching), ``arm_limit_hits`` (periods
+        with a joint within the margin of a limit), peak joint speed."""
         return {
             "arm_link_contacts": self.contact_periods, "arm_contact_pairs": list(self.contact_pairs),
+            "arm_self_contacts": self.self_contact_periods, "arm_self_contact_pairs": list(self.self_contact_pairs),
             "arm_limit_hits": self.limit_periods, "arm_limit_joints": sorted(self.limit_joints),
             "arm_peak_joint_speed_rad_s": round(self.peak_speed_rad_s, 4),
             "arm_peak_joint_speed_fraction": round(self.peak_speed_fraction, 4),

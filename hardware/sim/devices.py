@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -87,6 +88,9 @@ class SimArm(Arm):
 
     def _command(self, pose: Pose3D) -> Pose3D:
         if self.reach is not None:
+            # the check starts from the posture the servo is in: its IK ticks resolve the arm's redundancy
+            # differently from the check's converged solves, and over a long push the two drift apart
+            self.reach.reset(self.world.arm_servo.ik_target())
             pose, chk = self.reach.apply(pose, f"SimArm {self.name!r}")
             if chk.branch_change:  # held only in another posture branch: a joint-space move there
                 self.world.move_arm_joints(chk.q_rad, pose)
@@ -96,6 +100,10 @@ class SimArm(Arm):
 
     def reachable(self, pose: Pose3D) -> bool:
         return super().reachable(pose) and (self.reach is None or self.reach.reachable(pose))
+
+    def can_follow(self, path: Sequence[Pose3D]) -> bool:
+        inside = all(self.workspace.contains(p.position) for p in path)  # the kinematic check is the reach's
+        return inside and (self.reach is None or self.reach.can_follow(path))
 
     def joint_positions(self) -> np.ndarray | None:
         """(7,) the FR3's joint angles (rad); None on the floating wrist."""

@@ -334,6 +334,14 @@ class SimWorld:
                 out.append(f"{m.geom(arm).name}/{m.geom(other).name}")
         return out
 
+    def arm_self_contacts(self) -> list[str]:
+        """Contacts between two of the arm's own links, as ``"geom/geom"`` (none on the floating wrist)."""
+        if self.arm_servo is None:
+            return []
+        m, d = self.model, self.data
+        return [f"{m.geom(int(c.geom1)).name}/{m.geom(int(c.geom2)).name}" for c in (d.contact[i] for i in range(d.ncon))
+                if self.is_arm_geom[int(c.geom1)] and self.is_arm_geom[int(c.geom2)]]
+
     # ------------------------------------------------------------------ hand
     def _advance_hand_targets(self, dt: float) -> None:
         ctrl = self.data.ctrl[self.hand_actuator_ids]

@@ -4,8 +4,9 @@ time on a small thread pool.
 Most of a frame's work is OpenCV (Lucas-Kanade, box and Gaussian filters, resizing), which releases the
 GIL, so the fingers' frames can overlap; the numpy and Python glue between the calls does not. On the
 2-core development machine the glue wins: two threads processed 513 frames/s against 633 for one thread
-(idle machine), so the USB driver defaults to one thread (``TactileUSBConfig.threads``). Measure on the
-target machine with ``dexmove bench tactile`` (``four_finger_frames_per_s``) before raising it.
+(idle machine). Worker processes (:class:`~.process_bank.ProcessTactileBank`, ``make_bank(...,
+parallel="processes")``) do run the glue side by side. Measure on the target machine with ``dexmove bench
+tactile`` (``four_finger_frames_per_s`` for each) before choosing (``TactileUSBConfig.parallel``).
 OpenCV's own threads are set to one per call while the bank runs its pool, so the two do not
 oversubscribe the cores. Results come back in finger order and are the same as processing the fingers
 one after another (each processor keeps its own state and is used by one thread at a time).
@@ -16,13 +17,15 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import Literal, get_args
 
 import cv2
 import numpy as np
 
+from .process_bank import ProcessTactileBank
 from .processor import ProcessedFrame, TactileProcessor
 
-__all__ = ["TactileBank"]
+__all__ = ["Parallel", "TactileBank", "make_bank"]
 
 
 class TactileBank:
@@ -39,6 +42,10 @@ class TactileBank:
         self._pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="tactile") if n > 1 else None
         if self._pool is not None:
             cv2.setNumThreads(1)
+
+    def set_reference(self, i: int, frames: np.ndarray | Sequence[np.ndarray]) -> np.ndarray:
+        """Finger ``i``'s unloaded reference frame(s); the markers found (33,)."""
+        return self.processors[i].set_reference(frames)
 
     def process(self, frames: Sequence[np.ndarray | None]) -> list[ProcessedFrame | None]:
         """One frame per processor (None: that finger has no new frame, None comes back); in finger order."""
@@ -59,3 +66,18 @@ class TactileBank:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+Parallel = Literal["threads", "processes"]
+"""How a bank runs the fingers side by side: a thread pool, or worker processes."""
+
+
+def make_bank(processors: Sequence[TactileProcessor], workers: int | None = None,
+              parallel: Parallel = "threads") -> TactileBank | ProcessTactileBank:
+    """The bank of ``processors``: ``workers`` threads (1: one finger after another in the caller) or
+    worker processes (each owning some fingers' pipelines); None: one per core, at most one per finger."""
+    if parallel == "threads":
+        return TactileBank(processors, workers)
+    if parallel == "processes":
+        return ProcessTactileBank(processors, workers)
+    raise ValueError(f"parallel must be one of {list(get_args(Parallel))}, got {parallel!r}")

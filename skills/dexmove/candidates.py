@@ -4,8 +4,8 @@ A candidate is feasible when its wrist is inside the arm's workspace, its finger
 and, given the perceived object cloud, its palm and finger links stay clear of the object (fingertips may
 press in a little: that is the contact). Among the feasible ones, those the arm can hold at the contact
 pose and above it (``Arm.reachable``: on an arm with a kinematic model, such as the FR3, its joint limits
-and links) come first, then those whose wrist the arm can still hold when it has carried the object to
-the push's end. When none is reachable the push is still tried (the arm clamps what it cannot reach).
+and links) come first, then those whose wrist the arm can follow, in one posture branch, as it carries
+the object to the push's end (``Arm.can_follow``). When none is reachable the push is still tried (the arm clamps what it cannot reach).
 The candidate nearest the median of what is left is used - a mode of the policy's distribution.
 """
 
@@ -38,8 +38,8 @@ def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray
     collision free with the object ``cloud`` (N, 3), the one least deep in it (flat objects often leave no
     candidate clear of their top surface's noisy points); None when none is reachable. Given ``neighbours``
     (M, 3), the other objects' points, the candidates whose hand keeps ``neighbour_clearance_m`` from them
-    come first; given ``carry`` (the object's pose now and at the push's end), those whose wrist, carried
-    along with the object, stays reachable come first."""
+    come first; given ``carry`` (the object's pose now and at the push's end), those whose wrist the arm can
+    follow as it is carried along with the object come first."""
     feasible, colliding = [], []
     for row in np.asarray(cands, dtype=float):
         if not np.all(np.isfinite(row)):
@@ -61,8 +61,7 @@ def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray
     if len(feasible) > 1:
         feasible = [r for r in feasible if _arm_holds(rig, ContactCandidate.from_vector(r), cfg)] or feasible
     if carry is not None and len(feasible) > 1:
-        feasible = [r for r in feasible
-                    if rig.arm.reachable(carried(ContactCandidate.from_vector(r).wrist_pose, *carry))] or feasible
+        feasible = [r for r in feasible if _carries(rig, ContactCandidate.from_vector(r), carry)] or feasible
     arr = np.stack(feasible)
     med = np.median(arr, axis=0)
     return ContactCandidate.from_vector(arr[int(np.argmin(np.linalg.norm(arr - med, axis=1)))])
@@ -85,6 +84,19 @@ def _arm_holds(rig: Rig, c: ContactCandidate, cfg: MoveConfig) -> bool:
     """The arm can hold the wrist at the contact pose and at :func:`approach_pose` above it."""
     pose = c.wrist_pose
     return rig.arm.reachable(pose) and rig.arm.reachable(approach_pose(pose, cfg))
+
+
+CARRY_PATH_POINTS = 4
+"""Poses after the contact pose at which :func:`_carries` checks the carried wrist's path."""
+
+
+def _carries(rig: Rig, c: ContactCandidate, carry: tuple[Pose2D, Pose2D]) -> bool:
+    """The arm can follow the wrist from the contact pose as it is carried along with the object to the
+    push's end (the object's pose interpolated), without a joint-space move (``Arm.can_follow``)."""
+    start, end = carry
+    path = [c.wrist_pose] + [carried(c.wrist_pose, start, start.interpolate(end, k / CARRY_PATH_POINTS))
+                             for k in range(1, CARRY_PATH_POINTS + 1)]
+    return rig.arm.can_follow(path)
 
 
 def carried(wrist: Pose3D, start: Pose2D, end: Pose2D) -> Pose3D:

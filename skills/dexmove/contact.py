@@ -116,18 +116,48 @@ def _clear_height(rig: Rig, cloud: np.ndarray, neighbours: np.ndarray, above: Po
     return top + MAX_WRIST_TO_TIP_M
 
 
+TRANSIT_HEIGHT_HALVINGS = 5
+"""Halvings of the way down from a transit height the arm cannot hold to the approach pose (:func:`transit`)."""
+
+
+def _at(pose: Pose3D, z_m: float) -> Pose3D:
+    return Pose3D(np.array([pose.position[0], pose.position[1], z_m]), pose.quat)
+
+
+def _held_height(rig: Rig, poses: tuple[Pose3D, ...], z_m: float, floor_m: float) -> float:
+    """The highest wrist height in [``floor_m``, ``z_m``] (m) at which the arm holds every pose of ``poses``
+    (their x, y and orientation) - ``z_m`` itself on an arm that reaches it, else found by halving the way
+    down to ``floor_m`` (an arm at the edge of its reach may not hold the hand high over the object)."""
+    def held(z: float) -> bool:
+        return all(rig.arm.reachable(_at(p, z)) for p in poses)
+
+    if held(z_m):
+        return z_m
+    lo, hi = floor_m, z_m
+    for _ in range(TRANSIT_HEIGHT_HALVINGS):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if held(mid) else (lo, mid)
+    return lo
+
+
 def transit(rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float) -> None:
-    """Reach the point ``clear_z_m`` (m, wrist height, clamped to the workspace top) over ``above``: straight
-    up from here where the wrist is lower, then across at that height."""
+    """Reach the point ``clear_z_m`` (m, wrist height, clamped to the workspace top and to what the arm can
+    hold there) over ``above``: straight up from here where the wrist is lower, then across at that height."""
     here = rig.arm.read_state().wrist_pose
     z = min(clear_z_m, rig.arm.workspace.upper_m[2] - 1e-3)
-    if z <= above.position[2] + 1e-3:
+    floor = above.position[2]
+    if z <= floor + 1e-3:
         return  # the waypoint itself is high enough; the straight move stays above the object
+    held = _held_height(rig, (here, above), z, max(floor, min(here.position[2], z)))
+    if held < z - 1e-3:
+        ctx.emit("info", message=f"transit at {held * 100:.0f} cm instead of {z * 100:.0f} cm: the arm cannot hold "
+                 "the hand higher there")
+        z = held
+    if z <= floor + 1e-3:
+        return
     if here.position[2] < z - 0.005:  # the corners of the path blend: no stop until the waypoint
-        move_wrist(rig, ctx, Pose3D(np.array([here.position[0], here.position[1], z]), here.quat), timeout_s=3.0,
-                   tol_m=0.015, stop=False)
-    move_wrist(rig, ctx, Pose3D(np.array([above.position[0], above.position[1], z]), above.quat), timeout_s=8.0,
-               tol_m=0.02, stop=False)
+        move_wrist(rig, ctx, _at(here, z), timeout_s=3.0, tol_m=0.015, stop=False)
+    move_wrist(rig, ctx, _at(above, z), timeout_s=8.0, tol_m=0.02, stop=False)
 
 
 def close_in(rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray, cfg: MoveConfig) -> bool:

@@ -97,16 +97,16 @@ def test_bench_eval_reports_throughput():
 
 
 def test_a_trial_on_the_fr3_reports_the_arm_and_old_results_files_still_resume(tmp_path):
-    from dexmove_app.evaluation.trials import IN_REACH_BOX_M, TrialConfig
+    from dexmove_app.evaluation.trials import IN_REACH_M, TrialConfig
 
-    cfg = _cfg(arm="fr3", trials=1, trial=TrialConfig(box_m=IN_REACH_BOX_M))
+    cfg = _cfg(arm="fr3", trials=1, trial=TrialConfig(reach_m=IN_REACH_M))
     scene = load_scene_arg("default")
     trial = trial_for(scene, "book", 0, 0, cfg.trial)
     rec = run_trial(trial, cfg, SkillsBackend(), scene)
-    assert rec["arm"] == "fr3" and rec["arm_link_contacts"] == 0
+    assert rec["arm"] == "fr3" and rec["arm_link_contacts"] == 0 and rec["arm_self_contacts"] == 0
     assert rec["arm_limit_hits"] >= 0 and 0 < rec["arm_peak_joint_speed_rad_s"]
     assert isinstance(rec["arm_reach_clamps"], int) and rec["control_steps"] > 30
     # options added after a results file was written do not appear at their defaults
     ident = _cfg().identity()
-    assert "arm" not in ident and "box_m" not in ident["trial"]
-    assert cfg.identity()["arm"] == "fr3" and cfg.identity()["trial"]["box_m"] == IN_REACH_BOX_M
+    assert "arm" not in ident and "reach_m" not in ident["trial"]
+    assert cfg.identity()["arm"] == "fr3" and cfg.identity()["trial"]["reach_m"] == IN_REACH_M

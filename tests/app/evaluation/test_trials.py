@@ -85,19 +85,23 @@ def test_bad_requests_are_explained(scene):
     assert math.isfinite(trial_for(scene, "keyboard", 0, 0).distance_m)
 
 
-def test_in_reach_trials_keep_start_and_target_in_the_box(scene):
-    from dexmove_app.evaluation.trials import IN_REACH_BOX_M
+def test_in_reach_trials_keep_the_whole_outline_within_the_arms_reach(scene):
+    from dexmove_app.evaluation.trials import IN_REACH_M
 
-    (x0, y0), (x1, y1) = IN_REACH_BOX_M
-    trials = generate_trials(scene, None, 4, seed=0, config=TrialConfig(box_m=IN_REACH_BOX_M))
+    x, y, r = IN_REACH_M
+    trials = generate_trials(scene, None, 4, seed=0, config=TrialConfig(reach_m=IN_REACH_M))
     for t in trials:
+        obj = scene.object(t.object)
         for p in (t.start, t.target):
-            assert x0 <= p.x <= x1 and y0 <= p.y <= y1
-    # the same random stream: a table trial that falls in the box is kept as it is, the others are redrawn
+            outline = obj.footprint(p)
+            assert np.all(np.hypot(outline[:, 0] - x, outline[:, 1] - y) <= r + 1e-9)
+    # the long keyboard's centre stays farther back than the small can's can go
+    far = {o: max(max(t.start.x, t.target.x) for t in trials if t.object == o) for o in ("keyboard", "small can")}
+    assert far["keyboard"] < x + r - 0.135 / 2
+    # the same random stream: a table trial that falls in reach is kept as it is, the others are redrawn
     table = {t.key: t for t in generate_trials(scene, None, 4, seed=0)}
     inside = [t for t in trials if t == table[t.key]]
     assert inside and len(inside) < len(trials)
-    for t in inside:
-        assert all(x0 <= p.x <= x1 and y0 <= p.y <= y1 for p in (table[t.key].start, table[t.key].target))
-    with pytest.raises(ConfigError, match="box_m"):
-        TrialConfig(box_m=((0.1, 0.0), (-0.1, 0.2)))
+    for bad in ((0.0, 0.0, 0.0), (0.0, float("nan"), 0.5), (0.0, 0.5)):
+        with pytest.raises(ConfigError, match="reach_m"):
+            TrialConfig(reach_m=bad)

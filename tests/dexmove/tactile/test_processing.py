@@ -152,3 +152,37 @@ def test_four_fingers_side_by_side_read_exactly_what_one_after_another_reads(mod
         assert bank.process([None, frames[0][1], None, None])[0::2] == [None, None]  # no new frame: nothing
         with pytest.raises(ValueError, match="3 frames for 4 fingers"):
             bank.process(frames[0][:3])
+
+
+def test_four_fingers_in_worker_processes_read_exactly_what_one_after_another_reads(model, true_lut, renderer,
+                                                                                    reference_frames):
+    from hardware.errors import DeviceError
+    from hardware.tactile_vision import BadFrameError, make_bank
+
+    frames = [[renderer.render([p]).image for p in _presses(model, 4, seed)] for seed in (5, 6)]
+    cfg = ProcessorConfig(drift_rate=0.1, drift_every=1)  # state carried between frames: drift
+    one = [TactileProcessor(true_lut, cfg, model) for _ in range(4)]
+    for p in one:
+        p.set_reference(reference_frames)
+    bank = make_bank([TactileProcessor(true_lut, cfg, model) for _ in range(4)], workers=2, parallel="processes")
+    with bank:
+        found = [bank.set_reference(i, reference_frames) for i in range(4)]
+        assert all(np.array_equal(f, one[0].reference_found) for f in found)
+        for rnd in frames:
+            expect = [p.process(f) for p, f in zip(one, rnd, strict=True)]
+            for e, g in zip(expect, bank.process(rnd), strict=True):
+                np.testing.assert_array_equal(e.reading.field, g.reading.field)
+                np.testing.assert_array_equal(e.marker_px, g.marker_px)
+                assert e.reading.depth_m == g.reading.depth_m
+        got = bank.process([None, frames[0][1], None, None])
+        assert got[0::2] == [None, None] and got[1] is not None and got[3] is None
+        with pytest.raises(BadFrameError, match="finger 2"):
+            bank.process([None, None, np.zeros((10, 10), np.uint8), None])
+        with pytest.raises(ValueError, match="3 frames for 4 fingers"):
+            bank.process(frames[0][:3])
+    with pytest.raises(DeviceError, match="closed"):
+        bank.process(frames[0])
+    with pytest.raises(ValueError, match="workers"):
+        make_bank(one, workers=5, parallel="processes")
+    with pytest.raises(ValueError, match="parallel"):
+        make_bank(one, parallel="fibres")

@@ -138,3 +138,7 @@ def test_a_new_target_held_only_the_other_way_round_is_a_joint_move():
         nearby = Pose3D(half_turn.position + np.array([0.01, 0.0, 0.0]), half_turn.quat)
         arm.command_wrist_pose(nearby)  # a streamed step in the new branch: Cartesian again
         assert type(arm.robot.motions[-1]).__name__ == "CartesianMotion" and arm.reach.branch_changes == 1
+        # the same query the skill asks before a push: a straight path in this branch, and one out of reach
+        ahead = Pose3D(nearby.position + np.array([0.08, 0.0, 0.0]), nearby.quat)
+        assert arm.can_follow([nearby, ahead]) and not arm.can_follow([nearby, Pose3D(np.array([0.6, 0.0, 0.1]), DOWN)])
+        assert arm.reach.clamps == 0 and len(arm.robot.motions) == 2  # a query: nothing moved

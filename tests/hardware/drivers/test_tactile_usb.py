@@ -66,6 +66,21 @@ def test_reads_four_fingers_from_video_files(sensor_dir):
         assert all(r.marker_valid.all() for r in frame.fingers)
 
 
+def test_worker_processes_read_what_the_driver_reads_on_its_own_thread(sensor_dir):
+    cfg, base = load_tactile_config(sensor_dir / "tactile.yaml")
+    readings = {}
+    for parallel in ("threads", "processes"):
+        with USBTactileSensor(cfg.model_copy(update={"parallel": parallel, "threads": 2}), base_dir=base) as sensor:
+            readings[parallel] = sensor.read()
+            assert sensor.bank.process([None] * 4) == [None] * 4
+    a, b = readings["threads"], readings["processes"]
+    np.testing.assert_array_equal(a.field, b.field)
+    np.testing.assert_array_equal(a.depth_m, b.depth_m)
+    with pytest.raises(ConfigError, match="parallel"):
+        from_hardware_config({**yaml.safe_load((sensor_dir / "tactile.yaml").read_text()), "parallel": "fibres"},
+                             sensor_dir)
+
+
 def test_from_hardware_config_accepts_a_file_or_inline_options(sensor_dir):
     s = from_hardware_config({"config": "tactile.yaml"}, sensor_dir)
     assert isinstance(s, USBTactileSensor) and s.cameras[0].is_file

@@ -189,3 +189,58 @@ def test_a_joint_move_may_not_sweep_the_hand_down_or_out_of_the_workspace():
     dip = reach.ik.rest_rad.copy()
     dip[1] += 0.9  # the shoulder leans forward: the hand sweeps down, far below both ends of a level move
     assert not reach._sweep_ok(dip, home)
+
+
+def test_a_streamed_path_is_followed_only_within_one_posture_branch():
+    import math
+
+    reach = ArmReach(WorldConfig().fr3_at_rest((1.0, 0.8))[0])
+    home = reach.ik.forward(reach.ik.rest_rad)
+
+    def turned(yaw_deg: float, dx: float = 0.0) -> Pose3D:
+        return Pose3D(home.position + np.array([dx, 0.0, 0.0]),
+                      quat_mul(axis_angle_to_quat(np.array([0.0, 0.0, math.radians(yaw_deg)])), home.quat))
+
+    assert reach.can_follow([home, turned(0, 0.1), turned(30, 0.1)])
+    # every pose is held, but turning the hand on by 240 deg while pushing runs out of joint range
+    far_turn = [turned(yaw) for yaw in range(0, 241, 40)]
+    assert all(reach.reachable(p) for p in far_turn) and not reach.can_follow(far_turn)
+    assert reach.can_follow(far_turn[:4]) and reach.can_follow(far_turn[-2:])
+    assert not reach.can_follow([home, turned(0, 1.0)])  # beyond the arm's reach
+    assert reach.can_follow([]) and reach.clamps == 0 and reach.branch_changes == 0
+
+
+def test_a_floating_wrist_follows_any_path_inside_its_workspace(scene):
+    world, rig = build_sim(scene, WorldConfig(), cameras=False)
+    with rig:
+        home = rig.arm.read_state().wrist_pose
+        inside = Pose3D(home.position + np.array([0.1, 0.05, 0.0]), home.quat)
+        outside = Pose3D(np.array([5.0, 0.0, 0.2]), home.quat)
+        assert rig.arm.can_follow([home, inside]) and not rig.arm.can_follow([home, outside])
+
+
+def test_the_ik_keeps_the_flange_off_the_forearm():
+    import mujoco
+
+    cfg, rest = WorldConfig(arm="fr3").fr3_at_rest((1.0, 0.8))
+    ik = Fr3Ik(cfg)
+    m, d = ik.model, mujoco.MjData(ik.model)
+    pairs = ik.limits_static[-1].geom_id_pairs
+    names = {tuple(sorted((m.geom(a).name, m.geom(b).name))) for a, b in pairs}
+    assert ("fr3_link5_forearm", "fr3_link7_flange") in names
+    assert not any(n1.startswith("fr3_link6") and n2.startswith("fr3_link5") for n1, n2 in names)  # neighbours
+
+    def clearance(q):
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        return min(mujoco.mj_geomDistance(m, d, a, b, 1.0, None) for a, b in pairs)
+
+    folded = rest.q_rad.copy()
+    folded[5] = 4.2  # joint 6 folded this far, the flange is inside the forearm
+    assert clearance(folded) < 0
+    sol = ik.solve(ik.forward(folded), rest.q_rad, 200)
+    assert clearance(sol.q_rad) > 0 and sol.position_error_m > 0.01  # it stops short of the fold
+    q = rest.q_rad.copy()
+    for _ in range(120):  # the servo's steps towards it stop short as well, nearer the clearance asked for
+        q = ik.step(q, ik.forward(folded), 1 / 30)
+    assert clearance(q) >= cfg.self_clearance_m / 2

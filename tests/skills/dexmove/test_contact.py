@@ -335,3 +335,23 @@ def test_move_wrist_waits_for_the_pose_the_arm_applied_not_the_one_asked():
         t0 = rig.clock.now()
         assert move_wrist(rig, SkillContext("test", rig, None, None), far, timeout_s=8.0, tol_m=0.01)  # the clamp
         assert rig.clock.now() - t0 < 6.0 and rig.arm.reach.clamps == 1
+
+
+def test_the_transit_height_is_lowered_to_what_the_arm_can_hold():
+    from types import SimpleNamespace
+
+    from hardware.geometry import Pose3D
+    from skills.dexmove.contact import _held_height
+
+    quat = mat_to_quat(DOWN)
+    ceiling = {"z": 0.27}
+
+    def reachable(pose):  # an arm at the edge of its reach: it cannot hold the hand higher than the ceiling
+        return pose.position[2] <= ceiling["z"] + 1e-9
+
+    rig = SimpleNamespace(arm=SimpleNamespace(reachable=reachable))
+    poses = (Pose3D(np.array([0.1, 0.0, 0.2]), quat), Pose3D(np.array([0.3, 0.1, 0.15]), quat))
+    z = _held_height(rig, poses, 0.40, 0.15)
+    assert 0.27 - (0.40 - 0.15) / 32 <= z <= 0.27  # within one halving below the ceiling, never above it
+    ceiling["z"] = 1.0
+    assert _held_height(rig, poses, 0.40, 0.15) == 0.40  # an arm that reaches: the asked height itself

@@ -218,7 +218,7 @@ class SafeArm(_Guard, Arm):
         return super().reachable(pose) and self.inner.reachable(pose)
 
     def can_follow(self, path: Sequence[Pose3D]) -> bool:
-        return all(self.workspace.contains(p.position) for p in path) and self.inner.can_follow(path)
+        return super().can_follow(path) and self.inner.can_follow(path)
 
     def read_state(self) -> ArmState:
         return self.inner.read_state()

@@ -122,9 +122,8 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
             fps = _speed(proc, images, seconds if name == "lk" else seconds / 2)
             res[name] = (fps, rms, worst, g_off, g_all, n_off)
         lk, fb = res["lk"], res["farneback"]
-        bank_threads = min(4, os.cpu_count() or 1)
-        bank_fps = _bank_speed(lut, model, reference, images, seconds, bank_threads)
-        workers = min(4, os.cpu_count() or 1)
+        workers = min(4, os.cpu_count() or 1)  # one per core, at most one per finger
+        bank_fps = _bank_speed(lut, model, reference, images, seconds, workers)
         proc_fps = _bank_speed(lut, model, reference, images, seconds, workers, "processes")
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         return {
@@ -134,7 +133,7 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
             "marker_err_max_px": round(lk[2], 4), "farneback_marker_err_max_px": round(fb[2], 4),
             "depth_err_all_mm": round(lk[4] * 1e3, 4), "presses": num_frames, "presses_between_markers": lk[5],
             "frames_per_cpu_s": round(lk[0][1], 1), "farneback_frames_per_cpu_s": round(fb[0][1], 1),
-            "four_finger_frames_per_s": round(bank_fps, 1), "four_finger_threads": bank_threads,
+            "four_finger_frames_per_s": round(bank_fps, 1), "four_finger_threads": workers,
             "four_finger_processes_frames_per_s": round(proc_fps, 1), "four_finger_processes": workers,
             "load_avg_1min": round(load, 2), "threads": 1,
             "resolution": [model.config.width_px, model.config.height_px],

@@ -31,8 +31,8 @@ from hardware.scene import Scene
 from hardware.scene.polygon import polygon_distance
 from hardware.sim.config import FR3_BASE_IN_TABLE_M
 
-__all__ = ["IN_REACH_M", "IN_REACH_RADIUS_M", "REACH_ATTEMPTS_FACTOR", "TrialConfig", "TrialSpec", "generate_trials", "split_trials", "trial_for",
-           "trial_scene"]
+__all__ = ["IN_REACH_M", "IN_REACH_RADIUS_M", "REACH_ATTEMPTS_FACTOR", "TrialConfig", "TrialSpec", "generate_trials",
+           "split_trials", "trial_for", "trial_scene"]
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,7 @@ IN_REACH_RADIUS_M = 0.65
 yaw out to 0.75-0.80 m from its base at the heights of a push (``docs/hardware.md``), and the wrist works up
 to about 10 cm beyond the object it pushes - on the far side of the object when it pushes it back."""
 REACH_ATTEMPTS_FACTOR = 40
+"""``TrialConfig.max_attempts`` is multiplied by this under ``reach_m``."""
 IN_REACH_M = (FR3_BASE_IN_TABLE_M[0], FR3_BASE_IN_TABLE_M[1], IN_REACH_RADIUS_M)
 """``TrialConfig.reach_m`` of ``dexmove eval --in-reach``: where the simulated FR3 at its default base can
 work an object from every side."""

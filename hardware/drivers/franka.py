@@ -149,8 +149,7 @@ class FrankaArm(Arm):
         return super().reachable(pose) and (self.reach is None or self.reach.reachable(pose))
 
     def can_follow(self, path: Sequence[Pose3D]) -> bool:
-        inside = all(self.workspace.contains(p.position) for p in path)  # the kinematic check is the reach's
-        return inside and (self.reach is None or self.reach.can_follow(path))
+        return super().can_follow(path) and (self.reach is None or self.reach.can_follow(path))
 
     def _command(self, pose: Pose3D) -> Pose3D:
         fr = self._franky

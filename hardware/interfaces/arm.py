@@ -105,7 +105,7 @@ class Arm(Actuator):
         the next, without a joint-space move on the way (a push in contact)? Every pose in the workspace
         box here (the box is convex); arms with a kinematic model also follow the path in one posture
         branch (:meth:`hardware.arm_reach.ArmReach.can_follow`). A query: nothing moves, nothing is counted."""
-        return all(self.reachable(p) for p in path)
+        return all(self.workspace.contains(p.position) for p in path)
 
     @abc.abstractmethod
     def _command(self, pose: Pose3D) -> Pose3D:

@@ -163,16 +163,13 @@ class Fr3Ik:
         self.posture_task.set_target(self.rest_rad)
         arm_geoms = [g for g in range(m.ngeom)
                      if m.geom_bodyid[g] != 0 and m.body(int(m.geom_bodyid[g])).name not in (build.base.name,)]
-        links = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]
-        chain = {int(b): i for i, b in enumerate(sorted({int(m.geom_bodyid[g]) for g in links}))}
-        apart = [([a], [b]) for i, a in enumerate(links) for b in links[i + 1:]
-                 if abs(chain[int(m.geom_bodyid[a])] - chain[int(m.geom_bodyid[b])]) >= 2]  # not neighbours
+        links = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]  # mink drops same-body and neighbour pairs
         self.limits_static = [
             mink.ConfigurationLimit(m, min_distance_from_limits=cfg.joint_margin_rad),
             mink.CollisionAvoidanceLimit(m, [(arm_geoms, [TABLE_GEOM])],
                                          minimum_distance_from_collisions=cfg.table_clearance_m,
                                          collision_detection_distance=cfg.table_clearance_m + 0.1),
-            mink.CollisionAvoidanceLimit(m, apart, minimum_distance_from_collisions=cfg.self_clearance_m,
+            mink.CollisionAvoidanceLimit(m, [(links, links)], minimum_distance_from_collisions=cfg.self_clearance_m,
                                          collision_detection_distance=cfg.self_clearance_m + SELF_DETECTION_M),
         ]
         self._self_pairs = list(self.limits_static[-1].geom_id_pairs)

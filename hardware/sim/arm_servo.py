@@ -151,6 +151,17 @@ class Fr3Servo:
         return self._q_to.copy()
 
 
+KEPT_PAIRS = 6
+"""Distinct contact pairs an :class:`ArmWatch` keeps of each kind (the first seen)."""
+
+
+def _remember(seen: list[str], pairs: list[str]) -> None:
+    """Add the ``pairs`` not in ``seen`` yet, up to :data:`KEPT_PAIRS` in all."""
+    for p in pairs:
+        if p not in seen and len(seen) < KEPT_PAIRS:
+            seen.append(p)
+
+
 class ArmWatch:
     """Per control period: arm-link contacts, joints at a limit, joint speeds (see the module docstring)."""
 
@@ -173,17 +184,13 @@ class ArmWatch:
         if servo is None:
             return
         self.periods += 1
-        pairs = self.world.arm_contacts()
+        pairs, own = self.world.arm_contact_pairs()
         if pairs:
             self.contact_periods += 1
-            for p in pairs:
-                if p not in self.contact_pairs and len(self.contact_pairs) < 6:
-                    self.contact_pairs.append(p)
-        own = self.world.arm_self_contacts()
+            _remember(self.contact_pairs, pairs)
         if own:
             self.self_contact_periods += 1
-            self.self_contact_pairs.extend(p for p in own if p not in self.self_contact_pairs)
-            del self.self_contact_pairs[6:]
+            _remember(self.self_contact_pairs, own)
         q = servo.joint_positions()
         at = (q < JOINT_LOWER_RAD + self.limit_margin_rad) | (q > JOINT_UPPER_RAD - self.limit_margin_rad)
         if np.any(at):

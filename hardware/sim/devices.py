@@ -102,8 +102,7 @@ class SimArm(Arm):
         return super().reachable(pose) and (self.reach is None or self.reach.reachable(pose))
 
     def can_follow(self, path: Sequence[Pose3D]) -> bool:
-        inside = all(self.workspace.contains(p.position) for p in path)  # the kinematic check is the reach's
-        return inside and (self.reach is None or self.reach.can_follow(path))
+        return super().can_follow(path) and (self.reach is None or self.reach.can_follow(path))
 
     def joint_positions(self) -> np.ndarray | None:
         """(7,) the FR3's joint angles (rad); None on the floating wrist."""

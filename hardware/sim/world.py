@@ -319,28 +319,26 @@ class SimWorld:
         R = self.data.xmat[self.hand_root_id].reshape(3, 3)
         return v[:3].copy(), R @ v[3:6]
 
-    def arm_contacts(self) -> list[str]:
-        """Contacts of an arm link (not the hand) with an object or the table, as ``"arm geom/other geom"``
-        (none on the floating wrist)."""
+    def arm_contact_pairs(self) -> tuple[list[str], list[str]]:
+        """The arm's contacts now, in one pass: (an arm link - not the hand - with an object or the table, as
+        ``"arm geom/other geom"``; two of the arm's own links, as ``"geom/geom"``). None on the floating wrist."""
         if self.arm_servo is None:
-            return []
+            return [], []
         m, d = self.model, self.data
-        out = []
+        others, own = [], []
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom1), int(c.geom2)
-            if self.is_arm_geom[g1] != self.is_arm_geom[g2]:
+            if self.is_arm_geom[g1] and self.is_arm_geom[g2]:
+                own.append(f"{m.geom(g1).name}/{m.geom(g2).name}")
+            elif self.is_arm_geom[g1] or self.is_arm_geom[g2]:
                 arm, other = (g1, g2) if self.is_arm_geom[g1] else (g2, g1)
-                out.append(f"{m.geom(arm).name}/{m.geom(other).name}")
-        return out
+                others.append(f"{m.geom(arm).name}/{m.geom(other).name}")
+        return others, own
 
-    def arm_self_contacts(self) -> list[str]:
-        """Contacts between two of the arm's own links, as ``"geom/geom"`` (none on the floating wrist)."""
-        if self.arm_servo is None:
-            return []
-        m, d = self.model, self.data
-        return [f"{m.geom(int(c.geom1)).name}/{m.geom(int(c.geom2)).name}" for c in (d.contact[i] for i in range(d.ncon))
-                if self.is_arm_geom[int(c.geom1)] and self.is_arm_geom[int(c.geom2)]]
+    def arm_contacts(self) -> list[str]:
+        """Contacts of an arm link with an object or the table (:meth:`arm_contact_pairs`)."""
+        return self.arm_contact_pairs()[0]
 
     # ------------------------------------------------------------------ hand
     def _advance_hand_targets(self, dt: float) -> None:

@@ -25,7 +25,7 @@ from hardware import allegro
 from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
-from hardware.rig import Rig
+from hardware.rig import Perception, Rig
 from hardware.scene.schema import Scene
 from skills.move_goal import is_success
 from tasks import ExecutorConfig, TaskExecutor, run_command
@@ -75,6 +75,8 @@ class LanguageDryRun:
     skill: str
     sim_s: float
     wall_s: float
+    perception: Perception = "camera"
+    """Where the skill's object clouds came from (the rig's :data:`~hardware.rig.Perception`)."""
 
     def to_dict(self) -> dict:
         return {**asdict(self), "objects": [{**asdict(o), "moved_m": round(o.moved_m, 4)} for o in self.objects]}
@@ -114,7 +116,7 @@ def run_language_dryrun(rig: Rig, command: str = DEFAULT_COMMAND, skill: str | N
             outcomes.append(ObjectOutcome(name, _pose_tuple(a), _pose_tuple(b)))
     return LanguageDryRun(command, [g.to_dict() for g in goals.goals], outcomes, bool(report.success),
                           str(report.status), str(report.message), str(report.skill),
-                          round(rig.clock.now() - t0, 3), round(time.perf_counter() - wall0, 2))
+                          round(rig.clock.now() - t0, 3), round(time.perf_counter() - wall0, 2), rig.perception)
 
 
 @dataclass(frozen=True)

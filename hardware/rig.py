@@ -7,12 +7,32 @@ tasks receive a :class:`Rig` and see only the interfaces.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal, Self
+from typing import TYPE_CHECKING, Literal, Self, get_args
 
+from .errors import ConfigError
 from .interfaces import Arm, Clock, DepthCamera, Device, Hand, ObjectTracker, TactileSensor
 
 if TYPE_CHECKING:
     from .scene import Scene
+
+Perception = Literal["camera", "model"]
+"""Where a skill's object point cloud comes from: ``camera`` - the depth cameras, masks and multi-view
+fusion (always on hardware, the default in simulation); ``model`` - points on the scene model of the object
+placed at its tracked pose, an exact, never-occluded shape (a privileged simulation-only option, reported
+as such wherever a figure is made)."""
+
+SensorModel = Literal["realistic", "ideal"]
+"""A simulated rig's depth cameras: ``realistic`` - RealSense-like depth noise, missing pixels, quantisation
+and mask errors (:mod:`hardware.sim.camera_noise`); ``ideal`` - the renderer's exact depth and segmentation."""
+
+PERCEPTIONS: tuple[Perception, ...] = get_args(Perception)
+SENSOR_MODELS: tuple[SensorModel, ...] = get_args(SensorModel)
+
+
+def check_choice(value: object, choices: tuple[str, ...], where: str) -> None:
+    """ConfigError naming ``where`` and the ``choices`` unless ``value`` is one of them."""
+    if value not in choices:
+        raise ConfigError(f"{where} must be one of {list(choices)}, got {value!r}")
 
 
 @dataclass
@@ -27,6 +47,15 @@ class Rig:
     scene: Scene | None = None
     """The table, objects, regions and people this rig works on (the scene file); skills use it to
     check goals (on the table, known object) before anything moves."""
+    perception: Perception = "camera"
+    """See :data:`Perception`; ``model`` needs the scene (and is refused on hardware)."""
+
+    def __post_init__(self) -> None:
+        check_choice(self.perception, PERCEPTIONS, "Rig.perception")
+        if self.perception == "model" and (self.mode != "sim" or self.scene is None):
+            raise ConfigError("Rig.perception 'model' (object clouds from the scene model) exists only on a "
+                              f"simulated rig with a scene; this rig is {self.mode!r}"
+                              + ("" if self.scene is not None else " without a scene"))
 
     @property
     def devices(self) -> list[Device]:

@@ -507,4 +507,5 @@ def make_safe_rig(rig: Rig, config: SafetyConfig | None = None,
     monitor = SafetyMonitor(arm, hand, sources if sources is not None else default_sources(rig), rig.clock, config, log,
                             passive)
     return SafeRig(arm=arm, hand=hand, tactile=tactile, tracker=tracker, clock=SafeClock(rig.clock, monitor),
-                   cameras=dict(rig.cameras), mode=rig.mode, scene=rig.scene, monitor=monitor, realtime=realtime)
+                   cameras=dict(rig.cameras), mode=rig.mode, scene=rig.scene, perception=rig.perception,
+                   monitor=monitor, realtime=realtime)

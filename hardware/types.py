@@ -103,6 +103,10 @@ class TactileFrame:
         return np.array([f.in_contact for f in self.fingers])
 
 
+PixelBox = tuple[int, int, int, int]
+"""A region of an image, ``(u0, v0, u1, v1)`` pixels (u right, v down; ``u1``, ``v1`` exclusive)."""
+
+
 @dataclass(frozen=True)
 class CameraIntrinsics:
     """Pinhole intrinsics (pixels), OpenCV convention: x right, y down, z forward."""

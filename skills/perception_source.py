@@ -1,9 +1,9 @@
 """Where the skill's object point cloud comes from.
 
-With depth cameras on the rig (always on hardware, by default in sim): the multi-view fusion of
-:mod:`dexmove.perception` (masks, shape-from-silhouette, voxel grid, outlier removal, fixed N).
-A rig without cameras (fast simulated runs, ``cameras=False``) falls back to points sampled on the
-scene model of the object placed at its *tracked* pose - the same information a perfect camera gives.
+As the rig's :data:`~hardware.rig.Perception` says: ``camera`` (always on hardware, the default in sim) -
+the multi-view fusion of :mod:`dexmove.perception` (masks, shape-from-silhouette, voxel grid, outlier
+removal, fixed N) on the rig's depth cameras; ``model`` (a privileged simulation option) - points sampled
+on the scene model of the object placed at its *tracked* pose, what a perfect camera would give.
 """
 
 from __future__ import annotations
@@ -22,12 +22,14 @@ from .observation import Observation
 def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
                  num_points: int = POINT_CLOUD_SIZE) -> np.ndarray:
     """(num_points, 3) float32 object points in the table frame (m)."""
-    if rig.cameras:
+    if rig.perception == "camera":
+        if not rig.cameras:
+            raise ConfigError("camera perception: the rig has no depth cameras to perceive the object with")
         from dexmove.perception import ObjectCloudConfig, perceive_object  # lazy: open3d, only with cameras
 
         return perceive_object(rig, name, config=ObjectCloudConfig(num_points=num_points, seed=seed)).points
     if rig.scene is None:
-        raise ConfigError("the rig has neither depth cameras nor a scene model: cannot perceive the object")
+        raise ConfigError("model perception needs the rig's scene model: cannot perceive the object")
     return _model_points(rig.scene.object(name), obs.obj_pose2d, np.random.default_rng([seed, 7]), num_points)
 
 

@@ -60,7 +60,7 @@ def sim():
     (and so stopped) when the test ends."""
     from hardware.sim import SimRigSettings, build_sim_rig
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     with rig:
         yield world, rig
 

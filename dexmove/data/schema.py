@@ -159,6 +159,9 @@ EPISODE_ARRAYS: tuple[ArraySpec, ...] = (
               "contact hand pose: 16 joint angles, wrist rot6d, wrist position; the contact policy's X_1"),
     ArraySpec("point_cloud", "episode", (POINT_CLOUD_SIZE, 3), "float32", "m", "table", "D",
               "object surface point cloud at contact time"),
+    ArraySpec("point_cloud_camera", "episode", (POINT_CLOUD_SIZE, 3), "float32", "m", "table", "D (cameras)",
+              "the object cloud the three depth cameras give at the episode's start (sensor errors, hand out of "
+              "view; synthesis with camera_clouds); zeros where not recorded (meta camera_cloud false)"),
     ArraySpec("final_error", "episode", (2,), "float32", "m, rad", "-", "-",
               "replay's final position error and absolute yaw error"),
     ArraySpec("success", "episode", (), "bool", "1", "-", "-",

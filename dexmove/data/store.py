@@ -214,11 +214,12 @@ class EpisodeStore:
             n0 = self.num_episodes
             lengths = [int(a[STEP_ARRAYS[0].name].shape[0]) for a, _ in self._pending]
             total = start_frame + sum(lengths)
-            absent = [spec.name for spec in STEP_ARRAYS if not self.has_array(spec.name)]
-            for name in absent:  # a store older than the label arrays: checked before anything is written
+            absent = [spec.name for spec in STEP_ARRAYS + EPISODE_ARRAYS if not self.has_array(spec.name)]
+            for name in absent:  # a store older than the array: checked before anything is written
                 if any(a[name].any() for a, _ in self._pending):
                     raise ConfigError(f"{self.path}: this store predates array {name!r} and cannot hold "
-                                      f"labelled ('relabel') episodes; record them into a new store")
+                                      "episodes that carry it (labelled 'relabel' episodes, camera clouds); "
+                                      "record them into a new store")
             for spec in STEP_ARRAYS:
                 if spec.name in absent:
                     continue
@@ -227,6 +228,8 @@ class EpisodeStore:
                 arr.resize((total, *spec.shape))
                 arr[start_frame:total] = block
             for spec in EPISODE_ARRAYS:
+                if spec.name in absent:
+                    continue
                 arr = self._root[f"episodes/{spec.name}"]
                 block = np.stack([a[spec.name] for a, _ in self._pending], axis=0)
                 arr.resize((n0 + len(self._pending), *spec.shape))
@@ -247,7 +250,8 @@ class EpisodeStore:
 
     # ------------------------------------------------------------------ reading
     def has_array(self, name: str) -> bool:
-        """Whether the store holds array ``name`` (stores made before the ``*_label`` arrays lack them)."""
+        """Whether the store holds array ``name`` (stores made before the ``*_label`` arrays or
+        ``point_cloud_camera`` lack them)."""
         spec = _spec(name)
         key = ("steps/" if spec.per == "step" else "episodes/") + name
         if key not in self._present:
@@ -311,8 +315,8 @@ class EpisodeStore:
         out = {}
         for name in names or ALL_ARRAYS:
             spec = _spec(name)
-            if spec.per == "step" and not self.has_array(name):
-                out[name] = np.zeros((end - start, *spec.shape), spec.dtype)
+            if not self.has_array(name):
+                out[name] = np.zeros((end - start, *spec.shape) if spec.per == "step" else spec.shape, spec.dtype)
             elif spec.per == "step":
                 out[name] = np.asarray(self._root[f"steps/{name}"][start:end])
             else:
@@ -333,6 +337,9 @@ class EpisodeStore:
         """An episode-array for all committed episodes, (E, ...)."""
         if _spec(name).per != "episode":
             raise ValueError(f"{name!r} is a step-array, not an episode-array")
+        if not self.has_array(name):
+            spec = _spec(name)
+            return np.zeros((self.num_episodes, *spec.shape), spec.dtype)
         return np.asarray(self._root[f"episodes/{name}"][: self.num_episodes])
 
     def size_bytes(self) -> int:

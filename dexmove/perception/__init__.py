@@ -11,6 +11,7 @@ from .cloud import (
     capture_views,
     farthest_point_sampling,
     object_point_cloud,
+    object_rois,
     perceive_object,
     sample_fixed,
     silhouette_filter,
@@ -19,6 +20,6 @@ from .masks import DepthClusterConfig, DepthClusterMasks, MaskProvider, Segmenta
 
 __all__ = [
     "DepthClusterConfig", "DepthClusterMasks", "MaskProvider", "ObjectCloud", "ObjectCloudConfig",
-    "SegmentationMasks", "capture_views", "farthest_point_sampling", "object_point_cloud", "perceive_object",
-    "sample_fixed", "silhouette_filter",
+    "SegmentationMasks", "capture_views", "farthest_point_sampling", "object_point_cloud", "object_rois",
+    "perceive_object", "sample_fixed", "silhouette_filter",
 ]

@@ -31,13 +31,13 @@ import numpy as np
 from hardware.errors import ConfigError, DeviceError
 from hardware.interfaces import DepthCamera
 from hardware.rig import Rig
-from hardware.types import DepthFrame
+from hardware.types import DepthFrame, PixelBox
 
 from ..data.schema import POINT_CLOUD_SIZE
 from .masks import DepthClusterMasks, MaskProvider, SegmentationMasks
 
 __all__ = ["ObjectCloud", "ObjectCloudConfig", "capture_views", "farthest_point_sampling", "object_point_cloud",
-           "perceive_object", "sample_fixed", "silhouette_filter"]
+           "object_rois", "perceive_object", "sample_fixed", "silhouette_filter"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,10 @@ class ObjectCloudConfig:
     """Pixel stride when deprojecting the masks (2 quarters the work at full resolution)."""
     min_points: int = 30
     """Fewer object points than this after filtering is an error (the object is not visible)."""
+    roi_margin_m: float | None = 0.03
+    """:func:`perceive_object` reads each camera only in the box where the object's scene-model bounding
+    box, grown by this much (tracking error, motion), projects; None: whole frames (and always without a
+    scene model of the object)."""
 
     def __post_init__(self) -> None:
         if self.num_points < 1:
@@ -86,11 +90,38 @@ class ObjectCloud:
     """Masked points each view contributed."""
 
 
-def capture_views(cameras: Mapping[str, DepthCamera]) -> dict[str, DepthFrame]:
-    """One frame from every camera (the devices' watchdogs refuse stale frames)."""
+def capture_views(cameras: Mapping[str, DepthCamera],
+                  rois: Mapping[str, PixelBox | None] | None = None) -> dict[str, DepthFrame]:
+    """One geometry frame (depth, segmentation; colour where it comes free) from every camera, each read in
+    its ``rois`` box where given (the devices' watchdogs refuse stale frames)."""
     if not cameras:
         raise DeviceError("no depth cameras on this rig: the object point cloud needs at least one")
-    return {name: cam.capture() for name, cam in cameras.items()}
+    rois = rois or {}
+    return {name: cam.capture_geometry(rois.get(name)) for name, cam in cameras.items()}
+
+
+ROI_PAD_PX = 6
+"""Pixels added around a projected box (rounding, the dilation of masks)."""
+
+
+def object_rois(cameras: Mapping[str, DepthCamera], corners: np.ndarray) -> dict[str, PixelBox | None]:
+    """Per camera the pixel box that holds ``corners`` (K, 3, table frame, m) as projected, padded by
+    :data:`ROI_PAD_PX`; None (the whole frame) where a corner lies behind the camera."""
+    out: dict[str, PixelBox | None] = {}
+    for name, cam in cameras.items():
+        k = cam.intrinsics
+        pc = cam.camera_pose.inverse().transform_points(corners)
+        if np.any(pc[:, 2] <= 1e-3):
+            out[name] = None
+            continue
+        u = k.fx * pc[:, 0] / pc[:, 2] + k.cx
+        v = k.fy * pc[:, 1] / pc[:, 2] + k.cy
+        box = (int(np.floor(u.min())) - ROI_PAD_PX, int(np.floor(v.min())) - ROI_PAD_PX,
+               int(np.ceil(u.max())) + ROI_PAD_PX + 1, int(np.ceil(v.max())) + ROI_PAD_PX + 1)
+        out[name] = (max(box[0], 0), max(box[1], 0), min(box[2], k.width), min(box[3], k.height))
+        if out[name][0] >= out[name][2] or out[name][1] >= out[name][3]:  # out of view: one pixel, nothing seen
+            out[name] = (0, 0, 1, 1)
+    return out
 
 
 def _dilate(mask: np.ndarray, px: int) -> np.ndarray:
@@ -110,14 +141,18 @@ def silhouette_filter(points: np.ndarray, frames: Mapping[str, DepthFrame], mask
     the measured depth is at least the point's depth minus ``occlusion_tol_m``); no vote if it is outside
     but occluded. A point is kept with no veto and at least ``min_support`` supporting views (fewer when
     fewer views have it in their image), so a surface that only one sloppy mask let in - occluded in the
-    others - is dropped too.
+    others - is dropped too. A view whose mask is empty (the mask source missed the object there) does not
+    vote at all.
     """
     n = len(points)
     veto = np.zeros(n, dtype=bool)
     support = np.zeros(n, dtype=int)
     in_image = np.zeros(n, dtype=int)
     for view, f in frames.items():
-        m = _dilate(np.asarray(masks[view], dtype=bool), dilate_px)
+        m = np.asarray(masks[view], dtype=bool)
+        if not m.any():  # the view did not find the object (a missed mask): it abstains rather than veto all
+            continue
+        m = _dilate(m, dilate_px)
         k = f.intrinsics
         pc = f.camera_pose.inverse().transform_points(points)
         z = pc[:, 2]
@@ -137,12 +172,28 @@ def silhouette_filter(points: np.ndarray, frames: Mapping[str, DepthFrame], mask
 
 
 def farthest_point_sampling(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    """Indices (n,) of ``points`` (M, 3), M >= n: a seeded first point, then each next the farthest from those chosen."""
-    m = len(points)
-    chosen = np.empty(n, dtype=np.int64)
-    chosen[0] = int(rng.integers(m))
+    """Indices (n,) of ``points`` (M, 3), M >= n: a seeded first point, then each next the farthest from
+    those chosen (open3d's farthest-point down-sampling). The seeded first point comes first, the rest in
+    the order of ``points`` (a network's own sampling that starts at index 0 starts at the seeded point)."""
+    import open3d as o3d  # lazy: open3d loads only where a point cloud is fused
+
     pts = np.ascontiguousarray(points, dtype=np.float64)
-    diff = pts - pts[chosen[0]]
+    m = len(pts)
+    start = int(rng.integers(m))
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    picked = np.asarray(pcd.farthest_point_down_sample(n, start).points)
+    rows = np.dtype((np.void, pts.dtype.itemsize * 3))
+    chosen = np.flatnonzero(np.isin(pts.view(rows).ravel(), picked.view(rows).ravel()))
+    if len(chosen) != n:  # repeated points in the input: the set does not name its indices, choose them here
+        return _farthest_point_indices(pts, n, start)
+    return np.concatenate([[start], chosen[chosen != start]])
+
+
+def _farthest_point_indices(pts: np.ndarray, n: int, start: int) -> np.ndarray:
+    """The same choice as :func:`farthest_point_sampling` in NumPy, in the order chosen ((n,) indices)."""
+    chosen = np.empty(n, dtype=np.int64)
+    chosen[0] = start
+    diff = pts - pts[start]
     dist = np.einsum("ij,ij->i", diff, diff)  # squared distances: same order, no square roots
     for i in range(1, n):
         chosen[i] = int(np.argmax(dist))
@@ -206,10 +257,18 @@ def perceive_object(rig: Rig, object_name: str, provider: MaskProvider | None = 
                     config: ObjectCloudConfig | None = None) -> ObjectCloud:
     """Capture every camera of ``rig`` and return the cloud of ``object_name``. The default provider is
     segmentation where every camera segments (simulation), else the depth-cluster default around the
-    tracked pose."""
-    frames = capture_views(rig.cameras)
+    tracked pose. With the object in the rig's scene model, each camera is read only around where the
+    object is (``config.roi_margin_m``)."""
+    cfg = config or ObjectCloudConfig()
+    tracked = rig.tracker.read()[object_name]
+    rois = None
+    if cfg.roi_margin_m is not None and rig.scene is not None and object_name in rig.scene.object_names:
+        lo, hi = (np.asarray(b, float) for b in rig.scene.object(object_name).local_bounds())
+        lo, hi = lo - cfg.roi_margin_m, hi + cfg.roi_margin_m
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        rois = object_rois(rig.cameras, tracked.pose.transform_points(corners))
+    frames = capture_views(rig.cameras, rois)
     if provider is None:
         segmenting = all(cam.has_segmentation for cam in rig.cameras.values())
         provider = SegmentationMasks() if segmenting else DepthClusterMasks()
-    tracked = rig.tracker.read()[object_name]
-    return object_point_cloud(frames, object_name, provider, config, tracked.pose)
+    return object_point_cloud(frames, object_name, provider, cfg, tracked.pose)

@@ -10,7 +10,7 @@
   more than ``cluster_eps_m``.
 
 Masks are ``(H, W)`` bool arrays, one per view name; a view that does not show the object gets an
-all-False mask (it still vetoes points in the silhouette filter).
+all-False mask (it then abstains in the silhouette filter, as a view whose mask source missed the object).
 """
 
 from __future__ import annotations

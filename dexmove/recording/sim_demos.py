@@ -131,7 +131,7 @@ def record_sim_demos(out: str | Path, scene: Scene, config: SimDemoConfig | None
     t0 = time.perf_counter()
     store = EpisodeStore.create(out, cfg.producer_config(scene), flush_every=cfg.flush_every, exist_ok=resume)
     done = store.done_units()
-    world, rig = build_sim_rig(SimRigSettings(seed=cfg.seed, cameras=False,
+    world, rig = build_sim_rig(SimRigSettings(seed=cfg.seed, perception="model",  # scripted: nothing perceives
                                               tactile_noise_std=cfg.tactile_noise_std), scene)
     recorder = DemoRecorder(store, "sim_demo", rig.tactile, rig.tracker, rig.arm, rig.hand)
     accepted = rejected = skipped = 0

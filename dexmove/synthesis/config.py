@@ -148,6 +148,9 @@ class SynthConfig:
     """Keep only plans the FR3 at its default base can follow (every ``ARM_REACH_STRIDE``-th wrist pose
     within its joint limits and clear of the table; :mod:`hardware.arm_reach`). Off: the floating wrist's
     workspace box only (the datasets shipped so far)."""
+    camera_clouds: bool = False
+    """Also store ``point_cloud_camera``: the three depth cameras' fused cloud at the episode's start, with
+    realistic sensor errors (:mod:`.camera_cloud`; about 0.3 s per target on this machine)."""
 
     def __post_init__(self) -> None:
         c, d, t = self.contact, self.directions, self.targets
@@ -172,7 +175,12 @@ class SynthConfig:
                 raise ConfigError(f"synthesis config: {name} = {value!r}, expected {want}")
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The stored (and hashed) config; ``camera_clouds`` only when on, so datasets made before it keep
+        their hash and resume."""
+        d = asdict(self)
+        if not d["camera_clouds"]:
+            del d["camera_clouds"]
+        return d
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SynthConfig:

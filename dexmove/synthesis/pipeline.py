@@ -22,6 +22,7 @@ from hardware.sim.config import WorldConfig
 from ..data.schema import POINT_CLOUD_SIZE
 from ..data.store import Episode
 from ..hand_model.ik import HandIK
+from .camera_cloud import CameraClouds
 from .config import SynthConfig
 from .contact import Contact, establish_contacts
 from .directions import feasible_directions
@@ -89,6 +90,7 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
     uw = UnitWorld(inst)
     ik = _ik()
     reach = _arm_reach() if config.arm_reach else None
+    cameras = CameraClouds(uw) if config.camera_clouds else None
     secs["instance"] += time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -114,6 +116,7 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
                 continue
             goal = target.goal(inst)
             cloud = point_cloud(rng, inst, target)
+            cam_cloud: list[np.ndarray | None] = []  # rendered for the target's first kept episode only
             for fi in range(config.targets.force_draws):
                 t0 = time.perf_counter()
                 plan = plan_episode(rng, inst, contact, target, ik, config.targets, config.ik, config.wrist_only)
@@ -138,8 +141,16 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
                 counts[f"replay_{rep.reason}"] += 1
                 if not (rep.success or config.keep_rejected):
                     continue
+                if cameras is not None and not cam_cloud:  # its own stream: the other draws stay as they are
+                    t0 = time.perf_counter()
+                    cam_cloud.append(cameras.cloud(target.start(inst),
+                                                   np.random.default_rng([int(seed), int(unit_id), 17, ci, ti])))
+                    secs["camera_cloud"] += time.perf_counter() - t0
+                    counts["camera_clouds_missing"] += cam_cloud[0] is None
                 episodes.append(_episode(seed, unit_id, inst, contact, ci, target, ti, fi, plan, rep, goal, cloud,
-                                         config))
+                                         config, cam_cloud[0] if cam_cloud else None))
+    if cameras is not None:
+        cameras.close()
     counts["episodes"] = len(episodes)
     counts["accepted"] = sum(bool(e.arrays["success"]) for e in episodes)
     stats = {"object": inst.obj.name, "source": inst.source, **dict(counts),
@@ -148,7 +159,7 @@ def run_unit(seed: int, unit_id: int, config: SynthConfig) -> UnitResult:
 
 
 def _episode(seed, unit_id, inst: ObjectInstance, contact: Contact, ci, target: Target, ti, fi, plan, rep, goal,
-             cloud, config: SynthConfig) -> Episode:
+             cloud, config: SynthConfig, cam_cloud: np.ndarray | None = None) -> Episode:
     start = target.start(inst)
     arrays = dict(rep.arrays)
     arrays.update({
@@ -158,11 +169,13 @@ def _episode(seed, unit_id, inst: ObjectInstance, contact: Contact, ci, target: 
         "contact_hand": _contact_hand(plan.qpos[0]), "point_cloud": cloud, "final_error": rep.final_error,
         "success": np.bool_(rep.success), "unit_id": np.int64(unit_id),
     })
+    if cam_cloud is not None:
+        arrays["point_cloud_camera"] = cam_cloud
     meta = {
         "seed": int(seed), "unit_id": int(unit_id), "contact_index": ci, "target_index": ti, "force_draw": fi,
         "object": inst.meta(), "wrist_only": config.wrist_only, "mujoco_version": mujoco.__version__,
         "fingers_in_contact": contact.touching.astype(int).tolist(),
         "distance_m": round(target.distance_m, 5), "yaw_change_rad": round(target.yaw_change_rad, 5),
-        "replay": rep.reason, "ik_error_m": round(plan.ik_error_m, 6),
+        "replay": rep.reason, "ik_error_m": round(plan.ik_error_m, 6), "camera_cloud": cam_cloud is not None,
     }
     return Episode("synthesis", arrays, meta)

@@ -35,6 +35,7 @@ from dexmove_app.evaluation.results import ResultsFile
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.interfaces.arm import ArmKind
+from hardware.rig import Perception
 from hardware.scene.desks import DeskConfig, random_desk, write_scene
 from hardware.scene.schema import CylinderObject, Scene
 from hardware.sim import SimRigSettings, build_sim_rig
@@ -87,9 +88,10 @@ def _xyd(p: Pose2D) -> list[float]:
 
 
 def run_task(task: RandomTask, sim_seed: int, skill: str | None = None,
-             skill_options: dict[str, Any] | None = None, arm: ArmKind = "floating") -> dict[str, Any]:
+             skill_options: dict[str, Any] | None = None, arm: ArmKind = "floating",
+             perception: Perception = "camera") -> dict[str, Any]:
     """Run ``task`` on a fresh simulated rig and judge it on the true final state (a JSON-ready record)."""
-    world, rig = build_sim_rig(SimRigSettings(seed=sim_seed, cameras=False, arm=arm), scene=task.scene)
+    world, rig = build_sim_rig(SimRigSettings(seed=sim_seed, perception=perception, arm=arm), scene=task.scene)
     cfg = ExecutorConfig(skill=skill, skill_options=dict(skill_options or {}))
     wall0 = time.perf_counter()
     rec: dict[str, Any] = {"key": task.key, "task_kind": task.kind, "text": task.text, "named": list(task.named),
@@ -141,15 +143,14 @@ def build_tasks(desks: int, seed: int, mesh_dir: Path, commands: int = 2,
     return out
 
 
-def _work(job: tuple[RandomTask, int, str | None, dict[str, Any], ArmKind]) -> dict[str, Any]:
-    task, sim_seed, skill, options, arm = job
-    return run_task(task, sim_seed, skill, options, arm)
+def _work(job: tuple[RandomTask, int, str | None, dict[str, Any], ArmKind, Perception]) -> dict[str, Any]:
+    return run_task(*job)
 
 
 def run_random_desks(desks: int, seed: int = 0, out: str | Path = "runs/random_desks", workers: int = 1,
                      commands: int = 2, skill: str | None = None, skill_options: dict[str, Any] | None = None,
                      on_task: Callable[[int, int, dict[str, Any]], None] | None = None,
-                     arm: ArmKind = "floating") -> dict[str, Any]:
+                     arm: ArmKind = "floating", perception: Perception = "camera") -> dict[str, Any]:
     """Run (or resume) the benchmark; the summary (JSON-ready). ``on_task(done, total, record)`` per task."""
     if desks < 1 or workers < 1:
         raise ConfigError(f"--random and --workers must be >= 1, got {desks} and {workers}")
@@ -160,10 +161,12 @@ def run_random_desks(desks: int, seed: int = 0, out: str | Path = "runs/random_d
                 "skill_options": skill_options or {}}
     if arm != "floating":  # files written before the arm option resume unchanged
         identity["arm"] = arm
+    if perception != "model":  # files written before camera perception became the default resume unchanged
+        identity["perception"] = perception
     store = ResultsFile.open(out / "results.jsonl", identity)
     done = dict(store.done)
     by_key = {t.key: t for t, _ in tasks}
-    todo = [(t, s, skill, skill_options or {}, arm) for t, s in tasks if t.key not in done]
+    todo = [(t, s, skill, skill_options or {}, arm, perception) for t, s in tasks if t.key not in done]
 
     def finished(rec: dict[str, Any]) -> None:
         done[rec["key"]] = rec
@@ -180,7 +183,7 @@ def run_random_desks(desks: int, seed: int = 0, out: str | Path = "runs/random_d
         with mp.get_context("spawn").Pool(min(workers, len(todo)), maxtasksperchild=WORKER_TASKS) as pool:
             for rec in pool.imap_unordered(_work, todo):
                 finished(rec)
-    return summarize([done[t.key] for t, _ in tasks], desks, seed, out)
+    return {**summarize([done[t.key] for t, _ in tasks], desks, seed, out), "perception": perception}
 
 
 def summarize(records: list[dict[str, Any]], desks: int, seed: int, out: Path) -> dict[str, Any]:

@@ -42,7 +42,7 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path, PurePath
-from typing import Any, Literal, ParamSpec, TypeVar
+from typing import Annotated, Any, Literal, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
@@ -50,6 +50,7 @@ from rich.logging import RichHandler
 from rich.text import Text
 
 from hardware.errors import ConfigError, DexMoveError, RegistryError
+from hardware.rig import Perception
 
 from ..events import EVENTS_LOGGER
 
@@ -105,6 +106,11 @@ def working(what: str) -> Iterator[None]:
     else:
         err_console.print(f"{what} ...", markup=False, highlight=False)
         yield
+
+PerceptionOpt = Annotated[Perception, typer.Option(
+    "--perception", help="Simulation: where the skill's object clouds come from - camera (the three simulated "
+                         "depth cameras, masks and fusion, as on the robot) or model (privileged: the exact "
+                         "scene model at the tracked pose, faster; reported as such).")]
 
 RAY_HELP = ("Run the trials as Ray tasks: 'auto' (the running cluster), 'host:port', or 'local' (a one-node "
             "cluster of --workers CPUs started here). Results equal the local workers'.")

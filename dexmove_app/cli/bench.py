@@ -9,7 +9,7 @@ from rich.progress import Progress, TextColumn, TimeElapsedColumn
 
 from hardware.errors import ConfigError
 
-from ._common import console, err_console, log_command_start, print_json, run_cli, working
+from ._common import PerceptionOpt, console, err_console, log_command_start, print_json, run_cli, working
 from .run import ArmOpt
 
 app = typer.Typer(help="Benchmarks: the simulator, synthesis, the networks' latency, the tactile pipeline, the "
@@ -307,8 +307,9 @@ def perception_bench(
         print_json(res)
         return
     for name, r in res["objects"].items():
-        console.print(f"{name}: capture {r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s, {r['perception_ms']:.0f} ms "
-                      f"a call ({r['points_before_sampling']} points before sampling)")
+        console.print(f"{name}: {r['perception_ms']:.0f} ms a call as the skill makes it; whole frames: capture "
+                      f"{r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s ({r['points_before_sampling']} points "
+                      "before sampling)")
     console.print(f"perception: {res['perception_ms']:.0f} ms a call (median over the objects)")
 
 
@@ -327,6 +328,7 @@ def tasks_bench(
     = "runs/random_desks",
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
     arm: ArmOpt = "floating",
+    perception: PerceptionOpt = "camera",
 ) -> None:
     """Run tasks end to end in simulation, a fresh rig each: the command set, or --random N desks.
 
@@ -342,9 +344,9 @@ def tasks_bench(
       dexmove bench tasks --arm fr3 --json
     """
     log_command_start(config={"skill": skill, "limit": limit, "random": random, "seed": seed, "workers": workers,
-                              "arm": arm})
+                              "arm": arm, "perception": perception})
     if random is not None:
-        _random_desks(random, seed, workers, commands, out, skill, json_out, arm)
+        _random_desks(random, seed, workers, commands, out, skill, json_out, arm, perception)
         return
     from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         SimRigSettings,
@@ -357,20 +359,22 @@ def tasks_bench(
 
     with Progress(console=err_console, transient=True) as bar:
         job = bar.add_task("commands", total=None)
-        res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(cameras=False, arm=arm), scene=scene)[1],
+        res = run_execution_bench(lambda scene: build_sim_rig(SimRigSettings(perception=perception, arm=arm),
+                                                                 scene=scene)[1],
                                   config=ExecutorConfig(skill=skill), limit=limit,
                                   progress=lambda i, n, row: bar.update(job, completed=i, total=n))
+    res["perception"] = perception
     if json_out:
         print_json(res)
         return
     console.print(f"{res['success_rate'] * 100:.1f}% of {res['n']} commands reached every goal "
-                  f"({res['sim_s']:.0f} s simulated, {res['wall_s']:.0f} s wall)")
+                  f"({res['sim_s']:.0f} s simulated, {res['wall_s']:.0f} s wall, {perception} perception)")
     for f in res["failures"]:
         console.print(f"[red]failed[/] {f['scene']}: {f['text']!r}: {f['why']}")
 
 
 def _random_desks(desks: int, seed: int, workers: int, commands: int, out: str, skill: str | None,
-                  json_out: bool, arm: str) -> None:
+                  json_out: bool, arm: str, perception: str) -> None:
     from ..benchmarks.random_desks import (
         run_random_desks,  # lazy: only this command needs it (`dexmove --help` stays fast)
     )
@@ -382,12 +386,13 @@ def _random_desks(desks: int, seed: int, workers: int, commands: int, out: str, 
         def progress(done: int, total: int, rec: dict) -> None:
             bar.update(job, completed=done, total=total, last=f"{rec['key']}: {'ok' if rec['success'] else 'FAILED'}")
 
-        res = run_random_desks(desks, seed, out, workers, commands, skill, on_task=progress, arm=arm)
+        res = run_random_desks(desks, seed, out, workers, commands, skill, on_task=progress, arm=arm,
+                               perception=perception)
     if json_out:
         print_json(res)
         return
     pct = lambda v: "-" if v is None else f"{v * 100:.1f}%"  # noqa: E731
-    console.print(f"{res['tasks']} tasks on {desks} random desks (seed {seed}): task success {pct(res['task_success'])}, "
+    console.print(f"{res['tasks']} tasks on {desks} random desks (seed {seed}, {res['perception']} perception): task success {pct(res['task_success'])}, "
                   f"goals reached {pct(res['goals_reached'])}, neighbours disturbed {pct(res['neighbours_disturbed'])}, "
                   f"toppled {pct(res['toppled'])}, refused {pct(res['refused'])}, wrong object {res['wrong_object']}, "
                   f"mean task {res['mean_task_s']} s (simulated)")

@@ -15,10 +15,11 @@ from rich.table import Table
 
 from hardware.errors import ConfigError
 from hardware.interfaces.arm import ArmKind as Arm
+from hardware.rig import SensorModel as Sensors
 from hardware.scene.loader import Friction
 from skills.move_goal import SuccessRule
 
-from ._common import RAY_HELP, console, err_console, log_command_start, print_json, run_cli
+from ._common import RAY_HELP, PerceptionOpt, console, err_console, log_command_start, print_json, run_cli
 
 __all__ = ["app"]
 
@@ -61,6 +62,10 @@ def eval_cmd(
     in_reach: Annotated[bool, typer.Option("--in-reach", help="Draw starts and targets only where the simulated "
                                                              "FR3 can work an object from every side (its outline "
                                                              "within 0.65 m of the arm's base), for either arm.")] = False,
+    perception: PerceptionOpt = "camera",
+    sensors: Annotated[Sensors, typer.Option(help="Camera perception: realistic (RealSense-like depth noise, missing "
+                                                  "pixels, quantisation, mask errors) or ideal (the renderer's exact "
+                                                  "depth and masks).")] = "realistic",
 ) -> None:
     """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
 
@@ -98,11 +103,12 @@ def eval_cmd(
     cfg = EvalConfig(method=method, friction=friction, scene=scene, trials=trials, seed=seed,
                      objects=_objects(objects),
                      trial=TrialConfig(clutter=clutter, reach_m=IN_REACH_M if in_reach else None), success_rule=rule,
-                     method_options={} if timeout_s is None else {"timeout_s": timeout_s}, arm=arm)
+                     method_options={} if timeout_s is None else {"timeout_s": timeout_s}, arm=arm,
+                     perception=perception, sensors=sensors)
     log_command_start(seed=seed, config=cfg)
     n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)
     err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials "
-                      f"({method}, {workers} worker{'s' if workers != 1 else ''})")
+                      f"({method}, {workers} worker{'s' if workers != 1 else ''}, {_perceived(cfg.__dict__)})")
     report = run_eval(cfg, workers=workers, out=out, progress=progress, video_dir=video, rerun=rerun,
                       only_failures=only_failures, ray=ray)
     for path in report.get("recordings", {}).get("videos", []):
@@ -119,11 +125,18 @@ def _pct(v: float | None) -> str:
     return "-" if v is None else f"{100 * v:.1f}%"
 
 
+def _perceived(report: dict[str, Any]) -> str:
+    """How the skill saw the objects, for a report's title (reports written before the option: model)."""
+    if report.get("perception", "model") == "camera":
+        return f"camera perception, {report.get('sensors') or 'ideal'} sensors"
+    return "model clouds: privileged perception"
+
+
 def _print_report(report: dict[str, Any]) -> None:
 
     where = f"friction {report['friction']}" if report["friction"] else f"scene {report['scene']}"
     table = Table(title=f"{report['method']} on {where}, seed {report['seed']}, {report['trials_per_object']} "
-                        f"trials per object ({report['success_rule']} rule)")
+                        f"trials per object ({report['success_rule']} rule, {_perceived(report)})")
     for col in ("object", "success", "95% CI", "mean time (s)"):
         table.add_column(col)
     for name, cell in report["per_object"].items():
@@ -201,6 +214,7 @@ def suite_cmd(
     s_per_trial: Annotated[float | None, typer.Option(help="With --plan: measured wall seconds per trial on one "
                                                            "worker, for an estimate.")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar on stderr.")] = True,
+    perception: PerceptionOpt = "camera",
 ) -> None:
     """Reproduce the paper's Tables 1-4 and the robustness study in simulation, with a report.
 
@@ -224,7 +238,7 @@ def suite_cmd(
     cfg = SuiteConfig(trials=trials, seed=seed, methods=_names(methods), objects=_names(objects),
                       success_rule=rule, timeout_s=timeout_s,
                       tafonet=None if tafonet is None else str(tafonet),
-                      datasets=tuple(str(d) for d in dataset or ()))
+                      datasets=tuple(str(d) for d in dataset or ()), perception=perception)
     if plan_only:
         print_json(plan(table, cfg, s_per_trial, workers))
         return

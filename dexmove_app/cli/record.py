@@ -10,7 +10,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from hardware.errors import ConfigError
 
-from ._common import RAY_HELP, console, err_console, log_command_start, print_json, run_cli
+from ._common import RAY_HELP, PerceptionOpt, console, err_console, log_command_start, print_json, run_cli
 
 app = typer.Typer(help="Record demonstrations into a DexMove episode store.", no_args_is_help=True)
 
@@ -135,6 +135,7 @@ def rollouts(
     ray: Annotated[str | None, typer.Option("--ray", help=RAY_HELP)] = None,
     resume: Annotated[bool, typer.Option(help="Continue an existing store made with the same settings.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    perception: PerceptionOpt = "camera",
 ) -> None:
     """Closed-loop rollouts of a planner in the simulator, stored as 'rollout' episodes (one per push
     segment) that `dexmove train policy` reads beside synthesis episodes. With `--method dagger` the
@@ -159,11 +160,11 @@ def rollouts(
     if expert_share:
         options["expert_share"] = expert_share
     cfg = RolloutConfig(method=method, scene=scene, trials_per_object=trials, seed=seed, keep=keep,
-                        method_options=options)
+                        method_options=options, perception=perception)
     log_command_start(seed=seed, config={"out": str(out), "workers": workers, "resume": resume, "rollouts": cfg})
     n_objects = len(load_scene_arg(scene).objects)
     err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials ({method}, "
-                      f"{workers} worker{'s' if workers != 1 else ''})")
+                      f"{workers} worker{'s' if workers != 1 else ''}, {perception} perception)")
     ok = [0, 0]
     with Progress(TextColumn("rollouts"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                   TextColumn("{task.fields[last]}"), console=err_console, transient=json_out) as bar:

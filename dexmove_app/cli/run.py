@@ -14,9 +14,10 @@ from rich.text import Text
 
 from hardware.errors import ConfigError
 from hardware.interfaces.arm import ArmKind
+from hardware.rig import Perception
 
 from ..events import event_lines, log_event
-from ._common import console, err_console, log_command_start, print_json, run_cli
+from ._common import PerceptionOpt, console, err_console, log_command_start, print_json, run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
 
 __all__ = ["TaskRig", "build_task_rig", "print_event", "report_and_exit", "run"]
@@ -51,9 +52,10 @@ class TaskRig:
 
 @contextmanager
 def build_task_rig(scene: Any, sim: bool, hardware: Path | None, seed: int, video: Path | None = None,
-                   rerun: Path | None = None, name: str = "", arm: ArmKind = "floating") -> Iterator[TaskRig]:
-    """A connected rig on ``scene`` (a Scene): simulated by default, without cameras (the skill perceives the
-    object from its scene model at the tracked pose); ``video`` and ``rerun`` watch the run without taking part
+                   rerun: Path | None = None, name: str = "", arm: ArmKind = "floating",
+                   perception: Perception = "camera") -> Iterator[TaskRig]:
+    """A connected rig on ``scene`` (a Scene): simulated by default, the skill perceiving the objects as
+    ``perception`` says (the hardware always by camera); ``video`` and ``rerun`` watch the run without taking part
     (:mod:`dexmove_app.viz`). The events are printed as they come."""
     from hardware.sim import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         SimRigSettings,
@@ -71,7 +73,7 @@ def build_task_rig(scene: Any, sim: bool, hardware: Path | None, seed: int, vide
     elif not sim:
         raise ConfigError("--no-sim needs --hardware CONFIG (the real robot); without it DexMove simulates")
     else:
-        world, rig = build_sim_rig(SimRigSettings(seed=seed, cameras=False, arm=arm), scene=scene)
+        world, rig = build_sim_rig(SimRigSettings(seed=seed, perception=perception, arm=arm), scene=scene)
     watch = make_watch(world, rig.scene, video, None, rerun, forward=print_event, recording_name=name)
     with rig, watch.attached(rig):
         yield TaskRig(rig, world, watch)
@@ -87,11 +89,11 @@ def print_event(e: Any) -> None:
     log_event(e)
 
 
-def report_and_exit(goals: list, report: Any, json_out: bool) -> None:
+def report_and_exit(goals: list, report: Any, json_out: bool, perception: Perception = "camera") -> None:
     """Print the outcome - every object that moved, start -> final, and the one summary line - or the whole
-    report as JSON; exit 1 unless the task succeeded."""
+    report as JSON (with the ``perception`` the skill ran with); exit 1 unless the task succeeded."""
     if json_out:
-        print_json({**report.to_dict(), "goals": [g.to_dict() for g in goals]})
+        print_json({**report.to_dict(), "goals": [g.to_dict() for g in goals], "perception": perception})
     else:
         for line in outcome_lines(report):
             console.print(line)
@@ -127,6 +129,7 @@ def run(
     max_attempts: AttemptsOpt = 3,
     seed: SeedOpt = 0,
     arm: ArmOpt = "floating",
+    perception: PerceptionOpt = "camera",
     video: VideoOpt = None,
     rerun: RerunOpt = None,
     json_out: JsonOpt = False,
@@ -143,12 +146,13 @@ def run(
       dexmove run "hand the drill to bob grip first" --scene workshop --video out/handover.mp4
       dexmove run "move the book 10 cm forward" --rerun out/book.rrd
     """
-    _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun, json_out, arm)
+    _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun, json_out, arm,
+         perception)
 
 
 @run_cli
 def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attempts, seed, video, rerun,
-         json_out, arm="floating") -> None:
+         json_out, arm="floating", perception="camera") -> None:
     from hardware.sim import ViewCamera  # lazy: only this command needs it (`dexmove --help` stays fast)
     from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         ExecutorConfig,
@@ -162,12 +166,13 @@ def _run(text, scene, sim, hardware, parser, model, llm_cache, skill, max_attemp
     scene_obj = load_scene_arg(scene)
     config = ExecutorConfig(skill=skill, max_attempts=max_attempts)
     log_command_start(seed=seed, config={"text": text, "scene": scene_obj.name, "parser": parser, "executor": config,
-                                         "hardware": hardware})
-    with build_task_rig(scene_obj, sim, hardware, seed, video, rerun, name=f"dexmove run: {text}", arm=arm) as t:
+                                         "hardware": hardware, "perception": perception if hardware is None else "camera"})
+    with build_task_rig(scene_obj, sim, hardware, seed, video, rerun, name=f"dexmove run: {text}", arm=arm,
+                        perception=perception) as t:
         image = None
         if parser == "llm" and t.world is not None:  # the image-text parser sees the elbow view, not a rig camera
             with ViewCamera(t.world, "elbow") as view:
                 image = view.render()
         ex = TaskExecutor(t.rig, config, t.watch.task_event)
         goals, report = run_command(t.rig, text, parser, executor=ex, image=image, **options)
-    report_and_exit(goals.goals, report, json_out)
+    report_and_exit(goals.goals, report, json_out, t.rig.perception)

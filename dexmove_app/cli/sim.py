@@ -10,7 +10,7 @@ import typer
 
 from hardware.errors import ConfigError
 
-from ._common import console, err_console, log_command_start, print_json, run_cli
+from ._common import PerceptionOpt, console, err_console, log_command_start, print_json, run_cli
 from .run import ArmOpt
 
 app = typer.Typer(help="The MuJoCo tabletop world and the simulated (dry-run) rig.", no_args_is_help=True)
@@ -122,6 +122,7 @@ def dryrun(
     push_cm: Annotated[float, typer.Option(help="--scripted: push distance along +x (cm).")] = 10.0,
     snapshot_dir: Annotated[Path | None, typer.Option(help="--scripted: save camera PNGs here at the end.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+    perception: PerceptionOpt = "camera",
 ) -> None:
     """Simulated dry run on the built-in scene: a language command carried out by the DexMove skill.
 
@@ -155,7 +156,9 @@ def dryrun(
     if video is not None and video.suffix.lower() not in (".mp4", ".avi"):
         raise ConfigError(f"--video {video}: unsupported extension {video.suffix!r}; use one of ['.avi', '.mp4']")
     log_command_start(seed=seed, config={"scene": scene, "command": command, "skill": skill, "scripted": scripted})
-    world, rig = build_sim_rig(SimRigSettings(scene=scene, seed=seed, cameras=scripted and snapshot_dir is not None))
+    settings = SimRigSettings(scene=scene, seed=seed, perception="model", cameras=snapshot_dir is not None) if scripted \
+        else SimRigSettings(scene=scene, seed=seed, perception=perception)  # the scripted push perceives nothing
+    world, rig = build_sim_rig(settings)
     vcfg = VideoConfig(camera=video_camera, fps=video_fps, overlay=not scripted)
     if scripted:
         _scripted(world, rig, obj, push_cm, snapshot_dir, json_out,
@@ -212,7 +215,7 @@ def _print_language_dryrun(result, written: list[Path]) -> None:
     console.print(f"[{style}]{result.status}[/]: the {who} "
                   f"{'moved' if result.success else 'did not get'} {moved} "
                   f"{'to their targets' if result.success else 'to every target'} in {result.sim_s:.1f} s simulated "
-                  f"({result.wall_s:.1f} s wall) - {result.message}")
+                  f"({result.wall_s:.1f} s wall, {result.perception} perception) - {result.message}")
 
 
 def _scripted(world, rig, obj: str, push_cm: float, snapshot_dir: Path | None, json_out: bool, watch,

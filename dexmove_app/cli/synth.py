@@ -38,6 +38,9 @@ def synth(
     keep_rejected: Annotated[bool, typer.Option(help="Store failed replays too (success=False).")] = False,
     arm_reach: Annotated[bool, typer.Option("--arm-reach", help="Keep only plans the FR3 at the simulated rig's "
                                                                "default base can follow.")] = False,
+    camera_clouds: Annotated[bool, typer.Option("--camera-clouds", help="Also store each episode's camera cloud "
+                                                "(three simulated depth cameras, realistic errors) beside the "
+                                                "model cloud: point_cloud_camera.")] = False,
     preset_name: Annotated[str, typer.Option("--preset", help="Stage sizes: default, paper, tiny.")] = "default",
     json_out: Annotated[bool, typer.Option("--json", help="Print the final summary as JSON.")] = False,
 ) -> None:
@@ -69,7 +72,8 @@ def synth(
         if random_objects < 0:
             raise ConfigError(f"--random-objects must be >= 0, got {random_objects}")
         objects = ObjectSourceConfig(scene=None, procedural_fraction=1.0, procedural_pool=random_objects)
-    cfg = cfg.with_overrides(objects=objects, wrist_only=wrist_only, keep_rejected=keep_rejected, arm_reach=arm_reach)
+    cfg = cfg.with_overrides(objects=objects, wrist_only=wrist_only, keep_rejected=keep_rejected, arm_reach=arm_reach,
+                             camera_clouds=camera_clouds)
     stored = stored_settings(out) if resume else None
     if stored is not None:  # continue with the dataset's own settings, whatever today's defaults are
         if stored != (cfg, seed):

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, log_command_start, print_json, run_cli
+from ._common import PerceptionOpt, console, log_command_start, print_json, run_cli
 from .run import (
     ArmOpt,
     AttemptsOpt,
@@ -33,6 +33,7 @@ def tidy(
     max_attempts: AttemptsOpt = 3,
     seed: SeedOpt = 0,
     arm: ArmOpt = "floating",
+    perception: PerceptionOpt = "camera",
     plan_only: Annotated[bool, typer.Option("--plan-only", help="Print the ordered moves; move nothing.")] = False,
     video: VideoOpt = None,
     rerun: RerunOpt = None,
@@ -50,11 +51,12 @@ def tidy(
       dexmove tidy tasks/data/desk_tidy.yaml --plan-only
       dexmove tidy tasks/data/desk_tidy.yaml --video out/tidy.mp4 --rerun out/tidy.rrd
     """
-    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out, arm)
+    _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out, arm, perception)
 
 
 @run_cli
-def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out, arm="floating") -> None:
+def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, rerun, json_out, arm="floating",
+          perception="camera") -> None:
     from tasks import (  # lazy: only this command needs it (`dexmove --help` stays fast)
         ExecutorConfig,
         SceneState,
@@ -73,7 +75,9 @@ def _tidy(layout, sim, hardware, skill, max_attempts, seed, plan_only, video, re
                 console.print(f"{i + 1}. {m.kind} {m.object} -> ({m.target.x:+.3f}, {m.target.y:+.3f}) m - {m.reason}")
         return
     config = ExecutorConfig(skill=skill, max_attempts=max_attempts)
-    log_command_start(seed=seed, config={"layout": str(layout), "executor": config, "hardware": hardware})
-    with build_task_rig(lay.scene, sim, hardware, seed, video, rerun, name=f"dexmove tidy {layout}", arm=arm) as t:
+    log_command_start(seed=seed, config={"layout": str(layout), "executor": config, "hardware": hardware,
+                                         "perception": perception if hardware is None else "camera"})
+    with build_task_rig(lay.scene, sim, hardware, seed, video, rerun, name=f"dexmove tidy {layout}", arm=arm,
+                        perception=perception) as t:
         report = run_tidy(t.rig, lay, config, t.watch.task_event)
-    report_and_exit(lay.goals(), report, json_out)
+    report_and_exit(lay.goals(), report, json_out, t.rig.perception)

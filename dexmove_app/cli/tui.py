@@ -9,7 +9,7 @@ import typer
 
 from hardware.errors import ConfigError
 
-from ._common import run_cli
+from ._common import PerceptionOpt, run_cli
 from .parse import CacheOpt, ModelOpt, ParserOpt, parser_options
 from .run import ArmOpt
 
@@ -35,6 +35,7 @@ def tui(
     model: ModelOpt = None,
     llm_cache: CacheOpt = None,
     arm: ArmOpt = "floating",
+    perception: PerceptionOpt = "camera",
 ) -> None:
     """Open the terminal UI: type language commands, watch the map, the skill phases and the fingertips.
 
@@ -54,12 +55,12 @@ def tui(
       dexmove tui --layout tasks/data/desk_tidy.yaml
       dexmove tui --hardware my_rig.yaml --scene my_desk.yaml   (see hardware/drivers/data/example_rig.yaml)
     """
-    _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache, arm)
+    _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache, arm, perception)
 
 
 @run_cli
 def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, parser, model, llm_cache,
-         arm="floating") -> None:
+         arm="floating", perception="camera") -> None:
 
     from ..tui import SessionConfig, run_tui  # lazy: only this command needs it (`dexmove --help` stays fast)
 
@@ -69,5 +70,6 @@ def _tui(scene, hardware, layout, skill, max_attempts, confirm, speed, seed, par
         raise ConfigError(f"--layout {layout}: no such file")
     config = SessionConfig(scene=scene, hardware=hardware, seed=seed, skill=skill, max_attempts=max_attempts,
                            parser=parser, parser_options=parser_options(parser, model, llm_cache),
-                           confirm_in_sim=confirm, sim_speed=speed, layout=layout, arm=arm)
+                           confirm_in_sim=confirm, sim_speed=speed, layout=layout, arm=arm,
+                           perception=perception)
     run_tui(config)

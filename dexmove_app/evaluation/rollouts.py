@@ -31,6 +31,7 @@ from dexmove.data.schema import POINT_CLOUD_SIZE
 from dexmove.hand_model import kinematic_hand
 from hardware.errors import ConfigError
 from hardware.geometry import mat_to_quat, rot6d_to_mat, wrap_angle
+from hardware.rig import PERCEPTIONS, Perception, check_choice
 from hardware.scene import Scene
 
 from .backend import SkillBackend
@@ -52,8 +53,11 @@ class RolloutConfig:
     keep: Literal["success", "all"] = "success"
     min_frames: int = 12
     """Shorter segments are not stored (the policy reads T_p + T_f frames)."""
+    perception: Perception = "camera"
+    """Where the skill's object clouds come from (:data:`hardware.rig.Perception`)."""
 
     def __post_init__(self) -> None:
+        check_choice(self.perception, PERCEPTIONS, "perception")
         if self.trials_per_object < 1:
             raise ConfigError(f"trials_per_object must be >= 1, got {self.trials_per_object}")
         if self.keep not in ("success", "all"):
@@ -62,6 +66,8 @@ class RolloutConfig:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["producer"] = "rollouts"
+        if d["perception"] == "model":  # stores made before camera perception became the default resume
+            del d["perception"]
         return d
 
 
@@ -157,7 +163,8 @@ def run_rollout(trial: TrialSpec, unit_id: int, cfg: RolloutConfig, backend: Ski
     )
 
     method = get_method(cfg.method)
-    world, rig = build_sim_rig(SimRigSettings(seed=trial.sim_seed, cameras=False), scene=trial_scene(scene, trial))
+    world, rig = build_sim_rig(SimRigSettings(seed=trial.sim_seed, perception=cfg.perception),
+                               scene=trial_scene(scene, trial))
     rec = _SegmentRecorder()
     goal = {"object": trial.object, "x": trial.target.x, "y": trial.target.y, "yaw": trial.target.yaw}
     with rig:

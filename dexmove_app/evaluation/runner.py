@@ -42,9 +42,10 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from hardware.errors import ConfigError
 from hardware.interfaces.arm import ArmKind
+from hardware.rig import PERCEPTIONS, SENSOR_MODELS, Perception, check_choice
 from hardware.scene import CylinderObject, Scene
 from hardware.scene.loader import FRICTION_SCENES, Friction
-from hardware.sim import SimRigSettings, build_sim_rig
+from hardware.sim import SensorModel, SimRigSettings, build_sim_rig
 from hardware.sim.arm_servo import ArmWatch
 from skills.move_goal import MoveGoal, SuccessRule, is_success
 
@@ -127,12 +128,19 @@ class EvalConfig:
     arm: ArmKind = "floating"
     """``floating`` wrist or the ``fr3`` arm (its reachability clamps, link contacts and joint speeds are
     then measured per trial)."""
+    perception: Perception = "camera"
+    """The skill's object clouds from the three depth cameras (as on the robot) or, privileged, from the
+    scene ``model`` (:data:`hardware.rig.Perception`)."""
+    sensors: SensorModel = "realistic"
+    """The depth cameras' errors (:data:`hardware.rig.SensorModel`; no cameras run under ``model`` perception)."""
 
     def __post_init__(self) -> None:
         if self.friction not in FRICTION_SCENES:
             raise ConfigError(f"friction must be one of {sorted(FRICTION_SCENES)}, got {self.friction!r}")
         if self.trials < 1:
             raise ConfigError(f"trials must be >= 1, got {self.trials}")
+        check_choice(self.perception, PERCEPTIONS, "perception")
+        check_choice(self.sensors, SENSOR_MODELS, "sensors")
         if self.success_rule not in ("paper", "corn"):
             raise ConfigError(f"success_rule must be 'paper' or 'corn', got {self.success_rule!r}")
 
@@ -148,6 +156,8 @@ class EvalConfig:
         d["objects"] = list(self.objects) if self.objects else None
         if d["arm"] == "floating":
             del d["arm"]
+        if d["perception"] == "model":  # files written before camera perception became the default; no cameras
+            del d["perception"], d["sensors"]
         if d["trial"]["reach_m"] is None:
             del d["trial"]["reach_m"]
         return d
@@ -168,7 +178,8 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
     backend = backend or SkillsBackend()
     scene = scene or load_scene_arg(cfg.scene_arg)
     method = get_method(cfg.method)
-    settings = SimRigSettings(seed=trial.sim_seed, cameras=False, tactile_noise_std=cfg.tactile_noise_std,
+    settings = SimRigSettings(seed=trial.sim_seed, perception=cfg.perception, sensors=cfg.sensors,
+                              tactile_noise_std=cfg.tactile_noise_std,
                               tracker_position_noise_m=cfg.tracker_position_noise_m,
                               tracker_yaw_noise_rad=cfg.tracker_yaw_noise_rad,
                               tracker_dropout_prob=cfg.tracker_dropout_prob, arm=cfg.arm)
@@ -226,7 +237,7 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
         "self_collision": self_collision, "self_collision_pairs": collided[:4], "sim_time_s": round(duration, 3),
         "control_steps": steps[0], "wall_s": round(time.perf_counter() - wall0, 3),
         "metrics": {k: v for k, v in metrics.items() if isinstance(v, bool | int | float | str) or v is None},
-        "arm": cfg.arm,
+        "arm": cfg.arm, "perception": cfg.perception, "sensors": cfg.sensors,
     }
     if world.arm_servo is not None:
         record.update(arm_watch.summary(), arm_reach_clamps=rig.arm.reach.clamps)
@@ -295,7 +306,8 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
     report: dict[str, Any] = {
         "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None
         else None, "seed": cfg.seed, "trials_per_object": cfg.trials, "success_rule": cfg.success_rule,
-        "clutter": cfg.trial.clutter, "arm": cfg.arm, "resumed_trials": len(trials) - len(todo),
+        "clutter": cfg.trial.clutter, "arm": cfg.arm, "perception": cfg.perception,
+        "sensors": cfg.sensors if cfg.perception == "camera" else None, "resumed_trials": len(trials) - len(todo),
     }
     report.update(summarize(records))
     if recording is not None:

@@ -38,6 +38,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from hardware.errors import ConfigError, DexMoveError
+from hardware.rig import PERCEPTIONS, Perception, check_choice
 from hardware.scene import Scene
 from hardware.scene.loader import FRICTION_SCENES
 from hardware.scene.variants import ShimConfig, uneven_scene
@@ -83,10 +84,13 @@ class SuiteConfig:
     """Episode stores whose held-out (validation) windows Table 4's error is computed on."""
     tafo_windows: int = 512
     """At most this many held-out windows per object for Table 4's error."""
+    perception: Perception = "camera"
+    """How every table's runs perceive the objects (the robustness study adds the other one beside it)."""
 
     def __post_init__(self) -> None:
         if self.trials < 1:
             raise ConfigError(f"SuiteConfig.trials must be >= 1, got {self.trials}")
+        check_choice(self.perception, PERCEPTIONS, "SuiteConfig.perception")
         if self.timeout_s is not None and not self.timeout_s > 0:
             raise ConfigError(f"SuiteConfig.timeout_s must be > 0, got {self.timeout_s}")
         for name in ("markerless_position_noise_m", "markerless_yaw_noise_rad"):
@@ -124,6 +128,7 @@ class RunSpec:
     rotate: int = 0
     """Which objects get the left-over trials when ``trials`` is not a multiple of the objects
     (:func:`~.trials.split_trials`)."""
+    perception: Perception = "camera"
 
     def __post_init__(self) -> None:
         if self.surface not in ("flat", "uneven"):
@@ -135,6 +140,8 @@ class RunSpec:
         """JSON-ready description; with the method's definition, what a results file must match."""
         d = json.loads(json.dumps(asdict(self)))
         d["shims"] = d["shims"] if self.surface == "uneven" else None
+        if d["perception"] == "model":  # runs made before camera perception became the default resume
+            del d["perception"]
         d["method_spec"] = get_method(self.method).to_dict()
         return d
 
@@ -151,7 +158,8 @@ class RunSpec:
             trial=replace(self.trial, clutter=self.surface == "uneven"), success_rule=self.success_rule,
             method_options={} if self.timeout_s is None else {"timeout_s": self.timeout_s},
             tactile_noise_std=self.tactile_noise_std, tracker_position_noise_m=self.tracker_position_noise_m,
-            tracker_yaw_noise_rad=self.tracker_yaw_noise_rad, tracker_dropout_prob=self.tracker_dropout_prob)
+            tracker_yaw_noise_rad=self.tracker_yaw_noise_rad, tracker_dropout_prob=self.tracker_dropout_prob,
+            perception=self.perception)
 
     def make_trials(self, scene: Scene) -> list[TrialSpec]:
         """The run's trials, drawn on the bare table (shims never change the trials)."""

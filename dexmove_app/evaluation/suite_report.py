@@ -247,8 +247,12 @@ def _section_table4(result: dict[str, Any]) -> list[str]:
 def _section_robustness(result: dict[str, Any]) -> list[str]:
     out = ["## Robustness (Sec. 5.3)", ""]
     methods = _methods(result, "robustness")
+    headline = result.get("config", {}).get("perception", "model")
+    other = "model" if headline == "camera" else "camera"
     for study, conds, title in (("uneven_surface", ("flat", "uneven"), "Uneven surface (loose shims under the object)"),
-                                ("pose_estimates", ("exact", "markerless"), "Noisy, dropping pose estimates")):
+                                ("pose_estimates", ("exact", "markerless"), "Noisy, dropping pose estimates"),
+                                ("perception", (headline, other), "Perception: the depth cameras' fused clouds and "
+                                                                  "the exact scene-model clouds")):
         objects = _objects(result, "robustness", study=study)
         if not objects:
             continue
@@ -275,6 +279,10 @@ def _section_robustness(result: dict[str, Any]) -> list[str]:
         out += [_md_table(header, rows), ""] + notes
         if study == "uneven_surface":
             out.append(f"- The paper: {P.UNEVEN_NOTE}.")
+        elif study == "perception":
+            out.append("- camera: three simulated depth cameras, segmentation masks, multi-view fusion (as on the "
+                       "robot); model: points on the object's scene model at its tracked pose, privileged. The "
+                       f"other tables ran with {headline} perception.")
         else:
             cfg = result.get("config", {})
             out.append(f"- Emulated tracker: position noise {cfg.get('markerless_position_noise_m')} m, yaw noise "
@@ -304,6 +312,11 @@ MODEL_NOTES = [
 ]
 
 
+def _perception_words(perception: str) -> str:
+    return "camera (three simulated depth cameras with RealSense-like errors, masks, fusion)" if perception == "camera" else \
+        "model (privileged: exact scene-model clouds)"
+
+
 def render_markdown(result: dict[str, Any]) -> str:
     """The report as Markdown (see the module docstring)."""
     cfg = result.get("config", {})
@@ -314,7 +327,8 @@ def render_markdown(result: dict[str, Any]) -> str:
              f"runs; this invocation simulated {timing.get('trials_run_now')} of them in {timing.get('wall_s')} s wall "
              f"with {timing.get('workers')} worker(s) and read {timing.get('resumed_trials', 0)} back from its results "
              f"directory. Per trial, as recorded when it ran: {timing.get('mean_trial_wall_s')} s wall, "
-             f"{timing.get('mean_trial_sim_s')} s simulated.",
+             f"{timing.get('mean_trial_sim_s')} s simulated. The skill perceived the objects by "
+             f"{_perception_words(cfg.get('perception', 'model'))}.",
              "", f"Paper figures: {P.CITATION}. Our cells: simulated, the same seeded initial and target poses for "
              "every method.", ""]
     n = cfg.get("trials")

@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 from hardware.errors import ConfigError
+from hardware.rig import PERCEPTIONS
 
 from .backend import SkillBackend
 from .suite import SUITE_TABLES, Cell, RunSpec, SuiteConfig, run_cells
@@ -51,7 +52,7 @@ def build_cells(table: str, cfg: SuiteConfig) -> list[Cell]:
     if table not in SUITE_TABLES:
         raise ConfigError(f"unknown suite table {table!r}; choose from {[*SUITE_TABLES, 'all']}")
     methods = cfg.methods or DEFAULT_METHODS[table]
-    common = dict(seed=cfg.seed, success_rule=cfg.success_rule, timeout_s=cfg.timeout_s)
+    common = dict(seed=cfg.seed, success_rule=cfg.success_rule, timeout_s=cfg.timeout_s, perception=cfg.perception)
 
     def objs(default: tuple[str, ...]) -> tuple[str, ...]:
         return tuple(cfg.objects) if cfg.objects else default
@@ -100,6 +101,11 @@ def build_cells(table: str, cfg: SuiteConfig) -> list[Cell]:
                                   tracker_yaw_noise_rad=cfg.markerless_yaw_noise_rad if noisy else 0.0,
                                   tracker_dropout_prob=cfg.markerless_dropout_prob if noisy else 0.0)
                     cells.append(Cell(table, (("study", "pose_estimates"), ("condition", tracker), ("object", o)), run))
+        for seen in (cfg.perception, *(p for p in PERCEPTIONS if p != cfg.perception)):  # the headline's first
+            for o in objs(ALL_OBJECTS):
+                for m in methods:
+                    run = RunSpec(m, (o,), cfg.trials, **{**common, "perception": seen})
+                    cells.append(Cell(table, (("study", "perception"), ("condition", seen), ("object", o)), run))
     return cells
 
 

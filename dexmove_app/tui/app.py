@@ -140,7 +140,7 @@ class DexMoveApp(App[None]):
         if s is None:
             bar.show("hardware" if self.config.hardware else "sim", self.config.scene or "default", "-", self.state)
             return
-        bar.show(s.mode, s.scene.name, s.skill_name, self.state, time_s)
+        bar.show(s.mode, s.scene.name, s.skill_name, self.state, time_s, s.rig.perception)
 
     def _tick(self) -> None:
         """Idle refresh of the map and tactile panel (a task's own telemetry does it while one runs)."""

@@ -31,7 +31,7 @@ from typing import Any
 from hardware.errors import ConfigError, SafetyError
 from hardware.geometry import Pose2D
 from hardware.interfaces.arm import ArmKind
-from hardware.rig import Rig
+from hardware.rig import Perception, Rig
 from hardware.scene import Scene
 from skills import CancelToken
 from tasks import (
@@ -75,6 +75,8 @@ class SessionConfig:
     """A layout file loaded at start (``:tidy`` runs it)."""
     arm: ArmKind = "floating"
     """Simulation: what carries the hand (``fr3``: the Franka arm through IK)."""
+    perception: Perception = "camera"
+    """Simulation: where the skill's object clouds come from (:data:`hardware.rig.Perception`)."""
 
     def __post_init__(self) -> None:
         if self.sim_speed < 0 or not math.isfinite(self.sim_speed):
@@ -133,7 +135,8 @@ class TuiSession:
                     rig.scene = scene
             else:
                 scene = load_scene_arg(self.config.scene)
-                _, rig = build_sim_rig(SimRigSettings(seed=self.config.seed, cameras=False, arm=self.config.arm),
+                _, rig = build_sim_rig(SimRigSettings(seed=self.config.seed, perception=self.config.perception,
+                                                     arm=self.config.arm),
                                        scene=scene)
         if rig.scene is None:
             raise ConfigError("the TUI needs a rig with a scene (the table, objects and regions to draw)")

@@ -185,15 +185,19 @@ class TactilePanel(Static):
 
 
 class StatusBar(Static):
-    """One line: SIM or HARDWARE, scene, skill, state, clock."""
+    """One line: SIM or HARDWARE, scene, skill, perception (``model`` flagged: privileged), state, clock."""
 
-    def show(self, mode: str, scene: str, skill: str, state: str, time_s: float | None = None) -> None:
+    def show(self, mode: str, scene: str, skill: str, state: str, time_s: float | None = None,
+             perception: str = "camera") -> None:
         t = Text()
         if mode == "hardware":
             t.append(" HARDWARE ", "bold white on red")
         else:
             t.append(" SIM ", "bold black on green")
         t.append(f"  scene {scene}  |  skill {skill}  |  ")
+        if perception != "camera":
+            t.append(f"{perception} clouds (privileged)", "bold magenta")
+            t.append("  |  ")
         style = {"running": "bold yellow", "stopped": "bold red", "idle": "green"}.get(state.split()[0], "")
         t.append(state, style)
         if time_s is not None:

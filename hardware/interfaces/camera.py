@@ -7,7 +7,7 @@ import abc
 import numpy as np
 
 from ..geometry import Pose3D
-from ..types import CameraIntrinsics, DepthFrame
+from ..types import CameraIntrinsics, DepthFrame, PixelBox
 from .base import Sensor
 
 
@@ -30,6 +30,12 @@ class DepthCamera(Sensor):
     @abc.abstractmethod
     def capture(self) -> DepthFrame:
         """One aligned colour + depth (+ segmentation) frame."""
+
+    def capture_geometry(self, roi: PixelBox | None = None) -> DepthFrame:
+        """A frame for geometry (depth, segmentation, pose) where ``roi`` is all that is needed: devices that
+        can skip the colour image, or read only ``roi``, override this and leave ``color`` all zero and the
+        pixels outside ``roi`` invalid (depth 0, segmentation 0); the default is :meth:`capture`."""
+        return self.capture()
 
     def capture_color(self) -> np.ndarray:
         """Colour only, (H, W, 3) uint8 RGB; devices override it when that is cheaper than :meth:`capture`."""

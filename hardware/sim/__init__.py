@@ -8,6 +8,7 @@ from .render import ensure_backend
 ensure_backend()
 
 from ..models.allegro_hand import HandModelConfig  # noqa: E402
+from .camera_noise import CameraNoiseConfig  # noqa: E402
 from .config import CameraSpec, WorldConfig, default_cameras  # noqa: E402
 from .devices import (  # noqa: E402
     SimArm,
@@ -19,15 +20,17 @@ from .devices import (  # noqa: E402
     SimTactileSensor,
     TrackerNoiseConfig,
 )
-from .factory import SimRigSettings, build_sim, build_sim_rig, make_sim_rig  # noqa: E402
+from .factory import SensorModel, SimRigSettings, build_sim, build_sim_rig, make_sim_rig  # noqa: E402
 from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
 from .view import ViewCamera  # noqa: E402
 from .world import ContactInfo, SimWorld  # noqa: E402
 
 __all__ = [
+    "CameraNoiseConfig",
     "CameraSpec",
     "ContactInfo",
     "HandModelConfig",
+    "SensorModel",
     "SimArm",
     "SimClock",
     "SimDepthCamera",

@@ -8,7 +8,6 @@ interfaces runs unchanged, and deterministically, in simulation.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -24,10 +23,13 @@ from ..types import (
     CameraIntrinsics,
     DepthFrame,
     HandState,
+    PixelBox,
     TactileFrame,
     TrackedObject,
     TrackerFrame,
 )
+from .camera_noise import CameraNoiseConfig, corrupt_frame
+from .render import SharedRenderer, depth_and_segmentation
 from .tactile_model import SimTactileModel, TactileModelConfig
 from .world import SimWorld
 
@@ -216,9 +218,12 @@ class SimObjectTracker(_Stallable, ObjectTracker):
 
 
 class SimDepthCamera(_Stallable, DepthCamera):
-    """Offscreen-rendered RGB-D camera with segmentation (object ids)."""
+    """Offscreen-rendered RGB-D camera with segmentation (object ids). Cameras given the same
+    :class:`~.render.SharedRenderer` (same world and resolution) share one GL context."""
 
-    def __init__(self, world: SimWorld, camera: str, name: str | None = None, stale_after_s: float = 0.2):
+    def __init__(self, world: SimWorld, camera: str, name: str | None = None, stale_after_s: float = 0.2,
+                 renderer: SharedRenderer | None = None, noise: CameraNoiseConfig | None = None,
+                 rng: np.random.Generator | None = None):
         super().__init__(name or camera, stale_after_s)
         self.world = world
         m = world.model
@@ -229,8 +234,15 @@ class SimDepthCamera(_Stallable, DepthCamera):
         f = 0.5 * self.height / math.tan(0.5 * fovy)
         self._intrinsics = CameraIntrinsics(self.width, self.height, f, f, (self.width - 1) / 2.0,
                                             (self.height - 1) / 2.0)
+        self._shared = renderer or SharedRenderer(m, self.height, self.width)
+        if (self._shared.model, self._shared.height, self._shared.width) != (m, self.height, self.width):
+            raise DeviceError(f"camera {self.name!r}: the shared renderer is for another model or resolution "
+                              f"({self._shared.width}x{self._shared.height}, camera {self.width}x{self.height})")
         self._renderer: mujoco.Renderer | None = None
         self.labels = {k + 1: n for k, n in enumerate(world.object_names)}
+        self.noise = noise or CameraNoiseConfig.ideal()
+        """Depth and mask errors (:mod:`.camera_noise`); the default is the renderer's exact output."""
+        self.rng = rng if rng is not None else np.random.default_rng([world.seed, 3, self._cam_id])
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
@@ -247,51 +259,62 @@ class SimDepthCamera(_Stallable, DepthCamera):
         return True
 
     def _connect(self) -> None:
-        try:
-            self._renderer = mujoco.Renderer(self.world.model, self.height, self.width)
-        except Exception as e:  # noqa: BLE001 - MuJoCo raises FatalError/RuntimeError/AttributeError here
-            raise DeviceError(
-                f"camera {self.name!r}: offscreen rendering failed ({type(e).__name__}: {e}). "
-                f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')}; set MUJOCO_GL=egl (or osmesa) before "
-                "mujoco is first imported, install libegl1 / libosmesa6, and see `dexmove doctor`"
-            ) from e
+        self._renderer = self._shared.acquire(self.name)
 
     def _close(self) -> None:
         if self._renderer is not None:
-            self._renderer.close()
             self._renderer = None
+            self._shared.release()
 
     def capture(self) -> DepthFrame:
         self.require_connected()
         return self._deliver(self._render)
 
+    def capture_geometry(self, roi: PixelBox | None = None) -> DepthFrame:
+        """Depth and segmentation only (one render pass instead of two; with ``roi`` only that box read
+        back, the rest invalid); ``color`` is all zero."""
+        self.require_connected()
+        return self._deliver(lambda: self._render(color=False, roi=roi))
+
     def capture_color(self) -> np.ndarray:
-        """Colour only (one render pass instead of three); a stalled camera stalls here too."""
+        """Colour only (one render pass instead of two); a stalled camera stalls here too."""
         self.require_connected()
         if self.world.time < self._stall_until_s and self._last_frame is not None:
             return self._deliver(self._render).color  # the old frame, or StaleSensorError
         self._renderer.update_scene(self.world.data, self._cam_id)
         return self._renderer.render().copy()
 
-    def _render(self) -> DepthFrame:
+    def _render(self, color: bool = True, roi: PixelBox | None = None) -> DepthFrame:
         r, d = self._renderer, self.world.data
+        if roi is not None:
+            roi = _clip_box(roi, self.width, self.height)
+        if color:
+            r.update_scene(d, self._cam_id)
+            rgb = r.render().copy()
+        else:
+            rgb = np.zeros((self.height, self.width, 3), np.uint8)
         r.update_scene(d, self._cam_id)
-        color = r.render().copy()
-        r.enable_depth_rendering()
-        r.update_scene(d, self._cam_id)
-        depth = r.render().astype(np.float32)
-        r.disable_depth_rendering()
+        depth, raw = depth_and_segmentation(r, self.world.model, roi)  # one pass gives both
         far = float(self.world.model.vis.map.zfar * self.world.model.stat.extent)
         depth[(depth <= 0) | (depth >= 0.999 * far)] = 0.0
-        r.enable_segmentation_rendering()
-        r.update_scene(d, self._cam_id)
-        raw = r.render()
-        r.disable_segmentation_rendering()
         ids, types = raw[..., 0], raw[..., 1]
         seg = np.zeros(ids.shape, dtype=np.int32)
         is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         seg[is_geom] = self.world.geom_object_index[ids[is_geom]]
-        return DepthFrame(self.world.time, color, depth, self._intrinsics, self.camera_pose, seg, dict(self.labels))
+        depth, seg = corrupt_frame(depth, seg, self._intrinsics, self.noise, self.rng)
+        if roi is not None:  # the box in a full-size frame, the rest invalid
+            u0, v0, u1, v1 = roi
+            full_d = np.zeros((self.height, self.width), np.float32)
+            full_s = np.zeros((self.height, self.width), np.int32)
+            full_d[v0:v1, u0:u1], full_s[v0:v1, u0:u1] = depth, seg
+            depth, seg = full_d, full_s
+        return DepthFrame(self.world.time, rgb, depth, self._intrinsics, self.camera_pose, seg, dict(self.labels))
+
+
+def _clip_box(roi: PixelBox, width: int, height: int) -> PixelBox:
+    """``roi`` inside the image (at least one pixel)."""
+    u0, v0 = min(max(int(roi[0]), 0), width - 1), min(max(int(roi[1]), 0), height - 1)
+    return u0, v0, min(max(int(roi[2]), u0 + 1), width), min(max(int(roi[3]), v0 + 1), height)
 
 
 @dataclass(frozen=True)
@@ -300,3 +323,5 @@ class SimSensorsConfig:
 
     tactile: TactileModelConfig = field(default_factory=TactileModelConfig)
     tracker: TrackerNoiseConfig = field(default_factory=TrackerNoiseConfig)
+    camera: CameraNoiseConfig = field(default_factory=CameraNoiseConfig)
+    """The depth cameras' errors: RealSense-like by default, ``CameraNoiseConfig.ideal()`` for exact ones."""

@@ -8,8 +8,9 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..interfaces.arm import ArmKind
-from ..rig import Rig
+from ..rig import PERCEPTIONS, SENSOR_MODELS, Perception, Rig, SensorModel, check_choice
 from ..scene import Scene, load_scene, resolve_scene
+from .camera_noise import CameraNoiseConfig
 from .config import WorldConfig
 from .devices import (
     SimArm,
@@ -21,6 +22,7 @@ from .devices import (
     SimTactileSensor,
     TrackerNoiseConfig,
 )
+from .render import SharedRenderer
 from .tactile_model import TactileModelConfig
 from .world import SimWorld
 
@@ -31,17 +33,27 @@ class SimRigSettings:
 
     scene: str | None = None
     seed: int = 0
-    cameras: bool = True
+    perception: Perception = "camera"
+    """Where the skill's object clouds come from (:data:`hardware.rig.Perception`)."""
+    cameras: bool | None = None
+    """Depth cameras on the rig; None: as ``perception`` needs them (``model`` runs without, which is faster;
+    True there keeps them for snapshots and videos only)."""
     tactile_noise_std: float = 0.0
     tracker_position_noise_m: float = 0.0
     tracker_yaw_noise_rad: float = 0.0
     tracker_dropout_prob: float = 0.0
+    sensors: SensorModel = "realistic"
+    """The depth cameras' errors (:data:`SensorModel`)."""
     arm: ArmKind = "floating"
     """What carries the hand (see :data:`hardware.sim.config.ArmKind`)."""
 
 
-def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, cameras: bool = True) -> Rig:
+def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, cameras: bool = True,
+                 perception: Perception = "camera") -> Rig:
     """All five roles on one world. Sensor noise streams are seeded from the world's seed."""
+    if perception == "camera" and not cameras:
+        raise ConfigError("camera perception needs the depth cameras: build the rig with cameras, or with "
+                          "perception 'model'")
     sensors = sensors or SimSensorsConfig()
     seed = world.seed
     return Rig(
@@ -50,17 +62,30 @@ def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, camer
         tactile=SimTactileSensor(world, sensors.tactile, rng=np.random.default_rng([seed, 1])),
         tracker=SimObjectTracker(world, sensors.tracker, rng=np.random.default_rng([seed, 2])),
         clock=SimClock(world),
-        cameras={c: SimDepthCamera(world, c) for c in world.camera_names} if cameras else {},
+        cameras=_cameras(world, sensors.camera) if cameras else {},
         mode="sim",
         scene=world.scene,
+        perception=perception,
     )
 
 
+def _cameras(world: SimWorld, noise: CameraNoiseConfig) -> dict[str, SimDepthCamera]:
+    """The world's depth cameras with ``noise``, each its own seeded stream; those of one resolution share
+    one renderer (one GL context)."""
+    shared: dict[tuple[int, int], SharedRenderer] = {}
+    out = {}
+    for k, name in enumerate(world.camera_names):
+        w, h = (int(v) for v in world.model.cam_resolution[world.model.camera(name).id])
+        out[name] = SimDepthCamera(world, name, renderer=shared.setdefault((h, w), SharedRenderer(world.model, h, w)),
+                                   noise=noise, rng=np.random.default_rng([world.seed, 3, k]))
+    return out
+
+
 def build_sim(scene: Scene, config: WorldConfig | None = None, sensors: SimSensorsConfig | None = None,
-              seed: int = 0, cameras: bool = True) -> tuple[SimWorld, Rig]:
-    """World and rig in one call."""
+              seed: int = 0, cameras: bool = True, perception: Perception | None = None) -> tuple[SimWorld, Rig]:
+    """World and rig in one call; ``perception`` None: by camera where the rig has cameras, else the model."""
     world = SimWorld(scene, config, seed)
-    return world, make_sim_rig(world, sensors, cameras)
+    return world, make_sim_rig(world, sensors, cameras, perception or ("camera" if cameras else "model"))
 
 
 def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = None) -> tuple[SimWorld, Rig]:
@@ -76,6 +101,10 @@ def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = 
         tactile=TactileModelConfig(noise_std=settings.tactile_noise_std),
         tracker=TrackerNoiseConfig(settings.tracker_position_noise_m, settings.tracker_yaw_noise_rad,
                                    settings.tracker_dropout_prob),
+        camera=CameraNoiseConfig() if settings.sensors == "realistic" else CameraNoiseConfig.ideal(),
     )
+    check_choice(settings.sensors, SENSOR_MODELS, "SimRigSettings.sensors")
+    check_choice(settings.perception, PERCEPTIONS, "SimRigSettings.perception")
+    cameras = settings.perception == "camera" if settings.cameras is None else settings.cameras
     return build_sim(scene, WorldConfig(arm=settings.arm), sensors=sensors, seed=settings.seed,
-                     cameras=settings.cameras)
+                     cameras=cameras, perception=settings.perception)

@@ -151,5 +151,6 @@ def test_bench_perception_reports_milliseconds_per_call():
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     book = out["objects"]["book"]
-    assert book["perception_ms"] >= 1e3 * (book["capture_s"] + book["cloud_s"]) - 1.0
-    assert out["perception_ms"] == book["perception_ms"] and book["points_before_sampling"] > 0
+    assert book["whole_frames_ms"] >= 1e3 * (book["capture_s"] + book["cloud_s"]) - 1.0
+    assert 0 < book["perception_ms"] and out["perception_ms"] == book["perception_ms"]  # the call the skill makes
+    assert book["points_before_sampling"] > 0

@@ -24,7 +24,7 @@ def test_push_posture_offsets_match_the_hand_model():
 
 
 def test_dryrun_pushes_the_book_about_the_commanded_distance():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     phases = []
     with rig:
         res = run_dryrun(rig, world.scene, DryRunConfig(push_m=0.10), lambda p, i: phases.append(p))
@@ -38,7 +38,7 @@ def test_dryrun_pushes_the_book_about_the_commanded_distance():
 
 
 def test_dryrun_rejects_unknown_object_without_moving():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     before = world.commanded_wrist_pose().position.copy()
     with rig, pytest.raises(ConfigError, match="unknown object 'teapot'.*book"):
         run_dryrun(rig, world.scene, DryRunConfig(object="teapot"))

@@ -19,7 +19,7 @@ COMMAND = "move the book 10 cm forward"
 
 
 def _dryrun(tmp_path=None):
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     files = {} if tmp_path is None else {"video": tmp_path / "v.mp4", "gif": tmp_path / "v.gif",
                                          "rerun": tmp_path / "v.rrd"}
     watch = make_watch(world, world.scene, **files)
@@ -106,7 +106,7 @@ def test_the_overlay_outlines_the_target_and_fills_the_force_bars():
     from dexmove_app.viz.overlay import FORCE_FULL_SCALE_MM, draw_overlay
     from hardware.sim import ViewCamera
 
-    world, _ = build_sim_rig(SimRigSettings(cameras=False))
+    world, _ = build_sim_rig(SimRigSettings(perception="model"))
     state = RunState(targets={"book": Pose2D(0.2, -0.2, 0.0)}, active="book", phase="push",
                      force_mm=np.array([FORCE_FULL_SCALE_MM, 0.0, 0.0, 0.0]),
                      in_contact=np.array([True, False, False, False]))
@@ -147,7 +147,7 @@ def test_replay_says_what_a_recording_holds_and_how_to_open_it_without_a_display
     from dexmove_app.viz.rerun_log import RerunLog
     from skills import SkillEvent
 
-    world, _ = build_sim_rig(SimRigSettings(cameras=False))
+    world, _ = build_sim_rig(SimRigSettings(perception="model"))
     path = tmp_path / "r.rrd"
     log = RerunLog(path, world.scene, world=None)  # as on the real robot: no world
     state = RunState()

@@ -185,6 +185,6 @@ def test_safe_rig_keeps_the_scene():
     from hardware.safety import make_safe_rig
     from hardware.sim import SimRigSettings, build_sim_rig
 
-    _, rig = build_sim_rig(SimRigSettings(cameras=False))
+    _, rig = build_sim_rig(SimRigSettings(perception="model"))
     safe = make_safe_rig(rig)
     assert safe.scene is rig.scene and safe.scene is not None

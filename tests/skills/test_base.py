@@ -78,7 +78,7 @@ class BadComposition(LiftTwice):
 
 @pytest.fixture(scope="module")
 def rig():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     with rig:
         yield world, rig
 

@@ -163,6 +163,7 @@ def test_a_plugin_move_skill_runs_with_skill_name_in_the_cli(tmp_path, monkeypat
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     assert out["skill"] == "relay_push" and out["success"] is True
+    assert out["perception"] == "camera"  # the simulated run perceives by camera unless told otherwise
 
 
 def test_executor_events_of_a_plugin_nest_its_sub_skill(tmp_path, monkeypatch, sim) -> None:

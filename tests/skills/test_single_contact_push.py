@@ -71,7 +71,7 @@ def test_translation_faces_and_push_cone():
 
 
 def _run(goal_fn, **options):
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     events = []
     with rig:
         start = rig.tracker.read()
@@ -104,7 +104,7 @@ def test_rotates_the_book_towards_its_target_yaw():
 
 
 def test_bad_goals_are_rejected_before_motion():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     skill = SingleContactPush()
     with rig:
         with pytest.raises(ConfigError, match="unknown object 'teapot'"):
@@ -115,7 +115,7 @@ def test_bad_goals_are_rejected_before_motion():
 
 
 def test_stale_tracker_stops_the_skill():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
 
     def stall_on_push(e):
         if e.kind == "phase" and e.data["phase"] == "push":
@@ -132,7 +132,7 @@ def test_stale_tracker_stops_the_skill():
 def test_object_lost_mid_push_stops_the_skill():
     from hardware.sim import TrackerNoiseConfig
 
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
 
     def blind_on_push(e):
         if e.kind == "phase" and e.data["phase"] == "push":
@@ -146,7 +146,7 @@ def test_object_lost_mid_push_stops_the_skill():
 
 
 def test_invisible_object_fails_without_moving():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False, tracker_dropout_prob=1.0))
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker_dropout_prob=1.0))
     with rig:
         before = world.commanded_wrist_pose().position.copy()
         res = SingleContactPush().run(rig, MoveGoal(object="book", x=0.0, y=-0.2))
@@ -155,7 +155,7 @@ def test_invisible_object_fails_without_moving():
 
 
 def test_an_object_already_toppled_fails_without_moving_or_raising():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     with rig:
         p = world.object_pose("large can").position
         half = math.sqrt(0.5)  # lying on its side

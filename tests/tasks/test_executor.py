@@ -34,7 +34,7 @@ class Wiggle(Skill[MoveGoal]):
 
 @pytest.fixture(scope="module")
 def rig():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     with rig:
         yield world, rig
 

@@ -68,7 +68,7 @@ class Teleport(Skill[MoveGoal]):
 @pytest.fixture()
 def desk():
     scene = load_scene_text(DESK)
-    world, rig = build_sim_rig(SimRigSettings(cameras=False), scene=scene)
+    world, rig = build_sim_rig(SimRigSettings(perception="model"), scene=scene)
     WORLD.clear()
     WORLD["world"] = world
     with rig:

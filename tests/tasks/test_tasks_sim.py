@@ -21,7 +21,7 @@ DESK_TIDY = Path(__file__).resolve().parents[2] / "tasks" / "data" / "desk_tidy.
 
 
 def _rig(scene=None):
-    return build_sim_rig(SimRigSettings(cameras=False), scene=scene)
+    return build_sim_rig(SimRigSettings(perception="model"), scene=scene)
 
 
 def test_sorting_in_sim():

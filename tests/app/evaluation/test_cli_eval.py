@@ -20,6 +20,8 @@ def test_eval_json_report():
     assert set(report) >= {"success_rate", "mean_time_s", "per_object", "trials", "success_ci95"}
     assert list(report["per_object"]) == ["book"] and report["friction"] == "A" and report["scene"] == "dexmove_desk"
     assert len(report["trials"]) == 1
+    # camera perception is the default, reported for the run and for every trial
+    assert report["perception"] == "camera" and report["trials"][0]["perception"] == "camera"
 
 
 def test_eval_rejects_bad_options():

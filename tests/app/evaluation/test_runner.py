@@ -21,7 +21,7 @@ FAST = {"timeout_s": 12.0}
 
 
 def _cfg(**kw):
-    base = {"objects": ("book",), "trials": 2, "seed": 0, "method_options": FAST}
+    base = {"objects": ("book",), "trials": 2, "seed": 0, "method_options": FAST, "perception": "model"}
     return EvalConfig(**{**base, **kw})
 
 
@@ -110,3 +110,11 @@ def test_a_trial_on_the_fr3_reports_the_arm_and_old_results_files_still_resume(t
     ident = _cfg().identity()
     assert "arm" not in ident and "reach_m" not in ident["trial"]
     assert cfg.identity()["arm"] == "fr3" and cfg.identity()["trial"]["reach_m"] == IN_REACH_M
+
+
+def test_perception_is_part_of_a_results_file_identity():
+    camera, model = EvalConfig(), EvalConfig(perception="model")
+    assert camera.identity()["perception"] == "camera"
+    assert "perception" not in model.identity()  # files written before the option (model clouds) still resume
+    with pytest.raises(ConfigError, match=r"perception must be one of \['camera', 'model'\]"):
+        EvalConfig(perception="oracle")  # type: ignore[arg-type]

@@ -86,6 +86,14 @@ def test_identical_cells_share_one_run():
     uneven = [c for c in rob if c.label_dict["condition"] == "uneven"]
     assert all(c.run.run_id == t3[c.label_dict["object"]] for c in flat)
     assert all(c.run.run_id not in t3.values() for c in uneven)
+    seen = {c.label_dict["condition"]: c for c in rob if c.label_dict["study"] == "perception"
+            and c.label_dict["object"] == "book"}
+    assert seen["camera"].run.run_id == t3["book"]  # the headline's perception: the same run as Table 3
+    assert seen["model"].run.perception == "model" and seen["model"].run.run_id not in t3.values()
+    assert all(c.run.perception == "camera" for c in build_cells("table1", cfg))
+    model_suite = SuiteConfig(trials=30, perception="model")  # the other way round: camera cells beside
+    assert {c.run.perception for c in build_cells("robustness", model_suite)} == {"model", "camera"}
+    assert "perception" not in RunSpec("dexmove", ("book",), 1, perception="model").identity()  # old runs resume
     p = plan("all", cfg)
     assert p["tables"]["table4"]["new_trials"] == 300 - 2 * 30  # sigma 0 comes from Table 3
     assert p["trials"] == sum(t["new_trials"] for t in p["tables"].values())

@@ -1,4 +1,5 @@
-"""A simulated TUI session on the default scene with the single-contact pushing skill (fast, no cameras)."""
+"""A simulated TUI session on the default scene with the single-contact pushing skill (fast: model
+perception, no cameras)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ def make_session():
     made = []
 
     def make(**overrides):
-        cfg = {"skill": "single_contact_push", "sim_speed": 0.0, **overrides}
+        cfg = {"skill": "single_contact_push", "sim_speed": 0.0, "perception": "model", **overrides}
         s = TuiSession(SessionConfig(**cfg))
         made.append(s)
         return s

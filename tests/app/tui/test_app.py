@@ -52,6 +52,8 @@ def test_command_goals_confirm_run_and_the_map_moves(make_session):
         app = DexMoveApp(session=session)
         async with app.run_test(size=SIZE) as pilot:
             await _until(pilot, lambda: app.state == "idle")
+            status = str(app.query_one("#status", Static).render())
+            assert "SIM" in status and "model clouds (privileged)" in status  # privileged perception is flagged
             view = app.query_one("#map", MapView)
             before = _object_centre(view, "large can")
             await _type(pilot, "move the large can 10 cm forward")

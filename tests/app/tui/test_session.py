@@ -100,7 +100,7 @@ def test_stop_key_also_trips_the_safety_monitor():
     from hardware.safety import make_safe_rig
     from hardware.sim import SimRigSettings, build_sim_rig
 
-    _, raw = build_sim_rig(SimRigSettings(cameras=False))
+    _, raw = build_sim_rig(SimRigSettings(perception="model"))
     safe = make_safe_rig(raw)
     safe.scene = raw.scene
     s = TuiSession(SessionConfig(skill="single_contact_push", sim_speed=0.0), rig=safe)

@@ -79,3 +79,21 @@ def test_store_older_than_the_label_arrays_reads_zeros_and_refuses_labels(tmp_pa
         old.flush()
     reader = WindowReader([tmp_path / "old"], window_spec("policy", PolicyConfig()), batch_size=4, split="all")
     assert reader.num_episodes == 2
+
+
+def test_store_older_than_the_camera_cloud_reads_zeros_and_refuses_one(tmp_path):
+    import zarr
+
+    with EpisodeStore.create(tmp_path / "old", {"t": 3}) as store:
+        store.append(synthetic_episode(0, 12, kind="rollout"), {"ok": True})
+    del zarr.open_group(str(tmp_path / "old"), mode="r+")["episodes/point_cloud_camera"]
+    old = EpisodeStore.open(tmp_path / "old", mode="a")
+    assert not old.has_array("point_cloud_camera")
+    assert old.episode(0)["point_cloud_camera"].shape == (1024, 3) and not old.episode_array("point_cloud_camera").any()
+    old.append(synthetic_episode(1, 12, kind="rollout"), {"ok": True})
+    old.flush()
+    ep = synthetic_episode(2, 12, kind="rollout")
+    ep.arrays["point_cloud_camera"] = np.ones((1024, 3), np.float32)
+    old.append(ep, {"ok": True})
+    with pytest.raises(ConfigError, match="predates array 'point_cloud_camera'"):
+        old.flush()

@@ -20,7 +20,7 @@ from dexmove.perception import (
 from hardware.errors import ConfigError, DeviceError, StaleSensorError
 from hardware.geometry import Pose3D
 from hardware.scene import load_default_scene
-from hardware.sim import WorldConfig, build_sim
+from hardware.sim import CameraNoiseConfig, SimSensorsConfig, WorldConfig, build_sim
 
 pytestmark = pytest.mark.render
 
@@ -38,12 +38,14 @@ def _box_distance(points: np.ndarray, centre: np.ndarray, size: np.ndarray) -> n
 
 @pytest.fixture(scope="module")
 def sim():
-    """The default desk with the mouse placed 3 cm from the book's +x face; 320x240 cameras, captured once."""
+    """The default desk with the mouse placed 3 cm from the book's +x face; 320x240 cameras without sensor
+    errors (the pipeline's own accuracy), captured once."""
     scene = load_default_scene()
     mouse_x = BOOK_XY[0] + BOOK_SIZE[0] / 2 + 0.0575 + 0.03
     objects = [o.with_pose(mouse_x, BOOK_XY[1], 0.0) if o.name == "mouse" else o for o in scene.objects]
     scene = scene.model_copy(update={"objects": objects})
-    world, rig = build_sim(scene, WorldConfig(camera_width=320, camera_height=240))
+    world, rig = build_sim(scene, WorldConfig(camera_width=320, camera_height=240),
+                           sensors=SimSensorsConfig(camera=CameraNoiseConfig.ideal()))
     world.teleport_wrist(Pose3D(np.array([-0.75, 0.0, 0.55]), np.array([0.0, 1.0, 0.0, 0.0])))  # out of view
     with rig:
         world.advance(0.2)
@@ -152,3 +154,62 @@ def test_fixed_n_sampling():
         sample_fixed(pts[:0], 4, "random", 0)
     with pytest.raises(ConfigError, match="sampling must be"):
         ObjectCloudConfig(sampling="grid")  # type: ignore[arg-type]
+
+
+def test_farthest_point_sampling_is_seeded_and_matches_the_greedy_choice():
+    from dexmove.perception.cloud import _farthest_point_indices
+
+    pts = np.random.default_rng(5).normal(size=(800, 3))
+    idx = farthest_point_sampling(pts, 100, np.random.default_rng(2))
+    again = farthest_point_sampling(pts, 100, np.random.default_rng(2))
+    greedy = _farthest_point_indices(pts, 100, int(idx[0]))
+    assert np.array_equal(idx, again)
+    assert idx[0] == greedy[0] and set(idx.tolist()) == set(greedy.tolist())  # open3d picks the greedy set
+    doubled = np.concatenate([pts[:50], pts[:50]])  # repeated points: the indices come from the greedy loop
+    assert len(set(farthest_point_sampling(doubled, 30, np.random.default_rng(2)).tolist())) == 30
+
+
+def test_geometry_capture_skips_only_the_colour(sim):
+    world, rig, frames = sim
+    cam = rig.cameras["elbow"]
+    full, geo = cam.capture(), cam.capture_geometry()
+    assert np.array_equal(full.depth_m, geo.depth_m) and np.array_equal(full.segmentation, geo.segmentation)
+    assert full.color.any() and not geo.color.any() and geo.color.shape == full.color.shape
+    renderers = {id(c._renderer) for c in rig.cameras.values()}
+    assert len(renderers) == 1  # the three same-size cameras share one GL context
+
+
+def test_the_cloud_holds_up_under_realistic_sensor_errors():
+    scene = load_default_scene()
+    world, rig = build_sim(scene, WorldConfig(camera_width=320, camera_height=240), seed=3)  # realistic default
+    world.teleport_wrist(Pose3D(np.array([-0.75, 0.0, 0.55]), np.array([0.0, 1.0, 0.0, 0.0])))
+    with rig:
+        world.advance(0.2)
+        cloud = perceive_object(rig, "book")
+    centre = np.array([*BOOK_XY, BOOK_SIZE[2] / 2])
+    d = _box_distance(cloud.points.astype(float), centre, BOOK_SIZE)
+    # depth noise of a few mm at 0.6-1 m and moved mask edges: most points still within 5 mm of the box
+    assert np.median(d) < 0.004 and np.mean(d < 0.01) > 0.9
+    assert np.linalg.norm(cloud.points.mean(axis=0)[:2] - BOOK_XY) < 0.015
+
+
+def test_reading_only_the_object_box_gives_the_whole_frame_cloud(sim):
+    from dexmove.perception import object_rois
+
+    world, rig, frames = sim
+    world.advance(1.0)  # past the stall of the left camera an earlier test started
+    for name in ("book", "mouse", "large can"):
+        boxed = perceive_object(rig, name)
+        whole = perceive_object(rig, name, config=ObjectCloudConfig(roi_margin_m=None))
+        assert np.array_equal(boxed.points, whole.points) and boxed.per_view == whole.per_view
+    corners = np.array([[-0.2, -0.25, 0.0], [-0.1, -0.2, 0.03]])
+    rois = object_rois(rig.cameras, corners)
+    for view, (u0, v0, u1, v1) in rois.items():
+        k = rig.cameras[view].intrinsics
+        assert 0 <= u0 < u1 <= k.width and 0 <= v0 < v1 <= k.height
+        assert (u1 - u0) * (v1 - v0) < 0.25 * k.width * k.height  # a small part of the image is read
+    frame = rig.cameras["elbow"].capture_geometry(rois["elbow"])
+    u0, v0, u1, v1 = rois["elbow"]
+    outside = np.ones(frame.depth_m.shape, bool)
+    outside[v0:v1, u0:u1] = False
+    assert not frame.depth_m[outside].any() and frame.depth_m[~outside].all()

@@ -45,7 +45,7 @@ def processed_store(tmp_path_factory):
     DepthLUT(r.true_relative_difference(x), x).save(d / "lut.json")
     cfg = TactileUSBConfig(lut="lut.json", fingers={f: {"device": f"{f}.avi"} for f in FINGERS},
                            reference_frames=4, loop_video=True, stale_after_s=5.0)
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     store = EpisodeStore.create(d / "store", {"t": "processed"})
     with USBTactileSensor(cfg, base_dir=d) as sensor, rig:
         # the videos' unloaded first frames became the reference at connect

@@ -17,7 +17,7 @@ from hardware.sim import SimRigSettings, build_sim_rig
 
 @pytest.fixture(scope="module")
 def sim():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     with rig:
         yield world, rig
 

@@ -104,3 +104,21 @@ def test_with_arm_reach_only_plans_the_fr3_can_follow_are_kept():
     # the check draws no random numbers: the same plans, the reachable ones replayed
     assert armed.stats["plans"] == free.stats["plans"]
     assert armed.stats["replayed"] + armed.stats.get("plans_arm_reach", 0) == free.stats["replayed"]
+
+
+@pytest.mark.render
+def test_camera_clouds_are_stored_beside_the_model_cloud_and_change_nothing_else():
+    plain, cams = run_unit(0, 0, TINY), run_unit(0, 0, TINY.with_overrides(camera_clouds=True))
+    assert plain.episodes and len(plain.episodes) == len(cams.episodes)
+    for a, b in zip(plain.episodes, cams.episodes, strict=True):
+        assert "point_cloud_camera" not in a.arrays and a.meta["camera_cloud"] is False
+        for k in a.arrays:  # the option's own random stream: every other draw is the same
+            np.testing.assert_array_equal(a.arrays[k], b.arrays[k], err_msg=k)
+        cam, model = b.arrays["point_cloud_camera"], b.arrays["point_cloud"]
+        assert b.meta["camera_cloud"] is True and cam.shape == model.shape == (1024, 3)
+        assert not np.allclose(cam, model)
+        # the cameras' cloud is of the same object: centroids a few mm apart, the top within the noise
+        assert np.linalg.norm(cam.mean(axis=0)[:2] - model.mean(axis=0)[:2]) < 0.015
+        assert abs(np.percentile(cam[:, 2], 95) - model[:, 2].max()) < 0.01
+    assert "camera_clouds" not in TINY.to_dict()  # datasets made before the option keep their hash
+    assert SynthConfig.from_dict(TINY.with_overrides(camera_clouds=True).to_dict()).camera_clouds

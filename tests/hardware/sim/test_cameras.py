@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from hardware.geometry import Pose3D
-from hardware.sim import build_sim
+from hardware.sim import CameraNoiseConfig, SimSensorsConfig, build_sim
 
 from .conftest import FINGERS_DOWN
 
@@ -11,7 +11,7 @@ pytestmark = pytest.mark.render
 
 @pytest.fixture
 def captures(small_scene):
-    world, rig = build_sim(small_scene)
+    world, rig = build_sim(small_scene, sensors=SimSensorsConfig(camera=CameraNoiseConfig.ideal()))  # exact geometry
     world.teleport_wrist(Pose3D(np.array([-0.75, 0.0, 0.55]), FINGERS_DOWN))  # out of the way
     with rig:
         yield world, {name: cam.capture() for name, cam in rig.cameras.items()}

@@ -31,7 +31,7 @@ def test_no_black_band_across_the_top_of_a_camera_image(camera):
 
 
 def test_the_view_is_not_a_rig_camera_and_rendering_leaves_the_physics_alone():
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     before = world.get_state().physics.copy()
     with ViewCamera(world, "left", 160, 120) as view:
         assert view.render().shape == (120, 160, 3)

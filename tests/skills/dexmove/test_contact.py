@@ -308,8 +308,8 @@ def test_on_the_fr3_candidates_the_arm_can_reach_and_reachable_push_ends_come_fi
     sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
     row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
     beyond, near, nearer = row(0.40), row(-0.10), row(-0.30)  # the FR3 stands at x = -0.7: 0.40 is out of reach
-    _, floating = build_sim_rig(SimRigSettings(cameras=False))
-    _, arm = build_sim_rig(SimRigSettings(cameras=False, arm="fr3"))
+    _, floating = build_sim_rig(SimRigSettings(perception="model"))
+    _, arm = build_sim_rig(SimRigSettings(perception="model", arm="fr3"))
     with floating, arm:
         assert abs(_pick(sk, floating, np.stack([beyond, near]))[1].position[0] - 0.40) < 1e-9  # the first: anywhere
         assert abs(_pick(sk, arm, np.stack([beyond, near]))[1].position[0] + 0.10) < 1e-9
@@ -328,7 +328,7 @@ def test_move_wrist_waits_for_the_pose_the_arm_applied_not_the_one_asked():
     from skills.base import SkillContext
     from skills.motion import move_wrist
 
-    _, rig = build_sim_rig(SimRigSettings(cameras=False, arm="fr3"))
+    _, rig = build_sim_rig(SimRigSettings(perception="model", arm="fr3"))
     with rig:
         home = rig.arm.read_state().wrist_pose
         far = type(home)(np.array([0.45, 0.0, 0.25]), home.quat)

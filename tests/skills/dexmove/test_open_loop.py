@@ -49,7 +49,7 @@ def test_library_save_load_and_missing(tmp_path):
 
 
 def test_open_loop_replays_the_nearest_trajectory_in_the_trial_frame(tmp_path):
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     scene_book = rig.scene.object("book")
     half = float(np.max(scene_book.local_footprint()[:, 0]))
     push_library(half).save(tmp_path / "library")

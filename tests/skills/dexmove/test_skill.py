@@ -273,7 +273,7 @@ class OnTopContact:
 
 
 def _descend_on_top(descent_block_rad):
-    world, rig = build_sim_rig(SimRigSettings(cameras=False))
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
     with rig:
         x0, y0 = world.object_pose("book").position[:2]
         events, lowest = [], []

@@ -52,7 +52,7 @@ def test_the_networks_are_steered_to_the_waypoint_until_it_is_reached_then_to_th
 
 
 def _plan(scene, name, goal_xy_yaw, recording=False, **cfg):
-    world, rig = build_sim_rig(SimRigSettings(cameras=False), scene=scene)
+    world, rig = build_sim_rig(SimRigSettings(perception="model"), scene=scene)
     with rig:
         sk = get_skill("move_object_to_pose", method="replan", **cfg)
         obs = Observer(rig, name).read()
@@ -92,7 +92,7 @@ def test_a_recording_run_never_swings():
 def test_a_yaw_free_goal_never_swings():
     base = load_scene_arg("default")
     alone = base.model_copy(update={"objects": [base.object("keyboard")]})
-    world, rig = build_sim_rig(SimRigSettings(cameras=False), scene=alone)
+    world, rig = build_sim_rig(SimRigSettings(perception="model"), scene=alone)
     with rig:
         sk = get_skill("move_object_to_pose", method="replan")
         obs = Observer(rig, "keyboard").read()

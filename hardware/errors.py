@@ -15,6 +15,12 @@ class ConfigError(DexMoveError, ValueError):
     """A configuration value (scene file, rig config, CLI option) is invalid."""
 
 
+def check_choice(value: object, choices: tuple[str, ...] | list[str], where: str) -> None:
+    """ConfigError naming ``where`` and the ``choices`` unless ``value`` is one of them."""
+    if value not in choices:
+        raise ConfigError(f"{where} must be one of {list(choices)}, got {value!r}")
+
+
 class SceneError(ConfigError):
     """A scene file could not be loaded or is invalid.
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal, Self, get_args
 
-from .errors import ConfigError
+from .errors import ConfigError, check_choice
 from .interfaces import Arm, Clock, DepthCamera, Device, Hand, ObjectTracker, TactileSensor
 
 if TYPE_CHECKING:
@@ -27,12 +27,6 @@ and mask errors (:mod:`hardware.sim.camera_noise`); ``ideal`` - the renderer's e
 
 PERCEPTIONS: tuple[Perception, ...] = get_args(Perception)
 SENSOR_MODELS: tuple[SensorModel, ...] = get_args(SensorModel)
-
-
-def check_choice(value: object, choices: tuple[str, ...], where: str) -> None:
-    """ConfigError naming ``where`` and the ``choices`` unless ``value`` is one of them."""
-    if value not in choices:
-        raise ConfigError(f"{where} must be one of {list(choices)}, got {value!r}")
 
 
 @dataclass

@@ -106,6 +106,16 @@ class TactileFrame:
 PixelBox = tuple[int, int, int, int]
 """A region of an image, ``(u0, v0, u1, v1)`` pixels (u right, v down; ``u1``, ``v1`` exclusive)."""
 
+NO_PIXELS: PixelBox = (0, 0, 1, 1)
+"""The box to read when nothing of an image is needed (a capture still needs one pixel)."""
+
+
+def clip_box(box: PixelBox, width: int, height: int) -> PixelBox:
+    """``box`` inside a ``width`` x ``height`` image; :data:`NO_PIXELS` where nothing of it is inside."""
+    u0, v0 = max(int(box[0]), 0), max(int(box[1]), 0)
+    u1, v1 = min(int(box[2]), width), min(int(box[3]), height)
+    return (u0, v0, u1, v1) if u0 < u1 and v0 < v1 else NO_PIXELS
+
 
 @dataclass(frozen=True)
 class CameraIntrinsics:

@@ -31,7 +31,7 @@ import numpy as np
 from hardware.errors import ConfigError, DeviceError
 from hardware.interfaces import DepthCamera
 from hardware.rig import Rig
-from hardware.types import DepthFrame, PixelBox
+from hardware.types import DepthFrame, PixelBox, clip_box
 
 from ..data.schema import POINT_CLOUD_SIZE
 from .masks import DepthClusterMasks, MaskProvider, SegmentationMasks
@@ -118,9 +118,7 @@ def object_rois(cameras: Mapping[str, DepthCamera], corners: np.ndarray) -> dict
         v = k.fy * pc[:, 1] / pc[:, 2] + k.cy
         box = (int(np.floor(u.min())) - ROI_PAD_PX, int(np.floor(v.min())) - ROI_PAD_PX,
                int(np.ceil(u.max())) + ROI_PAD_PX + 1, int(np.ceil(v.max())) + ROI_PAD_PX + 1)
-        out[name] = (max(box[0], 0), max(box[1], 0), min(box[2], k.width), min(box[3], k.height))
-        if out[name][0] >= out[name][2] or out[name][1] >= out[name][3]:  # out of view: one pixel, nothing seen
-            out[name] = (0, 0, 1, 1)
+        out[name] = clip_box(box, k.width, k.height)  # out of view: one pixel, nothing seen
     return out
 
 

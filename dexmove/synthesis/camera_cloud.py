@@ -14,7 +14,7 @@ import numpy as np
 
 from hardware.errors import DeviceError
 from hardware.geometry import Pose2D, Pose3D
-from hardware.sim import CameraNoiseConfig, SimDepthCamera
+from hardware.sim import CameraNoiseConfig, sim_cameras
 
 from ..data.schema import POINT_CLOUD_SIZE
 from ..perception import ObjectCloudConfig, SegmentationMasks, object_point_cloud
@@ -28,13 +28,13 @@ down, out of the three default views."""
 
 
 class CameraClouds:
-    """Camera clouds in one unit's world (its renderer opened on first use; :meth:`close` when done)."""
+    """Camera clouds in one unit's world (the cameras share one renderer, opened on first use; :meth:`close`
+    when done)."""
 
     def __init__(self, uw: UnitWorld, noise: CameraNoiseConfig | None = None):
         self.uw = uw
         self.noise = noise or CameraNoiseConfig()
-        w = uw.world
-        self.cameras = [SimDepthCamera(w, c, noise=self.noise) for c in w.camera_names]
+        self.cameras = list(sim_cameras(uw.world, self.noise).values())
         self._open = False
 
     def cloud(self, start: Pose2D, rng: np.random.Generator) -> np.ndarray | None:

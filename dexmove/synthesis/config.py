@@ -150,7 +150,7 @@ class SynthConfig:
     workspace box only (the datasets shipped so far)."""
     camera_clouds: bool = False
     """Also store ``point_cloud_camera``: the three depth cameras' fused cloud at the episode's start, with
-    realistic sensor errors (:mod:`.camera_cloud`; about 0.3 s per target on this machine)."""
+    realistic sensor errors (:mod:`.camera_cloud`; about 0.4-0.7 s per target on this machine)."""
 
     def __post_init__(self) -> None:
         c, d, t = self.contact, self.directions, self.targets

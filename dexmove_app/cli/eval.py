@@ -108,7 +108,7 @@ def eval_cmd(
     log_command_start(seed=seed, config=cfg)
     n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)
     err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials "
-                      f"({method}, {workers} worker{'s' if workers != 1 else ''}, {_perceived(cfg.__dict__)})")
+                      f"({method}, {workers} worker{'s' if workers != 1 else ''}, {_perceived(cfg.perception, cfg.sensors_run)})")
     report = run_eval(cfg, workers=workers, out=out, progress=progress, video_dir=video, rerun=rerun,
                       only_failures=only_failures, ray=ray)
     for path in report.get("recordings", {}).get("videos", []):
@@ -125,10 +125,10 @@ def _pct(v: float | None) -> str:
     return "-" if v is None else f"{100 * v:.1f}%"
 
 
-def _perceived(report: dict[str, Any]) -> str:
-    """How the skill saw the objects, for a report's title (reports written before the option: model)."""
-    if report.get("perception", "model") == "camera":
-        return f"camera perception, {report.get('sensors') or 'ideal'} sensors"
+def _perceived(perception: str, sensors: str | None) -> str:
+    """How the skill saw the objects, for the start line and a report's title."""
+    if perception == "camera":
+        return f"camera perception, {sensors or 'ideal'} sensors"
     return "model clouds: privileged perception"
 
 
@@ -136,7 +136,8 @@ def _print_report(report: dict[str, Any]) -> None:
 
     where = f"friction {report['friction']}" if report["friction"] else f"scene {report['scene']}"
     table = Table(title=f"{report['method']} on {where}, seed {report['seed']}, {report['trials_per_object']} "
-                        f"trials per object ({report['success_rule']} rule, {_perceived(report)})")
+                        f"trials per object ({report['success_rule']} rule, "
+                        f"{_perceived(report.get('perception', 'model'), report.get('sensors'))})")
     for col in ("object", "success", "95% CI", "mean time (s)"):
         table.add_column(col)
     for name, cell in report["per_object"].items():

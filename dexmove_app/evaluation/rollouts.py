@@ -29,9 +29,9 @@ from dexmove.data.schema import LABEL_HORIZON as H
 from dexmove.data.schema import LABEL_NAMES as LABEL_NAMES_SET
 from dexmove.data.schema import POINT_CLOUD_SIZE
 from dexmove.hand_model import kinematic_hand
-from hardware.errors import ConfigError
+from hardware.errors import ConfigError, check_choice
 from hardware.geometry import mat_to_quat, rot6d_to_mat, wrap_angle
-from hardware.rig import PERCEPTIONS, Perception, check_choice
+from hardware.rig import PERCEPTIONS, Perception
 from hardware.scene import Scene
 
 from .backend import SkillBackend

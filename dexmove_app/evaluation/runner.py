@@ -40,9 +40,9 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from hardware.errors import ConfigError
+from hardware.errors import ConfigError, check_choice
 from hardware.interfaces.arm import ArmKind
-from hardware.rig import PERCEPTIONS, SENSOR_MODELS, Perception, check_choice
+from hardware.rig import PERCEPTIONS, SENSOR_MODELS, Perception
 from hardware.scene import CylinderObject, Scene
 from hardware.scene.loader import FRICTION_SCENES, Friction
 from hardware.sim import SensorModel, SimRigSettings, build_sim_rig
@@ -135,14 +135,18 @@ class EvalConfig:
     """The depth cameras' errors (:data:`hardware.rig.SensorModel`; no cameras run under ``model`` perception)."""
 
     def __post_init__(self) -> None:
-        if self.friction not in FRICTION_SCENES:
-            raise ConfigError(f"friction must be one of {sorted(FRICTION_SCENES)}, got {self.friction!r}")
+        check_choice(self.friction, sorted(FRICTION_SCENES), "friction")
         if self.trials < 1:
             raise ConfigError(f"trials must be >= 1, got {self.trials}")
         check_choice(self.perception, PERCEPTIONS, "perception")
         check_choice(self.sensors, SENSOR_MODELS, "sensors")
         if self.success_rule not in ("paper", "corn"):
             raise ConfigError(f"success_rule must be 'paper' or 'corn', got {self.success_rule!r}")
+
+    @property
+    def sensors_run(self) -> SensorModel | None:
+        """The camera errors the trials ran with; None under ``model`` perception (no cameras)."""
+        return self.sensors if self.perception == "camera" else None
 
     @property
     def scene_arg(self) -> str:
@@ -237,7 +241,7 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
         "self_collision": self_collision, "self_collision_pairs": collided[:4], "sim_time_s": round(duration, 3),
         "control_steps": steps[0], "wall_s": round(time.perf_counter() - wall0, 3),
         "metrics": {k: v for k, v in metrics.items() if isinstance(v, bool | int | float | str) or v is None},
-        "arm": cfg.arm, "perception": cfg.perception, "sensors": cfg.sensors,
+        "arm": cfg.arm, "perception": cfg.perception, "sensors": cfg.sensors_run,
     }
     if world.arm_servo is not None:
         record.update(arm_watch.summary(), arm_reach_clamps=rig.arm.reach.clamps)
@@ -307,7 +311,7 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
         "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None
         else None, "seed": cfg.seed, "trials_per_object": cfg.trials, "success_rule": cfg.success_rule,
         "clutter": cfg.trial.clutter, "arm": cfg.arm, "perception": cfg.perception,
-        "sensors": cfg.sensors if cfg.perception == "camera" else None, "resumed_trials": len(trials) - len(todo),
+        "sensors": cfg.sensors_run, "resumed_trials": len(trials) - len(todo),
     }
     report.update(summarize(records))
     if recording is not None:

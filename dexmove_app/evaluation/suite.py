@@ -37,8 +37,8 @@ import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from hardware.errors import ConfigError, DexMoveError
-from hardware.rig import PERCEPTIONS, Perception, check_choice
+from hardware.errors import ConfigError, DexMoveError, check_choice
+from hardware.rig import PERCEPTIONS, Perception
 from hardware.scene import Scene
 from hardware.scene.loader import FRICTION_SCENES
 from hardware.scene.variants import ShimConfig, uneven_scene
@@ -133,8 +133,7 @@ class RunSpec:
     def __post_init__(self) -> None:
         if self.surface not in ("flat", "uneven"):
             raise ConfigError(f"RunSpec.surface must be 'flat' or 'uneven', got {self.surface!r}")
-        if self.friction not in FRICTION_SCENES:
-            raise ConfigError(f"RunSpec.friction must be one of {sorted(FRICTION_SCENES)}, got {self.friction!r}")
+        check_choice(self.friction, sorted(FRICTION_SCENES), "RunSpec.friction")
 
     def identity(self) -> dict[str, Any]:
         """JSON-ready description; with the method's definition, what a results file must match."""

@@ -20,7 +20,7 @@ from .devices import (  # noqa: E402
     SimTactileSensor,
     TrackerNoiseConfig,
 )
-from .factory import SensorModel, SimRigSettings, build_sim, build_sim_rig, make_sim_rig  # noqa: E402
+from .factory import SensorModel, SimRigSettings, build_sim, build_sim_rig, make_sim_rig, sim_cameras  # noqa: E402
 from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
 from .view import ViewCamera  # noqa: E402
 from .world import ContactInfo, SimWorld  # noqa: E402
@@ -49,4 +49,5 @@ __all__ = [
     "build_sim_rig",
     "default_cameras",
     "make_sim_rig",
+    "sim_cameras",
 ]

@@ -17,7 +17,7 @@ The renderer's depth and segmentation are exact; a RealSense D435 and a mask pro
    ``mask_merge_px`` in the image merged into one mask with probability ``mask_merge_prob``.
 
 Not modelled: dark and shiny surfaces (the scenes carry no material reflectance), spatially correlated
-noise, colour exposure and white balance. Sources and figures: docs/hardware.md, "Simulated sensors".
+noise, colour exposure and white balance. Sources and figures: docs/hardware.md, "Simulated depth cameras: perception and sensor errors".
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ class CameraNoiseConfig:
 def corrupt_frame(depth_m: np.ndarray, seg: np.ndarray, k: CameraIntrinsics, cfg: CameraNoiseConfig,
                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Corrupted copies of ``depth_m`` (H, W) float32 metres (0 = invalid) and ``seg`` (H, W) int32 object
-    ids (0 = none) by ``cfg``, drawing from ``rng``."""
+    ids (0 = none) by ``cfg``, drawing from ``rng``; the inputs themselves when ``cfg`` is ideal."""
     if cfg.is_ideal:
         return depth_m, seg
     depth = _noisy_depth(depth_m, k, cfg, rng)
@@ -86,7 +86,7 @@ def _noisy_depth(depth_m: np.ndarray, k: CameraIntrinsics, cfg: CameraNoiseConfi
                  rng: np.random.Generator) -> np.ndarray:
     z = depth_m.astype(np.float32)
     valid = (z >= cfg.min_range_m) & (z <= cfg.max_range_m)
-    flat = valid.ravel()
+    flat = valid.reshape(-1)  # a view: a pixel dropped here is dropped from ``valid``
     edges = np.flatnonzero(_depth_edges(z, valid, cfg.edge_jump_m, cfg.edge_band_px).ravel())
     flat[edges[rng.random(len(edges), dtype=np.float32) < cfg.edge_dropout_prob]] = False
     n_drop = rng.binomial(flat.size, cfg.dropout_prob) if cfg.dropout_prob > 0 else 0  # sparse: no per-pixel draw

@@ -10,6 +10,7 @@ import numpy as np
 from .. import allegro
 from ..arm_reach import ArmReachConfig
 from ..control import CONTROL_HZ
+from ..errors import check_choice
 from ..geometry import Pose3D
 from ..interfaces.arm import ArmKind, ArmLimits, WorkspaceBounds
 from ..models.allegro_hand import HandModelConfig
@@ -112,8 +113,7 @@ class WorldConfig:
             )
         if len(self.home_hand_rad) != allegro.NUM_JOINTS:
             raise ValueError(f"WorldConfig.home_hand_rad needs {allegro.NUM_JOINTS} values")
-        if self.arm not in ARM_KINDS:
-            raise ValueError(f"WorldConfig.arm must be one of {list(ARM_KINDS)}, got {self.arm!r}")
+        check_choice(self.arm, ARM_KINDS, "WorldConfig.arm")
         if self.arm_ik_substeps is not None and self.arm_ik_substeps < 1:
             raise ValueError(f"WorldConfig.arm_ik_substeps must be >= 1, got {self.arm_ik_substeps}")
 

@@ -27,6 +27,7 @@ from ..types import (
     TactileFrame,
     TrackedObject,
     TrackerFrame,
+    clip_box,
 )
 from .camera_noise import CameraNoiseConfig, corrupt_frame
 from .render import SharedRenderer, depth_and_segmentation
@@ -243,6 +244,7 @@ class SimDepthCamera(_Stallable, DepthCamera):
         self.noise = noise or CameraNoiseConfig.ideal()
         """Depth and mask errors (:mod:`.camera_noise`); the default is the renderer's exact output."""
         self.rng = rng if rng is not None else np.random.default_rng([world.seed, 3, self._cam_id])
+        """The noise stream (seeded by the world's seed and the camera id unless given)."""
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
@@ -287,7 +289,7 @@ class SimDepthCamera(_Stallable, DepthCamera):
     def _render(self, color: bool = True, roi: PixelBox | None = None) -> DepthFrame:
         r, d = self._renderer, self.world.data
         if roi is not None:
-            roi = _clip_box(roi, self.width, self.height)
+            roi = clip_box(roi, self.width, self.height)
         if color:
             r.update_scene(d, self._cam_id)
             rgb = r.render().copy()
@@ -309,12 +311,6 @@ class SimDepthCamera(_Stallable, DepthCamera):
             full_d[v0:v1, u0:u1], full_s[v0:v1, u0:u1] = depth, seg
             depth, seg = full_d, full_s
         return DepthFrame(self.world.time, rgb, depth, self._intrinsics, self.camera_pose, seg, dict(self.labels))
-
-
-def _clip_box(roi: PixelBox, width: int, height: int) -> PixelBox:
-    """``roi`` inside the image (at least one pixel)."""
-    u0, v0 = min(max(int(roi[0]), 0), width - 1), min(max(int(roi[1]), 0), height - 1)
-    return u0, v0, min(max(int(roi[2]), u0 + 1), width), min(max(int(roi[3]), v0 + 1), height)
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, check_choice
 from ..interfaces.arm import ArmKind
-from ..rig import PERCEPTIONS, SENSOR_MODELS, Perception, Rig, SensorModel, check_choice
+from ..rig import PERCEPTIONS, SENSOR_MODELS, Perception, Rig, SensorModel
 from ..scene import Scene, load_scene, resolve_scene
 from .camera_noise import CameraNoiseConfig
 from .config import WorldConfig
@@ -62,22 +62,22 @@ def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, camer
         tactile=SimTactileSensor(world, sensors.tactile, rng=np.random.default_rng([seed, 1])),
         tracker=SimObjectTracker(world, sensors.tracker, rng=np.random.default_rng([seed, 2])),
         clock=SimClock(world),
-        cameras=_cameras(world, sensors.camera) if cameras else {},
+        cameras=sim_cameras(world, sensors.camera) if cameras else {},
         mode="sim",
         scene=world.scene,
         perception=perception,
     )
 
 
-def _cameras(world: SimWorld, noise: CameraNoiseConfig) -> dict[str, SimDepthCamera]:
-    """The world's depth cameras with ``noise``, each its own seeded stream; those of one resolution share
-    one renderer (one GL context)."""
+def sim_cameras(world: SimWorld, noise: CameraNoiseConfig) -> dict[str, SimDepthCamera]:
+    """The world's depth cameras with ``noise`` (each its own stream, seeded by the world's seed and its
+    camera id); those of one resolution share one renderer (one GL context)."""
     shared: dict[tuple[int, int], SharedRenderer] = {}
     out = {}
-    for k, name in enumerate(world.camera_names):
+    for name in world.camera_names:
         w, h = (int(v) for v in world.model.cam_resolution[world.model.camera(name).id])
         out[name] = SimDepthCamera(world, name, renderer=shared.setdefault((h, w), SharedRenderer(world.model, h, w)),
-                                   noise=noise, rng=np.random.default_rng([world.seed, 3, k]))
+                                   noise=noise)
     return out
 
 

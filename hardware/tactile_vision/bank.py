@@ -22,6 +22,7 @@ from typing import Literal, get_args
 import cv2
 import numpy as np
 
+from ..errors import check_choice
 from .process_bank import ProcessTactileBank
 from .processor import ProcessedFrame, TactileProcessor
 
@@ -76,8 +77,7 @@ def make_bank(processors: Sequence[TactileProcessor], workers: int | None = None
               parallel: Parallel = "threads") -> TactileBank | ProcessTactileBank:
     """The bank of ``processors``: ``workers`` threads (1: one finger after another in the caller) or
     worker processes (each owning some fingers' pipelines); None: one per core, at most one per finger."""
+    check_choice(parallel, get_args(Parallel), "parallel")
     if parallel == "threads":
         return TactileBank(processors, workers)
-    if parallel == "processes":
-        return ProcessTactileBank(processors, workers)
-    raise ValueError(f"parallel must be one of {list(get_args(Parallel))}, got {parallel!r}")
+    return ProcessTactileBank(processors, workers)

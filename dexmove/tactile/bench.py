@@ -11,10 +11,12 @@ by the sparse-LK pipeline and by the Farneback pipeline. Speed is measured on on
 * ``frames_per_s`` / ``farneback_frames_per_s`` - whole pipeline, frame in, reading out, per wall-clock
   second; ``frames_per_cpu_s`` per second of this process's CPU time (what the figure would be on an
   idle core; on a shared machine compare with ``load_avg_1min``);
-* ``four_finger_frames_per_s`` - frames per wall-clock second with four fingers processed side by side on
-  ``four_finger_threads`` threads (one per core, at most four), as the USB tactile driver does with
-  ``parallel: threads``; ``four_finger_processes_frames_per_s`` the same on ``four_finger_processes``
-  worker processes (``parallel: processes``). The figures to hold against 4 x 120 fps.
+* ``four_finger_frames_per_s`` - the headline: frames per wall-clock second of the four fingers processed
+  side by side the way the USB tactile driver does by default (``four_finger_parallel``: worker processes,
+  ``four_finger_processes`` of them, one per core, at most four), the figure to hold against 4 x 120 fps;
+  ``four_finger_processes_frames_per_s`` the same figure, ``four_finger_threads_frames_per_s`` on a pool of
+  ``four_finger_threads`` threads (``parallel: threads``), ``four_finger_serial_frames_per_s`` one finger
+  after another (``threads: 1``).
 """
 
 from __future__ import annotations
@@ -25,7 +27,14 @@ import time
 import cv2
 import numpy as np
 
-from hardware.tactile_vision import Parallel, ProcessorConfig, SensorModel, TactileProcessor, make_bank
+from hardware.tactile_vision import (
+    DEFAULT_PARALLEL,
+    Parallel,
+    ProcessorConfig,
+    SensorModel,
+    TactileProcessor,
+    make_bank,
+)
 
 from .calibration import calibrate_lut
 from .renderer import Indenter, Press, SensorRenderer
@@ -123,8 +132,9 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
             res[name] = (fps, rms, worst, g_off, g_all, n_off)
         lk, fb = res["lk"], res["farneback"]
         workers = min(4, os.cpu_count() or 1)  # one per core, at most one per finger
-        bank_fps = _bank_speed(lut, model, reference, images, seconds, workers)
-        proc_fps = _bank_speed(lut, model, reference, images, seconds, workers, "processes")
+        side_by_side = {way: _bank_speed(lut, model, reference, images, seconds, workers, way)
+                        for way in ("processes", "threads")}
+        serial_fps = _bank_speed(lut, model, reference, images, seconds / 2, 1, "threads")
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         return {
             "frames_per_s": round(lk[0][0], 1), "marker_err_px": round(lk[1], 4), "depth_err_mm": round(lk[3] * 1e3, 4),
@@ -133,8 +143,11 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
             "marker_err_max_px": round(lk[2], 4), "farneback_marker_err_max_px": round(fb[2], 4),
             "depth_err_all_mm": round(lk[4] * 1e3, 4), "presses": num_frames, "presses_between_markers": lk[5],
             "frames_per_cpu_s": round(lk[0][1], 1), "farneback_frames_per_cpu_s": round(fb[0][1], 1),
-            "four_finger_frames_per_s": round(bank_fps, 1), "four_finger_threads": workers,
-            "four_finger_processes_frames_per_s": round(proc_fps, 1), "four_finger_processes": workers,
+            "four_finger_frames_per_s": round(side_by_side[DEFAULT_PARALLEL], 1),
+            "four_finger_parallel": DEFAULT_PARALLEL,
+            "four_finger_processes_frames_per_s": round(side_by_side["processes"], 1), "four_finger_processes": workers,
+            "four_finger_threads_frames_per_s": round(side_by_side["threads"], 1), "four_finger_threads": workers,
+            "four_finger_serial_frames_per_s": round(serial_fps, 1),
             "load_avg_1min": round(load, 2), "threads": 1,
             "resolution": [model.config.width_px, model.config.height_px],
         }

@@ -5,7 +5,9 @@ Each fingertip is a monochrome OV9281 camera (640x480, 120 fps, single-channel M
 (V4L2 picks the size list per pixel format), and the size the camera actually delivers is checked.
 A finger's ``device`` may also be a video file, which is how the tests (and offline replays) drive the
 whole driver. Each finger's frames go through its own
-:class:`~hardware.tactile_vision.TactileProcessor` (the calibrated depth table is shared).
+:class:`~hardware.tactile_vision.TactileProcessor` (the calibrated depth table is shared); by default the
+four run side by side in worker processes, one per core (``parallel``, ``threads``; see
+:mod:`hardware.tactile_vision.bank`).
 
 Per-finger device mapping and settings live in a YAML file validated with pydantic::
 
@@ -42,6 +44,7 @@ from ..interfaces import TactileSensor
 from ..scene.yamlio import read_yaml_file
 from ..tactile_layout import TactileScales
 from ..tactile_vision import (
+    DEFAULT_PARALLEL,
     DepthLUT,
     ProcessedFrame,
     ProcessorConfig,
@@ -80,14 +83,14 @@ class TactileUSBConfig(BaseModel):
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"
     drift_rate: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="reference drift compensation (0 = off)")
-    threads: int | None = Field(1, ge=1, le=16, description="threads (or with parallel: processes, worker "
-                                                            "processes, at most four) processing the four fingers' "
-                                                            "frames side by side (1 thread: one after another; on a "
-                                                            "2-core machine two threads were slower, see dexmove "
-                                                            "bench tactile); null: one per core, at most four")
-    parallel: Literal["threads", "processes"] = Field("threads", description="run the fingers side by side on "
-                                                      "threads or on worker processes (which also run the Python "
-                                                      "glue side by side; about a second to start at connect)")
+    threads: int | None = Field(None, ge=1, le=16, description="how many worker processes (at most four; with "
+                                                               "parallel: threads, threads, where 1 = one finger after "
+                                                               "another in the caller) process the four fingers' frames "
+                                                               "side by side; null: one per core, at most four")
+    parallel: Literal["threads", "processes"] = Field(DEFAULT_PARALLEL, description="run the fingers side by side "
+                                                      "in worker processes (the default: they run the Python glue "
+                                                      "side by side too; about a second to start at connect) or "
+                                                      "on threads (see dexmove bench tactile)")
 
     @field_validator("fourcc")
     @classmethod

@@ -8,7 +8,7 @@ V, the per-finger :class:`TactileProcessor` and the banks that run the four side
 synthetic renderer, the calibration routine, the viewer and the benchmark.
 """
 
-from .bank import Parallel, TactileBank, make_bank
+from .bank import DEFAULT_PARALLEL, Parallel, TactileBank, make_bank
 from .depth import DepthConfig, DepthEstimator, DepthLUT, inpaint_normalized
 from .field import assemble_field, image_to_tangent_shear
 from .frames import BadFrameError, check_frame
@@ -19,7 +19,7 @@ from .sensor_model import SensorModel, SensorModelConfig
 from .tracking import FarnebackConfig, FarnebackTracker, LKConfig, SparseLKTracker
 
 __all__ = [
-    "BadFrameError", "Blobs", "DepthConfig", "DepthEstimator", "DepthLUT", "FarnebackConfig", "FarnebackTracker",
+    "BadFrameError", "Blobs", "DEFAULT_PARALLEL", "DepthConfig", "DepthEstimator", "DepthLUT", "FarnebackConfig", "FarnebackTracker",
     "LKConfig", "Parallel", "ProcessTactileBank", "ProcessedFrame", "ProcessorConfig", "SegmentationConfig", "SensorModel", "SensorModelConfig",
     "SparseLKTracker", "TactileBank", "TactileProcessor", "assemble_field", "check_frame", "image_to_tangent_shear",
     "inpaint_normalized", "make_bank", "match_to_layout", "segment_markers",

@@ -1,12 +1,14 @@
 """The four fingertips' pipelines side by side: :class:`TactileBank` processes one frame per finger at a
 time on a small thread pool.
 
-Most of a frame's work is OpenCV (Lucas-Kanade, box and Gaussian filters, resizing), which releases the
-GIL, so the fingers' frames can overlap; the numpy and Python glue between the calls does not. On the
-2-core development machine the glue wins: two threads processed 513 frames/s against 633 for one thread
-(idle machine). Worker processes (:class:`~.process_bank.ProcessTactileBank`, ``make_bank(...,
-parallel="processes")``) do run the glue side by side. Measure on the target machine with ``dexmove bench
-tactile`` (``four_finger_frames_per_s`` for each) before choosing (``TactileUSBConfig.parallel``).
+OpenCV (Lucas-Kanade, resizing, the integral image and the Gaussian) releases the GIL, but it is only
+about a quarter of a frame's CPU time; the numpy and Python glue between the calls holds it for the
+small arrays of 33 markers, so on the 2-core development machine two threads were no faster than one
+(docs/tactile.md). Worker processes (:class:`~.process_bank.ProcessTactileBank`, ``make_bank(...,
+parallel="processes")``) run the glue side by side too, and are what the USB driver uses by default
+(:data:`DEFAULT_PARALLEL`). Measure on the target machine with ``dexmove bench tactile``
+(``four_finger_processes_frames_per_s``, ``four_finger_threads_frames_per_s``,
+``four_finger_serial_frames_per_s``) before choosing (``TactileUSBConfig.parallel``).
 OpenCV's own threads are set to one per call while the bank runs its pool, so the two do not
 oversubscribe the cores. Results come back in finger order and are the same as processing the fingers
 one after another (each processor keeps its own state and is used by one thread at a time).
@@ -26,7 +28,7 @@ from ..errors import check_choice
 from .process_bank import ProcessTactileBank
 from .processor import ProcessedFrame, TactileProcessor
 
-__all__ = ["Parallel", "TactileBank", "make_bank"]
+__all__ = ["DEFAULT_PARALLEL", "Parallel", "TactileBank", "make_bank"]
 
 
 class TactileBank:
@@ -71,6 +73,11 @@ class TactileBank:
 
 Parallel = Literal["threads", "processes"]
 """How a bank runs the fingers side by side: a thread pool, or worker processes."""
+
+DEFAULT_PARALLEL: Parallel = "processes"
+"""How the USB tactile driver runs the four fingers unless its config says otherwise (``parallel``), with
+one worker per core (at most four): the fastest way on the 2-core development machine (``dexmove bench
+tactile``: ``four_finger_frames_per_s``; docs/tactile.md)."""
 
 
 def make_bank(processors: Sequence[TactileProcessor], workers: int | None = None,

@@ -101,6 +101,7 @@ class TactileProcessor:
         self.reference_px: np.ndarray = self.model.marker_px.copy()
         self.reference_found = np.zeros(NUM_MARKERS, dtype=bool)
         self._ref_contrast = np.ones(NUM_MARKERS)
+        self._min_contrast = self.config.min_contrast_ratio * self._ref_contrast
         self._unloaded = 0
 
     @property
@@ -125,6 +126,7 @@ class TactileProcessor:
         self._install_reference(acc)
         ref_bg = self.depth.reference_background
         self._ref_contrast = np.maximum(self._contrast(self._ref_shrunk, ref_bg, pos), 1.0)
+        self._min_contrast = self.config.min_contrast_ratio * self._ref_contrast
         self._unloaded = 0
         return found.copy()
 
@@ -146,23 +148,24 @@ class TactileProcessor:
         img = self.check(frame)
         cfg = self.config
         pts, ok = self.tracker.track(img)
+        disp = pts - self.reference_px
         ok &= self.reference_found
-        ok &= np.sum((pts - self.reference_px) ** 2, axis=1) <= cfg.max_displacement_px ** 2
+        ok &= np.einsum("ij,ij->i", disp, disp) <= cfg.max_displacement_px ** 2
         track_px = np.where(ok[:, None], pts, self.reference_px)
-        q = self.depth.image_to_map(track_px)
-        rel = self.depth.relative_difference(img, track_px, q)
+        q = self.depth.map_pixels(track_px)
+        qu, qv = q[:, 0], q[:, 1]
+        rel = self.depth.relative_difference(img, track_px, (qu, qv))
         # A tracked marker must still be visible: its contrast against the inpainted background.
-        contrast = self._current_contrast(q)
-        ok &= contrast >= cfg.min_contrast_ratio * self._ref_contrast
-        disp = np.where(ok[:, None], pts - self.reference_px, 0.0)
+        ok &= self._current_contrast((qu, qv)) >= self._min_contrast
+        disp[~ok] = 0.0
         G, peak_px = self.depth.peak(rel)
-        ind = self.depth.sample(rel, track_px, q)
-        ind = np.where(ind >= cfg.depth_deadband_m, ind, 0.0)
+        ind = self.depth.sample(rel, track_px, (qu, qv))
+        ind[ind < cfg.depth_deadband_m] = 0.0
         if G < cfg.depth_deadband_m:
             G = 0.0
         V = assemble_field(self.model, disp, ind, ok, cfg.scales)
         in_contact = G >= cfg.contact_threshold_m
-        contact = self.model.rays(peak_px[0], peak_px[1]) * self.model.config.radius_m if in_contact \
+        contact = self.model.ray(peak_px[0], peak_px[1]) * self.model.config.radius_m if in_contact \
             else np.full(3, np.nan)
         force = float(np.interp(G, self._force[:, 0], self._force[:, 1]))
         reading = TactileReading(field=V, depth_m=float(G), normal_force_n=force, in_contact=bool(in_contact),

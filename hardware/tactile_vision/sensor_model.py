@@ -23,6 +23,7 @@ is the full scale in that unit.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -111,6 +112,17 @@ class SensorModel:
         phi = np.arctan2(dv, du)
         d = np.stack([np.sin(alpha) * np.cos(phi), np.sin(alpha) * np.sin(phi), np.cos(alpha)], axis=-1)
         return d @ self.tilt.T
+
+    def ray(self, u: float, v: float) -> np.ndarray:
+        """One pixel -> its unit direction (3,) in the fingertip frame: :meth:`rays` for a single pixel,
+        in scalar arithmetic (a twentieth of the numpy calls, for the per-frame contact point)."""
+        cx, cy = self.principal_point
+        du, dv = float(u) - cx, float(v) - cy
+        rho = math.hypot(du, dv)
+        alpha = rho / self.focal_px
+        sa = math.sin(alpha)
+        cp, sp = (du / rho, dv / rho) if rho > 0 else (1.0, 0.0)  # arctan2(0, 0) = 0: phi = 0 at the centre
+        return self.tilt @ np.array([sa * cp, sa * sp, math.cos(alpha)])
 
     def polar_of_pixels(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Polar angle (rad) about the sensor axis of pixels (u, v)."""

@@ -50,3 +50,10 @@ def test_config_rejects_bad_values():
         SensorModelConfig(fov_rad=0.0)
     with pytest.raises(ValueError, match="too small"):
         SensorModel(SensorModelConfig(width_px=8))
+
+
+def test_one_pixel_ray_is_the_rays_of_that_pixel(model):
+    cx, cy = model.principal_point
+    for u, v in [(cx, cy), (cx + 0.3, cy), (12.5, 400.25), (630.0, 5.0), (cx, 2.0)]:
+        np.testing.assert_allclose(model.ray(u, v), model.rays(u, v), atol=1e-12)
+    assert np.linalg.norm(model.ray(100.0, 100.0)) == pytest.approx(1.0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import yaml
@@ -17,7 +19,7 @@ from hardware.drivers.tactile_usb import (
     load_tactile_config,
 )
 from hardware.errors import ConfigError, DeviceError, StaleSensorError
-from hardware.tactile_vision import BadFrameError
+from hardware.tactile_vision import BadFrameError, ProcessTactileBank
 
 N_REF = 4
 
@@ -56,6 +58,9 @@ class FakeClock:
 def test_reads_four_fingers_from_video_files(sensor_dir):
     cfg, base = load_tactile_config(sensor_dir / "tactile.yaml")
     with USBTactileSensor(cfg, base_dir=base) as sensor:
+        # by default the four fingers run side by side in worker processes, one per core (at most four)
+        assert isinstance(sensor.bank, ProcessTactileBank)
+        assert sensor.bank.workers == min(4, os.cpu_count() or 1)
         frame = sensor.read()
         assert len(frame.fingers) == 4 and frame.field.shape == (4, 33, 4)
         depth = frame.depth_m

@@ -319,6 +319,10 @@ class WatchedTracker(_Watched, ObjectTracker):
     def object_names(self) -> tuple[str, ...]:
         return self.inner.object_names
 
+    @property
+    def viewpoints_m(self) -> np.ndarray:
+        return self.inner.viewpoints_m
+
     def _connect(self) -> None:
         self.inner.connect()
 

@@ -77,15 +77,35 @@ class ObjectReading:
 class Observer:
     """The one sensing path of the skills: every read goes through the sensors' stale-data watchdogs and
     NaN checks. :meth:`read` returns a whole :class:`Observation` (and unwraps the object's yaw across
-    calls); :meth:`read_object`, :meth:`read_tactile` and :meth:`read_hand` read one sensor each."""
+    calls); :meth:`read_object`, :meth:`read_tactile` and :meth:`read_hand` read one sensor each.
+
+    While the tracker has lost the object (a marker hidden by the hand), :meth:`read` *dead-reckons* its
+    pose: as long as a finger touches it, the object is taken to move with the wrist (the pushes do not
+    slip, by design), so its last seen planar pose follows the wrist's planar motion; without contact it
+    stays where it was seen. ``object_lost`` stays True on such frames, so checks that must see the object
+    (success, the lost time-out) still know."""
 
     def __init__(self, rig: Rig, object_name: str):
         self.rig = rig
         self.object_name = object_name
         self._last_yaw: float | None = None
+        self._estimate: Pose2D | None = None
+        """The object's planar pose: the tracked one, or its dead-reckoned continuation while lost."""
+        self._wrist: Pose2D | None = None
+        """The wrist's planar pose (x, y, yaw of its x axis) at the previous :meth:`read`."""
 
     def reset(self) -> None:
         self._last_yaw = None
+        self._estimate = self._wrist = None
+
+    def _dead_reckoned(self, obj: ObjectReading, wrist: Pose2D, in_contact: bool) -> Pose2D:
+        """The tracked pose, or while lost the last estimate moved with the wrist when in contact."""
+        prev_wrist, self._wrist = self._wrist, wrist
+        if not obj.lost or self._estimate is None:
+            self._estimate = obj.pose
+        elif in_contact and prev_wrist is not None:
+            self._estimate = wrist.compose(prev_wrist.inverse()).compose(self._estimate)
+        return self._estimate
 
     def read_object(self) -> ObjectReading:
         """The tracked object (through the tracker's stale-data watchdog); SensorDataError on a non-finite pose."""
@@ -122,7 +142,9 @@ class Observer:
         hand = self.read_hand()
         tactile = self.read_tactile()
         obj = self.read_object()
-        yaw = obj.pose.yaw
+        wrist = arm.wrist_pose.to_pose2d()
+        pose = self._dead_reckoned(obj, wrist, bool(np.any(tactile.in_contact)))
+        yaw = pose.yaw
         if self._last_yaw is not None:
             yaw = self._last_yaw + wrap_angle(yaw - self._last_yaw)
         self._last_yaw = yaw
@@ -135,7 +157,7 @@ class Observer:
             wrist_pos=arm.wrist_pose.position.astype(np.float32),
             wrist_rot6d=mat_to_rot6d(arm.wrist_pose.rotation).astype(np.float32),
             wrist_quat=arm.wrist_pose.quat.copy(),
-            obj_pose=np.array([obj.pose.x, obj.pose.y, yaw], dtype=np.float32),
+            obj_pose=np.array([pose.x, pose.y, yaw], dtype=np.float32),
             obj_tilt_rad=obj.tilt_rad,
             contact_pos=contact.astype(np.float32),
             in_contact=tactile.in_contact.astype(bool),

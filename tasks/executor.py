@@ -34,10 +34,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
-from skills import CancelToken, Skill, SkillEvent, SkillResult
+from skills import Cancelled, CancelToken, Skill, SkillContext, SkillEvent, SkillResult
+from skills.motion import lift_wrist, step_aside
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
 from .goals import SceneState
@@ -79,6 +81,14 @@ class ExecutorConfig:
     disturbed_deg: float = 10.0
     toppled_deg: float = 30.0
     """An object tilted more than this (deg) after a move has toppled."""
+    look_aside_m: float = 0.2
+    """After a move that leaves an object unseen, the hand lifts (``look_lift_m``), moves this far aside
+    from it and looks again
+    (:meth:`TaskExecutor.look`); still unseen, it has toppled (or left the table)."""
+    look_lift_m: float = 0.08
+    """... first lifting the hand this far (m), clear of the objects."""
+    look_wait_s: float = 0.5
+    """How long the tracker gets to see such an object again once the hand is aside."""
     success_rule: SuccessRule = "paper"
     park_tolerance_m: float = 0.03
     """A park or via move only needs to end this close (m) to its spot."""
@@ -195,6 +205,28 @@ class TaskExecutor:
             obj = frame[n]
             out[n] = Seen(obj.pose2d, math.degrees(obj.pose.tilt), bool(obj.lost))
         return out
+
+    def look(self) -> dict[str, Seen]:
+        """Every scene object as the tracker sees it after a move: when one the watch still counts (not
+        toppled) is lost, the hand moves aside from it (a lifted hand can hide a marker from every camera)
+        and the tracker gets ``look_wait_s`` to see it again."""
+        seen = self.seen()
+        toppled = self._watch.toppled if self._watch is not None else {}
+        lost = [n for n, s in seen.items() if s.lost and n not in toppled]
+        if not lost or self.cancel.cancelled:
+            return seen
+        ctx = SkillContext("look", self.rig, None, self.cancel)
+        try:
+            lift_wrist(self.rig, ctx, self.config.look_lift_m)  # clear of the objects before moving sideways
+            step_aside(self.rig, ctx, seen[lost[0]].pose.xy, self.config.look_aside_m)
+            t_end = self.rig.clock.now() + self.config.look_wait_s
+            while any(seen[n].lost for n in lost) and self.rig.clock.now() < t_end:
+                self.rig.clock.sleep(CONTROL_PERIOD_S)
+                ctx.step()
+                seen = self.seen()
+        except Cancelled:
+            pass
+        return self.seen()
 
     def poses(self) -> dict[str, Pose2D]:
         """Tracked planar poses of every scene object (m, rad)."""
@@ -405,7 +437,7 @@ class TaskExecutor:
             res: SkillResult = skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
-        after = self.seen()
+        after = self.look()
         final = after[name].pose
         pos_err, yaw_err = goal.errors(final)
         w = self._watch

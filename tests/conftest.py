@@ -56,11 +56,11 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 @pytest.fixture()
 def sim():
-    """A connected simulated rig on the built-in scene, without cameras: ``(world, rig)``. The rig is closed
-    (and so stopped) when the test ends."""
+    """A connected simulated rig on the built-in scene, without cameras and with the exact tracker:
+    ``(world, rig)``. The rig is closed (and so stopped) when the test ends."""
     from hardware.sim import SimRigSettings, build_sim_rig
 
-    world, rig = build_sim_rig(SimRigSettings(perception="model"))
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker="exact"))
     with rig:
         yield world, rig
 

@@ -169,9 +169,11 @@ def tactile(
         return
     console.print(f"sparse LK: {res['frames_per_s']:.0f} frames/s ({res['frames_per_cpu_s']:.0f} per CPU-s), marker "
                   f"error {res['marker_err_px']:.3f} px RMS, depth error {res['depth_err_mm']:.3f} mm RMS")
-    console.print(f"four fingers side by side on {res['four_finger_threads']} threads: "
-                  f"{res['four_finger_frames_per_s']:.0f} frames/s, on {res['four_finger_processes']} processes: "
-                  f"{res['four_finger_processes_frames_per_s']:.0f} frames/s (four sensors at 120 fps need 480)")
+    console.print(f"four fingers side by side ({res['four_finger_parallel']}, the driver's default): "
+                  f"{res['four_finger_frames_per_s']:.0f} frames/s; on {res['four_finger_threads']} threads "
+                  f"{res['four_finger_threads_frames_per_s']:.0f}, on {res['four_finger_processes']} processes "
+                  f"{res['four_finger_processes_frames_per_s']:.0f}, one after another "
+                  f"{res['four_finger_serial_frames_per_s']:.0f} (four sensors at 120 fps need 480)")
     console.print(f"Farneback: {res['farneback_frames_per_s']:.0f} frames/s, marker error "
                   f"{res['farneback_marker_err_px']:.3f} px RMS (load average {res['load_avg_1min']})")
 
@@ -311,6 +313,38 @@ def perception_bench(
                       f"{r['capture_s']:.3f} s, cloud {r['cloud_s']:.3f} s ({r['points_before_sampling']} points "
                       "before sampling)")
     console.print(f"perception: {res['perception_ms']:.0f} ms a call (median over the objects)")
+
+
+@app.command("tracker")
+@run_cli
+def tracker_bench(
+    poses: Annotated[int, typer.Option(help="Seeded hand poses over the objects (the first: home).")] = 24,
+    seed: Annotated[int, typer.Option(help="Seed of the hand poses and the model's errors.")] = 0,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """The simulated ArUco tracker model against the real ArUco driver on rendered markers, the hand in the way.
+
+    Both see the built-in scene with the model's markers (textured for the driver) from the three cameras;
+    reported: how often they agree on which objects are lost, their pose errors, the time of a read.
+
+    Examples:
+      dexmove bench tracker --poses 48 --json
+    """
+    from ..benchmarks.tracker import (
+        bench_tracker,  # lazy: only this command needs it (`dexmove --help` stays fast)
+    )
+
+    with working(f"tracking with the model and the driver over {poses} hand poses"):
+        res = bench_tracker(poses, seed)
+    if json_out:
+        print_json(res)
+        return
+    console.print(f"lost/seen agree on {100 * res['agreement']:.1f} % of {res['objects']} objects x {poses} poses "
+                  f"(model only {res['model_only']}, driver only {res['driver_only']}); seen: model "
+                  f"{100 * res['model_seen_rate']:.0f} %, driver {100 * res['driver_seen_rate']:.0f} %")
+    console.print(f"errors (RMS): model {res['model_pos_rms_mm']} mm / {res['model_yaw_rms_deg']} deg, driver "
+                  f"{res['driver_pos_rms_mm']} mm / {res['driver_yaw_rms_deg']} deg; a read: model "
+                  f"{res['model_ms']} ms, driver {res['driver_ms']} ms")
 
 
 @app.command("tasks")

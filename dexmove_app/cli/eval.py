@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import typer
 from rich.markdown import Markdown
@@ -22,6 +22,8 @@ from skills.move_goal import SuccessRule
 from ._common import RAY_HELP, PerceptionOpt, console, err_console, log_command_start, print_json, run_cli
 
 __all__ = ["app"]
+
+TrackerChoice = Literal["auto", "aruco", "markerless", "exact"]
 
 app = typer.Typer(invoke_without_command=True)  # help: eval_cmd's docstring (a help= here would hide its examples)
 
@@ -65,7 +67,12 @@ def eval_cmd(
     perception: PerceptionOpt = "camera",
     sensors: Annotated[Sensors, typer.Option(help="Camera perception: realistic (RealSense-like depth noise, missing "
                                                   "pixels, quantisation, mask errors) or ideal (the renderer's exact "
-                                                  "depth and masks).")] = "realistic",
+                                                  "depth and masks); also the tracker's (see --tracker).")] = "realistic",
+    tracker: Annotated[TrackerChoice, typer.Option(help="How the object tracker measures: aruco (markers seen by "
+                                                        "the three cameras, hidden by the hand and arm; pose noise), "
+                                                        "markerless (enough of the object in view), exact (the "
+                                                        "simulator state); auto: aruco with realistic sensors, "
+                                                        "exact with ideal ones.")] = "auto",
 ) -> None:
     """Run seeded trials of a method and print the success rate, Wilson 95 % interval and mean time.
 
@@ -104,11 +111,11 @@ def eval_cmd(
                      objects=_objects(objects),
                      trial=TrialConfig(clutter=clutter, reach_m=IN_REACH_M if in_reach else None), success_rule=rule,
                      method_options={} if timeout_s is None else {"timeout_s": timeout_s}, arm=arm,
-                     perception=perception, sensors=sensors)
+                     perception=perception, sensors=sensors, tracker=None if tracker == "auto" else tracker)
     log_command_start(seed=seed, config=cfg)
     n_objects = len(cfg.objects) if cfg.objects else len(load_scene_arg(cfg.scene_arg).objects)
     err_console.print(f"{trials} trials per object x {n_objects} objects = {trials * n_objects} trials "
-                      f"({method}, {workers} worker{'s' if workers != 1 else ''}, {_perceived(cfg.perception, cfg.sensors_run)})")
+                      f"({method}, {workers} worker{'s' if workers != 1 else ''}, {_perceived(cfg.perception, cfg.sensors_run, cfg.tracker_run)})")
     report = run_eval(cfg, workers=workers, out=out, progress=progress, video_dir=video, rerun=rerun,
                       only_failures=only_failures, ray=ray)
     for path in report.get("recordings", {}).get("videos", []):
@@ -125,11 +132,11 @@ def _pct(v: float | None) -> str:
     return "-" if v is None else f"{100 * v:.1f}%"
 
 
-def _perceived(perception: str, sensors: str | None) -> str:
+def _perceived(perception: str, sensors: str | None, tracker: str | None) -> str:
     """How the skill saw the objects, for the start line and a report's title."""
-    if perception == "camera":
-        return f"camera perception, {sensors or 'ideal'} sensors"
-    return "model clouds: privileged perception"
+    seen = f"camera perception, {sensors or 'ideal'} sensors" if perception == "camera" else \
+        "model clouds: privileged perception"
+    return f"{seen}, {tracker or 'exact'} tracker"
 
 
 def _print_report(report: dict[str, Any]) -> None:
@@ -137,7 +144,7 @@ def _print_report(report: dict[str, Any]) -> None:
     where = f"friction {report['friction']}" if report["friction"] else f"scene {report['scene']}"
     table = Table(title=f"{report['method']} on {where}, seed {report['seed']}, {report['trials_per_object']} "
                         f"trials per object ({report['success_rule']} rule, "
-                        f"{_perceived(report.get('perception', 'model'), report.get('sensors'))})")
+                        f"{_perceived(report.get('perception', 'model'), report.get('sensors'), report.get('tracker'))})")
     for col in ("object", "success", "95% CI", "mean time (s)"):
         table.add_column(col)
     for name, cell in report["per_object"].items():

@@ -45,7 +45,7 @@ from hardware.interfaces.arm import ArmKind
 from hardware.rig import PERCEPTIONS, SENSOR_MODELS, Perception
 from hardware.scene import CylinderObject, Scene
 from hardware.scene.loader import FRICTION_SCENES, Friction
-from hardware.sim import SensorModel, SimRigSettings, build_sim_rig
+from hardware.sim import SensorModel, SimRigSettings, TrackerModel, build_sim_rig, tracker_model_for
 from hardware.sim.arm_servo import ArmWatch
 from skills.move_goal import MoveGoal, SuccessRule, is_success
 
@@ -132,7 +132,11 @@ class EvalConfig:
     """The skill's object clouds from the three depth cameras (as on the robot) or, privileged, from the
     scene ``model`` (:data:`hardware.rig.Perception`)."""
     sensors: SensorModel = "realistic"
-    """The depth cameras' errors (:data:`hardware.rig.SensorModel`; no cameras run under ``model`` perception)."""
+    """The depth cameras' errors (:data:`hardware.rig.SensorModel`; no cameras run under ``model`` perception)
+    and, unless ``tracker`` is given, the object tracker's."""
+    tracker: TrackerModel | None = None
+    """How the object tracker measures (:data:`hardware.sim.TrackerModel`); None: as the sensors (ArUco
+    markers seen by the cameras with realistic sensors, the exact state with ideal ones)."""
 
     def __post_init__(self) -> None:
         check_choice(self.friction, sorted(FRICTION_SCENES), "friction")
@@ -140,6 +144,7 @@ class EvalConfig:
             raise ConfigError(f"trials must be >= 1, got {self.trials}")
         check_choice(self.perception, PERCEPTIONS, "perception")
         check_choice(self.sensors, SENSOR_MODELS, "sensors")
+        tracker_model_for(self.sensors, self.tracker)  # checks the choice
         if self.success_rule not in ("paper", "corn"):
             raise ConfigError(f"success_rule must be 'paper' or 'corn', got {self.success_rule!r}")
 
@@ -147,6 +152,11 @@ class EvalConfig:
     def sensors_run(self) -> SensorModel | None:
         """The camera errors the trials ran with; None under ``model`` perception (no cameras)."""
         return self.sensors if self.perception == "camera" else None
+
+    @property
+    def tracker_run(self) -> TrackerModel:
+        """The tracker model the trials ran with (:func:`hardware.sim.tracker_model_for`)."""
+        return tracker_model_for(self.sensors, self.tracker)
 
     @property
     def scene_arg(self) -> str:
@@ -160,6 +170,9 @@ class EvalConfig:
         d["objects"] = list(self.objects) if self.objects else None
         if d["arm"] == "floating":
             del d["arm"]
+        d["tracker"] = self.tracker_run
+        if d["tracker"] == "exact":  # files written before the tracker models
+            del d["tracker"]
         if d["perception"] == "model":  # files written before camera perception became the default; no cameras
             del d["perception"], d["sensors"]
         if d["trial"]["reach_m"] is None:
@@ -183,6 +196,7 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
     scene = scene or load_scene_arg(cfg.scene_arg)
     method = get_method(cfg.method)
     settings = SimRigSettings(seed=trial.sim_seed, perception=cfg.perception, sensors=cfg.sensors,
+                              tracker=cfg.tracker_run,
                               tactile_noise_std=cfg.tactile_noise_std,
                               tracker_position_noise_m=cfg.tracker_position_noise_m,
                               tracker_yaw_noise_rad=cfg.tracker_yaw_noise_rad,
@@ -241,7 +255,7 @@ def run_trial(trial: TrialSpec, cfg: EvalConfig, backend: SkillBackend | None = 
         "self_collision": self_collision, "self_collision_pairs": collided[:4], "sim_time_s": round(duration, 3),
         "control_steps": steps[0], "wall_s": round(time.perf_counter() - wall0, 3),
         "metrics": {k: v for k, v in metrics.items() if isinstance(v, bool | int | float | str) or v is None},
-        "arm": cfg.arm, "perception": cfg.perception, "sensors": cfg.sensors_run,
+        "arm": cfg.arm, "perception": cfg.perception, "sensors": cfg.sensors_run, "tracker": cfg.tracker_run,
     }
     if world.arm_servo is not None:
         record.update(arm_watch.summary(), arm_reach_clamps=rig.arm.reach.clamps)
@@ -311,7 +325,7 @@ def run_eval(cfg: EvalConfig, backend: SkillBackend | None = None, workers: int 
         "method": cfg.method, "skill": method.skill, "scene": scene.name, "friction": cfg.friction if cfg.scene is None
         else None, "seed": cfg.seed, "trials_per_object": cfg.trials, "success_rule": cfg.success_rule,
         "clutter": cfg.trial.clutter, "arm": cfg.arm, "perception": cfg.perception,
-        "sensors": cfg.sensors_run, "resumed_trials": len(trials) - len(todo),
+        "sensors": cfg.sensors_run, "tracker": cfg.tracker_run, "resumed_trials": len(trials) - len(todo),
     }
     report.update(summarize(records))
     if recording is not None:

@@ -42,6 +42,7 @@ from hardware.rig import PERCEPTIONS, Perception
 from hardware.scene import Scene
 from hardware.scene.loader import FRICTION_SCENES
 from hardware.scene.variants import ShimConfig, uneven_scene
+from hardware.sim import TRACKER_MODELS, TrackerModel
 from skills.move_goal import SuccessRule
 
 from ..rig import load_scene_arg
@@ -73,10 +74,6 @@ class SuiteConfig:
     success_rule: SuccessRule = "paper"
     timeout_s: float | None = None
     """Overrides every method's time-out (s); None: each skill's own."""
-    markerless_position_noise_m: float = 0.005
-    markerless_yaw_noise_rad: float = 0.035
-    markerless_dropout_prob: float = 0.1
-    """The emulated markerless tracker (robustness): per-read noise and the probability a read is lost."""
     shims: ShimConfig = field(default_factory=ShimConfig)
     tafonet: str | None = None
     """TaFo-Net checkpoint directory for Table 4's force-prediction error; None: the error is unavailable."""
@@ -93,11 +90,6 @@ class SuiteConfig:
         check_choice(self.perception, PERCEPTIONS, "SuiteConfig.perception")
         if self.timeout_s is not None and not self.timeout_s > 0:
             raise ConfigError(f"SuiteConfig.timeout_s must be > 0, got {self.timeout_s}")
-        for name in ("markerless_position_noise_m", "markerless_yaw_noise_rad"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"SuiteConfig.{name} must be >= 0, got {getattr(self, name)}")
-        if not 0 <= self.markerless_dropout_prob <= 1:
-            raise ConfigError(f"SuiteConfig.markerless_dropout_prob must be in [0, 1], got {self.markerless_dropout_prob}")
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -129,8 +121,13 @@ class RunSpec:
     """Which objects get the left-over trials when ``trials`` is not a multiple of the objects
     (:func:`~.trials.split_trials`)."""
     perception: Perception = "camera"
+    tracker: TrackerModel | None = None
+    """How the object tracker measures (:data:`hardware.sim.TrackerModel`); None: ArUco markers (the
+    realistic sensors' tracker)."""
 
     def __post_init__(self) -> None:
+        if self.tracker is not None:
+            check_choice(self.tracker, TRACKER_MODELS, "RunSpec.tracker")
         if self.surface not in ("flat", "uneven"):
             raise ConfigError(f"RunSpec.surface must be 'flat' or 'uneven', got {self.surface!r}")
         check_choice(self.friction, sorted(FRICTION_SCENES), "RunSpec.friction")
@@ -141,6 +138,9 @@ class RunSpec:
         d["shims"] = d["shims"] if self.surface == "uneven" else None
         if d["perception"] == "model":  # runs made before camera perception became the default resume
             del d["perception"]
+        d["tracker"] = self.eval_config().tracker_run
+        if d["tracker"] == "exact":  # runs made before the tracker models resume
+            del d["tracker"]
         d["method_spec"] = get_method(self.method).to_dict()
         return d
 
@@ -158,7 +158,7 @@ class RunSpec:
             method_options={} if self.timeout_s is None else {"timeout_s": self.timeout_s},
             tactile_noise_std=self.tactile_noise_std, tracker_position_noise_m=self.tracker_position_noise_m,
             tracker_yaw_noise_rad=self.tracker_yaw_noise_rad, tracker_dropout_prob=self.tracker_dropout_prob,
-            perception=self.perception)
+            perception=self.perception, tracker=self.tracker)
 
     def make_trials(self, scene: Scene) -> list[TrialSpec]:
         """The run's trials, drawn on the bare table (shims never change the trials)."""

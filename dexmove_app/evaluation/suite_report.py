@@ -17,7 +17,7 @@ from typing import Any
 
 from . import paper_numbers as P
 from .stats import wilson_interval
-from .suite_tables import DISTANCE_BINS_M, NOISE_SIGMAS, YAW_BINS_DEG, _bin_label
+from .suite_tables import DISTANCE_BINS_M, NOISE_SIGMAS, POSE_ESTIMATES, YAW_BINS_DEG, _bin_label
 
 __all__ = ["compare", "find_cells", "render_markdown", "write_report"]
 
@@ -250,12 +250,14 @@ def _section_robustness(result: dict[str, Any]) -> list[str]:
     headline = result.get("config", {}).get("perception", "model")
     other = "model" if headline == "camera" else "camera"
     for study, conds, title in (("uneven_surface", ("flat", "uneven"), "Uneven surface (loose shims under the object)"),
-                                ("pose_estimates", ("exact", "markerless"), "Noisy, dropping pose estimates"),
+                                ("pose_estimates", POSE_ESTIMATES, "Pose estimates: ArUco markers, a markerless "
+                                                                   "tracker, the exact state"),
                                 ("perception", (headline, other), "Perception: the depth cameras' fused clouds and "
                                                                   "the exact scene-model clouds")):
         objects = _objects(result, "robustness", study=study)
         if not objects:
             continue
+        conds = tuple(c for c in conds if find_cells(result, "robustness", study=study, condition=c)) or conds
         out += [f"### {title}", ""]
         header = ["method", "condition", *objects]
         rows, notes, pairs = [], [], []
@@ -265,14 +267,15 @@ def _section_robustness(result: dict[str, Any]) -> list[str]:
                 rows.append([f"**{m}**", cond, *[fmt_success(cells[o]) for o in objects]])
                 if study == "pose_estimates" and cond == "markerless" and m == "dexmove":
                     pairs += [(o, compare(cells[o], P.MARKERLESS.get(o))) for o in objects]
-            base, var = ([_one(result, "robustness", study=study, condition=c, method=m, object=o) for o in objects]
-                         for c in conds)
-            rb, rv = _rate(base), _rate(var)
-            if rb is not None and rv is not None:
-                tb, tv = _mean_time(base), _mean_time(var)
-                times = f"; mean time of the successes {tb:.1f} -> {tv:.1f} s" if tb and tv else ""
-                notes.append(f"- {m}: {conds[1]} - {conds[0]} = {rv - rb:+.1f} points ({rb:.1f} -> {rv:.1f} %) over "
-                             f"{', '.join(objects)}{times}.")
+            base = [_one(result, "robustness", study=study, condition=conds[0], method=m, object=o) for o in objects]
+            for c in conds[1:]:
+                var = [_one(result, "robustness", study=study, condition=c, method=m, object=o) for o in objects]
+                rb, rv = _rate(base), _rate(var)
+                if rb is not None and rv is not None:
+                    tb, tv = _mean_time(base), _mean_time(var)
+                    times = f"; mean time of the successes {tb:.1f} -> {tv:.1f} s" if tb and tv else ""
+                    notes.append(f"- {m}: {c} - {conds[0]} = {rv - rb:+.1f} points ({rb:.1f} -> {rv:.1f} %) over "
+                                 f"{', '.join(objects)}{times}.")
         if study == "pose_estimates":
             rows.append(["DexMove (paper, FoundationPose)", "markerless",
                          *[f"{P.MARKERLESS[o]:.1f}" if o in P.MARKERLESS else "-" for o in objects]])
@@ -285,10 +288,16 @@ def _section_robustness(result: dict[str, Any]) -> list[str]:
                        f"other tables ran with {headline} perception.")
         else:
             cfg = result.get("config", {})
-            out.append(f"- Emulated tracker: position noise {cfg.get('markerless_position_noise_m')} m, yaw noise "
-                       f"{cfg.get('markerless_yaw_noise_rad')} rad per read, a read lost with probability "
-                       f"{cfg.get('markerless_dropout_prob')}. The paper's markerless tracker is FoundationPose on "
-                       "one camera, where hand occlusion hurts small objects; ours is independent of occlusion.")
+            if "markerless_dropout_prob" in cfg:  # a suite run before the tracker models
+                out.append(f"- Emulated tracker: position noise {cfg.get('markerless_position_noise_m')} m, yaw noise "
+                           f"{cfg.get('markerless_yaw_noise_rad')} rad per read, a read lost with probability "
+                           f"{cfg.get('markerless_dropout_prob')}, independent of occlusion.")
+            else:
+                out.append("- aruco: markers on the objects seen by the three cameras, lost while the hand, the arm "
+                           "or another object hides them (ray-cast from the views), pose noise from corner errors "
+                           "and camera calibration; markerless: a pose while enough of the object is in view, "
+                           "3 mm / 1.5 deg noise; exact: the simulator state (`hardware/sim/tracker_model.py`). "
+                           "The paper's markerless tracker is FoundationPose on one camera.")
             if pairs:
                 out.append("- **Agreement (dexmove, markerless).** " + _tally(pairs))
         out.append("")

@@ -6,7 +6,7 @@
 | ``table2`` | distance 5-15 / 15-30 / 30-45 cm x method, Fric. A, all objects | Tab. 2, mean time of successes |
 | ``table3`` | object x method (ablations and ``dexmove``), Fric. A | Tab. 3, success |
 | ``table4`` | tactile noise sigma x {book, large can}, ``dexmove``; TaFo-Net force MSE offline | Tab. 4 |
-| ``robustness`` | {flat, uneven} x {book, large can, lego}; {exact, markerless tracker} x objects | Sec. 5.3 |
+| ``robustness`` | {flat, uneven} x {book, large can, lego}; {aruco, markerless, exact tracker} x objects; {camera, model perception} x objects | Sec. 5.3 |
 
 Trials of a cell are drawn with yaw change 0-90 deg and distance 5-45 cm (issue 6) unless the cell is a
 bin of one of them. ``SuiteConfig.methods`` / ``objects`` replace every table's own lists.
@@ -18,6 +18,7 @@ from typing import Any
 
 from hardware.errors import ConfigError
 from hardware.rig import PERCEPTIONS
+from hardware.sim import TrackerModel
 
 from .backend import SkillBackend
 from .suite import SUITE_TABLES, Cell, RunSpec, SuiteConfig, run_cells
@@ -32,6 +33,8 @@ NOISE_SIGMAS: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2, 0.4)
 ALL_OBJECTS = ("lego", "keyboard", "mouse", "book", "large can", "small can")
 TABLE4_OBJECTS = ("book", "large can")
 UNEVEN_OBJECTS = ("book", "large can", "lego")
+POSE_ESTIMATES: tuple[TrackerModel, ...] = ("aruco", "markerless", "exact")
+"""The robustness study's trackers: the headline's ArUco markers first, a markerless tracker, the exact state."""
 DEFAULT_METHODS: dict[str, tuple[str, ...]] = {
     "table1": ("dexmove", "open_loop", "single_contact_push"),
     "table2": ("dexmove", "single_contact_push"),
@@ -92,14 +95,10 @@ def build_cells(table: str, cfg: SuiteConfig) -> list[Cell]:
                     run = RunSpec(m, (o,), cfg.trials, surface=surface, shims=cfg.shims if surface == "uneven" else None,
                                   **common)
                     cells.append(Cell(table, (("study", "uneven_surface"), ("condition", surface), ("object", o)), run))
-        for tracker in ("exact", "markerless"):
-            noisy = tracker == "markerless"
+        for tracker in POSE_ESTIMATES:  # the headline's (ArUco) first; its cells share the headline's runs
             for o in objs(ALL_OBJECTS):
                 for m in methods:
-                    run = RunSpec(m, (o,), cfg.trials, **common,
-                                  tracker_position_noise_m=cfg.markerless_position_noise_m if noisy else 0.0,
-                                  tracker_yaw_noise_rad=cfg.markerless_yaw_noise_rad if noisy else 0.0,
-                                  tracker_dropout_prob=cfg.markerless_dropout_prob if noisy else 0.0)
+                    run = RunSpec(m, (o,), cfg.trials, **common, tracker=tracker)
                     cells.append(Cell(table, (("study", "pose_estimates"), ("condition", tracker), ("object", o)), run))
         for seen in (cfg.perception, *(p for p in PERCEPTIONS if p != cfg.perception)):  # the headline's first
             for o in objs(ALL_OBJECTS):

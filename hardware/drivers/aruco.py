@@ -128,6 +128,11 @@ class ArucoTracker(ObjectTracker):
     def object_names(self) -> tuple[str, ...]:
         return tuple(self.config.objects)
 
+    @property
+    def viewpoints_m(self) -> np.ndarray:
+        """The cameras' positions (K, 3), table frame."""
+        return np.array([c.camera_pose.position for c in self.cameras]).reshape(-1, 3)
+
     def _now(self) -> float:
         return self.clock.now() if self.clock is not None else time.monotonic()
 
@@ -163,10 +168,14 @@ class ArucoTracker(ObjectTracker):
                                                         flags=cv2.SOLVEPNP_IPPE_SQUARE)
             cands = []
             for i in range(n):
+                if not (np.all(np.isfinite(rvecs[i])) and np.all(np.isfinite(tvecs[i]))):
+                    continue  # a degenerate square (grazing or tiny): PnP gives NaN, no pose
                 T_cam_marker = _pose_from_rvec(rvecs[i], tvecs[i])
                 T_obj = T_table_cam.compose(T_cam_marker).compose(spec.pose_in_object.inverse())
                 tilt = math.acos(min(1.0, max(-1.0, float(T_obj.rotation[2, 2]))))
                 cands.append((tilt if self.config.planar else float(np.ravel(errs)[i]), float(np.ravel(errs)[i]), T_obj, T_cam_marker))
+            if not cands:
+                continue
             _, err, T_obj, T_cam_marker = min(cands, key=lambda t: t[0])
             if self.config.planar and obj in self.config.rest_heights_m:
                 T_obj = self._on_rest_plane(T_obj, T_cam_marker, T_table_cam, spec, self.config.rest_heights_m[obj])

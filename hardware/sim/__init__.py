@@ -20,16 +20,28 @@ from .devices import (  # noqa: E402
     SimTactileSensor,
     TrackerNoiseConfig,
 )
-from .factory import SensorModel, SimRigSettings, build_sim, build_sim_rig, make_sim_rig, sim_cameras  # noqa: E402
+from .factory import (  # noqa: E402
+    SensorModel,
+    SimRigSettings,
+    build_sim,
+    build_sim_rig,
+    make_sim_rig,
+    sim_cameras,
+    tracker_model_for,
+)
 from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
+from .tracker_model import TRACKER_MODELS, ArucoModelConfig, MarkerlessModelConfig, TrackerModel  # noqa: E402
 from .view import ViewCamera  # noqa: E402
 from .world import ContactInfo, SimWorld  # noqa: E402
 
 __all__ = [
+    "TRACKER_MODELS",
+    "ArucoModelConfig",
     "CameraNoiseConfig",
     "CameraSpec",
     "ContactInfo",
     "HandModelConfig",
+    "MarkerlessModelConfig",
     "SensorModel",
     "SimArm",
     "SimClock",
@@ -42,6 +54,7 @@ __all__ = [
     "SimTactileSensor",
     "SimWorld",
     "TactileModelConfig",
+    "TrackerModel",
     "TrackerNoiseConfig",
     "ViewCamera",
     "WorldConfig",
@@ -50,4 +63,5 @@ __all__ = [
     "default_cameras",
     "make_sim_rig",
     "sim_cameras",
+    "tracker_model_for",
 ]

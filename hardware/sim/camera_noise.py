@@ -10,14 +10,19 @@ The renderer's depth and segmentation are exact; a RealSense D435 and a mask pro
 3. **Missing pixels at depth edges**: within ``edge_band_px`` of a jump of more than ``edge_jump_m``
    between neighbouring pixels, a pixel is invalid with probability ``edge_dropout_prob`` (stereo
    occlusion shadows and the flying pixels the depth filters remove); elsewhere with ``dropout_prob``.
-4. **Quantisation** to ``depth_unit_m`` (the D435's default depth unit, 1 mm).
-5. **Mask errors** of the object masks (the segmentation channel that stands in for the mask source):
+4. **Dark surfaces**: an object whose colour's relative luminance L is below ``dark_luminance`` loses each
+   of its pixels with probability ``dark_dropout_prob * (1 - L / dark_luminance)`` (little of the IR
+   pattern comes back from black plastic).
+5. **Quantisation** to ``depth_unit_m`` (the D435's default depth unit, 1 mm).
+6. **Mask errors** of the object masks (the segmentation channel that stands in for the mask source):
    every object's boundary moved in or out by up to ``mask_boundary_px`` (seeded per object and
    capture), an object missed in a view with probability ``mask_miss_prob``, and two objects closer than
    ``mask_merge_px`` in the image merged into one mask with probability ``mask_merge_prob``.
 
-Not modelled: dark and shiny surfaces (the scenes carry no material reflectance), spatially correlated
-noise, colour exposure and white balance. Sources and figures: docs/hardware.md, "Simulated depth cameras: perception and sensor errors".
+Colour frames (:func:`corrupt_color`) get a white balance per camera (each channel's gain drawn once,
+``white_balance_sigma``) and an exposure per capture (a common gain, ``exposure_sigma``).
+
+Not modelled: shiny surfaces (the scenes carry no material reflectance) and spatially correlated noise. Sources and figures: docs/hardware.md, "Simulated depth cameras: perception and sensor errors".
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..types import CameraIntrinsics
 
-__all__ = ["CameraNoiseConfig", "corrupt_frame"]
+__all__ = ["CameraNoiseConfig", "corrupt_color", "corrupt_frame"]
 
 
 @dataclass(frozen=True)
@@ -50,12 +55,24 @@ class CameraNoiseConfig:
     mask_miss_prob: float = 0.03
     mask_merge_px: int = 3
     mask_merge_prob: float = 0.5
+    dark_luminance: float = 0.2
+    """Objects with a colour of lower relative luminance (0 black .. 1 white) lose depth pixels."""
+    dark_dropout_prob: float = 0.3
+    """Share of a black object's pixels without depth (it falls linearly to 0 at ``dark_luminance``)."""
+    exposure_sigma: float = 0.05
+    """Relative RMS of the colour frames' common gain, per capture (auto-exposure hunting)."""
+    white_balance_sigma: float = 0.03
+    """Relative RMS of each colour channel's gain, drawn once per camera."""
 
     def __post_init__(self) -> None:
         for name in ("min_range_m", "baseline_m", "subpixel", "edge_jump_m", "depth_unit_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"CameraNoiseConfig.{name} must be >= 0, got {getattr(self, name)}")
-        for name in ("edge_dropout_prob", "dropout_prob", "mask_miss_prob", "mask_merge_prob"):
+        for name in ("exposure_sigma", "white_balance_sigma"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"CameraNoiseConfig.{name} must be >= 0, got {getattr(self, name)}")
+        for name in ("edge_dropout_prob", "dropout_prob", "mask_miss_prob", "mask_merge_prob", "dark_luminance",
+                     "dark_dropout_prob"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ConfigError(f"CameraNoiseConfig.{name} must be in [0, 1], got {getattr(self, name)}")
         if self.max_range_m <= self.min_range_m or min(self.edge_band_px, self.mask_boundary_px, self.mask_merge_px) < 0:
@@ -65,7 +82,8 @@ class CameraNoiseConfig:
     def ideal(cls) -> CameraNoiseConfig:
         """The renderer's exact depth and segmentation (what every figure before issue 26 saw)."""
         return cls(min_range_m=0.0, max_range_m=1e9, subpixel=0.0, edge_dropout_prob=0.0, dropout_prob=0.0,
-                   depth_unit_m=0.0, mask_boundary_px=0, mask_miss_prob=0.0, mask_merge_prob=0.0)
+                   depth_unit_m=0.0, mask_boundary_px=0, mask_miss_prob=0.0, mask_merge_prob=0.0,
+                   dark_dropout_prob=0.0, exposure_sigma=0.0, white_balance_sigma=0.0)
 
     @property
     def is_ideal(self) -> bool:
@@ -73,13 +91,46 @@ class CameraNoiseConfig:
 
 
 def corrupt_frame(depth_m: np.ndarray, seg: np.ndarray, k: CameraIntrinsics, cfg: CameraNoiseConfig,
-                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+                  rng: np.random.Generator, luminance: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Corrupted copies of ``depth_m`` (H, W) float32 metres (0 = invalid) and ``seg`` (H, W) int32 object
-    ids (0 = none) by ``cfg``, drawing from ``rng``; the inputs themselves when ``cfg`` is ideal."""
+    ids (0 = none) by ``cfg``, drawing from ``rng``; the inputs themselves when ``cfg`` is ideal.
+    ``luminance`` (K + 1,): each id's colour luminance in [0, 1] (index 0, the background, unused); None:
+    no dark surfaces."""
     if cfg.is_ideal:
         return depth_m, seg
     depth = _noisy_depth(depth_m, k, cfg, rng)
+    if luminance is not None and cfg.dark_dropout_prob > 0:
+        depth = _dark_holes(depth, seg, luminance, cfg, rng)
     return depth, _noisy_masks(seg, cfg, rng)
+
+
+def relative_luminance(rgb: np.ndarray) -> np.ndarray:
+    """Relative luminance (..., ) in [0, 1] of linear RGB colours (..., 3) in [0, 1] (ITU-R BT.709 weights)."""
+    return np.asarray(rgb, dtype=float)[..., :3] @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def _dark_holes(depth: np.ndarray, seg: np.ndarray, luminance: np.ndarray, cfg: CameraNoiseConfig,
+                rng: np.random.Generator) -> np.ndarray:
+    """``depth`` with the pixels of dark objects dropped (see the module docstring)."""
+    p = cfg.dark_dropout_prob * np.clip(1.0 - np.asarray(luminance, dtype=np.float32) / cfg.dark_luminance, 0.0, 1.0)
+    p[0] = 0.0
+    if not p.any():
+        return depth
+    ids = np.flatnonzero(p[np.clip(seg.ravel(), 0, len(p) - 1)] > 0)
+    drop = ids[rng.random(len(ids), dtype=np.float32) < p[seg.ravel()[ids]]]
+    out = depth.copy()
+    out.reshape(-1)[drop] = 0.0
+    return out
+
+
+def corrupt_color(rgb: np.ndarray, white_balance: np.ndarray, cfg: CameraNoiseConfig,
+                  rng: np.random.Generator) -> np.ndarray:
+    """``rgb`` (H, W, 3) uint8 through the camera's channel gains ``white_balance`` (3,) and one exposure
+    gain drawn from ``rng``; the input itself when there are none."""
+    if cfg.exposure_sigma == 0 and cfg.white_balance_sigma == 0:
+        return rgb
+    gain = white_balance * max(0.0, 1.0 + float(rng.normal(0.0, cfg.exposure_sigma)))
+    return np.clip(np.rint(rgb.astype(np.float32) * gain.astype(np.float32)), 0, 255).astype(np.uint8)
 
 
 def _noisy_depth(depth_m: np.ndarray, k: CameraIntrinsics, cfg: CameraNoiseConfig,

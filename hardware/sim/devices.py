@@ -7,7 +7,6 @@ interfaces runs unchanged, and deterministically, in simulation.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -15,7 +14,7 @@ import mujoco
 import numpy as np
 
 from ..arm_reach import ArmReach
-from ..errors import DeviceError
+from ..errors import DeviceError, check_choice
 from ..geometry import Pose3D, axis_angle_to_quat, quat_mul
 from ..interfaces import Arm, Clock, DepthCamera, Hand, ObjectTracker, TactileSensor
 from ..types import (
@@ -29,12 +28,18 @@ from ..types import (
     TrackerFrame,
     clip_box,
 )
-from .camera_noise import CameraNoiseConfig, corrupt_frame
+from .camera_noise import CameraNoiseConfig, corrupt_color, corrupt_frame, relative_luminance
 from .render import SharedRenderer, depth_and_segmentation
 from .tactile_model import SimTactileModel, TactileModelConfig
+from .tracker_model import (
+    TRACKER_MODELS,
+    ArucoModel,
+    ArucoModelConfig,
+    MarkerlessModel,
+    MarkerlessModelConfig,
+    TrackerModel,
+)
 from .world import SimWorld
-
-_MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 
 
 class SimClock(Clock):
@@ -165,7 +170,9 @@ class SimTactileSensor(_Stallable, TactileSensor):
 
 @dataclass(frozen=True)
 class TrackerNoiseConfig:
-    """Noise of the simulated object tracker (a markerless tracker's behaviour when non-zero)."""
+    """How the simulated object tracker measures (:data:`~.tracker_model.TrackerModel`: ``exact`` reads the
+    simulator state; ``aruco`` and ``markerless`` see the objects from the world's cameras, occlusion
+    included, :mod:`.tracker_model`), plus optional white noise and random dropouts on top."""
 
     position_noise_m: float = 0.0
     yaw_noise_rad: float = 0.0
@@ -173,6 +180,12 @@ class TrackerNoiseConfig:
     """Probability per read that an object's pose is not measured (``lost=True``, last pose kept)."""
     lost_below_z_m: float = -0.05
     """Objects whose origin falls below this height (off the table) are lost."""
+    model: TrackerModel = "exact"
+    aruco: ArucoModelConfig = field(default_factory=ArucoModelConfig)
+    markerless: MarkerlessModelConfig = field(default_factory=MarkerlessModelConfig)
+
+    def __post_init__(self) -> None:
+        check_choice(self.model, TRACKER_MODELS, "TrackerNoiseConfig.model")
 
 
 class SimObjectTracker(_Stallable, ObjectTracker):
@@ -185,27 +198,49 @@ class SimObjectTracker(_Stallable, ObjectTracker):
         self.config = config or TrackerNoiseConfig()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._last: dict[str, TrackedObject] = {}
+        self._measured_at: tuple[float, bytes] | None = None
+        self._model = None
+        if self.config.model == "aruco":
+            self._model = ArucoModel(world, self.config.aruco, self.rng)
+        elif self.config.model == "markerless":
+            self._model = MarkerlessModel(world, self.config.markerless, self.rng)
 
     @property
     def object_names(self) -> tuple[str, ...]:
         return self.world.object_names
 
+    @property
+    def viewpoints_m(self) -> np.ndarray:
+        """The world's camera positions (K, 3) for the camera-based models; none for ``exact``."""
+        if self._model is None:
+            return np.zeros((0, 3))
+        return np.array([self.world.camera_pose(c).position for c in self.world.camera_names]).reshape(-1, 3)
+
     def _connect(self) -> None:
         self._last = {}
 
     def read(self) -> TrackerFrame:
+        """The poses at the world's current time: reads at the same time get the same frame (one measurement
+        per instant, as a tracker publishing at its camera rate)."""
         self.require_connected()
+        state = (self.world.time, self.world.data.qpos.tobytes())  # a pose set by hand is a new instant too
+        if self._last_frame is not None and state == self._measured_at and self.world.time >= self._stall_until_s:
+            return self._last_frame
+        self._measured_at = state
         return self._deliver(self._measure)
 
     def _measure(self) -> TrackerFrame:
         cfg, now = self.config, self.world.time
+        true = self.world.object_poses()
+        seen = self._model.measure(true) if self._model is not None else true
         out = {}
         for name in self.world.object_names:
-            pose = self.world.object_pose(name)
+            pose = seen[name]
             dropped = cfg.dropout_prob > 0 and self.rng.random() < cfg.dropout_prob
-            if dropped or pose.position[2] < cfg.lost_below_z_m:
+            if pose is None or dropped or true[name].position[2] < cfg.lost_below_z_m:
                 prev = self._last.get(name)
-                last_pose, last_seen = (prev.pose, prev.last_seen_s) if prev else (pose, float("nan"))
+                never = pose if pose is not None else Pose3D.identity()  # as the ArUco driver: never seen
+                last_pose, last_seen = (prev.pose, prev.last_seen_s) if prev else (never, float("nan"))
                 out[name] = TrackedObject(name, last_pose, True, last_seen)
                 continue
             if cfg.position_noise_m > 0 or cfg.yaw_noise_rad > 0:
@@ -230,11 +265,8 @@ class SimDepthCamera(_Stallable, DepthCamera):
         m = world.model
         self._cam_id = int(m.camera(camera).id)
         self.camera = camera
-        self.width, self.height = (int(v) for v in m.cam_resolution[self._cam_id])
-        fovy = math.radians(float(m.cam_fovy[self._cam_id]))
-        f = 0.5 * self.height / math.tan(0.5 * fovy)
-        self._intrinsics = CameraIntrinsics(self.width, self.height, f, f, (self.width - 1) / 2.0,
-                                            (self.height - 1) / 2.0)
+        self._intrinsics = world.camera_intrinsics(camera)
+        self.width, self.height = self._intrinsics.width, self._intrinsics.height
         self._shared = renderer or SharedRenderer(m, self.height, self.width)
         if (self._shared.model, self._shared.height, self._shared.width) != (m, self.height, self.width):
             raise DeviceError(f"camera {self.name!r}: the shared renderer is for another model or resolution "
@@ -245,6 +277,12 @@ class SimDepthCamera(_Stallable, DepthCamera):
         """Depth and mask errors (:mod:`.camera_noise`); the default is the renderer's exact output."""
         self.rng = rng if rng is not None else np.random.default_rng([world.seed, 3, self._cam_id])
         """The noise stream (seeded by the world's seed and the camera id unless given)."""
+        self.white_balance = 1.0 + np.random.default_rng([world.seed, 4, self._cam_id]).normal(
+            0.0, self.noise.white_balance_sigma, 3)
+        """This camera's colour channel gains (3,), drawn once (their own stream: the depth noise is unchanged)."""
+        self._luminance = np.concatenate(
+            [[1.0], [relative_luminance(world.scene.object(n).rgba()) for n in world.object_names]])
+        """Each segmentation id's colour luminance (K + 1,), for the dark-surface holes."""
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
@@ -252,9 +290,7 @@ class SimDepthCamera(_Stallable, DepthCamera):
 
     @property
     def camera_pose(self) -> Pose3D:
-        d = self.world.data
-        R = d.cam_xmat[self._cam_id].reshape(3, 3) @ _MJ_TO_CV
-        return Pose3D.from_rotation(R, d.cam_xpos[self._cam_id].copy())
+        return self.world.camera_pose(self.camera)
 
     @property
     def has_segmentation(self) -> bool:
@@ -284,7 +320,7 @@ class SimDepthCamera(_Stallable, DepthCamera):
         if self.world.time < self._stall_until_s and self._last_frame is not None:
             return self._deliver(self._render).color  # the old frame, or StaleSensorError
         self._renderer.update_scene(self.world.data, self._cam_id)
-        return self._renderer.render().copy()
+        return corrupt_color(self._renderer.render().copy(), self.white_balance, self.noise, self.rng)
 
     def _render(self, color: bool = True, roi: PixelBox | None = None) -> DepthFrame:
         r, d = self._renderer, self.world.data
@@ -292,7 +328,7 @@ class SimDepthCamera(_Stallable, DepthCamera):
             roi = clip_box(roi, self.width, self.height)
         if color:
             r.update_scene(d, self._cam_id)
-            rgb = r.render().copy()
+            rgb = corrupt_color(r.render().copy(), self.white_balance, self.noise, self.rng)
         else:
             rgb = np.zeros((self.height, self.width, 3), np.uint8)
         r.update_scene(d, self._cam_id)
@@ -303,7 +339,7 @@ class SimDepthCamera(_Stallable, DepthCamera):
         seg = np.zeros(ids.shape, dtype=np.int32)
         is_geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         seg[is_geom] = self.world.geom_object_index[ids[is_geom]]
-        depth, seg = corrupt_frame(depth, seg, self._intrinsics, self.noise, self.rng)
+        depth, seg = corrupt_frame(depth, seg, self._intrinsics, self.noise, self.rng, self._luminance)
         if roi is not None:  # the box in a full-size frame, the rest invalid
             u0, v0, u1, v1 = roi
             full_d = np.zeros((self.height, self.width), np.float32)

@@ -24,6 +24,7 @@ from .devices import (
 )
 from .render import SharedRenderer
 from .tactile_model import TactileModelConfig
+from .tracker_model import TRACKER_MODELS, TrackerModel
 from .world import SimWorld
 
 
@@ -43,9 +44,22 @@ class SimRigSettings:
     tracker_yaw_noise_rad: float = 0.0
     tracker_dropout_prob: float = 0.0
     sensors: SensorModel = "realistic"
-    """The depth cameras' errors (:data:`SensorModel`)."""
+    """The depth cameras' errors (:data:`SensorModel`), and the tracker's unless ``tracker`` is given."""
+    tracker: TrackerModel | None = None
+    """How the object tracker measures (:data:`~.tracker_model.TrackerModel`); None: :func:`tracker_model_for`
+    the sensors (ArUco markers with realistic sensors, the exact state with ideal ones)."""
     arm: ArmKind = "floating"
     """What carries the hand (see :data:`hardware.sim.config.ArmKind`)."""
+
+
+def tracker_model_for(sensors: SensorModel, tracker: TrackerModel | None = None) -> TrackerModel:
+    """The tracker model a simulated rig runs: ``tracker`` when given, else ``aruco`` with realistic sensors
+    and ``exact`` with ideal ones."""
+    if tracker is not None:
+        check_choice(tracker, TRACKER_MODELS, "tracker")
+        return tracker
+    check_choice(sensors, SENSOR_MODELS, "sensors")
+    return "aruco" if sensors == "realistic" else "exact"
 
 
 def make_sim_rig(world: SimWorld, sensors: SimSensorsConfig | None = None, cameras: bool = True,
@@ -97,13 +111,16 @@ def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = 
             raise ConfigError(f"SimRigSettings.{field_name} must be >= 0, got {getattr(settings, field_name)}")
     if not 0 <= settings.tracker_dropout_prob <= 1:
         raise ConfigError(f"SimRigSettings.tracker_dropout_prob must be in [0, 1], got {settings.tracker_dropout_prob}")
+    check_choice(settings.sensors, SENSOR_MODELS, "SimRigSettings.sensors")
+    if settings.tracker is not None:
+        check_choice(settings.tracker, TRACKER_MODELS, "SimRigSettings.tracker")
     sensors = SimSensorsConfig(
         tactile=TactileModelConfig(noise_std=settings.tactile_noise_std),
         tracker=TrackerNoiseConfig(settings.tracker_position_noise_m, settings.tracker_yaw_noise_rad,
-                                   settings.tracker_dropout_prob),
+                                   settings.tracker_dropout_prob,
+                                   model=tracker_model_for(settings.sensors, settings.tracker)),
         camera=CameraNoiseConfig() if settings.sensors == "realistic" else CameraNoiseConfig.ideal(),
     )
-    check_choice(settings.sensors, SENSOR_MODELS, "SimRigSettings.sensors")
     check_choice(settings.perception, PERCEPTIONS, "SimRigSettings.perception")
     cameras = settings.perception == "camera" if settings.cameras is None else settings.cameras
     return build_sim(scene, WorldConfig(arm=settings.arm), sensors=sensors, seed=settings.seed,

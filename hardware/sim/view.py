@@ -19,13 +19,9 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError, DeviceError
-from .world import SimWorld
+from .world import MJ_TO_CV, SimWorld
 
 __all__ = ["ViewCamera"]
-
-_MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
-"""MuJoCo's camera frame (x right, y up, looking along -z) to OpenCV's optical frame (x right, y down, +z)."""
-
 
 class ViewCamera:
     """Colour frames of the world camera ``camera`` at ``width`` x ``height`` pixels (default: its own
@@ -64,7 +60,7 @@ class ViewCamera:
         """Pixels (N, 2) float (u, v) of table-frame points (N, 3) m, and (N,) whether each lies in front of
         the camera."""
         d = self.world.data
-        R = d.cam_xmat[self._cam_id].reshape(3, 3) @ _MJ_TO_CV  # columns: the optical axes in the table frame
+        R = d.cam_xmat[self._cam_id].reshape(3, 3) @ MJ_TO_CV  # columns: the optical axes in the table frame
         p = (np.asarray(points_m, float).reshape(-1, 3) - d.cam_xpos[self._cam_id]) @ R
         z = p[:, 2]
         front = z > 1e-6

@@ -20,12 +20,16 @@ from ..interfaces.arm import ArmLimits
 from ..models.allegro_hand import DIP_SITES, TIP_GEOMS, TIP_SITES
 from ..models.fr3_kinematics import VELOCITY_LIMIT_RAD_S
 from ..models.tree import body_descendants
+from ..types import CameraIntrinsics
 from .arm_servo import ArmServoState, Fr3Servo
 from .builder import apply_com_offsets, build_world_spec
 from .config import WorldConfig, object_body_name
 
 if TYPE_CHECKING:
     from ..scene import Scene
+
+MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
+"""MuJoCo's camera frame (x right, y up, looking along -z) to OpenCV's optical frame (x right, y down, +z)."""
 
 
 @dataclass(frozen=True)
@@ -143,6 +147,21 @@ class SimWorld:
         )
         self.camera_names: tuple[str, ...] = tuple(m.camera(i).name for i in range(m.ncam))
         self.reset(seed)
+
+    # ------------------------------------------------------------------ cameras
+    def camera_intrinsics(self, camera: str) -> CameraIntrinsics:
+        """Pinhole intrinsics (px) of the world camera ``camera`` at its own resolution (square pixels)."""
+        m = self.model
+        cam_id = int(m.camera(camera).id)
+        width, height = (int(v) for v in m.cam_resolution[cam_id])
+        f = 0.5 * height / math.tan(0.5 * math.radians(float(m.cam_fovy[cam_id])))
+        return CameraIntrinsics(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
+
+    def camera_pose(self, camera: str) -> Pose3D:
+        """T_table_camera of the world camera ``camera`` (OpenCV optical frame: x right, y down, z forward)."""
+        cam_id = int(self.model.camera(camera).id)
+        R = self.data.cam_xmat[cam_id].reshape(3, 3) @ MJ_TO_CV
+        return Pose3D.from_rotation(R, self.data.cam_xpos[cam_id].copy())
 
     # ------------------------------------------------------------------ time
     @property

@@ -59,9 +59,11 @@ def check_slip(s: PushState, obs: Observation, cfg: MoveConfig, now_s: float) ->
 
 
 def check_object_lost(s: PushState, obs: Observation, cfg: MoveConfig, now_s: float) -> PushOutcome | None:
-    """The tracker has not seen the object for ``object_lost_s`` (the last pose is used until then)."""
+    """The tracker has not seen the object for ``object_lost_contact_s`` while a finger touches it (its
+    dead-reckoned pose is used until then), or for ``object_lost_s`` without contact (the last pose)."""
     s.lost_s = s.lost_s + CONTROL_PERIOD_S if obs.object_lost else 0.0
-    return "object_lost" if s.lost_s >= cfg.object_lost_s else None
+    limit_s = cfg.object_lost_contact_s if obs.in_contact.any() else cfg.object_lost_s
+    return "object_lost" if s.lost_s >= limit_s else None
 
 
 def check_tilt(s: PushState, obs: Observation, cfg: MoveConfig, now_s: float) -> PushOutcome | None:

@@ -43,9 +43,10 @@ class MoveConfig:
     finger touches, at most this far. 0 disables it."""
     guarded_step_m: float = 0.005
     """Step of the guarded approach."""
-    guarded_stop_moved_m: float = 0.002
+    guarded_stop_moved_m: float = 0.006
     """The guarded approach also stops once the tracked object has moved this far from where it was when
-    the approach began (a fingertip touching it with the rigid shell, outside the gel, reports no contact).
+    the approach began (a fingertip touching it with the rigid shell, outside the gel, reports no contact);
+    above the tracker's noise, camera biases included (ArUco: about 2 mm).
     inf: tactile contact only."""
     min_tip_height_m: float = 0.004
     """Lowest fingertip height above the table a contact candidate may ask for (checked with a 6 cm
@@ -77,6 +78,14 @@ class MoveConfig:
     there. inf disables it."""
     object_lost_s: float = 0.5
     """The skill goes on with the last tracked pose through dropouts up to this long, then stops."""
+    object_lost_contact_s: float = 1.5
+    """While a finger touches the object the push goes on this long with its dead-reckoned pose (it moves
+    with the wrist, :class:`~skills.observation.Observer`) before it stops; the hand then lifts off, which
+    uncovers the markers, and contact is re-established."""
+    uncover_m: float = 0.2
+    """When the tracker cannot see the object with the hand lifted (a top marker under the hand), the wrist
+    moves this far aside from where the object was last seen (:func:`skills.motion.step_aside`) and looks
+    again."""
     max_slip_m: float = 0.04
     """Slip detector: the wrist travelling this far within ``slip_window_s`` while the object moves less
     than ``slip_follow_ratio`` of it (translation plus 0.1 m per radian of turn) ends the push."""

@@ -27,9 +27,9 @@ from hardware.geometry import Pose2D
 from hardware.rig import Rig
 
 from ..base import Skill, SkillContext, SkillResult, register_skill
-from ..motion import lift_wrist, settle
+from ..motion import lift_wrist, settle, step_aside
 from ..move_goal import MoveGoal, check_move_goal, is_success, tolerance
-from ..observation import Observer, PoseAverage, SensorDataError
+from ..observation import Observation, Observer, PoseAverage, SensorDataError
 from .config import MoveConfig
 from .contact import ContactStep
 from .hand_safety import HandSafety
@@ -103,13 +103,12 @@ class MoveObjectToPose(Skill[MoveGoal]):
         """Perceive the start pose (waiting out a short dropout) and plan the swing detour."""
         cfg = self.config
         ctx.phase("perceive")
-        obs = observer.read()
-        t_wait = rig.clock.now() + cfg.object_lost_s
-        while obs.object_lost and rig.clock.now() < t_wait:  # a dropped estimate: wait for the next one
-            rig.clock.sleep(CONTROL_PERIOD_S)
-            obs = observer.read()
+        obs = self._wait_seen(rig, ctx, observer)
+        if obs.object_lost:  # e.g. right under the hand's rest pose: lift it and move it aside to look
+            lift_wrist(rig, ctx, cfg.approach_clearance_m)
+            obs = self._uncover(rig, ctx, observer)
         if obs.object_lost:
-            raise SensorDataError(f"the tracker cannot see {name!r}")
+            raise SensorDataError(f"the tracker cannot see {name!r}, not even with the hand lifted and moved aside")
         run = RunState(start=obs.obj_pose2d, goal=goal, t0=rig.clock.now())
         tol = tolerance(run.start, goal.pose, cfg.success_rule)
         ctx.emit("info", start=[run.start.x, run.start.y, run.start.yaw], target=[goal.x, goal.y, goal.yaw],
@@ -176,9 +175,46 @@ class MoveObjectToPose(Skill[MoveGoal]):
             ctx.emit("warning", message=f"{outcome}: recovering ({run.recoveries}/{cfg.max_recoveries})")
             if outcome != "tilting":
                 lift_wrist(rig, ctx, cfg.approach_clearance_m)
+            if outcome == "object_lost" and not self._found_again(rig, ctx, observer):
+                run.reason = "object_lost"
+                return False
             return True
         run.reason = outcome
         return False
+
+    def _wait_seen(self, rig: Rig, ctx: SkillContext, observer: Observer) -> Observation:
+        """Read until the tracker sees the object (a dropout, a hidden marker), for at most ``object_lost_s``;
+        the last reading."""
+        t_wait = rig.clock.now() + self.config.object_lost_s
+        obs = observer.read()
+        while obs.object_lost and rig.clock.now() < t_wait:
+            rig.clock.sleep(CONTROL_PERIOD_S)
+            ctx.step()
+            obs = observer.read()
+        return obs
+
+    def _found_again(self, rig: Rig, ctx: SkillContext, observer: Observer) -> bool:
+        """After the hand lifted off an object the tracker had lost: whether the tracker sees it again
+        (:meth:`_uncover`) standing upright."""
+        obs = self._uncover(rig, ctx, observer)
+        if obs.object_lost:
+            ctx.emit("warning", message=f"the tracker still cannot see {observer.object_name!r} with the hand "
+                     "lifted and moved aside")
+            return False
+        return math.degrees(obs.obj_tilt_rad) <= self.config.topple_tilt_deg
+
+    def _uncover(self, rig: Rig, ctx: SkillContext, observer: Observer) -> Observation:
+        """With the hand lifted: let the object settle and wait for the tracker to see it; if it does not, move
+        the hand aside (``uncover_m`` from where it was last seen; a hovering hand hides a top marker) and wait
+        again. The last reading."""
+        cfg = self.config
+        settle(rig, ctx, cfg.settle_s)
+        obs = self._wait_seen(rig, ctx, observer)
+        if obs.object_lost:
+            ctx.emit("info", message=f"the tracker cannot see {observer.object_name!r}: moving the hand aside")
+            step_aside(rig, ctx, obs.obj_pose[:2], cfg.uncover_m)
+            obs = self._wait_seen(rig, ctx, observer)
+        return obs
 
     def _verify(self, rig: Rig, ctx: SkillContext, observer: Observer) -> Pose2D:
         """Release (lift the hand clear), let the object settle, and measure its pose as the mean of
@@ -186,13 +222,13 @@ class MoveObjectToPose(Skill[MoveGoal]):
         cfg = self.config
         ctx.phase("verify")
         lift_wrist(rig, ctx, cfg.approach_clearance_m, timeout_s=2.0)
-        settle(rig, ctx, cfg.settle_s)
+        last = self._uncover(rig, ctx, observer)  # the tracker must see it: a hovering hand can hide it
         frames = max(1, cfg.verify_frames)
         poses = PoseAverage(frames)
-        for i in range(frames):
-            if i:
-                rig.clock.sleep(CONTROL_PERIOD_S)
-                ctx.step()
+        poses.push(last)
+        for _ in range(frames - 1):
+            rig.clock.sleep(CONTROL_PERIOD_S)
+            ctx.step()
             last = observer.read()
             poses.push(last)
         return poses.mean(require_latest=False) or last.obj_pose2d

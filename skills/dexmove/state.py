@@ -24,8 +24,9 @@ PushOutcome = Literal["success", "slipped", "object_lost", "toppled", "tilting",
 ContactOutcome = Literal["ok", "none", "tilting"]
 """How establishing contact ended: in contact (or as close as the guarded approach got), no feasible
 contact pose, or the descent tipped the object (the hand came down on it)."""
-RECOVERABLE: tuple[PushOutcome, ...] = ("lost_contact", "stalled", "slipped", "tilting")
-"""Outcomes after which the skill lifts off and re-establishes contact (within ``max_recoveries``)."""
+RECOVERABLE: tuple[PushOutcome, ...] = ("lost_contact", "stalled", "slipped", "tilting", "object_lost")
+"""Outcomes after which the skill lifts off and re-establishes contact (within ``max_recoveries``); after
+``object_lost`` only once the lifted hand has uncovered the object."""
 
 
 @dataclass

@@ -17,6 +17,7 @@ from hardware.scene.polygon import outside_distance, polygon_centroid
 from hardware.scene.schema import ObjectBase
 
 from ..base import Skill, SkillContext, SkillResult, register_skill
+from ..motion import step_aside
 from ..move_goal import MoveGoal, Tolerance, check_move_goal, is_success, pose_errors, tolerance
 from ..observation import ObjectReading, Observer
 from .config import (
@@ -37,6 +38,8 @@ stroke budget spent, the time-out, the tracker lost the object, or it toppled.""
 FAILED_WHATEVER_THE_POSE: tuple[Outcome, ...] = ("object_lost",)
 """Outcomes that fail even when the last known pose happens to satisfy the success rule."""
 BACK_OFF_M = 0.02
+ASIDE_M = 0.2
+"""How far from the object the hand moves aside when the tracker cannot see the object with the hand lifted."""
 """The fingertip withdraws this far against its heading before lifting (m)."""
 SETTLE_STEPS = 6
 """Control steps the object is left alone after a back-off."""
@@ -126,7 +129,7 @@ class SingleContactPush(Skill[MoveGoal]):
         """Plan, approach and push strokes until the goal is verified or the run gives up."""
         cfg, goal = self.config, planner.goal
         while True:
-            pose = self._read_object(rig, observer, st).pose
+            pose = self._look(rig, ctx, observer, st, z_safe).pose
             stroke = planner.plan(obj, pose, tol.pos_m, tol.yaw_rad)
             if stroke is None:
                 ctx.phase("verify")
@@ -151,6 +154,27 @@ class SingleContactPush(Skill[MoveGoal]):
             self._push(rig, ctx, observer, st, obj, stroke, planner, tol.pos_m, tol.yaw_rad, z_push)
 
     # -- sensing (through the skills' Observer: watchdogs and NaN checks)
+    def _look(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, z_safe: float) -> ObjectReading:
+        """The object's reading; when the tracker has lost it (the hand hiding its marker), the fingertip backs
+        off and lifts, and the tracker gets ``lost_timeout_s``, then as long again with the hand moved aside;
+        still lost, the run stops ("object_lost")."""
+        reading = observer.read_object()
+        if not reading.lost:
+            return self._read_object(rig, observer, st)
+        self._back_off(rig, ctx, observer, st, z_safe)
+        for aside in (False, True):
+            if aside:
+                step_aside(rig, ctx, reading.pose.xy, ASIDE_M)
+            st.lost_since_s = None
+            t_end = rig.clock.now() + self.config.lost_timeout_s
+            while rig.clock.now() < t_end:
+                reading = self._read_object(rig, observer, st)
+                if not reading.lost:
+                    return reading
+                self._tick(rig, ctx, observer, st, mode="settle")
+        raise _Stop("object_lost", f"the tracker cannot see {observer.object_name!r} with the hand lifted and "
+                    "moved aside")
+
     def _read_object(self, rig: Rig, observer: Observer, st: _Run) -> ObjectReading:
         now = rig.clock.now()
         reading = observer.read_object()
@@ -267,7 +291,10 @@ class SingleContactPush(Skill[MoveGoal]):
         u = np.array([math.cos(stroke.heading), math.sin(stroke.heading)])
         history: list[np.ndarray] = []
         while travelled < cfg.max_stroke_m:
-            pose = self._read_object(rig, observer, st).pose
+            reading = self._read_object(rig, observer, st)
+            if reading.lost:
+                return  # the hand hides the object: end the stroke, look again from above (_look)
+            pose = reading.pose
             history.append(pose.as_array())
             if _stalled(history, cfg.stall_steps):
                 return  # the object is stuck (or the stroke cannot progress): plan again

@@ -80,3 +80,42 @@ def test_pose_average_over_seen_frames(sim):
     assert avg.mean().x == pytest.approx(0.3)
     with pytest.raises(ValueError, match="length"):
         PoseAverage(0)
+
+
+def test_a_lost_object_in_contact_moves_with_the_wrist():
+    """Dead reckoning while the tracker has lost the object: with a finger on it, its last seen pose follows
+    the wrist's planar motion (translation and turn); without contact it stays where it was seen."""
+    from skills.observation import ObjectReading
+
+    observer = Observer(None, "book")  # the estimator alone: no sensor is read
+    seen = Pose2D(0.3, 0.1, 0.2)
+    assert observer._dead_reckoned(ObjectReading(seen, 0.0, False), Pose2D(0.2, 0.1, 0.0), True) == seen
+    lost = ObjectReading(seen, 0.0, True)  # the tracker keeps reporting the last pose
+    moved = observer._dead_reckoned(lost, Pose2D(0.25, 0.1, 0.0), True)  # the wrist pushed 5 cm along x
+    assert moved.x == pytest.approx(0.35) and moved.y == pytest.approx(0.1) and moved.yaw == pytest.approx(0.2)
+    turned = observer._dead_reckoned(lost, Pose2D(0.25, 0.1, math.pi / 2), True)  # a quarter turn about the wrist
+    assert turned.x == pytest.approx(0.25) and turned.y == pytest.approx(0.2) and turned.yaw == pytest.approx(0.2 + math.pi / 2)
+    still = observer._dead_reckoned(lost, Pose2D(0.0, 0.0, 0.0), False)  # released: it stays
+    assert still == turned
+    again = Pose2D(0.26, 0.21, 1.7)
+    assert observer._dead_reckoned(ObjectReading(again, 0.0, False), Pose2D(0.0, 0.0, 0.0), True) == again
+
+
+def test_the_lost_time_out_is_longer_while_a_finger_touches():
+    from types import SimpleNamespace
+
+    from skills.dexmove.checks import check_object_lost
+    from skills.dexmove.config import MoveConfig
+
+    cfg = MoveConfig()
+
+    def steps_until_lost(in_contact: bool) -> int:
+        state, obs = SimpleNamespace(lost_s=0.0), SimpleNamespace(object_lost=True, in_contact=np.array([in_contact] * 4))
+        for k in range(1, 200):
+            if check_object_lost(state, obs, cfg, 0.0) == "object_lost":
+                return k
+        raise AssertionError("never lost")
+
+    assert abs(steps_until_lost(False) / 30 - cfg.object_lost_s) <= 1 / 30 + 1e-9  # control steps at 30 Hz
+    assert abs(steps_until_lost(True) / 30 - cfg.object_lost_contact_s) <= 1 / 30 + 1e-9
+    assert cfg.object_lost_contact_s > cfg.object_lost_s

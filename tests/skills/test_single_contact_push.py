@@ -130,9 +130,11 @@ def test_stale_tracker_stops_the_skill():
 
 
 def test_object_lost_mid_push_stops_the_skill():
+    """A tracker gone blind mid-push: the stroke ends, the hand backs off, lifts and moves aside to look
+    again (a hand can hide a marker), and the run stops when it still sees nothing."""
     from hardware.sim import TrackerNoiseConfig
 
-    world, rig = build_sim_rig(SimRigSettings(perception="model"))
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker="exact"))
 
     def blind_on_push(e):
         if e.kind == "phase" and e.data["phase"] == "push":
@@ -141,8 +143,8 @@ def test_object_lost_mid_push_stops_the_skill():
     with rig:
         p = rig.tracker.read()["book"].pose2d
         res = SingleContactPush().run(rig, MoveGoal(object="book", x=p.x + 0.2, y=p.y), events=blind_on_push)
-    assert not res.success and "the tracker lost 'book'" in res.message
-    assert res.metrics["time_s"] < 3.0  # it stopped within the lost-object timeout, not at the time-out
+    assert not res.success and "cannot see 'book' with the hand lifted and moved aside" in res.message
+    assert res.duration_s < 12.0  # approach, back off, two lost-object timeouts and the move aside: not the time-out
 
 
 def test_invisible_object_fails_without_moving():

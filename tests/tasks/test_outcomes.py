@@ -146,3 +146,23 @@ def test_tall_objects_go_to_the_tall_skill_unless_a_skill_is_named(desk):
     assert report.results[0].to_dict()["skill"] == "test_outcomes_teleport"
     named = _executor(rig, tall_skill="single_contact_push").run([MoveGoal(object="bottle", x=0.1, y=0.0)])
     assert {r.skill for r in named.results} == {"test_outcomes_teleport"}  # a named skill moves everything
+
+
+def test_an_object_hidden_under_the_hand_is_looked_for_not_called_toppled():
+    """The executor's look after a move: a hovering hand hides the mouse's only (top) marker from every
+    camera; the executor lifts, steps aside and sees it again instead of reporting it toppled."""
+    from hardware.geometry import Pose3D
+    from hardware.sim import SimRigSettings, build_sim_rig
+    from tasks.executor import ExecutorConfig, TaskExecutor
+
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker="aruco"))
+    with rig:
+        mouse = world.object_pose("mouse")
+        top = world.scene.object("mouse").local_bounds()[1][2]
+        world.teleport_wrist(Pose3D(mouse.position + [0.0, 0.0, top + 0.22], world.wrist_pose().quat))
+        rig.clock.sleep(1 / 30)
+        ex = TaskExecutor(rig, ExecutorConfig(skill="single_contact_push"))
+        assert ex.seen()["mouse"].lost
+        seen = ex.look()
+        assert not seen["mouse"].lost and seen["mouse"].pose.distance_to(mouse.to_pose2d()) < 0.01
+        assert rig.arm.read_state().wrist_pose.position[2] > mouse.position[2] + top + 0.22 + 0.05  # lifted

@@ -21,7 +21,9 @@ DESK_TIDY = Path(__file__).resolve().parents[2] / "tasks" / "data" / "desk_tidy.
 
 
 def _rig(scene=None):
-    return build_sim_rig(SimRigSettings(perception="model"), scene=scene)
+    """The task layer's logic on the fast pusher: the exact tracker (under the ArUco model the pusher's hand
+    hides a small object's only marker on every stroke; the skill benchmarks measure that)."""
+    return build_sim_rig(SimRigSettings(perception="model", tracker="exact"), scene=scene)
 
 
 def test_sorting_in_sim():

@@ -82,10 +82,13 @@ def test_identical_cells_share_one_run():
     t4 = [c for c in build_cells("table4", cfg) if c.label_dict["sigma"] == 0.0]
     assert {c.run.run_id for c in t4} == {t3["book"], t3["large can"]}
     rob = build_cells("robustness", cfg)
-    flat = [c for c in rob if c.label_dict["condition"] in ("flat", "exact")]
+    flat = [c for c in rob if c.label_dict["condition"] in ("flat", "aruco")]  # the headline's tracker
     uneven = [c for c in rob if c.label_dict["condition"] == "uneven"]
     assert all(c.run.run_id == t3[c.label_dict["object"]] for c in flat)
     assert all(c.run.run_id not in t3.values() for c in uneven)
+    others = [c for c in rob if c.label_dict["condition"] in ("markerless", "exact")]
+    assert others and all(c.run.run_id not in t3.values() for c in others)
+    assert {c.run.eval_config().tracker_run for c in others} == {"markerless", "exact"}
     seen = {c.label_dict["condition"]: c for c in rob if c.label_dict["study"] == "perception"
             and c.label_dict["object"] == "book"}
     assert seen["camera"].run.run_id == t3["book"]  # the headline's perception: the same run as Table 3

@@ -36,13 +36,10 @@ def _result():
     cells.append(_cell("table3", "dexmove", 30, 30, object="book"))
     for s in (0.0, 0.05, 0.1, 0.2, 0.4):
         cells.append(_cell("table4", "dexmove", 27, 30, sigma=s, object="book"))
-    for cond in ("exact", "markerless"):
-        cells.append(_cell("robustness", "dexmove", 30 if cond == "exact" else 3, 30, study="pose_estimates",
-                           condition=cond, object="book"))
+    for cond, n in (("aruco", 27), ("markerless", 3), ("exact", 30)):
+        cells.append(_cell("robustness", "dexmove", n, 30, study="pose_estimates", condition=cond, object="book"))
     runs = {"single_contact_push-x": {"spec": {}, "trials": [{"success": True, "time_s": v} for v in (8.0, 10.0)]}}
-    return {"config": {"table": "all", "trials": 30, "seed": 0, "success_rule": "paper",
-                       "markerless_position_noise_m": 0.005, "markerless_yaw_noise_rad": 0.035,
-                       "markerless_dropout_prob": 0.1},
+    return {"config": {"table": "all", "trials": 30, "seed": 0, "success_rule": "paper"},
             "tables": ["table1", "table2", "table3", "table4", "robustness"], "cells": cells, "runs": runs,
             "unavailable": {"wrist_only": "no checkpoint"},
             "tafonet_mse": {"available": False, "reason": "no TaFo-Net checkpoint given (--tafonet DIR)"},
@@ -67,7 +64,8 @@ def test_report_states_numbers_and_disagreements():
     assert "simulation is below the paper in 6: dexmove vs DexMove 0-30 deg Fric. A" in text
     assert "single_contact_push vs DyWA" in text and "Fric. B - Fric. A = +0.0 points" in text
     assert "time grows with distance (9.0 -> 11.0 -> 14.0 s" in text
-    assert "markerless - exact = -90.0 points (100.0 -> 10.0 %)" in text
+    assert "markerless - aruco = -80.0 points (90.0 -> 10.0 %)" in text  # every tracker against the headline's
+    assert "exact - aruco = +10.0 points (90.0 -> 100.0 %)" in text
     assert "**wrist_only not run**: no checkpoint" in text and "| **wrist_only** (sim) | n/a |" in text
     assert "Err-MSE unavailable: no TaFo-Net checkpoint given" in text
     assert "dexmove is ahead of every other method that ran" in text

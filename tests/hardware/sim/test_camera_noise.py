@@ -73,3 +73,24 @@ def test_ideal_changes_nothing_and_bad_values_are_refused():
         CameraNoiseConfig(dropout_prob=2.0)
     with pytest.raises(ConfigError, match="max_range_m must exceed"):
         CameraNoiseConfig(min_range_m=1.0, max_range_m=0.5)
+
+
+def test_dark_objects_lose_depth_pixels_and_colour_varies():
+    from hardware.sim.camera_noise import corrupt_color, relative_luminance
+
+    cfg = CameraNoiseConfig(dropout_prob=0.0, edge_dropout_prob=0.0, mask_miss_prob=0.0, mask_merge_prob=0.0)
+    depth, seg = _scene()
+    lum = np.array([1.0, 0.0, 0.5])  # background, a black box (id 1), a grey one (id 2)
+    noisy, _ = corrupt_frame(depth, seg, K, cfg, np.random.default_rng(0), lum)
+    inner = np.zeros_like(seg, bool)
+    inner[45:75, 35:65] = True  # away from the edges
+    black = (noisy[inner & (seg == 1)] == 0).mean()
+    assert black == pytest.approx(cfg.dark_dropout_prob, abs=0.05)
+    assert (noisy[seg == 2] == 0).mean() < 0.01 and (noisy[seg == 0] == 0).mean() < 0.01
+    assert relative_luminance(np.array([1.0, 1.0, 1.0])) == pytest.approx(1.0)
+    rgb = np.full((4, 4, 3), 100, np.uint8)
+    out = corrupt_color(rgb, np.array([1.05, 1.0, 0.95]), CameraNoiseConfig(exposure_sigma=0.0), np.random.default_rng(0))
+    assert tuple(out[0, 0]) == (105, 100, 95)
+    assert corrupt_color(rgb, np.ones(3), CameraNoiseConfig.ideal(), np.random.default_rng(0)) is rgb
+    with pytest.raises(ConfigError, match="dark_dropout_prob"):
+        CameraNoiseConfig(dark_dropout_prob=1.5)

@@ -122,11 +122,21 @@ def test_hand_clips_and_rejects(rig):
     assert np.all(np.abs(world.data.ctrl[world.hand_actuator_ids] - hi) <= r.hand.max_speed_rad_s / 30 + 1e-6)
 
 
+def _frames_over_time(r, n: int) -> list:
+    """``n`` tracker frames, one per control step (reads at one instant give one frame)."""
+    out = []
+    for _ in range(n):
+        out.append(r.tracker.read())
+        r.clock.sleep(1.0 / 30)
+    return out
+
+
 def test_tracker_noise_dropout_and_lost_flag(small_scene):
     sensors = SimSensorsConfig(tracker=TrackerNoiseConfig(position_noise_m=0.01, dropout_prob=0.5))
     world, r = build_sim(small_scene, sensors=sensors, seed=4, cameras=False)
     with r:
-        frames = [r.tracker.read() for _ in range(40)]
+        frames = _frames_over_time(r, 40)
+        assert r.tracker.read() is r.tracker.read()  # one measurement per instant
     lost = [f["book"].lost for f in frames]
     assert any(lost) and not all(lost)
     seen = [f["book"] for f in frames if not f["book"].lost]
@@ -138,7 +148,7 @@ def test_tracker_noise_dropout_and_lost_flag(small_scene):
     # same seed, same readings
     _, r2 = build_sim(small_scene, sensors=sensors, seed=4, cameras=False)
     with r2:
-        frames2 = [r2.tracker.read() for _ in range(40)]
+        frames2 = _frames_over_time(r2, 40)
     assert [f["book"].lost for f in frames2] == lost
 
 

@@ -197,7 +197,7 @@ def test_the_hand_closes_in_on_an_object_that_no_finger_touches_after_the_descen
     moved = rig.arm.read_state().wrist_pose.position - start
     assert 0.01 < moved[0] <= 0.03 + 0.003 and abs(moved[1]) < 0.005 and abs(moved[2]) < 0.005  # towards it
     shift = np.linalg.norm(observer.read().obj_pose[:2] - can[:2])
-    assert 0.002 <= shift < 0.005  # touched, not shoved
+    assert 0.006 <= shift < 0.01  # touched, not shoved (guarded_stop_moved_m, above the tracker's noise)
     assert any("outside the sensor's gel" in str(e.data.get("message", "")) for e in events)
     tips = {int(g) for g in world.tip_geom_ids}
     assert any(c.geom1 in tips or c.geom2 in tips for c in world.contacts())  # it does touch

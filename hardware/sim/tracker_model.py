@@ -1,0 +1,456 @@
+"""What the rig's object trackers see, for the simulated tracker: ArUco markers hidden by the hand, the arm
+and the other objects, or a markerless tracker that needs enough of the object in view (seeded).
+
+**Visibility** is geometric, from the world's cameras: a ray cast (``mj_multiRay``) from a camera to a
+point on an object meets whatever the camera renders in between (every geom with a visible colour: the
+hand, the arm, the other objects, the table), so a point is visible exactly when the pixel it projects
+to shows it in the rendered view (the tests compare both). Occlusion is therefore computed from the
+views, never drawn at random; only the pose errors are random.
+
+**ArUco** (:class:`ArucoModelConfig`, the real rig's :class:`~hardware.drivers.aruco.ArucoTracker`).
+Each object carries a marker on its top face and, where a side face is large enough, one on each side
+face of its bounding box (:func:`object_markers`, the layout of the example rig file; cylinders only on
+top). A marker is detected in a camera when
+
+1. its face turns towards the camera by at most ``max_view_angle_rad``,
+2. its projected square lies inside the image with every side at least ``min_marker_px`` (the real
+   driver's threshold), and
+3. rays to its centre and its four corners arrive unobstructed (a detector needs the whole border).
+
+A detection's error is what the driver's planar estimate makes of a corner error of ``corner_noise_px``
+(per axis): the centre pixel moves by half that and is back-projected onto the marker's plane (the
+driver's rest-plane intersection, so grazing views err more); the yaw error is ``corner_noise_px / side``
+(rad, side in px) for a top marker, whose yaw is the in-plane angle of its edges, and that over
+``max(sin(view angle), 0.3)`` for a side marker, whose yaw is an out-of-plane rotation (poorly
+conditioned face-on); the tilt error the other way round. Each camera adds a fixed extrinsic
+calibration bias per trial (``extrinsic_position_sigma_m``, ``extrinsic_yaw_sigma_rad``). Detections are
+averaged weighted by their image areas, as the driver does; an object no camera detects is lost.
+
+**Markerless** (:class:`MarkerlessModelConfig`, e.g. a model-based pose tracker on the depth cameras):
+points sampled over the object's outline and top are tested for visibility; the object is tracked while
+at least ``min_visible_fraction`` of the points facing some camera are visible there, with white pose
+noise shrinking as 1/sqrt(cameras that see it).
+
+Sources and figures: docs/hardware.md, "Simulated object tracking".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, get_args
+
+import mujoco
+import numpy as np
+
+from ..errors import ConfigError
+from ..geometry import Pose3D, rot_z
+from .world import MJ_TO_CV
+
+if TYPE_CHECKING:
+    from ..scene.schema import ObjectBase
+    from .world import SimWorld
+
+__all__ = ["TRACKER_MODELS", "ArucoModel", "ArucoModelConfig", "Marker", "MarkerlessModel",
+           "MarkerlessModelConfig", "TrackerModel", "object_markers", "unobstructed"]
+
+TrackerModel = Literal["exact", "aruco", "markerless"]
+"""How the simulated tracker measures poses: ``exact`` the simulator state (with optional white noise),
+``aruco`` markers seen by the world's cameras, ``markerless`` the visible share of the object."""
+TRACKER_MODELS: tuple[TrackerModel, ...] = get_args(TrackerModel)
+
+LIFT_M = 0.002
+"""Test points sit this far off the surface along its normal, so the object's own face does not hide them."""
+RAY_TOLERANCE_M = 0.001
+"""A ray that meets a geom less than this short of its point still counts as arriving."""
+
+
+@dataclass(frozen=True)
+class ArucoModelConfig:
+    """Marker layout, detection limits and errors of the simulated ArUco tracker (m, rad, px)."""
+
+    marker_side_m: float = 0.06
+    """Largest side of the black square: markers as large as their face allows, up to this (from 1.2 m a
+    4 cm top marker seen obliquely is under the driver's 10 px in a 640 x 480 view)."""
+    face_fill: float = 0.7
+    """A marker covers at most this share of its face's shorter side."""
+    min_side_m: float = 0.015
+    """Faces that would take only a smaller marker carry none."""
+    side_markers: bool = True
+    """Markers on the side faces too (cylinders: top only)."""
+    corner_noise_px: float = 0.3
+    """RMS corner error per axis after sub-pixel refinement."""
+    min_marker_px: float = 10.0
+    """Shortest projected side a detection needs (the driver's ``ArucoTrackerConfig.min_marker_px``)."""
+    ray_corner_scale: float = 1.0
+    """The visibility rays go to the marker's centre and its corners scaled by this about the centre (1: the
+    black square's corners; the printed white quiet zone reaches 1.5)."""
+    max_view_angle_rad: float = math.radians(75.0)
+    """Largest angle between the marker's normal and the direction to the camera that still detects."""
+    extrinsic_position_sigma_m: float = 0.0015
+    """Per-camera calibration bias of the position (per axis on the table), drawn once per trial."""
+    extrinsic_yaw_sigma_rad: float = math.radians(0.2)
+    """Per-camera calibration bias of the yaw, drawn once per trial."""
+
+    def __post_init__(self) -> None:
+        for name in ("marker_side_m", "face_fill", "min_side_m", "min_marker_px", "ray_corner_scale"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"ArucoModelConfig.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("corner_noise_px", "extrinsic_position_sigma_m", "extrinsic_yaw_sigma_rad"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"ArucoModelConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0 < self.max_view_angle_rad < math.pi / 2:
+            raise ConfigError(f"ArucoModelConfig.max_view_angle_rad must be in (0, pi/2), got {self.max_view_angle_rad}")
+
+
+@dataclass(frozen=True)
+class MarkerlessModelConfig:
+    """Visibility threshold and pose errors of the simulated markerless tracker (m, rad)."""
+
+    min_visible_fraction: float = 0.4
+    """Share of the sample points facing a camera that must be visible to it for a pose."""
+    min_facing_points: int = 4
+    """A camera facing fewer sample points than this gives no pose."""
+    position_noise_m: float = 0.003
+    """RMS position error per axis on the table, with one camera."""
+    yaw_noise_rad: float = math.radians(1.5)
+    tilt_noise_rad: float = math.radians(1.0)
+    outline_points: int = 8
+    """Points around the outline, at two heights; the top adds its centre and a ring of the same count."""
+
+    def __post_init__(self) -> None:
+        if not 0 < self.min_visible_fraction <= 1:
+            raise ConfigError(f"MarkerlessModelConfig.min_visible_fraction must be in (0, 1], got "
+                              f"{self.min_visible_fraction}")
+        if self.min_facing_points < 1 or self.outline_points < 3:
+            raise ConfigError("MarkerlessModelConfig: min_facing_points must be >= 1 and outline_points >= 3, got "
+                              f"{self.min_facing_points} and {self.outline_points}")
+        for name in ("position_noise_m", "yaw_noise_rad", "tilt_noise_rad"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"MarkerlessModelConfig.{name} must be >= 0, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class Marker:
+    """One square marker on an object, object frame: centre (3,) m, unit normal (3,) out of the face,
+    unit in-face axis (3,) (the printed x), side of the black square (m)."""
+
+    centre: np.ndarray
+    normal: np.ndarray
+    axis: np.ndarray
+    side_m: float
+
+    def corners(self) -> np.ndarray:
+        """(4, 3) corners, object frame."""
+        h = self.side_m / 2
+        up = np.cross(self.normal, self.axis)
+        return self.centre + h * np.array([-self.axis + up, self.axis + up, self.axis - up, -self.axis - up])
+
+    @property
+    def on_top(self) -> bool:
+        return bool(self.normal[2] > 0.5)
+
+
+def object_markers(obj: ObjectBase, cfg: ArucoModelConfig) -> tuple[Marker, ...]:
+    """The markers of ``obj``: one on the top face of its bounding box, and one per side face tall and wide
+    enough (not on cylinders), each as large as ``cfg`` allows."""
+    lo, hi = obj.local_bounds()
+    ext, mid = hi - lo, (lo + hi) / 2.0
+    out = []
+    side = min(cfg.marker_side_m, cfg.face_fill * float(min(ext[0], ext[1])))
+    if side >= cfg.min_side_m:
+        out.append(Marker(np.array([mid[0], mid[1], hi[2]]), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
+                          side))
+    if cfg.side_markers and getattr(obj, "shape", "") != "cylinder":
+        for k in (0, 1):
+            side = min(cfg.marker_side_m, cfg.face_fill * float(min(ext[1 - k], ext[2])))
+            if side < cfg.min_side_m:
+                continue
+            for sign in (1.0, -1.0):
+                n = np.zeros(3)
+                n[k] = sign
+                c = mid.copy()
+                c[k] = hi[k] if sign > 0 else lo[k]
+                out.append(Marker(c, n, np.cross([0.0, 0.0, 1.0], n), side))
+    return tuple(out)
+
+
+def _on_surface(world: SimWorld, name: str, markers: tuple[Marker, ...]) -> tuple[Marker, ...]:
+    """The markers whose centre lies on the object's surface (a compound or mesh object's bounding-box face
+    may be open air there): a ray from 5 cm out along the normal meets the object's own geom within 3 mm of
+    the centre."""
+    pose, index = world.object_pose(name), world.object_names.index(name) + 1
+    R = pose.rotation
+    geom = np.zeros(1, dtype=np.int32)
+    out = []
+    for mk in markers:
+        n = R @ mk.normal
+        start = pose.position + R @ mk.centre + 0.05 * n
+        dist = mujoco.mj_ray(world.model, world.data, start, -n, None, 1, -1, geom)
+        if dist >= 0 and abs(dist - 0.05) <= 0.003 and world.geom_object_index[geom[0]] == index:
+            out.append(mk)
+    return tuple(out)
+
+
+def unobstructed(world: SimWorld, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N,) bool: whether the ray from ``origin`` (3,) to each of ``points`` (N, 3) (table frame, m) arrives
+    without meeting a visible geom first."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    n = len(points)
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    vec = points - origin
+    dist = np.linalg.norm(vec, axis=1)
+    dirs = vec / np.maximum(dist, 1e-12)[:, None]
+    geom = np.empty(n, dtype=np.int32)
+    hit = np.empty(n, dtype=float)
+    mujoco.mj_multiRay(world.model, world.data, np.asarray(origin, dtype=float), dirs.ravel(), None, 1, -1, geom,
+                       hit, None, n, float(dist.max()) + 0.01)
+    return (hit < 0) | (hit >= dist - RAY_TOLERANCE_M)
+
+
+@dataclass(frozen=True)
+class _View:
+    """A world camera for projection: T_table_camera rotation (3, 3) and position (3,), intrinsics."""
+
+    name: str
+    R: np.ndarray
+    t: np.ndarray
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def project(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (N, 2) of table-frame points (N, 3) and their depths (N,) along the optical axis."""
+        p = (pts - self.t) @ self.R
+        z = p[:, 2]
+        zs = np.where(z > 1e-6, z, 1e-6)
+        return np.column_stack([self.fx * p[:, 0] / zs + self.cx, self.fy * p[:, 1] / zs + self.cy]), z
+
+    def inside(self, uv: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """(N,) bool: in front of the camera and inside the image."""
+        return (z > 1e-6) & (uv[:, 0] >= 0) & (uv[:, 0] <= self.width - 1) & (uv[:, 1] >= 0) & \
+            (uv[:, 1] <= self.height - 1)
+
+    def rays(self, uv: np.ndarray) -> np.ndarray:
+        """Table-frame directions (N, 3) of the rays through pixels ``uv`` (N, 2)."""
+        d = np.column_stack([(uv[:, 0] - self.cx) / self.fx, (uv[:, 1] - self.cy) / self.fy, np.ones(len(uv))])
+        return d @ self.R.T
+
+
+def _quats_to_mats(q: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N, 4) (w, x, y, z) -> rotation matrices (N, 3, 3)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                     2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                     2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1).reshape(-1, 3, 3)
+
+
+def _views(world: SimWorld) -> list[_View]:
+    m, d = world.model, world.data
+    out = []
+    for name in world.camera_names:
+        k, cam = world.camera_intrinsics(name), int(m.camera(name).id)
+        R = d.cam_xmat[cam].reshape(3, 3) @ MJ_TO_CV
+        out.append(_View(name, R, d.cam_xpos[cam].copy(), k.fx, k.fy, k.cx, k.cy, k.width, k.height))
+    return out
+
+
+def _require_cameras(world: SimWorld, model: str) -> None:
+    if not world.camera_names:
+        raise ConfigError(f"the {model} tracker model needs the world's cameras; this world has none (use the "
+                          f"'exact' tracker model)")
+
+
+def _perturbed(R: np.ndarray, yaw_err: np.ndarray, tilt_err: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Rotations (N, 3, 3) ``R`` turned by ``yaw_err`` (N,) rad about the vertical and tipped by ``tilt_err``
+    (N,) rad about random horizontal axes (Rodrigues' formula)."""
+    a = rng.uniform(0.0, 2.0 * math.pi, len(R))
+    kx, ky = np.cos(a), np.sin(a)
+    K = np.zeros((len(R), 3, 3))
+    K[:, 0, 2], K[:, 1, 2], K[:, 2, 0], K[:, 2, 1] = ky, -kx, -ky, kx
+    s, c = np.sin(tilt_err)[:, None, None], np.cos(tilt_err)[:, None, None]
+    tip = np.eye(3) + s * K + (1.0 - c) * (K @ K)
+    cz, sz = np.cos(yaw_err), np.sin(yaw_err)
+    Rz = np.zeros((len(R), 3, 3))
+    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = cz, -sz, sz, cz, 1.0
+    return Rz @ tip @ R
+
+
+def _fuse(owner: np.ndarray, position: np.ndarray, R: np.ndarray, weight: np.ndarray, count: int) -> list:
+    """Per object ``0 .. count-1``: the area-weighted mean position and yaw of its detections (``owner``
+    (N,) object index, ``position`` (N, 3), ``R`` (N, 3, 3), ``weight`` (N,)), with the orientation of its
+    heaviest detection turned to that yaw; None for an object without detections."""
+    yaw = np.arctan2(R[:, 1, 0], R[:, 0, 0])
+    total = np.bincount(owner, weight, count)
+    p = np.column_stack([np.bincount(owner, weight * position[:, i], count) for i in range(3)])
+    mean_yaw = np.arctan2(np.bincount(owner, weight * np.sin(yaw), count), np.bincount(owner, weight * np.cos(yaw), count))
+    order = np.lexsort((weight, owner))  # by object, heaviest last
+    best = np.full(count, -1)
+    best[owner[order]] = order
+    out: list[Pose3D | None] = [None] * count
+    for k in np.flatnonzero(total > 0):
+        b = best[k]
+        out[int(k)] = Pose3D.from_rotation(rot_z(float(mean_yaw[k] - yaw[b])) @ R[b], p[k] / total[k])
+    return out
+
+
+class ArucoModel:
+    """ArUco detection of every object of ``world`` from its cameras (see the module docstring)."""
+
+    def __init__(self, world: SimWorld, config: ArucoModelConfig, rng: np.random.Generator):
+        _require_cameras(world, "aruco")
+        self.world, self.config, self.rng = world, config, rng
+        self.markers = {n: _on_surface(world, n, object_markers(world.scene.object(n), config))
+                        for n in world.object_names}
+        flat = [(k, mk) for k, n in enumerate(world.object_names) for mk in self.markers[n]]
+        self._owner = np.array([k for k, _ in flat], dtype=int)
+        """Object index (into ``world.object_names``) of each marker (M,)."""
+        self._local = np.array([np.vstack([mk.centre, mk.corners()]) for _, mk in flat]).reshape(-1, 5, 3)
+        """Centre and corners (M, 5, 3), object frame."""
+        self._normal = np.array([mk.normal for _, mk in flat]).reshape(-1, 3)
+        self._on_top = np.array([mk.on_top for _, mk in flat], dtype=bool)
+        self._static_views: list[_View] | None = None
+        self._bias = {c: (rng.normal(0.0, config.extrinsic_position_sigma_m, 2),
+                          float(rng.normal(0.0, config.extrinsic_yaw_sigma_rad))) for c in world.camera_names}
+
+    def _views(self) -> list[_View]:
+        """The world's cameras (computed once when none moves with a body)."""
+        if self._static_views is None:
+            views = _views(self.world)
+            if not np.any(self.world.model.cam_bodyid):
+                self._static_views = views
+            return views
+        return self._static_views
+
+    def measure(self, poses: dict[str, Pose3D]) -> dict[str, Pose3D | None]:
+        """The tracked pose of every object of the world (``poses``: their true poses, by name), None where no
+        camera detects it."""
+        cfg = self.config
+        names = self.world.object_names
+        R_obj = _quats_to_mats(np.array([poses[n].quat for n in names]).reshape(-1, 4))
+        p_obj = np.array([poses[n].position for n in names]).reshape(-1, 3)
+        R, p = R_obj[self._owner], p_obj[self._owner]
+        pts = np.einsum("mij,mkj->mki", R, self._local) + p[:, None, :]  # (M, 5, 3) centre, corners
+        normal = np.einsum("mij,mj->mi", R, self._normal)
+        centre = pts[:, 0]
+        tests = centre[:, None, :] + cfg.ray_corner_scale * (pts - centre[:, None, :]) + LIFT_M * normal[:, None, :]
+        cos_max = math.cos(cfg.max_view_angle_rad)
+        rows: list[tuple] = []  # per camera: the detected markers and what their errors depend on
+        for v, view in enumerate(self._views()):
+            to_cam = view.t - centre
+            cos_view = np.einsum("mi,mi->m", normal, to_cam) / np.sqrt(np.einsum("mi,mi->m", to_cam, to_cam))
+            uv, z = view.project(pts.reshape(-1, 3))
+            inside = view.inside(uv, z).reshape(-1, 5).all(axis=1)
+            uv = uv.reshape(-1, 5, 2)
+            edge = uv[:, 1:] - uv[:, [4, 1, 2, 3]]
+            sides = np.sqrt(np.einsum("mki,mki->mk", edge, edge))  # (M, 4) px
+            cand = np.flatnonzero((cos_view >= cos_max) & inside & (sides.min(axis=1) >= cfg.min_marker_px))
+            if len(cand) == 0:
+                continue
+            seen = cand[unobstructed(self.world, view.t, tests[cand].reshape(-1, 3)).reshape(-1, 5).all(axis=1)]
+            if len(seen):
+                rows.append((np.full(len(seen), v), seen, uv[seen], sides[seen].mean(axis=1), cos_view[seen]))
+        if not rows:
+            return {n: None for n in names}
+        view_idx, seen, uv, side_px, cos_view = (np.concatenate(x) for x in zip(*rows, strict=True))
+        owner, position, R_est, area = self._detect(view_idx, seen, uv, side_px, cos_view, centre[seen], R[seen])
+        return dict(zip(names, _fuse(owner, position, R_est, area, len(names)), strict=True))
+
+    def _detect(self, view_idx: np.ndarray, seen: np.ndarray, uv: np.ndarray, side_px: np.ndarray,
+                cos_view: np.ndarray, centre: np.ndarray, R: np.ndarray) -> tuple:
+        """Detections (S,) of markers ``seen`` in cameras ``view_idx`` (indices into :meth:`_views`): (object
+        index (S',), position (S', 3), rotation (S', 3, 3), image area px^2 (S',)) from the projected centre
+        and corners ``uv`` (S, 5, 2), mean side px (S,), view-angle cosines (S,), true marker centres (S, 3)
+        and object rotations (S, 3, 3); grazing rays that miss the marker's plane are dropped."""
+        cfg, rng = self.config, self.rng
+        views = self._views()
+        cam_R = np.array([views[v].R for v in view_idx])
+        cam_t = np.array([views[v].t for v in view_idx])
+        k = np.array([(views[v].fx, views[v].fy, views[v].cx, views[v].cy) for v in view_idx])
+        px = uv[:, 0] + rng.normal(0.0, cfg.corner_noise_px / 2.0, (len(seen), 2))
+        d = np.column_stack([(px[:, 0] - k[:, 2]) / k[:, 0], (px[:, 1] - k[:, 3]) / k[:, 1], np.ones(len(seen))])
+        ray = np.einsum("sij,sj->si", cam_R, d)
+        ok = np.abs(ray[:, 2]) >= 1e-3
+        lam = np.where(ok, (centre[:, 2] - cam_t[:, 2]) / np.where(ok, ray[:, 2], 1.0), -1.0)
+        ok &= lam > 0
+        bias = np.array([np.append(*self._bias[views[v].name]) for v in view_idx])  # (S, 3): x, y, yaw
+        c_est = cam_t + lam[:, None] * ray
+        c_est[:, :2] += bias[:, :2]
+        in_plane = cfg.corner_noise_px / side_px
+        out_of_plane = in_plane / np.maximum(np.sqrt(np.clip(1.0 - cos_view ** 2, 0.0, 1.0)), 0.3)
+        top = self._on_top[seen]
+        yaw_sigma, tilt_sigma = np.where(top, in_plane, out_of_plane), np.where(top, out_of_plane, in_plane)
+        R_est = _perturbed(R, rng.normal(0.0, 1.0, len(seen)) * yaw_sigma + bias[:, 2],
+                           rng.normal(0.0, 1.0, len(seen)) * tilt_sigma, rng)
+        position = c_est - np.einsum("sij,sj->si", R_est, self._local[seen, 0])
+        a, b = uv[:, 3] - uv[:, 1], uv[:, 4] - uv[:, 2]
+        area = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        return self._owner[seen][ok], position[ok], R_est[ok], area[ok]
+
+
+def _sample_points(obj: ObjectBase, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 3) on the outline at 1/4 and 3/4 of the height and on the top (its centre and a ring
+    halfway in), with unit normals (N, 3), object frame."""
+    lo, hi = obj.local_bounds()
+    outline = np.asarray(obj.local_footprint(), dtype=float)
+    per = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(np.vstack([outline, outline[:1]]), axis=0), axis=1))])
+    s = np.linspace(0.0, per[-1], count, endpoint=False)
+    ring = np.column_stack([np.interp(s, per, np.append(outline[:, i], outline[0, i])) for i in (0, 1)])
+    centre = outline.mean(axis=0)
+    radial = ring - centre
+    radial /= np.maximum(np.linalg.norm(radial, axis=1), 1e-9)[:, None]
+    pts, nrm = [], []
+    for f in (0.25, 0.75):
+        z = lo[2] + f * (hi[2] - lo[2])
+        pts.append(np.column_stack([ring, np.full(count, z)]))
+        nrm.append(np.column_stack([radial, np.zeros(count)]))
+    top = np.vstack([centre, centre + 0.5 * (ring - centre)])
+    pts.append(np.column_stack([top, np.full(len(top), hi[2])]))
+    nrm.append(np.tile([0.0, 0.0, 1.0], (len(top), 1)))
+    return np.vstack(pts), np.vstack(nrm)
+
+
+class MarkerlessModel:
+    """A markerless tracker of every object of ``world`` from its cameras (see the module docstring)."""
+
+    def __init__(self, world: SimWorld, config: MarkerlessModelConfig, rng: np.random.Generator):
+        _require_cameras(world, "markerless")
+        self.world, self.config, self.rng = world, config, rng
+        self.samples = {n: _sample_points(world.scene.object(n), config.outline_points) for n in world.object_names}
+
+    def measure(self, poses: dict[str, Pose3D]) -> dict[str, Pose3D | None]:
+        """The tracked pose of every object in ``poses`` (their true poses), None where too little is visible."""
+        cfg, rng = self.config, self.rng
+        names = list(poses)
+        owner = np.concatenate([np.full(len(self.samples[n][0]), k) for k, n in enumerate(names)])
+        R = [poses[n].rotation for n in names]
+        pts = np.vstack([poses[n].position + self.samples[n][0] @ R[k].T for k, n in enumerate(names)])
+        nrm = np.vstack([self.samples[n][1] @ R[k].T for k, n in enumerate(names)])
+        seen_by = np.zeros(len(names), dtype=int)
+        for view in _views(self.world):
+            to_cam = view.t - pts
+            uv, z = view.project(pts)
+            facing = (np.einsum("ij,ij->i", nrm, to_cam) > 0.1 * np.linalg.norm(to_cam, axis=1)) & view.inside(uv, z)
+            idx = np.flatnonzero(facing)
+            ok = unobstructed(self.world, view.t, pts[idx] + LIFT_M * nrm[idx])
+            n_facing = np.bincount(owner[idx], minlength=len(names))
+            n_ok = np.bincount(owner[idx], weights=ok, minlength=len(names))
+            seen_by += (n_facing >= cfg.min_facing_points) & (n_ok >= cfg.min_visible_fraction * np.maximum(n_facing, 1))
+        out: dict[str, Pose3D | None] = {}
+        for k, name in enumerate(names):
+            if seen_by[k] == 0:
+                out[name] = None
+                continue
+            scale = 1.0 / math.sqrt(int(seen_by[k]))
+            pose = poses[name]
+            p = pose.position.copy()
+            p[:2] += rng.normal(0.0, cfg.position_noise_m * scale, 2)
+            R_est = _perturbed(R[k][None], rng.normal(0.0, cfg.yaw_noise_rad * scale, 1),
+                               rng.normal(0.0, cfg.tilt_noise_rad * scale, 1), rng)[0]
+            out[name] = Pose3D.from_rotation(R_est, p)
+        return out

@@ -11,12 +11,12 @@ by the sparse-LK pipeline and by the Farneback pipeline. Speed is measured on on
 * ``frames_per_s`` / ``farneback_frames_per_s`` - whole pipeline, frame in, reading out, per wall-clock
   second; ``frames_per_cpu_s`` per second of this process's CPU time (what the figure would be on an
   idle core; on a shared machine compare with ``load_avg_1min``);
-* ``four_finger_frames_per_s`` - the headline: frames per wall-clock second of the four fingers processed
-  side by side the way the USB tactile driver does by default (``four_finger_parallel``: worker processes,
-  ``four_finger_processes`` of them, one per core, at most four), the figure to hold against 4 x 120 fps;
-  ``four_finger_processes_frames_per_s`` the same figure, ``four_finger_threads_frames_per_s`` on a pool of
-  ``four_finger_threads`` threads (``parallel: threads``), ``four_finger_serial_frames_per_s`` one finger
-  after another (``threads: 1``).
+* ``four_finger_frames_per_s`` - the headline: frames per wall-clock second of the four fingers the way
+  the USB tactile driver processes them by default (``four_finger_parallel``: ``serial``, one after
+  another, ``threads: 1``), the figure to hold against 4 x 120 fps; ``four_finger_serial_frames_per_s``
+  the same figure, ``four_finger_threads_frames_per_s`` on a pool of ``four_finger_threads`` threads
+  (``parallel: threads``), ``four_finger_processes_frames_per_s`` on ``four_finger_processes`` worker
+  processes (``parallel: processes``), one per core, at most four.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import cv2
 import numpy as np
 
 from hardware.tactile_vision import (
-    DEFAULT_PARALLEL,
     Parallel,
     ProcessorConfig,
     SensorModel,
@@ -143,8 +142,8 @@ def bench_tactile(num_frames: int = 60, seconds: float = 2.0, seed: int = 0, cal
             "marker_err_max_px": round(lk[2], 4), "farneback_marker_err_max_px": round(fb[2], 4),
             "depth_err_all_mm": round(lk[4] * 1e3, 4), "presses": num_frames, "presses_between_markers": lk[5],
             "frames_per_cpu_s": round(lk[0][1], 1), "farneback_frames_per_cpu_s": round(fb[0][1], 1),
-            "four_finger_frames_per_s": round(side_by_side[DEFAULT_PARALLEL], 1),
-            "four_finger_parallel": DEFAULT_PARALLEL,
+            "four_finger_frames_per_s": round(serial_fps, 1),
+            "four_finger_parallel": "serial",
             "four_finger_processes_frames_per_s": round(side_by_side["processes"], 1), "four_finger_processes": workers,
             "four_finger_threads_frames_per_s": round(side_by_side["threads"], 1), "four_finger_threads": workers,
             "four_finger_serial_frames_per_s": round(serial_fps, 1),

@@ -5,9 +5,9 @@ Each fingertip is a monochrome OV9281 camera (640x480, 120 fps, single-channel M
 (V4L2 picks the size list per pixel format), and the size the camera actually delivers is checked.
 A finger's ``device`` may also be a video file, which is how the tests (and offline replays) drive the
 whole driver. Each finger's frames go through its own
-:class:`~hardware.tactile_vision.TactileProcessor` (the calibrated depth table is shared); by default the
-four run side by side in worker processes, one per core (``parallel``, ``threads``; see
-:mod:`hardware.tactile_vision.bank`).
+:class:`~hardware.tactile_vision.TactileProcessor` (the calibrated depth table is shared); by default one
+after another (``threads: 1``), which measured fastest on a 2-core machine; ``threads`` and ``parallel``
+run them side by side on threads or worker processes (see :mod:`hardware.tactile_vision.bank`).
 
 Per-finger device mapping and settings live in a YAML file validated with pydantic::
 
@@ -83,14 +83,14 @@ class TactileUSBConfig(BaseModel):
     loop_video: bool = Field(False, description="rewind video files at their end instead of failing")
     tracker: Literal["lk", "farneback"] = "lk"
     drift_rate: float = Field(0.0, ge=0, le=1, allow_inf_nan=False, description="reference drift compensation (0 = off)")
-    threads: int | None = Field(None, ge=1, le=16, description="how many worker processes (at most four; with "
-                                                               "parallel: threads, threads, where 1 = one finger after "
-                                                               "another in the caller) process the four fingers' frames "
-                                                               "side by side; null: one per core, at most four")
+    threads: int | None = Field(1, ge=1, le=16, description="threads (or with parallel: processes, worker "
+                                                            "processes, at most four) processing the four fingers' "
+                                                            "frames side by side (1 thread: one after another, the "
+                                                            "fastest on a 2-core machine, see dexmove bench tactile); "
+                                                            "null: one per core, at most four")
     parallel: Literal["threads", "processes"] = Field(DEFAULT_PARALLEL, description="run the fingers side by side "
-                                                      "in worker processes (the default: they run the Python glue "
-                                                      "side by side too; about a second to start at connect) or "
-                                                      "on threads (see dexmove bench tactile)")
+                                                      "on threads or in worker processes (which also run the Python "
+                                                      "glue side by side; about a second to start at connect)")
 
     @field_validator("fourcc")
     @classmethod

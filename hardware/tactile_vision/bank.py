@@ -5,8 +5,9 @@ OpenCV (Lucas-Kanade, resizing, the integral image and the Gaussian) releases th
 about a quarter of a frame's CPU time; the numpy and Python glue between the calls holds it for the
 small arrays of 33 markers, so on the 2-core development machine two threads were no faster than one
 (docs/tactile.md). Worker processes (:class:`~.process_bank.ProcessTactileBank`, ``make_bank(...,
-parallel="processes")``) run the glue side by side too, and are what the USB driver uses by default
-(:data:`DEFAULT_PARALLEL`). Measure on the target machine with ``dexmove bench tactile``
+parallel="processes")``) run the glue side by side too, but pay for moving each frame between
+processes; on the development machine, idle, one finger after another was the fastest of the three (the
+USB driver's default, ``threads: 1``). Measure on the target machine with ``dexmove bench tactile``
 (``four_finger_processes_frames_per_s``, ``four_finger_threads_frames_per_s``,
 ``four_finger_serial_frames_per_s``) before choosing (``TactileUSBConfig.parallel``).
 OpenCV's own threads are set to one per call while the bank runs its pool, so the two do not
@@ -74,10 +75,10 @@ class TactileBank:
 Parallel = Literal["threads", "processes"]
 """How a bank runs the fingers side by side: a thread pool, or worker processes."""
 
-DEFAULT_PARALLEL: Parallel = "processes"
-"""How the USB tactile driver runs the four fingers unless its config says otherwise (``parallel``), with
-one worker per core (at most four): the fastest way on the 2-core development machine (``dexmove bench
-tactile``: ``four_finger_frames_per_s``; docs/tactile.md)."""
+DEFAULT_PARALLEL: Parallel = "threads"
+"""How the USB tactile driver runs the fingers side by side when its config asks for more than one worker
+(``parallel``); by default it asks for one (``threads: 1``: one finger after another), the fastest way on
+the 2-core development machine, idle (``dexmove bench tactile``; docs/tactile.md)."""
 
 
 def make_bank(processors: Sequence[TactileProcessor], workers: int | None = None,

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 import yaml
@@ -58,9 +56,8 @@ class FakeClock:
 def test_reads_four_fingers_from_video_files(sensor_dir):
     cfg, base = load_tactile_config(sensor_dir / "tactile.yaml")
     with USBTactileSensor(cfg, base_dir=base) as sensor:
-        # by default the four fingers run side by side in worker processes, one per core (at most four)
-        assert isinstance(sensor.bank, ProcessTactileBank)
-        assert sensor.bank.workers == min(4, os.cpu_count() or 1)
+        # by default one finger after another (the fastest on a 2-core machine, dexmove bench tactile)
+        assert not isinstance(sensor.bank, ProcessTactileBank) and sensor.bank.threads == 1
         frame = sensor.read()
         assert len(frame.fingers) == 4 and frame.field.shape == (4, 33, 4)
         depth = frame.depth_m

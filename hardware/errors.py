@@ -46,6 +46,11 @@ class NotConnectedError(DeviceError):
     """The device was used before :meth:`connect` or after :meth:`close`."""
 
 
+class ObjectNotVisibleError(DeviceError):
+    """The cameras see too little of an object to perceive it (hidden by the hand, another object, or out
+    of view): looking again from elsewhere may help; nothing is wrong with the devices."""
+
+
 class SafetyError(DeviceError):
     """A command was rejected by a safety check (workspace, limits, stale sensors, stop latched).
 

@@ -20,11 +20,12 @@ from .base import SkillContext
 
 def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, tol_m: float = 0.004,
                hand_targets_rad: np.ndarray | None = None, stop: bool = True,
-               abort: Callable[[], bool] | None = None) -> bool:
+               abort: Callable[[], bool] | None = None, tol_rad: float | None = None) -> bool:
     """Drive the wrist to ``target`` (one servo target; the arm's speed limits shape the motion) and
-    wait until it arrives within ``tol_m`` (and, with ``stop``, has stopped; without, the next move
-    blends in) or ``timeout_s`` passes. Returns whether it arrived. ``abort`` is asked every control
-    step; when it says so, the wrist holds where it is and the move ends (not arrived)."""
+    wait until it arrives within ``tol_m`` (and ``tol_rad`` of its orientation, where given; with
+    ``stop``, it has also stopped; without, the next move blends in) or ``timeout_s`` passes. Returns
+    whether it arrived. ``abort`` is asked every control step; when it says so, the wrist holds where it
+    is and the move ends (not arrived)."""
     if hand_targets_rad is not None:
         rig.hand.command_positions(hand_targets_rad)
     target = rig.arm.command_wrist_pose(target)  # what was applied: an arm may clamp a target it cannot reach
@@ -36,7 +37,8 @@ def move_wrist(rig: Rig, ctx: SkillContext, target: Pose3D, timeout_s: float, to
         if abort is not None and abort():
             rig.arm.command_wrist_pose(state.wrist_pose)
             return False
-        if (not stop or not state.moving) and np.linalg.norm(state.wrist_pose.position - target.position) <= tol_m:
+        if (not stop or not state.moving) and np.linalg.norm(state.wrist_pose.position - target.position) <= tol_m \
+                and (tol_rad is None or state.wrist_pose.rotation_angle_to(target) <= tol_rad):
             return True
     return False
 

@@ -28,7 +28,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
-from hardware.errors import ConfigError, DeviceError
+from hardware.errors import ConfigError, DeviceError, ObjectNotVisibleError
 from hardware.interfaces import DepthCamera
 from hardware.rig import Rig
 from hardware.types import DepthFrame, PixelBox, clip_box
@@ -243,7 +243,7 @@ def object_point_cloud(frames: Mapping[str, DepthFrame], object_name: str, provi
     pts = np.asarray(pcd.points)
     counts["outliers"] = len(pts)
     if len(pts) < cfg.min_points:
-        raise DeviceError(f"object {object_name!r}: only {len(pts)} points left after filtering (per view: {per_view}); "
+        raise ObjectNotVisibleError(f"object {object_name!r}: only {len(pts)} points left after filtering (per view: {per_view}); "
                           f"fewer than min_points={cfg.min_points}: is it visible and is the mask right?")
     order = np.lexsort(pts.T[::-1])  # open3d's voxel order is not part of its contract: sort for determinism
     sampled = sample_fixed(pts[order], cfg.num_points, cfg.sampling, cfg.seed)

@@ -9,8 +9,10 @@ views, never drawn at random; only the pose errors are random.
 
 **ArUco** (:class:`ArucoModelConfig`, the real rig's :class:`~hardware.drivers.aruco.ArucoTracker`).
 Each object carries a marker on its top face and, where a side face is large enough, one on each side
-face of its bounding box (:func:`object_markers`, the layout of the example rig file; cylinders only on
-top). A marker is detected in a camera when
+face of its bounding box (:func:`object_markers`, the layout of the example rig file); a cylinder carries
+``cylinder_side_markers`` around its side instead, each as wide as a print bent round the can by at most
+``max_bend_m`` allows (the paper affixes several markers so that one stays in view). A marker is
+detected in a camera when
 
 1. its face turns towards the camera by at most ``max_view_angle_rad``,
 2. its projected square lies inside the image with every side at least ``min_marker_px`` (the real
@@ -52,7 +54,7 @@ if TYPE_CHECKING:
     from .world import SimWorld
 
 __all__ = ["TRACKER_MODELS", "ArucoModel", "ArucoModelConfig", "Marker", "MarkerlessModel",
-           "MarkerlessModelConfig", "TrackerModel", "object_markers", "unobstructed"]
+           "MarkerlessModelConfig", "TrackerModel", "cylinder_markers", "object_markers", "unobstructed"]
 
 TrackerModel = Literal["exact", "aruco", "markerless"]
 """How the simulated tracker measures poses: ``exact`` the simulator state (with optional white noise),
@@ -77,7 +79,13 @@ class ArucoModelConfig:
     min_side_m: float = 0.015
     """Faces that would take only a smaller marker carry none."""
     side_markers: bool = True
-    """Markers on the side faces too (cylinders: top only)."""
+    """Markers on the side faces too (a cylinder's round its side)."""
+    cylinder_side_markers: int = 4
+    """Markers evenly spaced round a cylinder's side, at half its height (0: top only)."""
+    max_bend_m: float = 0.003
+    """Deepest bend (sagitta) of a marker printed round a curved face; it caps the side (a 3.3 cm radius can
+    takes 2.75 cm markers). Its four corners stay on one plane, the chord's, and its curved edges bow by
+    under a pixel in the images, inside the detector's polygon tolerance (3 % of the perimeter)."""
     corner_noise_px: float = 0.3
     """RMS corner error per axis after sub-pixel refinement."""
     min_marker_px: float = 10.0
@@ -96,7 +104,9 @@ class ArucoModelConfig:
         for name in ("marker_side_m", "face_fill", "min_side_m", "min_marker_px", "ray_corner_scale"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"ArucoModelConfig.{name} must be > 0, got {getattr(self, name)}")
-        for name in ("corner_noise_px", "extrinsic_position_sigma_m", "extrinsic_yaw_sigma_rad"):
+        if self.cylinder_side_markers < 0:
+            raise ConfigError(f"ArucoModelConfig.cylinder_side_markers must be >= 0, got {self.cylinder_side_markers}")
+        for name in ("corner_noise_px", "extrinsic_position_sigma_m", "extrinsic_yaw_sigma_rad", "max_bend_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ArucoModelConfig.{name} must be >= 0, got {getattr(self, name)}")
         if not 0 < self.max_view_angle_rad < math.pi / 2:
@@ -133,18 +143,21 @@ class MarkerlessModelConfig:
 @dataclass(frozen=True)
 class Marker:
     """One square marker on an object, object frame: centre (3,) m, unit normal (3,) out of the face,
-    unit in-face axis (3,) (the printed x), side of the black square (m)."""
+    unit in-face axis (3,) (the printed x), side of the black square (m) and, for a print bent round a
+    cylinder, how far its corners lie behind the centre along the normal (m, the bend's sagitta)."""
 
     centre: np.ndarray
     normal: np.ndarray
     axis: np.ndarray
     side_m: float
+    bend_m: float = 0.0
 
     def corners(self) -> np.ndarray:
         """(4, 3) corners, object frame."""
         h = self.side_m / 2
         up = np.cross(self.normal, self.axis)
-        return self.centre + h * np.array([-self.axis + up, self.axis + up, self.axis - up, -self.axis - up])
+        return (self.centre - self.bend_m * self.normal
+                + h * np.array([-self.axis + up, self.axis + up, self.axis - up, -self.axis - up]))
 
     @property
     def on_top(self) -> bool:
@@ -153,7 +166,7 @@ class Marker:
 
 def object_markers(obj: ObjectBase, cfg: ArucoModelConfig) -> tuple[Marker, ...]:
     """The markers of ``obj``: one on the top face of its bounding box, and one per side face tall and wide
-    enough (not on cylinders), each as large as ``cfg`` allows."""
+    enough (a cylinder: :func:`cylinder_markers` round its side), each as large as ``cfg`` allows."""
     lo, hi = obj.local_bounds()
     ext, mid = hi - lo, (lo + hi) / 2.0
     out = []
@@ -161,17 +174,38 @@ def object_markers(obj: ObjectBase, cfg: ArucoModelConfig) -> tuple[Marker, ...]
     if side >= cfg.min_side_m:
         out.append(Marker(np.array([mid[0], mid[1], hi[2]]), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
                           side))
-    if cfg.side_markers and getattr(obj, "shape", "") != "cylinder":
-        for k in (0, 1):
-            side = min(cfg.marker_side_m, cfg.face_fill * float(min(ext[1 - k], ext[2])))
-            if side < cfg.min_side_m:
-                continue
-            for sign in (1.0, -1.0):
-                n = np.zeros(3)
-                n[k] = sign
-                c = mid.copy()
-                c[k] = hi[k] if sign > 0 else lo[k]
-                out.append(Marker(c, n, np.cross([0.0, 0.0, 1.0], n), side))
+    if not cfg.side_markers:
+        return tuple(out)
+    if getattr(obj, "shape", "") == "cylinder":
+        return tuple(out) + cylinder_markers(float(ext[0]) / 2.0, mid, float(ext[2]), cfg)
+    for k in (0, 1):
+        side = min(cfg.marker_side_m, cfg.face_fill * float(min(ext[1 - k], ext[2])))
+        if side < cfg.min_side_m:
+            continue
+        for sign in (1.0, -1.0):
+            n = np.zeros(3)
+            n[k] = sign
+            c = mid.copy()
+            c[k] = hi[k] if sign > 0 else lo[k]
+            out.append(Marker(c, n, np.cross([0.0, 0.0, 1.0], n), side))
+    return tuple(out)
+
+
+def cylinder_markers(radius_m: float, mid: np.ndarray, height_m: float, cfg: ArucoModelConfig) -> tuple[Marker, ...]:
+    """``cfg.cylinder_side_markers`` markers evenly round a cylinder (radius, bounding-box centre (3,) and
+    height, m) at half its height, object frame: a print bent round the side, its centre on the surface, its
+    corners on the chord whose bend is ``cfg.max_bend_m`` (none where that is under ``cfg.min_side_m``)."""
+    bend = min(cfg.max_bend_m, radius_m)
+    chord = 2.0 * math.sqrt(max(radius_m ** 2 - (radius_m - bend) ** 2, 0.0))
+    side = min(cfg.marker_side_m, cfg.face_fill * height_m, chord)
+    if side < cfg.min_side_m or cfg.cylinder_side_markers == 0:
+        return ()
+    out = []
+    for k in range(cfg.cylinder_side_markers):
+        a = 2.0 * math.pi * k / cfg.cylinder_side_markers
+        n = np.array([math.cos(a), math.sin(a), 0.0])
+        out.append(Marker(mid + radius_m * n, n, np.cross([0.0, 0.0, 1.0], n), side,
+                          radius_m - math.sqrt(radius_m ** 2 - (side / 2) ** 2)))
     return tuple(out)
 
 

@@ -18,14 +18,15 @@ import math
 import numpy as np
 
 from dexmove.hand_model import kinematic_hand
+from hardware.errors import ObjectNotVisibleError
 from hardware.geometry import Pose3D, mat_to_rot6d
 from hardware.rig import Rig
 from hardware.scene.polygon import near_polyline
 
 from ..base import SkillContext
-from ..motion import move_wrist
+from ..motion import move_wrist, step_aside
 from ..move_goal import tolerance
-from ..observation import Observer
+from ..observation import Observation, Observer
 from ..perception_source import neighbour_cloud, object_cloud
 from .candidates import MAX_WRIST_TO_TIP_M, approach_pose, pick_contact
 from .config import MoveConfig
@@ -55,8 +56,7 @@ class ContactStep:
         "tilting" (the descent tipped the object past ``tilt_backoff_deg``)."""
         cfg = self.config
         ctx.phase("perceive")
-        obs = observer.read()
-        cloud = object_cloud(rig, name, obs, seed=cfg.seed + run.recoveries)
+        obs, cloud = self._perceive(rig, ctx, name, observer, cfg.seed + run.recoveries)
         ctx.emit("info", object=name, cloud=cloud)  # the cloud D the contact policy sees, for recordings
         towards = run.towards(obs.obj_pose2d, cfg.swing_reach_m)
         tol = tolerance(run.start, run.goal.pose, cfg.success_rule)
@@ -77,10 +77,24 @@ class ContactStep:
             self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = approach_pose(pose, cfg)
         if cfg.transit_clearance_m is not None and len(cloud):
-            transit(rig, ctx, above, _clear_height(rig, cloud, neighbours, above) + cfg.transit_clearance_m)
+            transit(rig, ctx, above, _clear_height(rig, cloud, neighbours, above) + cfg.transit_clearance_m, a_hand)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
         return self._descend(rig, ctx, observer, cloud, pose)
+
+    def _perceive(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer,
+                  seed: int) -> tuple[Observation, np.ndarray]:
+        """The observation and the object cloud D (N, 3); where the cameras see too little of the object
+        (the lifted hand over a low object hides it), the hand moves ``uncover_m`` aside
+        (:func:`~skills.motion.step_aside`, out of the cameras' lines of sight) and they look again."""
+        obs = observer.read()
+        try:
+            return obs, object_cloud(rig, name, obs, seed=seed)
+        except ObjectNotVisibleError as e:
+            ctx.emit("info", message=f"the cameras see too little of {name!r} ({e}): moving the hand aside")
+        step_aside(rig, ctx, obs.obj_pose[:2], self.config.uncover_m)
+        obs = observer.read()
+        return obs, object_cloud(rig, name, obs, seed=seed)
 
     def _descend(self, rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray,
                  pose: Pose3D) -> ContactOutcome:
@@ -116,6 +130,9 @@ def _clear_height(rig: Rig, cloud: np.ndarray, neighbours: np.ndarray, above: Po
     return top + MAX_WRIST_TO_TIP_M
 
 
+TRANSIT_TURN_TOL_RAD = math.radians(3.0)
+"""The hand turns to the approach orientation at the transit height, to within this (rad), before it comes
+down: a hand still turning lower down sweeps its fingers through the object's top."""
 TRANSIT_HEIGHT_HALVINGS = 5
 """Halvings of the way down from a transit height the arm cannot hold to the approach pose (:func:`transit`)."""
 
@@ -140,9 +157,12 @@ def _held_height(rig: Rig, poses: tuple[Pose3D, ...], z_m: float, floor_m: float
     return lo
 
 
-def transit(rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float) -> None:
+def transit(rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float,
+            hand_targets_rad: np.ndarray | None = None) -> None:
     """Reach the point ``clear_z_m`` (m, wrist height, clamped to the workspace top and to what the arm can
-    hold there) over ``above``: straight up from here where the wrist is lower, then across at that height."""
+    hold there) over ``above``: straight up from here where the wrist is lower, then across at that height,
+    where the hand takes ``above``'s orientation (within ``TRANSIT_TURN_TOL_RAD``) and the finger posture
+    ``hand_targets_rad`` (16,) rad before the way down."""
     here = rig.arm.read_state().wrist_pose
     z = min(clear_z_m, rig.arm.workspace.upper_m[2] - 1e-3)
     floor = above.position[2]
@@ -157,7 +177,8 @@ def transit(rig: Rig, ctx: SkillContext, above: Pose3D, clear_z_m: float) -> Non
         return
     if here.position[2] < z - 0.005:  # the corners of the path blend: no stop until the waypoint
         move_wrist(rig, ctx, _at(here, z), timeout_s=3.0, tol_m=0.015, stop=False)
-    move_wrist(rig, ctx, _at(above, z), timeout_s=8.0, tol_m=0.02, stop=False)
+    move_wrist(rig, ctx, _at(above, z), timeout_s=8.0, tol_m=0.02, stop=False, hand_targets_rad=hand_targets_rad,
+               tol_rad=TRANSIT_TURN_TOL_RAD)
 
 
 def close_in(rig: Rig, ctx: SkillContext, observer: Observer, cloud: np.ndarray, cfg: MoveConfig) -> bool:

@@ -141,7 +141,7 @@ def test_tall_objects_go_to_the_tall_skill_unless_a_skill_is_named(desk):
     scene = rig.scene
     assert is_tall(scene.object("bottle")) and not is_tall(scene.object("mug")) and not is_tall(scene.object("shelf"))
     report = TaskExecutor(rig, ExecutorConfig(tall_skill="test_outcomes_teleport")).run(
-        [MoveGoal(object="bottle", x=0.1, y=0.05)])
+        [MoveGoal(object="bottle", x=0.25, y=0.0)])
     assert report.success and {r.skill for r in report.results} == {"test_outcomes_teleport"}
     assert report.results[0].to_dict()["skill"] == "test_outcomes_teleport"
     named = _executor(rig, tall_skill="single_contact_push").run([MoveGoal(object="bottle", x=0.1, y=0.0)])

@@ -48,7 +48,17 @@ def test_marker_layout_follows_the_faces():
     assert len(book) == 5 and book[0].on_top and not any(m.on_top for m in book[1:])
     assert all(cfg.min_side_m <= m.side_m <= cfg.marker_side_m for m in book)
     can = object_markers(scene.object("small can"), cfg)
-    assert len(can) == 1 and can[0].on_top  # curved sides carry none
+    assert len(can) == 1 + cfg.cylinder_side_markers and can[0].on_top
+    radius = scene.object("small can").local_bounds()[1][0]
+    for mk in can[1:]:  # round the side, facing out, bent by at most max_bend_m
+        np.testing.assert_allclose(np.linalg.norm(mk.centre[:2]), radius)
+        np.testing.assert_allclose(mk.normal[:2], mk.centre[:2] / radius)
+        half = mk.side_m / 2
+        assert radius - math.sqrt(radius ** 2 - half ** 2) == pytest.approx(mk.bend_m) and mk.bend_m <= cfg.max_bend_m
+        np.testing.assert_allclose(np.linalg.norm(mk.corners()[:, :2], axis=1), radius)  # the corners on the can
+    assert len(object_markers(scene.object("small can"), ArucoModelConfig(cylinder_side_markers=0))) == 1
+    with pytest.raises(ConfigError, match="cylinder_side_markers"):
+        ArucoModelConfig(cylinder_side_markers=-1)
     corners = book[0].corners()
     np.testing.assert_allclose(np.linalg.norm(corners[0] - corners[1]), book[0].side_m)
     np.testing.assert_allclose(corners.mean(axis=0), book[0].centre)
@@ -81,12 +91,16 @@ def test_ray_visibility_agrees_with_the_rendered_segmentation():
                 for mk in model.markers[name]:
                     c = pose.transform_points(mk.centre[None])[0]
                     n = pose.rotation @ mk.normal
-                    if n @ (T.position - c) <= 0:
-                        continue
+                    to_cam = T.position - c
+                    if n @ to_cam < math.cos(model.config.max_view_angle_rad) * np.linalg.norm(to_cam):
+                        continue  # grazing: the model does not detect it (and its pixel is on the silhouette)
                     p = T.inverse().transform_points(c[None])[0]
                     u, v = round(k.fx * p[0] / p[2] + k.cx), round(k.fy * p[1] / p[2] + k.cy)
-                    if not (0 <= u < k.width and 0 <= v < k.height):
+                    if not (1 <= u < k.width - 1 and 1 <= v < k.height - 1):
                         continue
+                    patch = frame.segmentation[v - 1:v + 2, u - 1:u + 2]
+                    if np.any(patch != patch[1, 1]):
+                        continue  # on a silhouette edge: which side the pixel falls is a matter of rounding
                     shown = frame.segmentation[v, u] == i + 1
                     seen = bool(unobstructed(w, T.position, (c + LIFT_M * n)[None])[0])
                     total += 1
@@ -109,6 +123,26 @@ def test_the_hand_over_an_object_hides_it_and_lifting_uncovers_it(world):
         _hand_over(world, "mouse", HOVER_M + 0.1)
         world.step()
         assert not tracker.read()["mouse"].lost
+
+
+def test_a_can_under_the_hand_stays_tracked_by_the_markers_round_its_side(world):
+    """The hand over a can hides its top marker from most cameras; the markers round its side keep it in
+    view in most of the hand's positions over it (tracked poses within a centimetre)."""
+    top_only, round_side = ArucoModelConfig(cylinder_side_markers=0), ArucoModelConfig()
+    for name in ("small can", "large can"):
+        seen = {0: 0, 1: 0}
+        offsets = [(dx, dy) for dx in (-0.05, 0.0, 0.05) for dy in (-0.05, 0.0, 0.05)]
+        for dx, dy in offsets:
+            _hand_over(world, name)
+            pose = world.wrist_pose()
+            world.teleport_wrist(Pose3D(pose.position + [dx, dy, 0.0], pose.quat))
+            truth = world.object_poses()
+            for k, cfg in enumerate((top_only, round_side)):
+                est = ArucoModel(world, cfg, np.random.default_rng(k)).measure(truth)[name]
+                if est is not None:
+                    seen[k] += 1
+                    assert np.linalg.norm(est.position[:2] - truth[name].position[:2]) < 0.01
+        assert seen[0] < len(offsets) and seen[1] >= seen[0] + 3, (name, seen)
 
 
 def test_aruco_errors_are_millimetres_and_a_fraction_of_a_degree(world):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -157,6 +159,60 @@ def test_the_wrist_crosses_over_a_tall_object_above_its_top(sim):
     start = rig.arm.read_state().wrist_pose.position.copy()
     transit(rig, ctx, Pose3D(np.array([0.0, 0.0, 0.5]), quat), clear_z)  # waypoint high enough
     np.testing.assert_allclose(rig.arm.read_state().wrist_pose.position, start, atol=1e-3)
+
+
+def test_the_hand_turns_to_the_approach_orientation_before_coming_down(sim):
+    """A quarter turn of the wrist between two contacts happens at the transit height, with the fingers
+    already in their contact posture: a hand still turning lower down sweeps its fingers through a can."""
+    from hardware.geometry import Pose3D, rot_z
+    from skills.base import SkillContext
+    from skills.dexmove.candidates import MAX_WRIST_TO_TIP_M
+    from skills.dexmove.contact import TRANSIT_TURN_TOL_RAD
+    from skills.motion import move_wrist
+
+    world, rig = sim
+    ctx = SkillContext("test", rig, lambda e: None, None)
+    assert move_wrist(rig, ctx, Pose3D(np.array([0.0, 0.1, 0.25]), mat_to_quat(DOWN)), timeout_s=4.0, tol_m=0.01)
+    turned = Pose3D(np.array([0.05, 0.1, 0.3]), mat_to_quat(rot_z(math.pi / 2) @ DOWN))
+    posture = rig.hand.read_state().targets_rad + 0.1
+    clear_z = 0.09 + MAX_WRIST_TO_TIP_M + 0.03
+    transit(rig, ctx, turned, clear_z, posture)
+    here = rig.arm.read_state().wrist_pose
+    assert here.position[2] > clear_z - 0.02  # still up there ...
+    assert here.rotation_angle_to(turned) <= TRANSIT_TURN_TOL_RAD + 1e-6  # ... and turned already
+    np.testing.assert_allclose(rig.hand.read_state().targets_rad, posture, atol=1e-6)
+
+
+def test_an_object_the_cameras_cannot_see_is_looked_at_again_with_the_hand_aside(sim, monkeypatch):
+    """Too few points in the cameras' views (the lifted hand over a low object): the hand steps aside,
+    out of the lines of sight, and the cloud is taken again; a second miss is the caller's error."""
+    import skills.dexmove.contact as contact_mod
+    from hardware.errors import ObjectNotVisibleError
+    from skills.base import SkillContext
+    from skills.observation import Observer
+
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    ctx = SkillContext("test", rig, lambda e: None, None)
+    calls, cloud = [], np.zeros((8, 3), np.float32)
+
+    def hidden_once(rig_, name, obs, seed=0):
+        calls.append(rig_.arm.read_state().wrist_pose.position.copy())
+        if len(calls) == 1:
+            raise ObjectNotVisibleError(f"object {name!r}: only 3 points left after filtering")
+        return cloud
+
+    monkeypatch.setattr(contact_mod, "object_cloud", hidden_once)
+    observer = Observer(rig, "mouse")
+    obs, got = sk.contact_step._perceive(rig, ctx, "mouse", observer, seed=0)
+    assert got is cloud and len(calls) == 2
+    mouse = world.object_pose("mouse").position[:2]
+    assert np.linalg.norm(calls[1][:2] - mouse) >= sk.config.uncover_m - 0.02  # looked again from aside
+    calls.clear()
+    monkeypatch.setattr(contact_mod, "object_cloud", lambda *a, **k: (_ for _ in ()).throw(
+        ObjectNotVisibleError("still hidden")))
+    with pytest.raises(ObjectNotVisibleError, match="still hidden"):
+        sk.contact_step._perceive(rig, ctx, "mouse", observer, seed=0)
 
 
 def _beside_the_large_can(rig, ctx, gap_m):

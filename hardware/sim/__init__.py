@@ -29,8 +29,9 @@ from .factory import (  # noqa: E402
     sim_cameras,
     tracker_model_for,
 )
+from .markerless_model import MarkerlessModelConfig  # noqa: E402
 from .tactile_model import SimTactileModel, TactileModelConfig  # noqa: E402
-from .tracker_model import TRACKER_MODELS, ArucoModelConfig, MarkerlessModelConfig, TrackerModel  # noqa: E402
+from .tracker_model import TRACKER_MODELS, ArucoModelConfig, TrackerModel  # noqa: E402
 from .view import ViewCamera  # noqa: E402
 from .world import ContactInfo, SimWorld  # noqa: E402
 

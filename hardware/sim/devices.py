@@ -29,16 +29,10 @@ from ..types import (
     clip_box,
 )
 from .camera_noise import CameraNoiseConfig, corrupt_color, corrupt_frame, relative_luminance
+from .markerless_model import MarkerlessModel, MarkerlessModelConfig
 from .render import SharedRenderer, depth_and_segmentation
 from .tactile_model import SimTactileModel, TactileModelConfig
-from .tracker_model import (
-    TRACKER_MODELS,
-    ArucoModel,
-    ArucoModelConfig,
-    MarkerlessModel,
-    MarkerlessModelConfig,
-    TrackerModel,
-)
+from .tracker_model import TRACKER_MODELS, ArucoModel, ArucoModelConfig, TrackerModel
 from .world import SimWorld
 
 

@@ -28,10 +28,8 @@ conditioned face-on); the tilt error the other way round. Each camera adds a fix
 calibration bias per trial (``extrinsic_position_sigma_m``, ``extrinsic_yaw_sigma_rad``). Detections are
 averaged weighted by their image areas, as the driver does; an object no camera detects is lost.
 
-**Markerless** (:class:`MarkerlessModelConfig`, e.g. a model-based pose tracker on the depth cameras):
-points sampled over the object's outline and top are tested for visibility; the object is tracked while
-at least ``min_visible_fraction`` of the points facing some camera are visible there, with white pose
-noise shrinking as 1/sqrt(cameras that see it).
+The markerless model is in :mod:`hardware.sim.markerless_model`, the sight geometry both share
+(rays, camera views, pose errors) in :mod:`hardware.sim.sight`.
 
 Sources and figures: docs/hardware.md, "Simulated object tracking".
 """
@@ -47,25 +45,19 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry import Pose3D, rot_z
-from .world import MJ_TO_CV
+from .sight import LIFT_M, SightView, perturbed, quats_to_mats, require_cameras, unobstructed, world_views
 
 if TYPE_CHECKING:
     from ..scene.schema import ObjectBase
     from .world import SimWorld
 
-__all__ = ["TRACKER_MODELS", "ArucoModel", "ArucoModelConfig", "Marker", "MarkerlessModel",
-           "MarkerlessModelConfig", "TrackerModel", "cylinder_markers", "object_markers", "unobstructed"]
+__all__ = ["TRACKER_MODELS", "ArucoModel", "ArucoModelConfig", "Marker", "TrackerModel", "cylinder_markers",
+           "object_markers"]
 
 TrackerModel = Literal["exact", "aruco", "markerless"]
 """How the simulated tracker measures poses: ``exact`` the simulator state (with optional white noise),
 ``aruco`` markers seen by the world's cameras, ``markerless`` the visible share of the object."""
 TRACKER_MODELS: tuple[TrackerModel, ...] = get_args(TrackerModel)
-
-LIFT_M = 0.002
-"""Test points sit this far off the surface along its normal, so the object's own face does not hide them."""
-RAY_TOLERANCE_M = 0.001
-"""A ray that meets a geom less than this short of its point still counts as arriving."""
-
 
 @dataclass(frozen=True)
 class ArucoModelConfig:
@@ -111,33 +103,6 @@ class ArucoModelConfig:
                 raise ConfigError(f"ArucoModelConfig.{name} must be >= 0, got {getattr(self, name)}")
         if not 0 < self.max_view_angle_rad < math.pi / 2:
             raise ConfigError(f"ArucoModelConfig.max_view_angle_rad must be in (0, pi/2), got {self.max_view_angle_rad}")
-
-
-@dataclass(frozen=True)
-class MarkerlessModelConfig:
-    """Visibility threshold and pose errors of the simulated markerless tracker (m, rad)."""
-
-    min_visible_fraction: float = 0.4
-    """Share of the sample points facing a camera that must be visible to it for a pose."""
-    min_facing_points: int = 4
-    """A camera facing fewer sample points than this gives no pose."""
-    position_noise_m: float = 0.003
-    """RMS position error per axis on the table, with one camera."""
-    yaw_noise_rad: float = math.radians(1.5)
-    tilt_noise_rad: float = math.radians(1.0)
-    outline_points: int = 8
-    """Points around the outline, at two heights; the top adds its centre and a ring of the same count."""
-
-    def __post_init__(self) -> None:
-        if not 0 < self.min_visible_fraction <= 1:
-            raise ConfigError(f"MarkerlessModelConfig.min_visible_fraction must be in (0, 1], got "
-                              f"{self.min_visible_fraction}")
-        if self.min_facing_points < 1 or self.outline_points < 3:
-            raise ConfigError("MarkerlessModelConfig: min_facing_points must be >= 1 and outline_points >= 3, got "
-                              f"{self.min_facing_points} and {self.outline_points}")
-        for name in ("position_noise_m", "yaw_noise_rad", "tilt_noise_rad"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"MarkerlessModelConfig.{name} must be >= 0, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True)
@@ -226,95 +191,6 @@ def _on_surface(world: SimWorld, name: str, markers: tuple[Marker, ...]) -> tupl
     return tuple(out)
 
 
-def unobstructed(world: SimWorld, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """(N,) bool: whether the ray from ``origin`` (3,) to each of ``points`` (N, 3) (table frame, m) arrives
-    without meeting a visible geom first."""
-    points = np.asarray(points, dtype=float).reshape(-1, 3)
-    n = len(points)
-    if n == 0:
-        return np.zeros(0, dtype=bool)
-    vec = points - origin
-    dist = np.linalg.norm(vec, axis=1)
-    dirs = vec / np.maximum(dist, 1e-12)[:, None]
-    geom = np.empty(n, dtype=np.int32)
-    hit = np.empty(n, dtype=float)
-    mujoco.mj_multiRay(world.model, world.data, np.asarray(origin, dtype=float), dirs.ravel(), None, 1, -1, geom,
-                       hit, None, n, float(dist.max()) + 0.01)
-    return (hit < 0) | (hit >= dist - RAY_TOLERANCE_M)
-
-
-@dataclass(frozen=True)
-class _View:
-    """A world camera for projection: T_table_camera rotation (3, 3) and position (3,), intrinsics."""
-
-    name: str
-    R: np.ndarray
-    t: np.ndarray
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
-
-    def project(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pixels (N, 2) of table-frame points (N, 3) and their depths (N,) along the optical axis."""
-        p = (pts - self.t) @ self.R
-        z = p[:, 2]
-        zs = np.where(z > 1e-6, z, 1e-6)
-        return np.column_stack([self.fx * p[:, 0] / zs + self.cx, self.fy * p[:, 1] / zs + self.cy]), z
-
-    def inside(self, uv: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """(N,) bool: in front of the camera and inside the image."""
-        return (z > 1e-6) & (uv[:, 0] >= 0) & (uv[:, 0] <= self.width - 1) & (uv[:, 1] >= 0) & \
-            (uv[:, 1] <= self.height - 1)
-
-    def rays(self, uv: np.ndarray) -> np.ndarray:
-        """Table-frame directions (N, 3) of the rays through pixels ``uv`` (N, 2)."""
-        d = np.column_stack([(uv[:, 0] - self.cx) / self.fx, (uv[:, 1] - self.cy) / self.fy, np.ones(len(uv))])
-        return d @ self.R.T
-
-
-def _quats_to_mats(q: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) (w, x, y, z) -> rotation matrices (N, 3, 3)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-                     2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-                     2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1).reshape(-1, 3, 3)
-
-
-def _views(world: SimWorld) -> list[_View]:
-    m, d = world.model, world.data
-    out = []
-    for name in world.camera_names:
-        k, cam = world.camera_intrinsics(name), int(m.camera(name).id)
-        R = d.cam_xmat[cam].reshape(3, 3) @ MJ_TO_CV
-        out.append(_View(name, R, d.cam_xpos[cam].copy(), k.fx, k.fy, k.cx, k.cy, k.width, k.height))
-    return out
-
-
-def _require_cameras(world: SimWorld, model: str) -> None:
-    if not world.camera_names:
-        raise ConfigError(f"the {model} tracker model needs the world's cameras; this world has none (use the "
-                          f"'exact' tracker model)")
-
-
-def _perturbed(R: np.ndarray, yaw_err: np.ndarray, tilt_err: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Rotations (N, 3, 3) ``R`` turned by ``yaw_err`` (N,) rad about the vertical and tipped by ``tilt_err``
-    (N,) rad about random horizontal axes (Rodrigues' formula)."""
-    a = rng.uniform(0.0, 2.0 * math.pi, len(R))
-    kx, ky = np.cos(a), np.sin(a)
-    K = np.zeros((len(R), 3, 3))
-    K[:, 0, 2], K[:, 1, 2], K[:, 2, 0], K[:, 2, 1] = ky, -kx, -ky, kx
-    s, c = np.sin(tilt_err)[:, None, None], np.cos(tilt_err)[:, None, None]
-    tip = np.eye(3) + s * K + (1.0 - c) * (K @ K)
-    cz, sz = np.cos(yaw_err), np.sin(yaw_err)
-    Rz = np.zeros((len(R), 3, 3))
-    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = cz, -sz, sz, cz, 1.0
-    return Rz @ tip @ R
-
-
 def _fuse(owner: np.ndarray, position: np.ndarray, R: np.ndarray, weight: np.ndarray, count: int) -> list:
     """Per object ``0 .. count-1``: the area-weighted mean position and yaw of its detections (``owner``
     (N,) object index, ``position`` (N, 3), ``R`` (N, 3, 3), ``weight`` (N,)), with the orientation of its
@@ -337,7 +213,7 @@ class ArucoModel:
     """ArUco detection of every object of ``world`` from its cameras (see the module docstring)."""
 
     def __init__(self, world: SimWorld, config: ArucoModelConfig, rng: np.random.Generator):
-        _require_cameras(world, "aruco")
+        require_cameras(world, "aruco")
         self.world, self.config, self.rng = world, config, rng
         self.markers = {n: _on_surface(world, n, object_markers(world.scene.object(n), config))
                         for n in world.object_names}
@@ -348,14 +224,14 @@ class ArucoModel:
         """Centre and corners (M, 5, 3), object frame."""
         self._normal = np.array([mk.normal for _, mk in flat]).reshape(-1, 3)
         self._on_top = np.array([mk.on_top for _, mk in flat], dtype=bool)
-        self._static_views: list[_View] | None = None
+        self._static_views: list[SightView] | None = None
         self._bias = {c: (rng.normal(0.0, config.extrinsic_position_sigma_m, 2),
                           float(rng.normal(0.0, config.extrinsic_yaw_sigma_rad))) for c in world.camera_names}
 
-    def _views(self) -> list[_View]:
+    def _views(self) -> list[SightView]:
         """The world's cameras (computed once when none moves with a body)."""
         if self._static_views is None:
-            views = _views(self.world)
+            views = world_views(self.world)
             if not np.any(self.world.model.cam_bodyid):
                 self._static_views = views
             return views
@@ -366,7 +242,7 @@ class ArucoModel:
         camera detects it."""
         cfg = self.config
         names = self.world.object_names
-        R_obj = _quats_to_mats(np.array([poses[n].quat for n in names]).reshape(-1, 4))
+        R_obj = quats_to_mats(np.array([poses[n].quat for n in names]).reshape(-1, 4))
         p_obj = np.array([poses[n].position for n in names]).reshape(-1, 3)
         R, p = R_obj[self._owner], p_obj[self._owner]
         pts = np.einsum("mij,mkj->mki", R, self._local) + p[:, None, :]  # (M, 5, 3) centre, corners
@@ -419,72 +295,9 @@ class ArucoModel:
         out_of_plane = in_plane / np.maximum(np.sqrt(np.clip(1.0 - cos_view ** 2, 0.0, 1.0)), 0.3)
         top = self._on_top[seen]
         yaw_sigma, tilt_sigma = np.where(top, in_plane, out_of_plane), np.where(top, out_of_plane, in_plane)
-        R_est = _perturbed(R, rng.normal(0.0, 1.0, len(seen)) * yaw_sigma + bias[:, 2],
+        R_est = perturbed(R, rng.normal(0.0, 1.0, len(seen)) * yaw_sigma + bias[:, 2],
                            rng.normal(0.0, 1.0, len(seen)) * tilt_sigma, rng)
         position = c_est - np.einsum("sij,sj->si", R_est, self._local[seen, 0])
         a, b = uv[:, 3] - uv[:, 1], uv[:, 4] - uv[:, 2]
         area = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
         return self._owner[seen][ok], position[ok], R_est[ok], area[ok]
-
-
-def _sample_points(obj: ObjectBase, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """Points (N, 3) on the outline at 1/4 and 3/4 of the height and on the top (its centre and a ring
-    halfway in), with unit normals (N, 3), object frame."""
-    lo, hi = obj.local_bounds()
-    outline = np.asarray(obj.local_footprint(), dtype=float)
-    per = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(np.vstack([outline, outline[:1]]), axis=0), axis=1))])
-    s = np.linspace(0.0, per[-1], count, endpoint=False)
-    ring = np.column_stack([np.interp(s, per, np.append(outline[:, i], outline[0, i])) for i in (0, 1)])
-    centre = outline.mean(axis=0)
-    radial = ring - centre
-    radial /= np.maximum(np.linalg.norm(radial, axis=1), 1e-9)[:, None]
-    pts, nrm = [], []
-    for f in (0.25, 0.75):
-        z = lo[2] + f * (hi[2] - lo[2])
-        pts.append(np.column_stack([ring, np.full(count, z)]))
-        nrm.append(np.column_stack([radial, np.zeros(count)]))
-    top = np.vstack([centre, centre + 0.5 * (ring - centre)])
-    pts.append(np.column_stack([top, np.full(len(top), hi[2])]))
-    nrm.append(np.tile([0.0, 0.0, 1.0], (len(top), 1)))
-    return np.vstack(pts), np.vstack(nrm)
-
-
-class MarkerlessModel:
-    """A markerless tracker of every object of ``world`` from its cameras (see the module docstring)."""
-
-    def __init__(self, world: SimWorld, config: MarkerlessModelConfig, rng: np.random.Generator):
-        _require_cameras(world, "markerless")
-        self.world, self.config, self.rng = world, config, rng
-        self.samples = {n: _sample_points(world.scene.object(n), config.outline_points) for n in world.object_names}
-
-    def measure(self, poses: dict[str, Pose3D]) -> dict[str, Pose3D | None]:
-        """The tracked pose of every object in ``poses`` (their true poses), None where too little is visible."""
-        cfg, rng = self.config, self.rng
-        names = list(poses)
-        owner = np.concatenate([np.full(len(self.samples[n][0]), k) for k, n in enumerate(names)])
-        R = [poses[n].rotation for n in names]
-        pts = np.vstack([poses[n].position + self.samples[n][0] @ R[k].T for k, n in enumerate(names)])
-        nrm = np.vstack([self.samples[n][1] @ R[k].T for k, n in enumerate(names)])
-        seen_by = np.zeros(len(names), dtype=int)
-        for view in _views(self.world):
-            to_cam = view.t - pts
-            uv, z = view.project(pts)
-            facing = (np.einsum("ij,ij->i", nrm, to_cam) > 0.1 * np.linalg.norm(to_cam, axis=1)) & view.inside(uv, z)
-            idx = np.flatnonzero(facing)
-            ok = unobstructed(self.world, view.t, pts[idx] + LIFT_M * nrm[idx])
-            n_facing = np.bincount(owner[idx], minlength=len(names))
-            n_ok = np.bincount(owner[idx], weights=ok, minlength=len(names))
-            seen_by += (n_facing >= cfg.min_facing_points) & (n_ok >= cfg.min_visible_fraction * np.maximum(n_facing, 1))
-        out: dict[str, Pose3D | None] = {}
-        for k, name in enumerate(names):
-            if seen_by[k] == 0:
-                out[name] = None
-                continue
-            scale = 1.0 / math.sqrt(int(seen_by[k]))
-            pose = poses[name]
-            p = pose.position.copy()
-            p[:2] += rng.normal(0.0, cfg.position_noise_m * scale, 2)
-            R_est = _perturbed(R[k][None], rng.normal(0.0, cfg.yaw_noise_rad * scale, 1),
-                               rng.normal(0.0, cfg.tilt_noise_rad * scale, 1), rng)[0]
-            out[name] = Pose3D.from_rotation(R_est, p)
-        return out

@@ -12,15 +12,9 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose3D
 from hardware.sim import SimRigSettings, build_sim_rig, tracker_model_for
 from hardware.sim.devices import SimObjectTracker, TrackerNoiseConfig
-from hardware.sim.tracker_model import (
-    LIFT_M,
-    ArucoModel,
-    ArucoModelConfig,
-    MarkerlessModel,
-    MarkerlessModelConfig,
-    object_markers,
-    unobstructed,
-)
+from hardware.sim.markerless_model import MarkerlessModel, MarkerlessModelConfig
+from hardware.sim.sight import LIFT_M, unobstructed
+from hardware.sim.tracker_model import ArucoModel, ArucoModelConfig, object_markers
 
 HOVER_M = 0.22
 """Wrist height over an object's top at which the fingertips hover about 2 cm above it (hiding a top marker)."""

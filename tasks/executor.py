@@ -179,6 +179,8 @@ class TaskExecutor:
         self.last_object: str | None = None
         self._watch: _Watch | None = None
         self._goal_objects: set[str] = set()
+        self._halt_note = ""
+        """Why the last task ended with the robot stopped ("" when it did not)."""
         self._tall: Skill | None = None
 
     # ------------------------------------------------------------------ state
@@ -260,6 +262,7 @@ class TaskExecutor:
             raise ConfigError("nothing to do: no goals")
         goals = [self._with_symmetry(g) for g in goals]
         self._goal_objects = {g.object for g in goals}
+        self._halt_note = ""
         report = TaskReport(list(goals))
         self._watch = _Watch(self.seen())
         wall0 = time.perf_counter()
@@ -335,6 +338,12 @@ class TaskExecutor:
             if result.status == "cancelled":
                 report.status, report.message = "cancelled", result.message
                 return False
+            if self._robot_stopped():  # a device or sensor failure latched the stop path: nothing may move
+                self._check_others(step, result, before, after, active, report)
+                self._halt_note = (f"the robot stopped during '{result.label}' ({result.message}); it moves again "
+                                   "only after the stop is cleared (rig.clear_stop(); ':clear' in the TUI)")
+                self.emit("info", step, message=self._halt_note)
+                return False
             incidents = len(report.incidents)
             self._check_others(step, result, before, after, active, report)
             if not result.success or len(report.incidents) > incidents:
@@ -406,6 +415,10 @@ class TaskExecutor:
             logger.warning(inc.message)
             self.emit("info", step, message=inc.message)
 
+    def _robot_stopped(self) -> bool:
+        """Whether the arm or the hand is latched stopped (a skill's device or sensor failure stops both)."""
+        return bool(self.rig.arm.stopped or self.rig.hand.stopped)
+
     def _no_progress(self, before: Pose2D, after: Pose2D, target: Pose2D) -> int:
         """1 when a failed attempt brought the object less than ``progress_fraction`` of the way closer."""
         d0 = before.distance_to(target) + 0.1 * abs(before.yaw_error_to(target))
@@ -437,7 +450,7 @@ class TaskExecutor:
             res: SkillResult = skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
-        after = self.look()
+        after = self.seen() if self._robot_stopped() else self.look()  # a stopped robot cannot step aside to look
         final = after[name].pose
         pos_err, yaw_err = goal.errors(final)
         w = self._watch
@@ -483,6 +496,8 @@ class TaskExecutor:
         if report.status not in ("cancelled", "refused"):
             report.success = ok
             report.status = "succeeded" if ok else "failed"
+        if message is None and self._halt_note and report.status != "cancelled":
+            message = f"{report.summary()}; {self._halt_note}"
         report.message = message or (report.message if report.status == "cancelled" else report.summary())
         self.emit("done", report=report.to_dict(), wall_s=time.perf_counter() - wall0)
 

@@ -17,6 +17,7 @@ from hardware.geometry import Pose3D
 from hardware.scene import load_scene_text
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from skills.observation import SensorDataError
 from tasks import ExecutorConfig, PlanningError, TaskExecutor, run_command
 from tasks.planner import PlannerConfig
 
@@ -40,7 +41,8 @@ WORLD: dict = {}
 @register_skill("test_outcomes_teleport")
 class Teleport(Skill[MoveGoal]):
     """Puts the object at its goal. ``WORLD['topple']`` = (mover, victim): moving ``mover`` tips ``victim`` over;
-    ``WORLD['refuse']`` = (object, n): the object's n-th move and later ones fail without moving it."""
+    ``WORLD['refuse']`` = (object, n): the object's n-th move and later ones fail without moving it;
+    ``WORLD['blind']`` = object: moving it ends in a sensor failure (the skill base then stops the robot)."""
 
     goal_type = MoveGoal
 
@@ -54,6 +56,8 @@ class Teleport(Skill[MoveGoal]):
         refuse = WORLD.get("refuse")
         if refuse and refuse[0] == goal.object and counts[goal.object] >= refuse[1]:
             return SkillResult(False, "slipped", metrics={"time_s": 0.1})
+        if WORLD.get("blind") == goal.object:
+            raise SensorDataError(f"the tracker cannot see {goal.object!r}, not even with the hand moved aside")
         ctx.phase("push")
         world.set_object_pose(goal.object, goal.pose)
         topple = WORLD.get("topple")
@@ -166,3 +170,22 @@ def test_an_object_hidden_under_the_hand_is_looked_for_not_called_toppled():
         seen = ex.look()
         assert not seen["mouse"].lost and seen["mouse"].pose.distance_to(mouse.to_pose2d()) < 0.01
         assert rig.arm.read_state().wrist_pose.position[2] > mouse.position[2] + top + 0.22 + 0.05  # lifted
+
+
+def test_a_skill_that_stops_the_robot_ends_the_task_failed_without_moving_again(desk):
+    """A sensor failure inside a move latches the stop path: the task ends failed, in one report, with the
+    reason and how to go on; nothing is commanded after it (no look aside, no next move)."""
+    world, rig = desk
+    WORLD["blind"] = "bottle"  # the park of the bottle fails first
+    before = {n: world.object_pose(n).to_pose2d() for n in ("mug", "bottle")}
+    goals, report = run_command(rig, "move the mug to region 1", executor=_executor(rig))
+    assert not report.success and report.status == "failed"
+    assert [(r.object, r.kind, r.status) for r in report.results] == [("bottle", "park", "failed")]
+    assert "the robot stopped during" in report.message and "clear" in report.message
+    assert "cannot see 'bottle'" in report.message
+    assert rig.arm.stopped and rig.hand.stopped
+    assert all(world.object_pose(n).to_pose2d().distance_to(p) < 1e-3 for n, p in before.items())
+    rig.clear_stop()
+    WORLD.pop("blind")
+    goals, again = run_command(rig, "move the mug to region 1", executor=_executor(rig))
+    assert again.success  # cleared: the next command runs

@@ -24,7 +24,7 @@ from hardware.scene.schema import CylinderObject
 from .goals import SceneState
 from .layout import Layout
 from .parsing import parse_command
-from .placement import blockers, on_table, target_key
+from .placement import PlacementConfig, blockers, on_table, target_key
 
 __all__ = ["RandomTask", "TaskKind", "random_layout", "random_tasks"]
 
@@ -99,6 +99,11 @@ def _command(scene: Scene, rng: np.random.Generator) -> tuple[str, str]:
     return f"put the {name} next to the {others[int(rng.integers(len(others)))]}", name
 
 
+PARSE_MARGIN_GAP_M = 0.04
+"""A drawn command is kept when it parses with this placement gap (twice the parser's default): the clearance
+its target keeps then leaves 5 mm for the tracker's errors when it is parsed again on the robot's poses."""
+
+
 def random_tasks(scene: Scene, seed: int, commands: int = 2, tries: int = 20) -> list[RandomTask]:
     """The layout task and ``commands`` single commands of the desk ``scene`` (keys ``<scene>/layout``,
     ``<scene>/command <k>``). Commands that do not parse (no free place beside an object) are drawn again."""
@@ -109,8 +114,8 @@ def random_tasks(scene: Scene, seed: int, commands: int = 2, tries: int = 20) ->
     for k in range(commands):
         for _ in range(tries):
             text, name = _command(scene, rng)
-            try:
-                parse_command(text, state)
+            try:  # with room to spare: at run time it is parsed against tracked poses, millimetres off
+                parse_command(text, state, placement=PlacementConfig(gap_m=PARSE_MARGIN_GAP_M))
             except ConfigError:
                 continue
             tasks.append(RandomTask(f"{scene.name}/command {k + 1}", "command", scene, text=text, named=(name,)))

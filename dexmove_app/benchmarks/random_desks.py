@@ -113,6 +113,8 @@ def run_task(task: RandomTask, sim_seed: int, skill: str | None = None,
                        refused=report.status == "refused")
         except PlanningError as exc:
             rec.update(executor_success=False, message=str(exc), steps=[], refused=True)
+        except ConfigError as exc:  # the command, parsed on the tracked poses, asks for what cannot be (bad input)
+            rec.update(executor_success=False, message=f"rejected: {exc}", steps=[], refused=False, rejected=True)
         rec["sim_s"] = round(rig.clock.now() - sim0, 3)
         final = {n: world.object_pose(n).to_pose2d() for n in task.scene.object_names}
         tilt = {n: math.degrees(world.object_pose(n).tilt) for n in task.scene.object_names}
@@ -204,6 +206,7 @@ def summarize(records: list[dict[str, Any]], desks: int, seed: int, out: Path) -
         "neighbours_disturbed": round(sum(bool(r["disturbed"]) for r in records) / n, 4) if n else None,
         "toppled": round(sum(bool(r["toppled"]) for r in records) / n, 4) if n else None,
         "refused": round(sum(r["refused"] for r in records) / n, 4) if n else None,
+        "rejected": round(sum(r.get("rejected", False) for r in records) / n, 4) if n else None,
         "wrong_object": sum(bool(r["wrong_object"]) for r in records),
         "mean_task_s": round(sum(r["sim_s"] for r in records) / n, 2) if n else None,
         "wall_s": round(sum(r["wall_s"] for r in records), 1),

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from dexmove_app.benchmarks.random_desks import judge, run_random_desks, summarize
+from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.scene import load_scene, load_scene_text
 from hardware.scene.desks import CATEGORIES, HOME_KEEP_OUT, TALL_OR_FLAT, random_desk, write_scene
@@ -17,7 +18,8 @@ from hardware.scene.polygon import circle_polygon, polygon_distance
 from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
 from tasks import SceneState, parse_command
 from tasks.layout import load_layout
-from tasks.random_tasks import random_tasks
+from tasks.placement import PlacementConfig
+from tasks.random_tasks import PARSE_MARGIN_GAP_M, random_tasks
 
 CALLS: list[str] = []
 
@@ -66,6 +68,7 @@ def test_random_tasks_move_two_to_five_and_their_commands_parse(tmp_path):
         assert t.kind == "command" and len(t.named) == 1
         goals = parse_command(t.text, SceneState(scene)).goals
         assert {g.object for g in goals} == set(t.named)  # the command names what it moves
+        parse_command(t.text, SceneState(scene), placement=PlacementConfig(gap_m=PARSE_MARGIN_GAP_M))  # room to spare
     assert [t.text for t in random_tasks(scene, 3, commands=2)] == [t.text for t in tasks]
 
 
@@ -123,3 +126,21 @@ def test_the_benchmark_writes_failures_for_replay_and_resumes(tmp_path):
     assert len(CALLS) == calls  # resumed: nothing ran again
     assert again["task_success"] == res["task_success"] and again["tasks"] == 2
     assert summarize([], 0, 5, out)["tasks"] == 0
+
+
+def test_a_command_the_tracked_poses_make_impossible_is_recorded_rejected(tmp_path, monkeypatch):
+    """Parsed again on the robot's tracked poses, a drawn command may ask for an overlap: the task is recorded
+    as rejected (a failure, the robot did not move), and the benchmark goes on."""
+    import dexmove_app.benchmarks.random_desks as rd
+
+    scene = random_desk(3, mesh_dir=tmp_path)
+    task = random_tasks(scene, 3, commands=1)[1]
+
+    def overlapping(rig, text, executor=None, **kw):
+        raise ConfigError(f"{text}: the target would overlap a neighbour")
+
+    monkeypatch.setattr(rd, "run_command", overlapping)
+    rec = rd.run_task(task, sim_seed=1, skill="test_random_desks_idle", perception="model")
+    assert rec["rejected"] and not rec["refused"] and not rec["success"] and rec["message"].startswith("rejected:")
+    assert all(o["status"] == "untouched" for o in rec["objects"].values())
+    assert summarize([rec], 1, 3, tmp_path)["rejected"] == 1.0

@@ -467,6 +467,8 @@ class TaskExecutor:
             tol = tolerance(start, target, self.config.success_rule)
             msg = res.message if not ok else (f"verified within {tol.pos_m * 100:.1f} cm / "
                                               f"{math.degrees(tol.yaw_rad):.1f} deg")
+        if self._robot_stopped():  # the skill's own failure says why, whatever the move left behind
+            msg = res.message
         status: StepStatus = "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed")
         skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)
         result = StepResult(name, move.kind, target, ok and status != "cancelled", pos_err, math.degrees(yaw_err),

@@ -338,6 +338,9 @@ class TaskExecutor:
             if result.status == "cancelled":
                 report.status, report.message = "cancelled", result.message
                 return False
+            if self.cancel.cancelled:  # a stop from the user also stops the robot: that is a cancel, not a fault
+                report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
+                return False
             if self._robot_stopped():  # a device or sensor failure latched the stop path: nothing may move
                 self._check_others(step, result, before, after, active, report)
                 self._halt_note = (f"the robot stopped during '{result.label}' ({result.message}); it moves again "

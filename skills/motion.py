@@ -51,6 +51,9 @@ def lift_wrist(rig: Rig, ctx: SkillContext, height_m: float, timeout_s: float = 
     return move_wrist(rig, ctx, Pose3D(np.array([pose.position[0], pose.position[1], z]), pose.quat), timeout_s)
 
 
+UNCOVER_M = 0.2
+"""How far (m) from where an unseen object was last seen the hand moves aside (:func:`step_aside`) so that
+it no longer hides the object from the cameras: the default of every skill's and the executor's look aside."""
 HAND_CLEARANCE_M = 0.15
 """A camera's line of sight passing closer than this to the hand's centre counts as blocked by the hand."""
 HAND_DROP_M = 0.08

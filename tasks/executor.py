@@ -39,7 +39,7 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
 from skills import Cancelled, CancelToken, Skill, SkillContext, SkillEvent, SkillResult
-from skills.motion import lift_wrist, step_aside
+from skills.motion import UNCOVER_M, lift_wrist, step_aside
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
 from .goals import SceneState
@@ -81,7 +81,7 @@ class ExecutorConfig:
     disturbed_deg: float = 10.0
     toppled_deg: float = 30.0
     """An object tilted more than this (deg) after a move has toppled."""
-    look_aside_m: float = 0.2
+    look_aside_m: float = UNCOVER_M
     """After a move that leaves an object unseen, the hand lifts (``look_lift_m``), moves this far aside
     from it and looks again
     (:meth:`TaskExecutor.look`); still unseen, it has toppled (or left the table)."""
@@ -310,8 +310,7 @@ class TaskExecutor:
         queue: list[Move] = []
         limit = (self.config.max_attempts + 2) * len(self.scene.object_names) + 4
         for step in range(limit):
-            if self.cancel.cancelled:
-                report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
+            if self._cancelled(report):
                 return False
             before = self.seen()
             poses = {n: s.pose for n, s in before.items()}
@@ -338,17 +337,15 @@ class TaskExecutor:
             if result.status == "cancelled":
                 report.status, report.message = "cancelled", result.message
                 return False
-            if self.cancel.cancelled:  # a stop from the user also stops the robot: that is a cancel, not a fault
-                report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
+            incidents = len(report.incidents)
+            self._check_others(step, result, before, after, active, report)
+            if self._cancelled(report):  # a stop from the user also stops the robot: a cancel, not a fault
                 return False
             if self._robot_stopped():  # a device or sensor failure latched the stop path: nothing may move
-                self._check_others(step, result, before, after, active, report)
                 self._halt_note = (f"the robot stopped during '{result.label}' ({result.message}); it moves again "
                                    "only after the stop is cleared (rig.clear_stop(); ':clear' in the TUI)")
                 self.emit("info", step, message=self._halt_note)
                 return False
-            incidents = len(report.incidents)
-            self._check_others(step, result, before, after, active, report)
             if not result.success or len(report.incidents) > incidents:
                 queue.clear()  # the world is not as the plan predicted
             if not result.success:
@@ -418,6 +415,12 @@ class TaskExecutor:
             logger.warning(inc.message)
             self.emit("info", step, message=inc.message)
 
+    def _cancelled(self, report: TaskReport) -> bool:
+        """Whether the task was cancelled (then ``report`` says so)."""
+        if self.cancel.cancelled:
+            report.status, report.message = "cancelled", f"cancelled: {self.cancel.reason}"
+        return self.cancel.cancelled
+
     def _robot_stopped(self) -> bool:
         """Whether the arm or the hand is latched stopped (a skill's device or sensor failure stops both)."""
         return bool(self.rig.arm.stopped or self.rig.hand.stopped)
@@ -453,7 +456,8 @@ class TaskExecutor:
             res: SkillResult = skill.run(self.rig, goal, forward, self.cancel)
         except ConfigError as exc:  # the skill rejected the goal before moving
             res = SkillResult(False, f"rejected: {exc}", status="rejected")
-        after = self.seen() if self._robot_stopped() else self.look()  # a stopped robot cannot step aside to look
+        stopped = self._robot_stopped()  # the skill latched the stop path: the robot cannot step aside to look
+        after = self.seen() if stopped else self.look()
         final = after[name].pose
         pos_err, yaw_err = goal.errors(final)
         w = self._watch
@@ -470,7 +474,7 @@ class TaskExecutor:
             tol = tolerance(start, target, self.config.success_rule)
             msg = res.message if not ok else (f"verified within {tol.pos_m * 100:.1f} cm / "
                                               f"{math.degrees(tol.yaw_rad):.1f} deg")
-        if self._robot_stopped():  # the skill's own failure says why, whatever the move left behind
+        if stopped:  # the skill's own failure says why, whatever the move left behind
             msg = res.message
         status: StepStatus = "cancelled" if res.status == "cancelled" else ("succeeded" if ok else "failed")
         skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)

@@ -28,18 +28,12 @@ from hardware.sim.tracker_model import ArucoModel, ArucoModelConfig, Marker
 __all__ = ["bench_tracker", "marker_layout"]
 
 
-def _marker_pose(mk: Marker) -> Pose3D:
-    """T_object_marker: origin at the centre, x the printed x (``axis``), z out of the face."""
-    R = np.stack([mk.axis, np.cross(mk.normal, mk.axis), mk.normal], axis=1)
-    return Pose3D.from_rotation(R, mk.centre)
-
-
 def marker_layout(markers: dict[str, tuple[Marker, ...]]) -> MarkerLayout:
     """The tracker model's markers as textured placements, ids 0, 1, ... in object order."""
     placements, k = [], 0
     for name, mks in markers.items():
         for mk in mks:
-            placements.append(MarkerPlacement(name, k, mk.side_m, _marker_pose(mk)))
+            placements.append(MarkerPlacement(name, k, mk.side_m, mk.pose))
             k += 1
     return MarkerLayout(tuple(placements))
 

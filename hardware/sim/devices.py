@@ -208,7 +208,7 @@ class SimObjectTracker(_Stallable, ObjectTracker):
         """The world's camera positions (K, 3) for the camera-based models; none for ``exact``."""
         if self._model is None:
             return np.zeros((0, 3))
-        return np.array([self.world.camera_pose(c).position for c in self.world.camera_names]).reshape(-1, 3)
+        return np.array([self.world.camera_frame(c)[1] for c in self.world.camera_names]).reshape(-1, 3)
 
     def _connect(self) -> None:
         self._last = {}

@@ -52,13 +52,14 @@ class SimRigSettings:
     """What carries the hand (see :data:`hardware.sim.config.ArmKind`)."""
 
 
-def tracker_model_for(sensors: SensorModel, tracker: TrackerModel | None = None) -> TrackerModel:
+def tracker_model_for(sensors: SensorModel, tracker: TrackerModel | None = None, where: str = "") -> TrackerModel:
     """The tracker model a simulated rig runs: ``tracker`` when given, else ``aruco`` with realistic sensors
-    and ``exact`` with ideal ones."""
+    and ``exact`` with ideal ones. ConfigError on an unknown choice, its field named with ``where`` in front
+    (e.g. ``"SimRigSettings."``)."""
     if tracker is not None:
-        check_choice(tracker, TRACKER_MODELS, "tracker")
+        check_choice(tracker, TRACKER_MODELS, f"{where}tracker")
         return tracker
-    check_choice(sensors, SENSOR_MODELS, "sensors")
+    check_choice(sensors, SENSOR_MODELS, f"{where}sensors")
     return "aruco" if sensors == "realistic" else "exact"
 
 
@@ -112,13 +113,11 @@ def build_sim_rig(settings: SimRigSettings | None = None, scene: Scene | None = 
     if not 0 <= settings.tracker_dropout_prob <= 1:
         raise ConfigError(f"SimRigSettings.tracker_dropout_prob must be in [0, 1], got {settings.tracker_dropout_prob}")
     check_choice(settings.sensors, SENSOR_MODELS, "SimRigSettings.sensors")
-    if settings.tracker is not None:
-        check_choice(settings.tracker, TRACKER_MODELS, "SimRigSettings.tracker")
     sensors = SimSensorsConfig(
         tactile=TactileModelConfig(noise_std=settings.tactile_noise_std),
         tracker=TrackerNoiseConfig(settings.tracker_position_noise_m, settings.tracker_yaw_noise_rad,
                                    settings.tracker_dropout_prob,
-                                   model=tracker_model_for(settings.sensors, settings.tracker)),
+                                   model=tracker_model_for(settings.sensors, settings.tracker, "SimRigSettings.")),
         camera=CameraNoiseConfig() if settings.sensors == "realistic" else CameraNoiseConfig.ideal(),
     )
     check_choice(settings.perception, PERCEPTIONS, "SimRigSettings.perception")

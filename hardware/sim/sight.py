@@ -14,7 +14,6 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError
-from .world import MJ_TO_CV
 
 if TYPE_CHECKING:
     from .world import SimWorld
@@ -88,12 +87,10 @@ def quats_to_mats(q: np.ndarray) -> np.ndarray:
 
 def world_views(world: SimWorld) -> list[SightView]:
     """The world's cameras as they are now (their poses from the simulation state)."""
-    m, d = world.model, world.data
     out = []
     for name in world.camera_names:
-        k, cam = world.camera_intrinsics(name), int(m.camera(name).id)
-        R = d.cam_xmat[cam].reshape(3, 3) @ MJ_TO_CV
-        out.append(SightView(name, R, d.cam_xpos[cam].copy(), k.fx, k.fy, k.cx, k.cy, k.width, k.height))
+        k, (R, t) = world.camera_intrinsics(name), world.camera_frame(name)
+        out.append(SightView(name, R, t, k.fx, k.fy, k.cx, k.cy, k.width, k.height))
     return out
 
 

@@ -117,6 +117,13 @@ class Marker:
     side_m: float
     bend_m: float = 0.0
 
+    @property
+    def pose(self) -> Pose3D:
+        """T_object_marker: origin at the centre, x the printed x (``axis``), z out of the face (the marker
+        frame of :mod:`hardware.drivers.aruco`)."""
+        return Pose3D.from_rotation(np.stack([self.axis, np.cross(self.normal, self.axis), self.normal], axis=1),
+                                    self.centre)
+
     def corners(self) -> np.ndarray:
         """(4, 3) corners, object frame."""
         h = self.side_m / 2

@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError, DeviceError
-from .world import MJ_TO_CV, SimWorld
+from .world import SimWorld
 
 __all__ = ["ViewCamera"]
 
@@ -59,9 +59,8 @@ class ViewCamera:
     def project(self, points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixels (N, 2) float (u, v) of table-frame points (N, 3) m, and (N,) whether each lies in front of
         the camera."""
-        d = self.world.data
-        R = d.cam_xmat[self._cam_id].reshape(3, 3) @ MJ_TO_CV  # columns: the optical axes in the table frame
-        p = (np.asarray(points_m, float).reshape(-1, 3) - d.cam_xpos[self._cam_id]) @ R
+        R, t = self.world.camera_frame(self.camera)
+        p = (np.asarray(points_m, float).reshape(-1, 3) - t) @ R
         z = p[:, 2]
         front = z > 1e-6
         zs = np.where(front, z, 1.0)

@@ -157,11 +157,16 @@ class SimWorld:
         f = 0.5 * height / math.tan(0.5 * math.radians(float(m.cam_fovy[cam_id])))
         return CameraIntrinsics(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
 
-    def camera_pose(self, camera: str) -> Pose3D:
-        """T_table_camera of the world camera ``camera`` (OpenCV optical frame: x right, y down, z forward)."""
+    def camera_frame(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
+        """T_table_camera of the world camera ``camera`` as it is now, in the OpenCV optical frame (x right,
+        y down, z forward): rotation (3, 3), its columns the optical axes in the table frame, and position
+        (3,) m."""
         cam_id = int(self.model.camera(camera).id)
-        R = self.data.cam_xmat[cam_id].reshape(3, 3) @ MJ_TO_CV
-        return Pose3D.from_rotation(R, self.data.cam_xpos[cam_id].copy())
+        return self.data.cam_xmat[cam_id].reshape(3, 3) @ MJ_TO_CV, self.data.cam_xpos[cam_id].copy()
+
+    def camera_pose(self, camera: str) -> Pose3D:
+        """:meth:`camera_frame` as a pose."""
+        return Pose3D.from_rotation(*self.camera_frame(camera))
 
     # ------------------------------------------------------------------ time
     @property

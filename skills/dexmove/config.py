@@ -10,6 +10,7 @@ from typing import Any
 
 from hardware.errors import ConfigError
 
+from ..motion import UNCOVER_M
 from ..move_goal import SuccessRule
 
 __all__ = ["MoveConfig"]
@@ -82,7 +83,7 @@ class MoveConfig:
     """While a finger touches the object the push goes on this long with its dead-reckoned pose (it moves
     with the wrist, :class:`~skills.observation.Observer`) before it stops; the hand then lifts off, which
     uncovers the markers, and contact is re-established."""
-    uncover_m: float = 0.2
+    uncover_m: float = UNCOVER_M
     """When the tracker cannot see the object with the hand lifted (a top marker under the hand), the wrist
     moves this far aside from where the object was last seen (:func:`skills.motion.step_aside`) and looks
     again."""

@@ -17,7 +17,7 @@ from hardware.scene.polygon import outside_distance, polygon_centroid
 from hardware.scene.schema import ObjectBase
 
 from ..base import Skill, SkillContext, SkillResult, register_skill
-from ..motion import step_aside
+from ..motion import UNCOVER_M, step_aside
 from ..move_goal import MoveGoal, Tolerance, check_move_goal, is_success, pose_errors, tolerance
 from ..observation import ObjectReading, Observer
 from .config import (
@@ -38,8 +38,6 @@ stroke budget spent, the time-out, the tracker lost the object, or it toppled.""
 FAILED_WHATEVER_THE_POSE: tuple[Outcome, ...] = ("object_lost",)
 """Outcomes that fail even when the last known pose happens to satisfy the success rule."""
 BACK_OFF_M = 0.02
-ASIDE_M = 0.2
-"""How far from the object the hand moves aside when the tracker cannot see the object with the hand lifted."""
 """The fingertip withdraws this far against its heading before lifting (m)."""
 SETTLE_STEPS = 6
 """Control steps the object is left alone after a back-off."""
@@ -164,7 +162,7 @@ class SingleContactPush(Skill[MoveGoal]):
         self._back_off(rig, ctx, observer, st, z_safe)
         for aside in (False, True):
             if aside:
-                step_aside(rig, ctx, reading.pose.xy, ASIDE_M)
+                step_aside(rig, ctx, reading.pose.xy, UNCOVER_M)
             st.lost_since_s = None
             t_end = rig.clock.now() + self.config.lost_timeout_s
             while rig.clock.now() < t_end:

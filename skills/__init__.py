@@ -8,6 +8,7 @@ it is first asked for. Installed packages add skills through the ``dexmove.skill
 """
 
 from .base import (
+    TOPPLED_REASON,
     Cancelled,
     CancelToken,
     EventSink,
@@ -25,6 +26,6 @@ from .move_goal import MoveGoal, check_move_goal, is_success, pose_errors, toler
 
 __all__ = [
     "CancelToken", "Cancelled", "EventSink", "MoveGoal", "Skill", "SkillContext", "SkillEvent", "SkillGoal",
-    "SkillResult", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
+    "SkillResult", "TOPPLED_REASON", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
     "load_skill_plugins", "register_skill", "tolerance",
 ]

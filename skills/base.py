@@ -64,6 +64,7 @@ __all__ = [
     "Phase",
     "SkillEventKind",
     "SkillStatus",
+    "TOPPLED_REASON",
     "BUILTIN_SKILLS",
     "available_skills",
     "get_skill",
@@ -131,9 +132,15 @@ class CancelToken:
         return self._event.is_set()
 
 
+TOPPLED_REASON = "toppled"
+"""``SkillResult.metrics["reason"]`` of a run that ended because its object toppled (a move skill's contract:
+the task layer takes such an object out of the plan)."""
+
+
 @dataclass
 class SkillResult:
-    """The outcome of one skill run. ``metrics`` holds skill-specific figures (errors, times)."""
+    """The outcome of one skill run. ``metrics`` holds skill-specific figures (errors, times) and, for a
+    failed move, ``reason`` (:data:`TOPPLED_REASON` when the object toppled)."""
 
     success: bool
     message: str = ""

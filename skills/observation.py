@@ -98,8 +98,10 @@ class Observer:
         self._last_yaw = None
         self._estimate = self._wrist = None
 
-    def _dead_reckoned(self, obj: ObjectReading, wrist: Pose2D, in_contact: bool) -> Pose2D:
-        """The tracked pose, or while lost the last estimate moved with the wrist when in contact."""
+    def dead_reckon(self, obj: ObjectReading, wrist: Pose2D, in_contact: bool) -> Pose2D:
+        """The tracked pose, or while lost the last estimate moved with the wrist's planar pose (m, rad) since
+        the previous call when in contact (:meth:`read` calls it on every frame; a skill reading the sensors
+        one at a time calls it itself)."""
         prev_wrist, self._wrist = self._wrist, wrist
         if not obj.lost or self._estimate is None:
             self._estimate = obj.pose
@@ -143,7 +145,7 @@ class Observer:
         tactile = self.read_tactile()
         obj = self.read_object()
         wrist = arm.wrist_pose.to_pose2d()
-        pose = self._dead_reckoned(obj, wrist, bool(np.any(tactile.in_contact)))
+        pose = self.dead_reckon(obj, wrist, bool(np.any(tactile.in_contact)))
         yaw = pose.yaw
         if self._last_yaw is not None:
             yaw = self._last_yaw + wrap_angle(yaw - self._last_yaw)

@@ -8,6 +8,8 @@ on the scene model of the object placed at its *tracked* pose, what a perfect ca
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from dexmove.data.schema import POINT_CLOUD_SIZE
@@ -17,6 +19,7 @@ from hardware.rig import Rig
 from hardware.scene.surface import ObjectGeometry
 
 from .observation import Observation
+from .tipping import TipModel
 
 
 def object_cloud(rig: Rig, name: str, obs: Observation, seed: int = 0,
@@ -40,15 +43,37 @@ def _model_points(obj, pose: Pose2D, rng: np.random.Generator, n: int) -> np.nda
     return np.column_stack([xy, local[:, 2] + obj.rest_height()]).astype(np.float32)
 
 
-def neighbour_cloud(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> np.ndarray:
-    """(M, 3) float32 points on the *other* objects of the rig's scene model (table frame, m), each placed
-    at its tracked pose: what the hand must keep clear of while it works on ``name`` (``(0, 3)`` without
-    a scene model or other tracked objects). An object the tracker has lost is placed at its last pose,
-    the best guess of where it still is."""
+@dataclass(frozen=True)
+class Neighbours:
+    """The other objects around the one being moved, as points (table frame, m)."""
+
+    points: np.ndarray
+    """(M, 3) float32 points on the other objects' scene models, each at its tracked pose."""
+    fragile: np.ndarray
+    """(M,) bool: the points high enough on their object that a push there could tip it over (above its
+    :meth:`~skills.tipping.TipModel.tip_height_m`: the upper part of a can, say)."""
+
+
+def neighbours(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> Neighbours:
+    """The *other* objects of the rig's scene model than ``name``, each placed at its tracked pose (an
+    object the tracker has lost at its last pose, the best guess of where it still is): what the hand must
+    keep clear of while it works on ``name``. Empty without a scene model or other tracked objects."""
     if rig.scene is None:
-        return np.zeros((0, 3), np.float32)
+        return Neighbours(np.zeros((0, 3), np.float32), np.zeros(0, bool))
     frame = rig.tracker.read()
     rng = np.random.default_rng([seed, 11])
-    parts = [_model_points(obj, frame.objects[obj.name].pose2d, rng, points_per_object)
-             for obj in rig.scene.objects if obj.name != name and obj.name in frame.objects]
-    return np.concatenate(parts) if parts else np.zeros((0, 3), np.float32)
+    points, fragile = [], []
+    for obj in rig.scene.objects:
+        if obj.name == name or obj.name not in frame.objects:
+            continue
+        pts = _model_points(obj, frame.objects[obj.name].pose2d, rng, points_per_object)
+        points.append(pts)
+        fragile.append(pts[:, 2] > TipModel(obj, 0.0).tip_height_m())
+    if not points:
+        return Neighbours(np.zeros((0, 3), np.float32), np.zeros(0, bool))
+    return Neighbours(np.concatenate(points), np.concatenate(fragile))
+
+
+def neighbour_cloud(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> np.ndarray:
+    """(M, 3) float32 points of :func:`neighbours` (``(0, 3)`` when there are none)."""
+    return neighbours(rig, name, seed, points_per_object).points

@@ -38,7 +38,7 @@ from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
-from skills import Cancelled, CancelToken, Skill, SkillContext, SkillEvent, SkillResult
+from skills import TOPPLED_REASON, Cancelled, CancelToken, Skill, SkillContext, SkillEvent, SkillResult
 from skills.motion import UNCOVER_M, lift_wrist, step_aside
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 
@@ -79,6 +79,10 @@ class ExecutorConfig:
     """An object another move shifted more than this (m) or turned more than ``disturbed_deg`` is disturbed:
     reported, and put back where it was."""
     disturbed_deg: float = 10.0
+    restore_fraction: float = 0.5
+    """An object put back where it was must end within this fraction of ``disturbed_m`` and
+    ``disturbed_deg`` of it (else the move is retried): the tracker errs by millimetres, and an object back
+    just inside the thresholds as tracked may be outside them in truth."""
     toppled_deg: float = 30.0
     """An object tilted more than this (deg) after a move has toppled."""
     look_aside_m: float = UNCOVER_M
@@ -200,11 +204,15 @@ class TaskExecutor:
         return self._tall
 
     def seen(self) -> dict[str, Seen]:
-        """Every scene object as the tracker sees it now."""
+        """Every scene object as the tracker sees it now; one it has never seen (no last pose) stands where
+        the scene file puts it, lost."""
         frame = self.rig.tracker.read()
         out = {}
         for n in self.scene.object_names:
             obj = frame[n]
+            if obj.lost and not math.isfinite(obj.last_seen_s):
+                out[n] = Seen(self.scene.object(n).pose2d, 0.0, True)
+                continue
             out[n] = Seen(obj.pose2d, math.degrees(obj.pose.tilt), bool(obj.lost))
         return out
 
@@ -320,7 +328,7 @@ class TaskExecutor:
             pending.update({n: eased_home(self.scene, poses, n, t, self.config.planner)
                             for n, t in pending.items() if n in w.restores})
             try:
-                move = self._next_move(queue, poses, pending)
+                move = self._next_move(queue, poses, pending, fixed=set(w.toppled) | given_up)
             except PlanningError as exc:
                 self.emit("info", step, message=f"cannot continue: {exc}")
                 return True
@@ -363,12 +371,15 @@ class TaskExecutor:
         self.emit("info", message=f"stage stopped after {limit} steps")
         return True
 
-    def _next_move(self, queue: list[Move], poses: dict[str, Pose2D], pending: dict[str, Pose2D]) -> Move | None:
+    def _next_move(self, queue: list[Move], poses: dict[str, Pose2D], pending: dict[str, Pose2D],
+                   fixed: set[str]) -> Move | None:
         """The plan's next move while it still fits the tracked ``poses``, else the first of a fresh plan (the
-        rest goes to ``queue``); None when nothing is pending."""
-        if queue and queue[0].object in pending and move_is_clear(self.scene, poses, queue[0], self.config.planner):
+        rest goes to ``queue``) that leaves the ``fixed`` objects (toppled, given up) where they are; None when
+        nothing is pending."""
+        if queue and queue[0].object in pending and queue[0].object not in fixed \
+                and move_is_clear(self.scene, poses, queue[0], self.config.planner):
             return queue.pop(0)
-        plan = plan_all(self.scene, poses, pending, self.config.planner) if pending else []
+        plan = plan_all(self.scene, poses, pending, self.config.planner, fixed=fixed) if pending else []
         queue[:] = plan[1:]
         return plan[0] if plan else None
 
@@ -397,7 +408,7 @@ class TaskExecutor:
             b, a = before[n], after[n]
             if n in w.toppled:
                 continue
-            if a.tilt_deg > cfg.toppled_deg or (a.lost and not b.lost):
+            if a.tilt_deg > cfg.toppled_deg or (a.lost and not b.lost) or (n == result.object and result.object_toppled):
                 inc = Incident(n, "toppled", result.label, a.pose.distance_to(b.pose), self._turn_deg(n, b.pose, a.pose),
                                a.tilt_deg)
                 w.toppled[n] = result.label
@@ -465,10 +476,11 @@ class TaskExecutor:
             ok = pos_err <= self.config.park_tolerance_m
             msg = res.message if not ok else f"{move.kind} point reached within {self.config.park_tolerance_m * 100:.1f} cm"
         elif w is not None and name in w.restores and name not in self._goal_objects:  # back where it was
-            home = w.start[name].pose
-            ok = not self._shifted(name, home, final, self.config.disturbed_m, self.config.disturbed_deg)
-            msg = (f"back within {self.config.disturbed_m * 100:.1f} cm / {self.config.disturbed_deg:.0f} deg of "
-                   "where it was" if ok else f"{final.distance_to(home) * 100:.1f} cm from where it was")
+            home, cfg = w.start[name].pose, self.config
+            back_m, back_deg = cfg.restore_fraction * cfg.disturbed_m, cfg.restore_fraction * cfg.disturbed_deg
+            ok = not self._shifted(name, home, final, back_m, back_deg)
+            msg = (f"back within {back_m * 100:.1f} cm / {back_deg:.0f} deg of where it was" if ok
+                   else f"{final.distance_to(home) * 100:.1f} cm from where it was")
         else:
             ok = is_success(start, goal, final, bool(res.metrics.get("self_collision", False)), self.config.success_rule)
             tol = tolerance(start, target, self.config.success_rule)
@@ -480,7 +492,7 @@ class TaskExecutor:
         skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)
         result = StepResult(name, move.kind, target, ok and status != "cancelled", pos_err, math.degrees(yaw_err),
                             float(skill_time) if skill_time is not None else res.duration_s, attempt, status, msg,
-                            skill.name)
+                            skill.name, res.metrics.get("reason") == TOPPLED_REASON)
         self.emit("step_done", step, result=result.to_dict())
         return result, after
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import heapq
 import logging
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
 
 from hardware.geometry import Pose2D, wrap_angle
@@ -85,6 +85,8 @@ class _Search:
 
     scene: Scene
     cfg: PlannerConfig
+    fixed: frozenset[str] = frozenset()
+    """Objects that must not be moved (toppled, given up): obstacles, never parked."""
     blocked: dict[str, list[str]] = field(default_factory=dict)
     no_spot: set[str] = field(default_factory=set)
     _corridors: dict[tuple, object] = field(default_factory=dict)
@@ -131,11 +133,12 @@ class _Search:
         """The moves that may come next, each as a chain (a detour's legs go together)."""
         pending = self.pending(s)
         blocked: dict[str, list[str]] = {}
-        places = []
+        places, returns = [], []
+        goals_left = any(n not in s.homes for n in pending)
         for name in pending:
             hit = self.corridor_blockers(s, name, s.poses[name], s.targets[name])
-            if not hit:
-                places.append((self.place(s, name),))
+            if not hit:  # a parked bystander goes back once no goal waits (it would only block again)
+                (returns if name in s.homes and goals_left else places).append((self.place(s, name),))
             else:
                 blocked[name] = hit
         if first:
@@ -149,7 +152,7 @@ class _Search:
                 if legs:
                     yield legs
         for who, parked_for in self.in_the_way(s, pending, blocked).items():
-            if who not in s.targets and not self.cfg.move_bystanders:
+            if who in self.fixed or (who not in s.targets and not self.cfg.move_bystanders):
                 continue
             spots = self.parking_spots(s, who, pending)
             if not spots and first:
@@ -159,6 +162,7 @@ class _Search:
                 why = (f"it blocks {', '.join(parked_for)}; parking it" +
                        (" and putting it back afterwards" if home is not None else ""))
                 yield (Move(who, spot, "park", why, home=home),)
+        yield from returns
 
     def corridor_blockers(self, s: _State, name: str, a: Pose2D, b: Pose2D) -> list[str]:
         obj = self.scene.object(name)
@@ -264,10 +268,10 @@ class _Search:
 
 
 def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
-             cfg: PlannerConfig | None = None) -> list[Move]:
+             cfg: PlannerConfig | None = None, fixed: Iterable[str] = ()) -> list[Move]:
     """The moves that bring every object of ``targets`` to its target from ``poses``, simulated assuming each
-    lands exactly; PlanningError when none is found (nothing has moved). When no plan leaves room for the
-    whole hand, a second search allows ``cfg.tight_hand`` (two fingertips) and a third the objects' outlines
+    lands exactly; PlanningError when none is found (nothing has moved). Objects in ``fixed`` (toppled, given
+    up) stay where they are: obstacles, never parked. When no plan leaves room for the whole hand, a second search allows ``cfg.tight_hand`` (two fingertips) and a third the objects' outlines
     alone (``cfg.bare_fallback``) before refusing with the first search's reasons."""
     cfg = cfg or PlannerConfig()
     start = _State(dict(poses), dict(targets))
@@ -277,11 +281,11 @@ def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Po
     if cfg.hand and cfg.bare_fallback:
         fallbacks.append(("the objects' outlines alone", replace(cfg, hand=False)))
     try:
-        return _Search(scene, cfg).run(start)
+        return _Search(scene, cfg, frozenset(fixed)).run(start)
     except PlanningError as first:
         for what, looser in fallbacks:
             try:
-                plan = _Search(scene, looser).run(start)
+                plan = _Search(scene, looser, frozenset(fixed)).run(start)
             except PlanningError:
                 continue
             logger.info("no plan leaves room for the whole hand; planned with %s", what)

@@ -51,6 +51,8 @@ class StepResult:
     message: str = ""
     skill: str = ""
     """The registered name of the skill that ran the move."""
+    object_toppled: bool = False
+    """The skill saw its object topple (its result's ``reason`` is :data:`skills.base.TOPPLED_REASON`)."""
 
     @property
     def label(self) -> str:

@@ -193,15 +193,26 @@ class SimObjectTracker(_Stallable, ObjectTracker):
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._last: dict[str, TrackedObject] = {}
         self._measured_at: tuple[float, bytes] | None = None
-        self._model = None
+        self._model: ArucoModel | MarkerlessModel | None = None
+        self._unmarked: tuple[tuple[str, ...], MarkerlessModel] | None = None
+        """The objects the ArUco model cannot track at the start, and the markerless model that tracks them."""
         if self.config.model == "aruco":
             self._model = ArucoModel(world, self.config.aruco, self.rng)
+            unmarked = self._model.untracked(world.object_poses())
+            if unmarked and self.config.aruco.unmarked == "markerless":
+                self._unmarked = unmarked, MarkerlessModel(world, self.config.markerless, self.rng)
         elif self.config.model == "markerless":
             self._model = MarkerlessModel(world, self.config.markerless, self.rng)
 
     @property
     def object_names(self) -> tuple[str, ...]:
         return self.world.object_names
+
+    @property
+    def markerless_objects(self) -> tuple[str, ...]:
+        """The objects the ArUco model could not track at the start, tracked by the markerless model instead
+        (:attr:`~.tracker_model.ArucoModelConfig.unmarked`); empty for the other models."""
+        return self._unmarked[0] if self._unmarked is not None else ()
 
     @property
     def viewpoints_m(self) -> np.ndarray:
@@ -227,6 +238,9 @@ class SimObjectTracker(_Stallable, ObjectTracker):
         cfg, now = self.config, self.world.time
         true = self.world.object_poses()
         seen = self._model.measure(true) if self._model is not None else true
+        if self._unmarked is not None:
+            names, model = self._unmarked
+            seen = {**seen, **model.measure({n: true[n] for n in names})}
         out = {}
         for name in self.world.object_names:
             pose = seen[name]

@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING, Literal, get_args
 import mujoco
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, check_choice
 from ..geometry import Pose3D, rot_z
 from .sight import LIFT_M, SightView, perturbed, quats_to_mats, require_cameras, unobstructed, world_views
 
@@ -58,6 +58,8 @@ TrackerModel = Literal["exact", "aruco", "markerless"]
 """How the simulated tracker measures poses: ``exact`` the simulator state (with optional white noise),
 ``aruco`` markers seen by the world's cameras, ``markerless`` the visible share of the object."""
 TRACKER_MODELS: tuple[TrackerModel, ...] = get_args(TrackerModel)
+UnmarkedTracking = Literal["markerless", "lost"]
+"""What tracks the objects the ArUco markers cannot (:attr:`ArucoModelConfig.unmarked`)."""
 
 @dataclass(frozen=True)
 class ArucoModelConfig:
@@ -91,6 +93,11 @@ class ArucoModelConfig:
     """Per-camera calibration bias of the position (per axis on the table), drawn once per trial."""
     extrinsic_yaw_sigma_rad: float = math.radians(0.2)
     """Per-camera calibration bias of the yaw, drawn once per trial."""
+    unmarked: UnmarkedTracking = "markerless"
+    """What tracks the objects the markers cannot: those on which no marker fits (a rock's uneven top) or
+    whose markers no camera detects where they stand at the start. ``markerless``: the markerless model
+    (:mod:`hardware.sim.markerless_model`; a rig runs a markerless tracker such as the paper's FoundationPose
+    beside the ArUco one for them); ``lost``: nothing, they stay lost."""
 
     def __post_init__(self) -> None:
         for name in ("marker_side_m", "face_fill", "min_side_m", "min_marker_px", "ray_corner_scale"):
@@ -101,6 +108,7 @@ class ArucoModelConfig:
         for name in ("corner_noise_px", "extrinsic_position_sigma_m", "extrinsic_yaw_sigma_rad", "max_bend_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ArucoModelConfig.{name} must be >= 0, got {getattr(self, name)}")
+        check_choice(self.unmarked, get_args(UnmarkedTracking), "ArucoModelConfig.unmarked")
         if not 0 < self.max_view_angle_rad < math.pi / 2:
             raise ConfigError(f"ArucoModelConfig.max_view_angle_rad must be in (0, pi/2), got {self.max_view_angle_rad}")
 
@@ -247,6 +255,25 @@ class ArucoModel:
     def measure(self, poses: dict[str, Pose3D]) -> dict[str, Pose3D | None]:
         """The tracked pose of every object of the world (``poses``: their true poses, by name), None where no
         camera detects it."""
+        names = self.world.object_names
+        rows, centre, R = self._sightings(poses)
+        if not rows:
+            return {n: None for n in names}
+        view_idx, seen, uv, side_px, cos_view = (np.concatenate(x) for x in zip(*rows, strict=True))
+        owner, position, R_est, area = self._detect(view_idx, seen, uv, side_px, cos_view, centre[seen], R[seen])
+        return dict(zip(names, _fuse(owner, position, R_est, area, len(names)), strict=True))
+
+    def untracked(self, poses: dict[str, Pose3D]) -> tuple[str, ...]:
+        """The objects no camera can track at ``poses`` (true poses, by name): no marker fits on them, or none
+        of theirs is detected (no noise is drawn)."""
+        rows, _, _ = self._sightings(poses)
+        detected = set(self._owner[np.concatenate([r[1] for r in rows])].tolist()) if rows else set()
+        return tuple(n for k, n in enumerate(self.world.object_names) if k not in detected)
+
+    def _sightings(self, poses: dict[str, Pose3D]) -> tuple[list[tuple], np.ndarray, np.ndarray]:
+        """Which markers each camera detects at ``poses``: per camera with detections (camera index (S,),
+        marker index (S,), projected centre and corners (S, 5, 2) px, mean side (S,) px, view-angle cosine
+        (S,)), with every marker's centre (M, 3) and its object's rotation (M, 3, 3), table frame."""
         cfg = self.config
         names = self.world.object_names
         R_obj = quats_to_mats(np.array([poses[n].quat for n in names]).reshape(-1, 4))
@@ -257,7 +284,7 @@ class ArucoModel:
         centre = pts[:, 0]
         tests = centre[:, None, :] + cfg.ray_corner_scale * (pts - centre[:, None, :]) + LIFT_M * normal[:, None, :]
         cos_max = math.cos(cfg.max_view_angle_rad)
-        rows: list[tuple] = []  # per camera: the detected markers and what their errors depend on
+        rows: list[tuple] = []
         for v, view in enumerate(self._views()):
             to_cam = view.t - centre
             cos_view = np.einsum("mi,mi->m", normal, to_cam) / np.sqrt(np.einsum("mi,mi->m", to_cam, to_cam))
@@ -272,11 +299,7 @@ class ArucoModel:
             seen = cand[unobstructed(self.world, view.t, tests[cand].reshape(-1, 3)).reshape(-1, 5).all(axis=1)]
             if len(seen):
                 rows.append((np.full(len(seen), v), seen, uv[seen], sides[seen].mean(axis=1), cos_view[seen]))
-        if not rows:
-            return {n: None for n in names}
-        view_idx, seen, uv, side_px, cos_view = (np.concatenate(x) for x in zip(*rows, strict=True))
-        owner, position, R_est, area = self._detect(view_idx, seen, uv, side_px, cos_view, centre[seen], R[seen])
-        return dict(zip(names, _fuse(owner, position, R_est, area, len(names)), strict=True))
+        return rows, centre, R
 
     def _detect(self, view_idx: np.ndarray, seen: np.ndarray, uv: np.ndarray, side_px: np.ndarray,
                 cos_view: np.ndarray, centre: np.ndarray, R: np.ndarray) -> tuple:

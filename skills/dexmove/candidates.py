@@ -33,12 +33,13 @@ TIP_HEIGHT_ALLOWANCE_M = 0.06
 
 def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray | None = None,
                  neighbours: np.ndarray | None = None,
-                 carry: tuple[Pose2D, Pose2D] | None = None) -> ContactCandidate | None:
+                 carry: tuple[Pose2D, Pose2D] | None = None,
+                 fragile: np.ndarray | None = None) -> ContactCandidate | None:
     """The candidate to use among ``cands`` (K, 25) hand vectors - or, when none of the reachable ones is
     collision free with the object ``cloud`` (N, 3), the one least deep in it (flat objects often leave no
     candidate clear of their top surface's noisy points); None when none is reachable. Given ``neighbours``
     (M, 3), the other objects' points, the candidates whose hand keeps ``neighbour_clearance_m`` from them
-    come first; given ``carry`` (the object's pose now and at the push's end), those whose wrist the arm can
+    (``fragile_clearance_m`` from those flagged in ``fragile`` (M,)) come first; given ``carry`` (the object's pose now and at the push's end), those whose wrist the arm can
     follow as it is carried along with the object come first."""
     feasible, colliding = [], []
     for row in np.asarray(cands, dtype=float):
@@ -57,7 +58,8 @@ def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray
     if not feasible:
         return None
     if neighbours is not None and len(neighbours) and cfg.neighbour_clearance_m is not None:
-        feasible = [r for r in feasible if _keeps_clear(ContactCandidate.from_vector(r), neighbours, cfg)] or feasible
+        feasible = [r for r in feasible if _keeps_clear(ContactCandidate.from_vector(r), neighbours, cfg, fragile)] \
+            or feasible
     if len(feasible) > 1:
         feasible = [r for r in feasible if _arm_holds(rig, ContactCandidate.from_vector(r), cfg)] or feasible
     if carry is not None and len(feasible) > 1:
@@ -116,6 +118,12 @@ def _collision_depth(c: ContactCandidate, cloud: np.ndarray | None, cfg: MoveCon
     return None
 
 
-def _keeps_clear(c: ContactCandidate, neighbours: np.ndarray, cfg: MoveConfig) -> bool:
-    pen = hand_clearance().penetration(c.qpos, neighbours, margin_m=cfg.neighbour_clearance_m)
-    return pen.links_m <= 0.0 and pen.tips_m <= 0.0
+def _keeps_clear(c: ContactCandidate, neighbours: np.ndarray, cfg: MoveConfig, fragile: np.ndarray | None) -> bool:
+    fragile = np.zeros(len(neighbours), bool) if fragile is None else np.asarray(fragile, bool)
+    for mask, margin in ((~fragile, cfg.neighbour_clearance_m),
+                         (fragile, max(cfg.neighbour_clearance_m, cfg.fragile_clearance_m))):
+        if np.any(mask):
+            pen = hand_clearance().penetration(c.qpos, neighbours[mask], margin_m=margin)
+            if pen.links_m > 0.0 or pen.tips_m > 0.0:
+                return False
+    return True

@@ -34,10 +34,19 @@ class MoveConfig:
     """The wrist crosses over to that waypoint no lower than the perceived object's top (and that of other
     objects near the path) plus the finger length plus this, rising first where it is lower. None: straight
     to the waypoint."""
-    neighbour_clearance_m: float | None = None
-    """If set, a contact candidate whose hand comes this close to another object (the rig's scene model at
-    its tracked pose) is used only when no candidate keeps clear. None: other objects do not rule the
-    contact choice (the transit still crosses above them)."""
+    neighbour_clearance_m: float | None = 0.01
+    """A contact candidate whose hand comes this close to another object (the rig's scene model at its
+    tracked pose) is used only when no candidate keeps clear (a finger coming down beside a tall can tips it
+    over). None: other objects do not rule the contact choice (the transit still crosses above them)."""
+    push_neighbour_clearance_m: float | None = 0.003
+    """A push ends (``near_neighbour``, recoverable: the hand lifts and contact is made again) before a
+    commanded hand state - wrist pose and fingers - comes this close to another object (the rig's scene model
+    at its tracked pose when the push began): the policy's hand sweeps wider than a planner's corridor
+    allows for on a crowded desk. None: no guard."""
+    fragile_clearance_m: float = 0.025
+    """The clearance of the contact choice and the push guard from the part of another object where a touch
+    could tip it over (the upper part of a can: :attr:`skills.perception_source.Neighbours.fragile`), when
+    larger than theirs: the commanded hand leads the real one, whose fingers deflect."""
     guarded_approach_m: float = 0.03
     """When no finger touches the object after the descent, the hand closes in horizontally - the
     fingertip nearest the perceived cloud towards its nearest point - in ``guarded_step_m`` steps until a

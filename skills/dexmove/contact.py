@@ -27,7 +27,7 @@ from ..base import SkillContext
 from ..motion import move_wrist, step_aside
 from ..move_goal import tolerance
 from ..observation import Observation, Observer
-from ..perception_source import neighbour_cloud, object_cloud
+from ..perception_source import neighbours, object_cloud
 from .candidates import MAX_WRIST_TO_TIP_M, approach_pose, pick_contact
 from .config import MoveConfig
 from .hand_safety import HandSafety
@@ -67,8 +67,9 @@ class ContactStep:
         bind = getattr(self.push.policy, "set_object", None)
         if bind is not None:  # planners that use the object's shape (replan) get the cloud
             bind(cloud, obs.obj_pose.astype(np.float32))
-        neighbours = neighbour_cloud(rig, name, seed=cfg.seed + run.recoveries)
-        choice = pick_contact(rig, cands, cfg, cloud, neighbours, carry=(obs.obj_pose2d, towards))
+        around = neighbours(rig, name, seed=cfg.seed + run.recoveries)
+        choice = pick_contact(rig, cands, cfg, cloud, around.points, carry=(obs.obj_pose2d, towards),
+                              fragile=around.fragile)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
             return "none"
@@ -77,7 +78,7 @@ class ContactStep:
             self.recorder.contact(cloud, np.concatenate([a_hand, mat_to_rot6d(pose.rotation), pose.position]))
         above = approach_pose(pose, cfg)
         if cfg.transit_clearance_m is not None and len(cloud):
-            transit(rig, ctx, above, _clear_height(rig, cloud, neighbours, above) + cfg.transit_clearance_m, a_hand)
+            transit(rig, ctx, above, _clear_height(rig, cloud, around.points, above) + cfg.transit_clearance_m, a_hand)
         move_wrist(rig, ctx, above, timeout_s=8.0, tol_m=0.01, hand_targets_rad=a_hand)
         rig.tactile.reset_reference()  # nothing touches the sensors above the object
         return self._descend(rig, ctx, observer, cloud, pose)

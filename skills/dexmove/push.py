@@ -9,8 +9,10 @@ Each control step is four named steps (as mujoco_playground's ``step()``):
    the first that fires ends the segment with its :data:`~.state.PushOutcome`;
 3. **plan** - when the current chunk is used up (``execute_steps``): TaFo-Net plans the forces
    ``G_{1:T_f}`` and DexMove-Policy the next T_f hand states from the history and the shown target;
-4. **command** - the chunk's next hand state, through the self-collision filter and the reflex's offset,
-   the wrist held inside the workspace; then the clock advances one period.
+4. **guard** - the chunk's next hand state must keep ``push_neighbour_clearance_m`` from the other
+   objects (``near_neighbour`` ends the segment before the hand reaches them);
+5. **command** - that hand state, through the self-collision filter and the reflex's offset, the wrist
+   held inside the workspace; then the clock advances one period.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from dexmove.hand_model import hand_clearance
 from hardware.control import CONTROL_PERIOD_S
 from hardware.geometry import Pose2D, Pose3D, mat_to_quat, rot6d_to_mat
 from hardware.rig import Rig
@@ -28,6 +31,7 @@ from hardware.rig import Rig
 from ..base import SkillContext
 from ..move_goal import MoveGoal, Tolerance, tolerance
 from ..observation import History, Observation, Observer, PoseAverage
+from ..perception_source import neighbours
 from .checks import CHECKS, check_slip
 from .config import MoveConfig
 from .hand_safety import HandSafety
@@ -40,6 +44,9 @@ __all__ = ["PushLoop"]
 
 WORKSPACE_INSET_M = 1e-3
 """A predicted wrist position past the workspace is held this far inside it (the arm would refuse it)."""
+NEIGHBOUR_REACH_M = 0.3
+"""The guard tests the points of other objects within this planar distance of the commanded wrist (m): the
+hand reaches less far from it."""
 
 
 class PushLoop:
@@ -59,6 +66,9 @@ class PushLoop:
             if outcome is not None:
                 return outcome
             self.plan(state, run)
+            outcome = self.guard(state)
+            if outcome is not None:
+                return outcome
             self.command(rig, ctx, state, obs)
         return "timeout"
 
@@ -72,6 +82,8 @@ class PushLoop:
             window=deque(maxlen=max(2, int(round(cfg.slip_window_s / CONTROL_PERIOD_S)))),
             ws_lo=np.asarray(ws.lower_m, float) + WORKSPACE_INSET_M, ws_hi=np.asarray(ws.upper_m, float) - WORKSPACE_INSET_M,
             last_progress_s=rig.clock.now(),
+            neighbours=(neighbours(rig, run.goal.object, seed=cfg.seed + run.recoveries)
+                        if cfg.push_neighbour_clearance_m is not None else None),
         )
 
     def observe(self, s: PushState, observer: Observer) -> Observation:
@@ -129,12 +141,39 @@ class PushLoop:
         run.chunks += 1
         s.k = 0
 
+    def guard(self, s: PushState) -> PushOutcome | None:
+        """``near_neighbour`` when the next command's hand comes within ``push_neighbour_clearance_m`` of the
+        points of another object (``fragile_clearance_m`` of its fragile ones) that lie within
+        :data:`NEIGHBOUR_REACH_M` of its wrist."""
+        cfg = self.config
+        if cfg.push_neighbour_clearance_m is None or s.neighbours is None or not len(s.neighbours.points):
+            return None
+        a_hand, wrist = self.next_command(s)
+        pts, fragile = s.neighbours.points, s.neighbours.fragile
+        near = np.linalg.norm(pts[:, :2] - wrist.position[:2], axis=1) < NEIGHBOUR_REACH_M
+        qpos = np.concatenate([wrist.position, wrist.quat, a_hand])
+        for mask, margin in ((near & ~fragile, cfg.push_neighbour_clearance_m),
+                             (near & fragile, max(cfg.push_neighbour_clearance_m, cfg.fragile_clearance_m))):
+            if np.any(mask):
+                pen = hand_clearance().penetration(qpos, pts[mask], margin_m=margin)
+                if pen.links_m > 0.0 or pen.tips_m > 0.0:
+                    return "near_neighbour"
+        return None
+
+    def next_command(self, s: PushState) -> tuple[np.ndarray, Pose3D]:
+        """The hand (16,) rad and wrist pose the next step commands: the chunk's, through the self-collision
+        filter and the reflex's offset, the wrist held inside the workspace."""
+        plan, k = s.plan, s.k
+        quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
+        return (self.safety.filter(plan.a_hand[k] + s.abduction),
+                Pose3D(np.clip(plan.wrist_pos[k].astype(float), s.ws_lo, s.ws_hi), quat))
+
     def command(self, rig: Rig, ctx: SkillContext, s: PushState, obs: Observation) -> None:
         plan, k = s.plan, s.k
-        rig.hand.command_positions(self.safety.filter(plan.a_hand[k] + s.abduction))
+        a_hand, wrist = self.next_command(s)
+        rig.hand.command_positions(a_hand)
         s.planned_cmd = np.asarray(plan.a_hand[k], np.float32)
-        quat = mat_to_quat(rot6d_to_mat(plan.wrist_rot6d[k]))
-        rig.arm.command_wrist_pose(Pose3D(np.clip(plan.wrist_pos[k].astype(float), s.ws_lo, s.ws_hi), quat))
+        rig.arm.command_wrist_pose(wrist)
         s.k += 1
         rig.clock.sleep(CONTROL_PERIOD_S)
         ctx.step(**self.telemetry(s, obs, k))

@@ -14,17 +14,19 @@ from hardware.geometry import Pose2D
 
 from ..move_goal import MoveGoal, Tolerance
 from ..observation import History, PoseAverage
+from ..perception_source import Neighbours
 from .planners import HandPlan
 
 __all__ = ["ContactOutcome", "PushOutcome", "PushState", "RECOVERABLE", "RunState"]
 
 PushOutcome = Literal["success", "slipped", "object_lost", "toppled", "tilting", "lost_contact", "stalled",
-                      "trajectory_end", "timeout"]
-"""How a push segment ended (:mod:`.checks` decides all but ``timeout``)."""
+                      "trajectory_end", "near_neighbour", "timeout"]
+"""How a push segment ended (:mod:`.checks` decides all but ``near_neighbour``, the push loop's guard on its
+next command, and ``timeout``)."""
 ContactOutcome = Literal["ok", "none", "tilting"]
 """How establishing contact ended: in contact (or as close as the guarded approach got), no feasible
 contact pose, or the descent tipped the object (the hand came down on it)."""
-RECOVERABLE: tuple[PushOutcome, ...] = ("lost_contact", "stalled", "slipped", "tilting", "object_lost")
+RECOVERABLE: tuple[PushOutcome, ...] = ("lost_contact", "stalled", "slipped", "tilting", "object_lost", "near_neighbour")
 """Outcomes after which the skill lifts off and re-establishes contact (within ``max_recoveries``); after
 ``object_lost`` only once the lifted hand has uncovered the object."""
 
@@ -73,6 +75,8 @@ class PushState:
     ws_lo: np.ndarray
     ws_hi: np.ndarray
     """(3,) the arm's workspace, 1 mm inside: a predicted wrist position is held within it."""
+    neighbours: Neighbours | None = None
+    """The other objects where they stood when the segment began: what the next hand command keeps clear of."""
     plan: HandPlan | None = None
     forces: np.ndarray | None = None
     """(T_f, 4) the planned G of ``plan``'s chunk, indentation per finger (m), for telemetry."""

@@ -11,6 +11,7 @@ from hardware import allegro
 from hardware.errors import ConfigError
 
 from ..move_goal import SuccessRule
+from ..tipping import ASSUMED_FRICTION
 
 __all__ = ["FINGER", "INDEX_TIP_IN_WRIST_M", "POKE_POSTURE_RAD", "SingleContactPushConfig"]
 
@@ -62,6 +63,13 @@ class SingleContactPushConfig:
     """Translation pushes shift the contact sideways by this much per radian of yaw error (steering the yaw)."""
     yaw_steer_max_frac: float = 0.5
     """... by at most this fraction of the object's half-width."""
+    tip_friction: float = ASSUMED_FRICTION
+    """Object-table friction the tipping test assumes (:mod:`skills.tipping`): a stroke direction that would
+    tip the object with it is turned to the nearest one that would not."""
+    tip_margin_m: float = 0.003
+    """Margin of the tipping test: the centre of mass stays this much more inside the leading edge (m)."""
+    tip_max_turn_rad: float = math.radians(80.0)
+    """Farthest a translation stroke is turned from the way to the target to keep the object upright."""
     stall_steps: int = 20
     """End a stroke when the object moved less than :data:`STALL_MOVE_M` and :data:`STALL_TURN_RAD` over this
     many control steps."""
@@ -70,7 +78,11 @@ class SingleContactPushConfig:
     max_strokes: int = 24
     """Strokes (approach + push) before giving up."""
     lost_timeout_s: float = 0.5
-    """Fail when the tracker has not seen the object for this long."""
+    """Fail when the tracker has not seen the object for this long (a stroke goes on with the last pose)."""
+    lost_contact_s: float = 1.5
+    """While the fingertip touches the object a stroke goes on this long with its dead-reckoned pose (moving
+    with the wrist: :meth:`skills.observation.Observer.dead_reckon`) when the hand hides its markers; the
+    stroke then ends and the hand lifts, which uncovers them."""
     max_tilt_rad: float = 0.5
     """Fail when the object tilts more than this (toppled)."""
     success_rule: SuccessRule = "paper"
@@ -78,7 +90,7 @@ class SingleContactPushConfig:
 
     def __post_init__(self) -> None:
         for name in ("push_speed_m_s", "move_speed_m_s", "tip_height_m", "press_m", "max_stroke_m", "timeout_s",
-                     "lost_timeout_s", "max_heading_change_rad"):
+                     "lost_timeout_s", "lost_contact_s", "max_heading_change_rad"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"SingleContactPushConfig.{name} must be a positive number, got {v!r}")

@@ -10,6 +10,10 @@ Each *stroke* starts from the tracked pose and the remaining error:
   the object to the target, on the face whose inward normal is closest to it, steering the yaw by
   shifting the contact sideways.
 
+Either way a push direction that would tip the object (:mod:`.tipping`: a stack of bricks met high up,
+its centre of mass near an edge) is avoided: a rotation uses another contact, a translation is turned to
+the nearest direction that keeps it upright (the closed loop brings it back towards the target later).
+
 Geometry of footprints comes from :mod:`hardware.scene.polygon`.
 """
 
@@ -33,6 +37,7 @@ from hardware.scene.polygon import (
 from hardware.scene.schema import ObjectBase
 
 from ..move_goal import MoveGoal, pose_errors
+from ..tipping import TipModel
 from .config import SingleContactPushConfig
 
 __all__ = ["Mode", "Stroke", "StrokePlanner", "angle", "heading_quat", "unit"]
@@ -58,36 +63,81 @@ class Stroke:
 class StrokePlanner:
     """Plans the strokes that move an object to ``goal`` (yaw ignored when it is free)."""
 
-    def __init__(self, config: SingleContactPushConfig, goal: MoveGoal):
+    def __init__(self, config: SingleContactPushConfig, goal: MoveGoal, obj: ObjectBase | None = None):
         self.config, self.goal = config, goal
+        self.tip = TipModel(obj, config.tip_height_m) if obj is not None else None
+        """The tipping test of the pushed object (None: not tested)."""
+
+    def tips(self, pose: Pose2D, u: np.ndarray) -> bool:
+        """Whether pushing the object at ``pose`` along ``u`` (2,), table frame, fails the tipping test."""
+        if self.tip is None:
+            return False
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        local = np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]])
+        return self.tip.margin_m(local, self.config.tip_friction) < self.config.tip_margin_m
 
     def yaw_error(self, pose: Pose2D) -> float:
         """The turn still wanted (rad): 0 when the goal's yaw is free."""
         return 0.0 if self.goal.yaw_free else wrap_angle(self.goal.yaw - pose.yaw)
 
     def plan(self, obj: ObjectBase, pose: Pose2D, tol_pos: float, tol_yaw: float) -> Stroke | None:
-        """The next stroke for the object at ``pose`` (None: within the planner's band of the goal)."""
+        """The next stroke for the object at ``pose`` (None: within the planner's band of the goal).
+
+        The yaw is turned first - unless no translation at the goal's yaw would keep the object upright
+        while one at the present yaw would: it then travels at this yaw and turns at the end."""
         target = self.goal.pose
         cfg = self.config
         pos_err, _ = pose_errors(pose, target)
         dyaw = self.yaw_error(pose)
+        far = pos_err > cfg.translate_above_frac * tol_pos
         if abs(dyaw) > cfg.rotate_above_frac * tol_yaw:
-            stroke = self.rotation(obj, pose, target, dyaw)
-            if stroke is not None:
-                return stroke
-        if pos_err > cfg.translate_above_frac * tol_pos:
-            return self.translation(obj, pose, target)
-        return None
+            at_goal_yaw = Pose2D(pose.x, pose.y, pose.yaw + dyaw)
+            if not far or self.translation(obj, at_goal_yaw, target, upright_only=True) is not None \
+                    or self.translation(obj, pose, target, upright_only=True) is None:
+                stroke = self.rotation(obj, pose, target, dyaw)
+                if stroke is not None:
+                    return stroke
+        if not far:
+            return None
+        return self.translation(obj, pose, target)
 
-    def translation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D) -> Stroke:
+    def translation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, upright_only: bool = False) -> Stroke | None:
+        """A translation stroke towards ``target``: on the face whose inward normal is nearest the way there,
+        or, when that push would tip the object, the nearest face and direction that would not (within
+        ``tip_max_turn_rad``; None with ``upright_only`` when there is none, else the first: a stack whose
+        centre of mass sits near an edge cannot be pushed across it without tipping, at any speed)."""
         poly = obj.footprint(pose)
         centre = polygon_centroid(poly)
         u_des = unit(target.xy - centre)
         face = pick_face(poly, u_des, self.config.min_face_m)
         stroke = Stroke("translate", 0.0, sign=1.0 if self.can_rotate(obj) else 0.0, face=face)
         _, u = self.translation_contact(poly, centre, u_des, stroke, 0.0)
+        if self.tips(pose, u):
+            found = self.upright_face(poly, pose, u_des) if face is not None else None
+            if found is None and upright_only:
+                return None
+            if found is not None:
+                stroke.face, u = found
         stroke.heading = angle(u)
         return stroke
+
+    def upright_face(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray) -> tuple[int, np.ndarray] | None:
+        """The face and push direction (within ``push_cone_rad`` of its inward normal) nearest ``u_des``,
+        within ``tip_max_turn_rad`` of it, that keeps the object upright; None when there is none."""
+        cfg = self.config
+        edges = np.roll(poly, -1, axis=0) - poly
+        lengths = np.linalg.norm(edges, axis=1)
+        best: tuple[float, int, np.ndarray] | None = None
+        for i in np.flatnonzero(lengths >= cfg.min_face_m):
+            e = edges[i] / lengths[i]
+            inward = np.array([-e[1], e[0]])
+            for a in np.linspace(-cfg.push_cone_rad, cfg.push_cone_rad, 7):
+                u = np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a),
+                              inward[0] * math.sin(a) + inward[1] * math.cos(a)])
+                turn = math.acos(float(np.clip(u @ u_des, -1.0, 1.0)))
+                if turn <= cfg.tip_max_turn_rad and (best is None or turn < best[0]) and not self.tips(pose, u):
+                    best = (turn, int(i), u)
+        return None if best is None else (best[1], best[2])
 
     def can_rotate(self, obj: ObjectBase) -> bool:
         """Whether some contact on the footprint has a lever of at least ``min_lever_m`` (not a cylinder)."""
@@ -105,6 +155,8 @@ class StrokePlanner:
         lever = (pts[:, 0] - c[0]) * u[:, 1] - (pts[:, 1] - c[1]) * u[:, 0]
         sign = math.copysign(1.0, dyaw)
         ok = sign * lever >= self.config.min_lever_m
+        if self.tip is not None:  # contacts whose push would tip the object are not used
+            ok &= np.array([self.tip.margin_m(v, self.config.tip_friction) >= self.config.tip_margin_m for v in u])
         if not np.any(ok):
             return None
         # push direction in the table frame against the direction to the target

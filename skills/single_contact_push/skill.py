@@ -62,6 +62,8 @@ class _Run:
     contact_time_s: float = 0.0
     lost_since_s: float | None = None
     self_collision: bool = False
+    touching: bool = False
+    """Whether the fingertip touched the object at the last control step."""
     steps: int = 0
     end_s: float = 0.0
     strokes: int = 0
@@ -102,7 +104,8 @@ class SingleContactPush(Skill[MoveGoal]):
             first = self._read_object(rig, observer, st)
         except _Stop as e:  # already toppled (or lost) before the first stroke: nothing to push
             st.end_s = rig.clock.now()
-            return self._result(False, str(e), st.last_pose or rig.tracker.read()[name].pose2d, goal, st)
+            return self._result(False, str(e), st.last_pose or rig.tracker.read()[name].pose2d, goal, st,
+                                outcome=e.outcome)
         if first.lost:
             st.end_s = rig.clock.now()
             return self._result(False, f"the tracker cannot see {name!r}", first.pose, goal, st)
@@ -111,7 +114,7 @@ class SingleContactPush(Skill[MoveGoal]):
         tallest = max(float(o.local_bounds()[1][2] - o.local_bounds()[0][2]) for o in rig.scene.objects)
         z_push, z_safe = cfg.tip_height_m, tallest + cfg.clearance_m + allegro.FINGERTIP_RADIUS_M
         rig.hand.command_positions(POKE_POSTURE_RAD)
-        planner = StrokePlanner(cfg, goal)
+        planner = StrokePlanner(cfg, goal, obj)
         try:
             outcome, message = self._strokes(rig, ctx, observer, st, obj, planner, start, tol, z_safe, z_push)
         except _Stop as e:
@@ -119,7 +122,7 @@ class SingleContactPush(Skill[MoveGoal]):
         st.end_s = rig.clock.now()
         final = self._final_pose(rig, name, st.last_pose or start)
         ok = is_success(start, goal, final, st.self_collision, cfg.success_rule) and outcome not in FAILED_WHATEVER_THE_POSE
-        return self._result(ok, message, final, goal, st, start)
+        return self._result(ok, message, final, goal, st, start, outcome)
 
     def _strokes(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, obj: ObjectBase,
                  planner: StrokePlanner, start: Pose2D, tol: Tolerance, z_safe: float,
@@ -174,9 +177,11 @@ class SingleContactPush(Skill[MoveGoal]):
                     "moved aside")
 
     def _read_object(self, rig: Rig, observer: Observer, st: _Run) -> ObjectReading:
+        return self._checked(observer.read_object(), rig, observer.object_name, st)
+
+    def _checked(self, reading: ObjectReading, rig: Rig, name: str, st: _Run) -> ObjectReading:
+        """``reading``, after the lost time-out and the topple check."""
         now = rig.clock.now()
-        reading = observer.read_object()
-        name = observer.object_name
         if reading.lost:
             st.lost_since_s = now if st.lost_since_s is None else st.lost_since_s
             if now - st.lost_since_s > self.config.lost_timeout_s:
@@ -188,13 +193,27 @@ class SingleContactPush(Skill[MoveGoal]):
             raise _Stop("toppled", f"{name!r} toppled (tilted {math.degrees(reading.tilt_rad):.0f} deg)")
         return reading
 
+    def _stroke_reading(self, rig: Rig, observer: Observer, st: _Run) -> ObjectReading | None:
+        """The object during a stroke. While the tracker has lost it (the hand hides its markers) the stroke
+        goes on with its dead-reckoned pose (where it was seen, moving with the wrist while the fingertip
+        touches it) for ``lost_timeout_s``, or ``lost_contact_s`` in contact; None after that (the stroke
+        ends, and :meth:`_look` lifts the hand to uncover it)."""
+        reading = observer.read_object()
+        pose = observer.dead_reckon(reading, rig.arm.read_state().wrist_pose.to_pose2d(), st.touching)
+        if not reading.lost:
+            return self._checked(reading, rig, observer.object_name, st)
+        now = rig.clock.now()
+        st.lost_since_s = now if st.lost_since_s is None else st.lost_since_s
+        limit_s = self.config.lost_contact_s if st.touching else self.config.lost_timeout_s
+        return ObjectReading(pose, reading.tilt_rad, True) if now - st.lost_since_s <= limit_s else None
+
     def _tick(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, **telemetry: Any) -> bool:
         """Advance one 30 Hz period; read tactile (watchdog) and the hand (self-collision). Returns contact."""
         rig.clock.sleep(CONTROL_PERIOD_S)
         st.steps += 1
         now = rig.clock.now()
         reading = observer.read_tactile().fingers[FINGER]
-        touching = bool(reading.in_contact)
+        touching = st.touching = bool(reading.in_contact)
         if touching:
             st.contact_time_s += CONTROL_PERIOD_S
             if st.first_contact_s is None:
@@ -214,7 +233,7 @@ class SingleContactPush(Skill[MoveGoal]):
             return fallback
 
     def _result(self, ok: bool, message: str, final: Pose2D, goal: MoveGoal, st: _Run,
-                start: Pose2D | None = None) -> SkillResult:
+                start: Pose2D | None = None, outcome: Outcome | None = None) -> SkillResult:
         pos_err, yaw_err = pose_errors(final, goal.pose)
         first = st.first_contact_s
         time_s = None if first is None else round(st.end_s - first, 4)
@@ -222,7 +241,7 @@ class SingleContactPush(Skill[MoveGoal]):
             "pos_err_m": round(pos_err, 5), "yaw_err_rad": round(yaw_err, 5),
             "yaw_err_deg": round(math.degrees(yaw_err), 3), "time_s": time_s,
             "contact_time_s": round(st.contact_time_s, 4), "self_collision": st.self_collision,
-            "retries": max(0, st.approaches - 1), "strokes": st.strokes,
+            "retries": max(0, st.approaches - 1), "strokes": st.strokes, "reason": outcome,
             "final_pose": [round(v, 5) for v in final.as_array().tolist()],
             **({"start_pose": [round(v, 5) for v in start.as_array().tolist()]} if start else {}),
         })
@@ -266,15 +285,14 @@ class SingleContactPush(Skill[MoveGoal]):
 
     def _approach(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, obj: ObjectBase, pose: Pose2D,
                   stroke: Stroke, planner: StrokePlanner, z_safe: float, z_push: float) -> None:
-        """Lift, move above the start of the stroke while turning the wrist, descend."""
+        """Back off and lift (a fingertip lifted while it presses on the object drags that side up: a tall
+        stack tips over), move above the start of the stroke while turning the wrist, descend."""
         cfg = self.config
         u = np.array([math.cos(stroke.heading), math.sin(stroke.heading)])
         contact = planner.contact_point(obj, pose, stroke, u)
         start_xy = contact - u * (allegro.FINGERTIP_RADIUS_M + cfg.standoff_m)
-        tip = self._tip(rig)
-        if tip[2] < z_safe - 0.01:
-            self._move_tip(rig, ctx, observer, st, np.array([tip[0], tip[1], z_safe]),
-                           angle(rig.arm.read_state().wrist_pose.rotation[:2, 0]), cfg.move_speed_m_s)
+        if self._tip(rig)[2] < z_safe - 0.01:
+            self._back_off(rig, ctx, observer, st, z_safe)
         self._move_tip(rig, ctx, observer, st, np.array([*start_xy, z_safe]), stroke.heading, cfg.move_speed_m_s)
         self._move_tip(rig, ctx, observer, st, np.array([*start_xy, z_push]), stroke.heading, cfg.move_speed_m_s)
 
@@ -288,10 +306,11 @@ class SingleContactPush(Skill[MoveGoal]):
         travelled = 0.0
         u = np.array([math.cos(stroke.heading), math.sin(stroke.heading)])
         history: list[np.ndarray] = []
+        observer.reset()  # dead reckoning starts from this stroke's first reading
         while travelled < cfg.max_stroke_m:
-            reading = self._read_object(rig, observer, st)
-            if reading.lost:
-                return  # the hand hides the object: end the stroke, look again from above (_look)
+            reading = self._stroke_reading(rig, observer, st)
+            if reading is None:
+                return  # hidden too long: end the stroke, look again from above (_look)
             pose = reading.pose
             history.append(pose.as_array())
             if _stalled(history, cfg.stall_steps):
@@ -328,6 +347,8 @@ def _stroke_step(cfg: SingleContactPushConfig, planner: StrokePlanner, stroke: S
     if stroke.mode == "translate":
         to_target = target.xy - c
         u_des = unit(0.7 * u + 0.3 * unit(to_target)) if np.linalg.norm(to_target) > 0.03 else u
+        if planner.tips(pose, u_des):  # steering towards the target would tip it: hold the direction
+            u_des = u
         contact, u = planner.translation_contact(poly, c, u_des, stroke, dyaw)
         remaining = float(to_target @ u)
         if pos_err <= cfg.translate_above_frac * tol_pos or remaining < 0.002:

@@ -89,16 +89,16 @@ def test_a_lost_object_in_contact_moves_with_the_wrist():
 
     observer = Observer(None, "book")  # the estimator alone: no sensor is read
     seen = Pose2D(0.3, 0.1, 0.2)
-    assert observer._dead_reckoned(ObjectReading(seen, 0.0, False), Pose2D(0.2, 0.1, 0.0), True) == seen
+    assert observer.dead_reckon(ObjectReading(seen, 0.0, False), Pose2D(0.2, 0.1, 0.0), True) == seen
     lost = ObjectReading(seen, 0.0, True)  # the tracker keeps reporting the last pose
-    moved = observer._dead_reckoned(lost, Pose2D(0.25, 0.1, 0.0), True)  # the wrist pushed 5 cm along x
+    moved = observer.dead_reckon(lost, Pose2D(0.25, 0.1, 0.0), True)  # the wrist pushed 5 cm along x
     assert moved.x == pytest.approx(0.35) and moved.y == pytest.approx(0.1) and moved.yaw == pytest.approx(0.2)
-    turned = observer._dead_reckoned(lost, Pose2D(0.25, 0.1, math.pi / 2), True)  # a quarter turn about the wrist
+    turned = observer.dead_reckon(lost, Pose2D(0.25, 0.1, math.pi / 2), True)  # a quarter turn about the wrist
     assert turned.x == pytest.approx(0.25) and turned.y == pytest.approx(0.2) and turned.yaw == pytest.approx(0.2 + math.pi / 2)
-    still = observer._dead_reckoned(lost, Pose2D(0.0, 0.0, 0.0), False)  # released: it stays
+    still = observer.dead_reckon(lost, Pose2D(0.0, 0.0, 0.0), False)  # released: it stays
     assert still == turned
     again = Pose2D(0.26, 0.21, 1.7)
-    assert observer._dead_reckoned(ObjectReading(again, 0.0, False), Pose2D(0.0, 0.0, 0.0), True) == again
+    assert observer.dead_reckon(ObjectReading(again, 0.0, False), Pose2D(0.0, 0.0, 0.0), True) == again
 
 
 def test_the_lost_time_out_is_longer_while_a_finger_touches():

@@ -147,6 +147,29 @@ def test_object_lost_mid_push_stops_the_skill():
     assert res.duration_s < 12.0  # approach, back off, two lost-object timeouts and the move aside: not the time-out
 
 
+def test_a_stroke_goes_on_dead_reckoned_while_the_hand_hides_the_object():
+    """The tracker blind for 0.8 s from the first touch (a hand hiding the markers): the stroke goes on with
+    the pose moving with the wrist (under ``lost_contact_s``), the object keeps moving, and the run succeeds."""
+    from hardware.sim import TrackerNoiseConfig
+
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker="exact"))
+    blind: dict[str, float] = {}
+
+    def blind_on_touch(e):
+        if e.kind == "step" and e.data.get("contact") and "from_s" not in blind:
+            blind["from_s"], blind["x0"] = world.time, world.object_pose("book").position[0]
+            rig.tracker.config = TrackerNoiseConfig(dropout_prob=1.0)
+        elif "from_s" in blind and "x1" not in blind and world.time >= blind["from_s"] + 0.8:
+            blind["x1"] = world.object_pose("book").position[0]
+            rig.tracker.config = TrackerNoiseConfig()
+
+    with rig:
+        p = rig.tracker.read()["book"].pose2d
+        res = SingleContactPush().run(rig, MoveGoal(object="book", x=p.x + 0.15, y=p.y), events=blind_on_touch)
+    assert "x1" in blind and blind["x1"] - blind["x0"] > 0.03  # pushed on, blind
+    assert res.success, res
+
+
 def test_invisible_object_fails_without_moving():
     world, rig = build_sim_rig(SimRigSettings(perception="model", tracker_dropout_prob=1.0))
     with rig:

@@ -8,7 +8,7 @@ import pytest
 from hardware.errors import ConfigError, RegistryError
 from hardware.geometry import Pose3D
 from hardware.sim import SimRigSettings, build_sim_rig
-from skills import CancelToken, MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from skills import TOPPLED_REASON, CancelToken, MoveGoal, Skill, SkillResult, check_move_goal, register_skill
 from tasks import DEFAULT_SKILL, SKILL_PREFERENCE, ExecutorConfig, TaskExecutor, make_skill
 
 
@@ -155,3 +155,40 @@ def test_a_damaged_checkpoint_never_falls_back_and_run_exits_2_naming_the_file(t
     flat = " ".join(res.output.replace("│", " ").split())
     assert "weights.safetensors" in flat and "SHA-256" in flat
     assert "single_contact_push" not in res.output  # no silent fallback to the pusher
+
+
+def test_an_object_the_tracker_has_never_seen_stands_where_the_scene_file_puts_it():
+    """A tracker that never saw an object reports a placeholder pose (the origin): the executor grounds and
+    plans with the scene file's pose instead, and keeps it lost."""
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker="exact", tracker_dropout_prob=1.0))
+    with rig:
+        seen = TaskExecutor(rig).seen()
+    for obj in rig.scene.objects:
+        assert seen[obj.name].lost and seen[obj.name].pose == obj.pose2d, obj.name
+
+
+@register_skill("test_tasks_says_toppled")
+class SaysToppled(Skill[MoveGoal]):
+    """Touches nothing and reports that its object toppled (the skills' ``reason`` contract)."""
+
+    goal_type = MoveGoal
+
+    def check_goal(self, rig, goal):
+        check_move_goal(rig, goal)
+
+    def execute(self, rig, goal, ctx):
+        rig.clock.sleep(1 / 30)
+        return SkillResult(False, f"{goal.object!r} toppled (tilted 27 deg)", metrics={"reason": TOPPLED_REASON})
+
+
+def test_an_object_its_skill_saw_topple_is_out_of_the_plan_and_never_retried():
+    """The skill's own topple verdict counts even when the tracker's tilt is under the executor's 30 deg."""
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker="exact"))
+    with rig:
+        p = rig.tracker.read()["book"].pose2d
+        report = TaskExecutor(rig, ExecutorConfig(skill="test_tasks_says_toppled", max_attempts=3)).run(
+            [MoveGoal(object="book", x=p.x + 0.1, y=p.y)])
+    assert not report.success
+    assert [r.object for r in report.results] == ["book"]  # one attempt, no retry
+    assert report.results[0].object_toppled
+    assert any(i.kind == "toppled" and i.object == "book" for i in report.incidents)

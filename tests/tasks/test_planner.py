@@ -102,6 +102,31 @@ def test_a_bystander_in_a_gap_is_parked_and_put_back():
     _check_collision_free(scene, poses, moves, 0.01)
     with pytest.raises(PlanningError):
         plan_all(scene, poses, {"a": Pose2D(0.3, 0.0, 0.0)}, PlannerConfig(move_bystanders=False))
+    with pytest.raises(PlanningError):  # a toppled or given-up object is an obstacle, never parked
+        plan_all(scene, poses, {"a": Pose2D(0.3, 0.0, 0.0)}, fixed={"b"})
+
+
+TWO_BYSTANDERS = """\
+name: two
+table: {size: [1.0, 0.8]}
+objects:
+  - {name: a, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [-0.35, 0.0, 0]}
+  - {name: b, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [-0.1, 0.0, 0]}
+  - {name: c, shape: cylinder, size: [0.04, 0.1], mass: 0.2, pose: [0.1, 0.0, 0]}
+"""
+
+
+def test_two_bystanders_in_the_way_are_both_parked_before_either_goes_back():
+    """Parking b leaves c in the way: b's way home is clear, but going back first would only block again
+    (before: the search put b straight back and refused)."""
+    scene = load_scene_text(TWO_BYSTANDERS)
+    poses = _poses(scene)
+    moves = plan_all(scene, poses, {"a": Pose2D(0.35, 0.0, 0.0)}, PlannerConfig(detours=False))
+    kinds = [(m.object, m.kind) for m in moves]
+    assert kinds.index(("a", "place")) == 2 and sorted(kinds[:2]) == [("b", "park"), ("c", "park")]
+    assert sorted(kinds[3:]) == [("b", "place"), ("c", "place")]
+    final = _check_collision_free(scene, poses, moves, 0.01)
+    assert final["b"] == poses["b"] and final["c"] == poses["c"]
 
 
 def test_an_object_left_close_to_another_may_move_away_but_not_into_it(scene):

@@ -215,3 +215,30 @@ def test_the_hand_steps_aside_out_of_the_cameras_lines_of_sight():
         assert abs(np.linalg.norm(rig.arm.read_state().wrist_pose.position[:2] - mouse) - 0.2) < 0.02
     _, exact = build_sim_rig(SimRigSettings(perception="model", tracker="exact"))
     assert exact.tracker.viewpoints_m.shape == (0, 3)  # nothing to keep clear of
+
+
+def test_an_object_no_marker_fits_on_is_tracked_markerless():
+    """A 2 cm cube takes no marker (its faces are under min_side_m / face_fill): the ArUco model cannot track
+    it, so the markerless model does (``unmarked='markerless'``, the default), or nothing (``'lost'``)."""
+    from hardware.scene import load_scene, resolve_scene
+    from hardware.scene.schema import BoxObject
+
+    base = load_scene(resolve_scene(None))
+    cube = BoxObject(name="dice", mass=0.01, size=(0.02, 0.02, 0.02), pose=(0.05, 0.25, 0.0))
+    scene = base.model_copy(update={"objects": [*base.objects, cube]})
+    assert object_markers(cube, ArucoModelConfig()) == ()
+    world, _ = build_sim_rig(SimRigSettings(perception="model", tracker="exact"), scene=scene)
+    tracker = SimObjectTracker(world, TrackerNoiseConfig(model="aruco"), rng=np.random.default_rng(3))
+    assert tracker.markerless_objects == ("dice",)
+    with tracker:
+        frame = tracker.read()
+        assert not frame["dice"].lost
+        assert np.linalg.norm(frame["dice"].pose.position[:2] - world.object_pose("dice").position[:2]) < 0.015
+        assert not frame["book"].lost
+    off = SimObjectTracker(world, TrackerNoiseConfig(model="aruco", aruco=ArucoModelConfig(unmarked="lost")),
+                           rng=np.random.default_rng(3))
+    assert off.markerless_objects == ()
+    with off:
+        assert off.read()["dice"].lost and not off.read()["book"].lost
+    with pytest.raises(ConfigError, match="unmarked"):
+        ArucoModelConfig(unmarked="guess")

@@ -321,7 +321,11 @@ def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_prefe
     assert abs(pose.position[0] - 0.1) < 1e-9  # the one that keeps clear
     _, pose = _pick(sk, rig, np.stack([near]), None, neighbour[None])
     assert abs(pose.position[0]) < 1e-9  # no clear one: the neighbour does not veto the only one
-    off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())  # the default
+    default = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    _, pose = _pick(default, rig, np.stack([near, far]), None, neighbour[None])
+    assert abs(pose.position[0] - 0.1) < 1e-9  # the default keeps 1 cm clear too
+    off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                    neighbour_clearance_m=None)
     _, pose = _pick(off, rig, np.stack([near, far]), None, neighbour[None])
     assert abs(pose.position[0]) < 1e-9  # neighbours ignored: the first of two equally typical ones
     pts = np.array([[0.0, 0.1], [0.5, 0.05], [0.5, 0.3], [-0.2, 0.0]])

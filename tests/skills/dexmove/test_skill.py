@@ -398,3 +398,35 @@ def test_the_networks_see_the_floored_target_unless_recording(sim, recording):
     shown, obj = policy.targets[0]
     want = 0.02 if recording else 0.045  # recorded segments are labelled with the goal's own target
     assert math.hypot(shown[0] - obj[0], shown[1] - obj[1]) == pytest.approx(want, abs=0.004)
+
+
+def test_the_guard_ends_a_push_before_the_next_command_reaches_another_object():
+    """``near_neighbour`` when the commanded hand comes within 3 mm of another object's points, or within
+    2.5 cm of the part of it where a touch could tip it over; nothing otherwise."""
+    from types import SimpleNamespace
+
+    from dexmove.hand_model import kinematic_hand
+    from skills.dexmove.config import MoveConfig
+    from skills.dexmove.hand_safety import HandSafety
+    from skills.dexmove.push import PushLoop
+    from skills.perception_source import Neighbours
+
+    loop = PushLoop(MoveConfig(), force=None, policy=None, safety=HandSafety(0.0, 0.0))
+    wrist = np.array([0.0, 0.0, 0.30])
+    plan = HandPlan(np.repeat(PUSH_POSTURE_RAD[None], 5, 0), np.repeat(wrist[None], 5, 0),
+                    np.repeat(mat_to_rot6d(quat_to_mat(DOWN_QUAT))[None], 5, 0))
+    tip = kinematic_hand().tips(np.concatenate([wrist, DOWN_QUAT, PUSH_POSTURE_RAD]))[0]
+    out = tip + np.array([0.0, -1.0, 0.0]) * 0.05  # 5 cm beside the index fingertip, outwards
+
+    def state(offset_m: float, fragile: bool):
+        point = tip + (out - tip) / np.linalg.norm(out - tip) * offset_m
+        return SimpleNamespace(plan=plan, k=0, abduction=np.zeros(16), ws_lo=np.full(3, -1.0), ws_hi=np.full(3, 1.0),
+                               neighbours=Neighbours(point[None].astype(np.float32), np.array([fragile])))
+
+    r = 0.012  # about the fingertip's radius: the points lie beyond its surface by offset - r
+    assert loop.guard(state(r + 0.001, False)) == "near_neighbour"
+    assert loop.guard(state(r + 0.01, False)) is None
+    assert loop.guard(state(r + 0.01, True)) == "near_neighbour"  # a can's top: kept 2.5 cm away
+    assert loop.guard(state(r + 0.04, True)) is None
+    off = PushLoop(MoveConfig(push_neighbour_clearance_m=None), force=None, policy=None, safety=HandSafety(0.0, 0.0))
+    assert off.guard(state(r + 0.001, False)) is None

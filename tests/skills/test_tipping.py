@@ -1,0 +1,66 @@
+"""The quasi-static tipping test: where a stack of bricks tips under a sliding push, and the pusher's
+stroke planner turning away from such pushes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hardware.geometry import Pose2D
+from hardware.scene.schema import BoxObject, CompoundObject, CylinderObject
+from skills import MoveGoal
+from skills.single_contact_push import SingleContactPushConfig
+from skills.single_contact_push.planner import StrokePlanner
+from skills.tipping import TipModel
+
+# a bottom brick 3.2 cm deep along x (x in [-0.028, 0.004]), three more stacked over its +x edge
+STACK = CompoundObject(name="stack", mass=0.05, pose=(0.0, 0.0, 0.0), parts=[
+    {"size": (0.064, 0.032, 0.0192), "pos": (-0.012, 0.0, -0.0288), "yaw": 90.0},
+    {"size": (0.032, 0.032, 0.0192), "pos": (0.004, 0.0, -0.0096), "yaw": 90.0},
+    {"size": (0.048, 0.032, 0.0192), "pos": (0.004, 0.016, 0.0096), "yaw": 0.0},
+    {"size": (0.032, 0.032, 0.0192), "pos": (0.004, 0.016, 0.0288), "yaw": 90.0},
+])
+
+
+def _u(deg: float) -> np.ndarray:
+    return np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+
+
+def test_a_box_and_a_can_pushed_low_never_tip():
+    for obj in (BoxObject(name="b", mass=0.3, size=(0.1, 0.05, 0.05), pose=(0, 0, 0)),
+                CylinderObject(name="c", mass=0.2, size=(0.03, 0.12), pose=(0, 0, 0))):
+        tip = TipModel(obj, 0.015)
+        assert all(tip.margin_m(_u(a), 0.7) > 0.01 for a in range(0, 360, 15)), obj.name
+    can = TipModel(CylinderObject(name="c", mass=0.2, size=(0.03, 0.12), pose=(0, 0, 0)), 0.015)
+    assert can.tip_height_m(0.7) == pytest.approx(0.03 / 0.7, rel=0.02)  # its radius over the friction
+
+
+def test_the_stack_tips_when_pushed_towards_its_near_edge_only():
+    tip = TipModel(STACK, 0.015)
+    com = tip.com  # volume-weighted: over the bottom brick's +x half
+    assert -0.012 < com[0] < 0.004
+    assert tip.margin_m(_u(0.0), 0.7) < 0.0  # towards +x: the bottom brick's edge is 6 mm from the centre of mass
+    assert tip.contact_height(_u(0.0)) == pytest.approx(0.015)  # the bottom brick sticks out towards -x
+    assert tip.contact_height(_u(180.0)) > 0.04  # from +x the finger meets the overhanging third brick first
+    assert tip.margin_m(_u(180.0), 0.7) < 0.0  # ... high up: that tips it too
+    assert tip.margin_m(_u(90.0), 0.7) > 0.005 and tip.margin_m(_u(120.0), 0.7) > 0.01  # along +y: upright
+    assert tip.margin_m(_u(0.0), 0.0) == pytest.approx(0.004 - com[0])  # no friction: the edge distance
+    assert tip.tip_height_m(0.7) < 0.015  # a push at the fingertip's height can tip it
+
+
+def test_the_pusher_turns_a_translation_that_would_tip_the_stack():
+    cfg = SingleContactPushConfig()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    goal = MoveGoal(object="stack", x=0.1, y=0.05, yaw=0.0)  # mostly along +x: the tipping direction
+    planner = StrokePlanner(cfg, goal, STACK)
+    stroke = planner.translation(STACK, pose, goal.pose)
+    u = _u(math.degrees(stroke.heading))
+    assert not planner.tips(pose, u) and u @ _u(math.degrees(math.atan2(0.05, 0.1))) > math.cos(cfg.tip_max_turn_rad)
+    blind = StrokePlanner(cfg, goal)  # without the object's shape: straight at the target
+    straight = blind.translation(STACK, pose, goal.pose)
+    assert TipModel(STACK, cfg.tip_height_m).margin_m(_u(math.degrees(straight.heading)), cfg.tip_friction) < 0
+    # straight along -y: every face within reach tips it, so there is no upright stroke
+    assert planner.translation(STACK, pose, Pose2D(0.0, -0.1, 0.0), upright_only=True) is None
+    assert planner.translation(STACK, pose, Pose2D(0.0, -0.1, 0.0)) is not None  # best effort without the flag

@@ -41,6 +41,7 @@ from hardware.rig import Rig
 from skills import TOPPLED_REASON, Cancelled, CancelToken, Skill, SkillContext, SkillEvent, SkillResult
 from skills.motion import UNCOVER_M, lift_wrist, step_aside
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
+from skills.tipping import TipModel
 
 from .goals import SceneState
 from .planner import (
@@ -98,13 +99,16 @@ class ExecutorConfig:
     """A park or via move only needs to end this close (m) to its spot."""
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     tall_skill: str | None = "single_contact_push"
-    """Skill for *tall* objects (height above ``TALL_RATIO`` times the narrowest width of the footprint) when no
-    ``skill`` is named; None: the task's skill moves every object. The pusher pushes with one fingertip near
-    the table; DexMove's learned contacts tip tall cans over (random desks: ``docs/tasks.md``)."""
+    """Skill for objects that tip easily (:func:`pushed_low`: tall ones, and stacks whose centre of mass sits
+    near an edge) when no ``skill`` is named; None: the task's skill moves every object. The pusher pushes
+    with one fingertip near the table, in directions that keep them upright; DexMove's learned contacts
+    tip tall cans and LEGO stacks over (random desks: ``docs/tasks.md``)."""
 
 
 TALL_RATIO = 1.3
 """An object whose height exceeds this times the narrowest width of its footprint is tall (it tips easily)."""
+TIPPY_FRACTION = 0.5
+"""An object a sliding push below this fraction of its height can tip over is tippy (:func:`is_tippy`)."""
 
 
 def is_tall(obj: Any) -> bool:
@@ -112,6 +116,18 @@ def is_tall(obj: Any) -> bool:
     lo, hi = obj.local_bounds()
     width = float(min(hi[0] - lo[0], hi[1] - lo[1]))
     return float(hi[2] - lo[2]) > TALL_RATIO * width
+
+
+def is_tippy(obj: Any) -> bool:
+    """Whether a push in the lower :data:`TIPPY_FRACTION` of the object's height can tip it over
+    (:meth:`skills.tipping.TipModel.tip_height_m`: a LEGO stack over the edge of its bottom brick)."""
+    lo, hi = obj.local_bounds()
+    return TipModel(obj, 0.0).tip_height_m() < TIPPY_FRACTION * float(hi[2] - lo[2])
+
+
+def pushed_low(obj: Any) -> bool:
+    """Whether ``ExecutorConfig.tall_skill`` moves the object: it is tall or tippy."""
+    return is_tall(obj) or is_tippy(obj)
 
 
 TaskEventKind = Literal["plan", "step_start", "skill", "step_done", "replan", "info", "done"]
@@ -196,8 +212,9 @@ class TaskExecutor:
         return self._skill
 
     def _skill_for(self, name: str) -> Skill:
-        """The skill that moves ``name``: ``config.tall_skill`` for a tall object when set, else the task's."""
-        if self.config.skill or self.config.tall_skill is None or not is_tall(self.scene.object(name)):
+        """The skill that moves ``name``: ``config.tall_skill`` for an object :func:`pushed_low` when set, else
+        the task's."""
+        if self.config.skill or self.config.tall_skill is None or not pushed_low(self.scene.object(name)):
             return self.skill
         if self._tall is None:
             self._tall = make_skill(self.config.tall_skill)
@@ -283,8 +300,8 @@ class TaskExecutor:
         report.skill = self.skill.name  # built (checkpoints loaded) before anything moves
         tall = [n for n in self.scene.object_names if self._skill_for(n) is not self.skill]
         if tall:
-            self.emit("info", message=f"tall objects ({', '.join(tall)}) are moved with {self._skill_for(tall[0]).name}: "
-                      "it pushes them low")
+            self.emit("info", message=f"objects that tip easily ({', '.join(tall)}) are moved with "
+                      f"{self._skill_for(tall[0]).name}: it pushes them low, keeping them upright")
         if self.skill_warning:
             self.emit("info", message=self.skill_warning)
         self.emit("plan", moves=moves, skill=report.skill)

@@ -19,7 +19,7 @@ from .config import MoveConfig
 from .state import PushOutcome, PushState
 
 __all__ = ["CHECKS", "Check", "check_contact", "check_object_lost", "check_progress", "check_slip", "check_success",
-           "check_tilt", "check_trajectory_end", "progress_distance", "slipping", "tilt_outcome"]
+           "check_table_edge", "check_tilt", "check_trajectory_end", "progress_distance", "slipping", "tilt_outcome"]
 
 Check = Callable[[PushState, Observation, MoveConfig, float], PushOutcome | None]
 """``check(state, obs, config, now_s)``: the outcome that ends the push, or None to go on."""
@@ -105,11 +105,21 @@ def check_progress(s: PushState, obs: Observation, cfg: MoveConfig, now_s: float
     return None
 
 
+def check_table_edge(s: PushState, obs: Observation, cfg: MoveConfig, now_s: float) -> PushOutcome | None:
+    """The object's footprint reaches ``table_edge_m`` past the table's edge (a goal is always on the table:
+    the push overshot, and the next step may push it off)."""
+    if s.footprint_local is None or s.table_half_m is None:
+        return None
+    outline = obs.obj_pose2d.transform_points(s.footprint_local)
+    over = np.max(np.abs(outline) - s.table_half_m)
+    return "leaving_table" if over > cfg.table_edge_m else None
+
+
 def check_trajectory_end(s: PushState, obs: Observation, cfg: MoveConfig, now_s: float) -> PushOutcome | None:
     """The planner has nothing after its last chunk (a replayed trajectory ended)."""
     return "trajectory_end" if s.plan is not None and s.plan.finished and s.k >= s.plan.horizon else None
 
 
-CHECKS: tuple[Check, ...] = (check_object_lost, check_tilt, check_success, check_contact, check_progress,
-                             check_trajectory_end)
+CHECKS: tuple[Check, ...] = (check_object_lost, check_tilt, check_table_edge, check_success, check_contact,
+                             check_progress, check_trajectory_end)
 """The checks after steering, in the order they run."""

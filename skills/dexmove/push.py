@@ -84,6 +84,8 @@ class PushLoop:
             last_progress_s=rig.clock.now(),
             neighbours=(neighbours(rig, run.goal.object, seed=cfg.seed + run.recoveries)
                         if cfg.push_neighbour_clearance_m is not None else None),
+            footprint_local=None if rig.scene is None else rig.scene.object(run.goal.object).local_footprint(),
+            table_half_m=None if rig.scene is None else np.asarray(rig.scene.table.half_extents, float),
         )
 
     def observe(self, s: PushState, observer: Observer) -> Observation:

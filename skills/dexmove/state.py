@@ -20,13 +20,14 @@ from .planners import HandPlan
 __all__ = ["ContactOutcome", "PushOutcome", "PushState", "RECOVERABLE", "RunState"]
 
 PushOutcome = Literal["success", "slipped", "object_lost", "toppled", "tilting", "lost_contact", "stalled",
-                      "trajectory_end", "near_neighbour", "timeout"]
+                      "leaving_table", "trajectory_end", "near_neighbour", "timeout"]
 """How a push segment ended (:mod:`.checks` decides all but ``near_neighbour``, the push loop's guard on its
 next command, and ``timeout``)."""
 ContactOutcome = Literal["ok", "none", "tilting"]
 """How establishing contact ended: in contact (or as close as the guarded approach got), no feasible
 contact pose, or the descent tipped the object (the hand came down on it)."""
-RECOVERABLE: tuple[PushOutcome, ...] = ("lost_contact", "stalled", "slipped", "tilting", "object_lost", "near_neighbour")
+RECOVERABLE: tuple[PushOutcome, ...] = ("lost_contact", "stalled", "slipped", "tilting", "object_lost", "near_neighbour",
+                                        "leaving_table")
 """Outcomes after which the skill lifts off and re-establishes contact (within ``max_recoveries``); after
 ``object_lost`` only once the lifted hand has uncovered the object."""
 
@@ -75,6 +76,10 @@ class PushState:
     ws_lo: np.ndarray
     ws_hi: np.ndarray
     """(3,) the arm's workspace, 1 mm inside: a predicted wrist position is held within it."""
+    footprint_local: np.ndarray | None = None
+    """(K, 2) the object's outline in its own frame (m), for the table-edge check; None without a scene model."""
+    table_half_m: np.ndarray | None = None
+    """(2,) half the table's extents (m)."""
     neighbours: Neighbours | None = None
     """The other objects where they stood when the segment began: what the next hand command keeps clear of."""
     plan: HandPlan | None = None

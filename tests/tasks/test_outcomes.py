@@ -15,6 +15,7 @@ import pytest
 
 from hardware.geometry import Pose3D
 from hardware.scene import load_scene_text
+from hardware.scene.schema import CompoundObject
 from hardware.sim import SimRigSettings, build_sim_rig
 from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
 from skills.observation import SensorDataError
@@ -139,11 +140,19 @@ def test_the_outcome_fails_when_a_parked_object_is_not_put_back(desk):
 
 
 def test_tall_objects_go_to_the_tall_skill_unless_a_skill_is_named(desk):
-    from tasks.executor import is_tall
+    from tasks.executor import is_tall, is_tippy, pushed_low
 
     world, rig = desk
     scene = rig.scene
     assert is_tall(scene.object("bottle")) and not is_tall(scene.object("mug")) and not is_tall(scene.object("shelf"))
+    assert pushed_low(scene.object("bottle")) and not pushed_low(scene.object("mug"))
+    stack = CompoundObject(name="stack", mass=0.05, pose=(0.0, 0.0, 0.0), parts=[  # over its bottom brick's edge
+        {"size": (0.064, 0.032, 0.0192), "pos": (-0.012, 0.0, -0.0288), "yaw": 90.0},
+        {"size": (0.032, 0.032, 0.0192), "pos": (0.004, 0.0, -0.0096), "yaw": 90.0},
+        {"size": (0.048, 0.032, 0.0192), "pos": (0.004, 0.016, 0.0096), "yaw": 0.0}])
+    assert not is_tall(stack) and is_tippy(stack) and pushed_low(stack)
+    assert not is_tippy(CompoundObject(name="slab", mass=0.05, pose=(0.0, 0.0, 0.0), parts=[
+        {"size": (0.064, 0.032, 0.0192), "pos": (0.0, 0.0, 0.0)}]))
     report = TaskExecutor(rig, ExecutorConfig(tall_skill="test_outcomes_teleport")).run(
         [MoveGoal(object="bottle", x=0.25, y=0.0)])
     assert report.success and {r.skill for r in report.results} == {"test_outcomes_teleport"}

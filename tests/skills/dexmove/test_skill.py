@@ -430,3 +430,21 @@ def test_the_guard_ends_a_push_before_the_next_command_reaches_another_object():
     assert loop.guard(state(r + 0.04, True)) is None
     off = PushLoop(MoveConfig(push_neighbour_clearance_m=None), force=None, policy=None, safety=HandSafety(0.0, 0.0))
     assert off.guard(state(r + 0.001, False)) is None
+
+
+def test_a_push_that_carries_the_object_over_the_table_edge_ends():
+    from types import SimpleNamespace
+
+    from hardware.geometry import Pose2D
+    from skills.dexmove.checks import CHECKS, check_table_edge
+    from skills.dexmove.config import MoveConfig
+
+    assert check_table_edge in CHECKS
+    square = np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]])
+    s = SimpleNamespace(footprint_local=square, table_half_m=np.array([0.5, 0.4]))
+    at = lambda x, y: SimpleNamespace(obj_pose2d=Pose2D(x, y, 0.0))  # noqa: E731
+    cfg = MoveConfig()
+    assert check_table_edge(s, at(0.0, 0.355), cfg, 0.0) is None  # its edge 5 mm past the table's: not yet
+    assert check_table_edge(s, at(0.0, 0.365), cfg, 0.0) == "leaving_table"
+    assert check_table_edge(s, at(-0.47, 0.0), cfg, 0.0) == "leaving_table"
+    assert check_table_edge(SimpleNamespace(footprint_local=None, table_half_m=None), at(0.0, 0.5), cfg, 0.0) is None

@@ -52,11 +52,16 @@ class ContactStep:
         self.config, self.planner, self.push, self.safety, self.recorder = config, planner, push, safety, recorder
 
     def run(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, run: RunState) -> ContactOutcome:
-        """"ok" (in contact, or as close as the guarded approach got), "none" (no feasible contact pose) or
-        "tilting" (the descent tipped the object past ``tilt_backoff_deg``)."""
+        """"ok" (in contact, or as close as the guarded approach got), "none" (no feasible contact pose, or the
+        cameras see too little of the object even with the hand moved aside) or "tilting" (the descent tipped
+        the object past ``tilt_backoff_deg``)."""
         cfg = self.config
         ctx.phase("perceive")
-        obs, cloud = self._perceive(rig, ctx, name, observer, cfg.seed + run.recoveries)
+        try:
+            obs, cloud = self._perceive(rig, ctx, name, observer, cfg.seed + run.recoveries)
+        except ObjectNotVisibleError as e:  # not a device fault: the run fails, the robot is not stopped
+            run.reason = f"object_lost: the cameras see too little of {name!r} even with the hand aside ({e})"
+            return "none"
         ctx.emit("info", object=name, cloud=cloud)  # the cloud D the contact policy sees, for recordings
         towards = run.towards(obs.obj_pose2d, cfg.swing_reach_m)
         tol = tolerance(run.start, run.goal.pose, cfg.success_rule)

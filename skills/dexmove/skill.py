@@ -29,7 +29,7 @@ from hardware.rig import Rig
 from ..base import Skill, SkillContext, SkillResult, register_skill
 from ..motion import lift_wrist, settle, step_aside
 from ..move_goal import MoveGoal, check_move_goal, is_success, tolerance
-from ..observation import Observation, Observer, PoseAverage, SensorDataError
+from ..observation import Observation, Observer, PoseAverage
 from .config import MoveConfig
 from .contact import ContactStep
 from .hand_safety import HandSafety
@@ -94,13 +94,17 @@ class MoveObjectToPose(Skill[MoveGoal]):
         observer = Observer(rig, name)
         self.force.reset()
         run = self._begin(rig, ctx, name, observer, goal)
+        if run is None:  # not a device fault: the run fails, the robot is not stopped
+            return SkillResult(False, f"the tracker cannot see {name!r}, not even with the hand lifted and moved "
+                               "aside", metrics={"reason": "object_lost", "time_s": None})
         success, final = self._attempts(rig, ctx, name, observer, run)
         if final is None:  # the push ended without success: verify what it left
             final = self._verify(rig, ctx, observer)
         return self._result(rig, name, run, final, success)
 
-    def _begin(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal) -> RunState:
-        """Perceive the start pose (waiting out a short dropout) and plan the swing detour."""
+    def _begin(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, goal: MoveGoal) -> RunState | None:
+        """Perceive the start pose (waiting out a short dropout) and plan the swing detour; None when the
+        tracker cannot see the object even with the hand lifted and moved aside."""
         cfg = self.config
         ctx.phase("perceive")
         obs = self._wait_seen(rig, ctx, observer)
@@ -108,7 +112,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             lift_wrist(rig, ctx, cfg.approach_clearance_m)
             obs = self._uncover(rig, ctx, observer)
         if obs.object_lost:
-            raise SensorDataError(f"the tracker cannot see {name!r}, not even with the hand lifted and moved aside")
+            return None
         run = RunState(start=obs.obj_pose2d, goal=goal, t0=rig.clock.now())
         tol = tolerance(run.start, goal.pose, cfg.success_rule)
         ctx.emit("info", start=[run.start.x, run.start.y, run.start.yaw], target=[goal.x, goal.y, goal.yaw],

@@ -213,6 +213,14 @@ def test_an_object_the_cameras_cannot_see_is_looked_at_again_with_the_hand_aside
         ObjectNotVisibleError("still hidden")))
     with pytest.raises(ObjectNotVisibleError, match="still hidden"):
         sk.contact_step._perceive(rig, ctx, "mouse", observer, seed=0)
+    # the contact step ends the run there, failed with the reason, without latching the robot's stop
+    from skills import MoveGoal
+    from skills.dexmove.state import RunState
+
+    run = RunState(start=observer.read().obj_pose2d, goal=MoveGoal(object="mouse", x=0.0, y=0.0), t0=rig.clock.now())
+    assert sk.contact_step.run(rig, ctx, "mouse", observer, run) == "none"
+    assert run.reason.startswith("object_lost: the cameras see too little of 'mouse'")
+    assert not rig.arm.stopped
 
 
 def _beside_the_large_can(rig, ctx, gap_m):

@@ -448,3 +448,12 @@ def test_a_push_that_carries_the_object_over_the_table_edge_ends():
     assert check_table_edge(s, at(0.0, 0.365), cfg, 0.0) == "leaving_table"
     assert check_table_edge(s, at(-0.47, 0.0), cfg, 0.0) == "leaving_table"
     assert check_table_edge(SimpleNamespace(footprint_local=None, table_half_m=None), at(0.0, 0.5), cfg, 0.0) is None
+
+
+def test_an_object_the_tracker_never_sees_fails_the_run_without_stopping_the_robot():
+    world, rig = build_sim_rig(SimRigSettings(perception="model", tracker_dropout_prob=1.0))
+    with rig:
+        res = skill().run(rig, MoveGoal(object="book", x=0.0, y=-0.2, yaw=0.0))
+        assert not res.success and res.metrics["reason"] == "object_lost"
+        assert "cannot see 'book', not even with the hand lifted and moved aside" in res.message
+        assert not rig.arm.stopped and not rig.hand.stopped

@@ -38,9 +38,11 @@ class MoveConfig:
     """A contact candidate whose hand comes this close to another object (the rig's scene model at its
     tracked pose) is used only when no candidate keeps clear (a finger coming down beside a tall can tips it
     over). None: other objects do not rule the contact choice (the transit still crosses above them)."""
-    table_edge_m: float = 0.01
+    table_edge_m: float = 0.03
     """A push ends (``leaving_table``, recoverable) when the object's outline reaches this far past the table's
-    edge: the goal is on the table, so the push overshot (on a random desk a book went over the edge)."""
+    edge: the goal is on the table, so the push overshot (on a random desk a book went over the edge). At
+    1 cm a keyboard swinging near the edge of the benchmark's table stopped on a harmless overhang and
+    missed a goal it reaches otherwise (seed 0, Fric. B, trial 17)."""
     push_neighbour_clearance_m: float | None = 0.003
     """A push ends (``near_neighbour``, recoverable: the hand lifts and contact is made again) before a
     commanded hand state - wrist pose and fingers - comes this close to another object (the rig's scene model

@@ -444,9 +444,9 @@ def test_a_push_that_carries_the_object_over_the_table_edge_ends():
     s = SimpleNamespace(footprint_local=square, table_half_m=np.array([0.5, 0.4]))
     at = lambda x, y: SimpleNamespace(obj_pose2d=Pose2D(x, y, 0.0))  # noqa: E731
     cfg = MoveConfig()
-    assert check_table_edge(s, at(0.0, 0.355), cfg, 0.0) is None  # its edge 5 mm past the table's: not yet
-    assert check_table_edge(s, at(0.0, 0.365), cfg, 0.0) == "leaving_table"
-    assert check_table_edge(s, at(-0.47, 0.0), cfg, 0.0) == "leaving_table"
+    assert check_table_edge(s, at(0.0, 0.375), cfg, 0.0) is None  # its edge 2.5 cm past the table's: not yet
+    assert check_table_edge(s, at(0.0, 0.385), cfg, 0.0) == "leaving_table"
+    assert check_table_edge(s, at(-0.49, 0.0), cfg, 0.0) == "leaving_table"
     assert check_table_edge(SimpleNamespace(footprint_local=None, table_half_m=None), at(0.0, 0.5), cfg, 0.0) is None
 
 

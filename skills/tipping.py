@@ -39,8 +39,7 @@ class TipModel:
 
     def __init__(self, obj: ObjectBase, push_height_m: float):
         self.push_height_m = float(push_height_m)
-        lo, _ = obj.local_bounds()
-        self.floor_z = float(lo[2])
+        floor_z = float(obj.local_bounds()[0][2])
         if isinstance(obj, CompoundObject):
             corners = [p.corners() for p in obj.parts]
             volumes = np.array([float(np.prod(p.size)) for p in obj.parts])
@@ -49,11 +48,11 @@ class TipModel:
             self.parts = [c[:, :2] for c in corners]
             bottoms = np.array([c[:, 2].min() for c in corners])
             self.heights = np.maximum(self.push_height_m, (bottoms + np.array([c[:, 2].max() for c in corners])) / 2
-                                      - self.floor_z)
+                                      - floor_z)
             """Height (m above the table) at which the finger meets each part: its mid-height (the push
             height for the bottom part)."""
             self.support = convex_hull_2d(np.concatenate([c for c, b in zip(self.parts, bottoms, strict=True)
-                                                          if b - self.floor_z <= GROUND_TOL_M]))
+                                                          if b - floor_z <= GROUND_TOL_M]))
         else:
             outline = np.asarray(obj.local_footprint(), float)
             self.com = polygon_centroid(outline)

@@ -271,21 +271,23 @@ def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Po
              cfg: PlannerConfig | None = None, fixed: Iterable[str] = ()) -> list[Move]:
     """The moves that bring every object of ``targets`` to its target from ``poses``, simulated assuming each
     lands exactly; PlanningError when none is found (nothing has moved). Objects in ``fixed`` (toppled, given
-    up) stay where they are: obstacles, never parked. When no plan leaves room for the whole hand, a second search allows ``cfg.tight_hand`` (two fingertips) and a third the objects' outlines
+    up) stay where they are: obstacles, never parked. When no plan leaves room for the whole hand, a second
+    search allows ``cfg.tight_hand`` (two fingertips) and a third the objects' outlines
     alone (``cfg.bare_fallback``) before refusing with the first search's reasons."""
     cfg = cfg or PlannerConfig()
     start = _State(dict(poses), dict(targets))
+    fixed = frozenset(fixed)
     fallbacks = []
     if cfg.hand and cfg.tight_hand is not None:
         fallbacks.append(("two fingertips", replace(cfg, hand_model=cfg.tight_hand)))
     if cfg.hand and cfg.bare_fallback:
         fallbacks.append(("the objects' outlines alone", replace(cfg, hand=False)))
     try:
-        return _Search(scene, cfg, frozenset(fixed)).run(start)
+        return _Search(scene, cfg, fixed).run(start)
     except PlanningError as first:
         for what, looser in fallbacks:
             try:
-                plan = _Search(scene, looser, frozenset(fixed)).run(start)
+                plan = _Search(scene, looser, fixed).run(start)
             except PlanningError:
                 continue
             logger.info("no plan leaves room for the whole hand; planned with %s", what)

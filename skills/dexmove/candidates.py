@@ -22,7 +22,8 @@ from hardware.rig import Rig
 from .config import MoveConfig
 from .planners import ContactCandidate
 
-__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "approach_pose", "carried", "pick_contact"]
+__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "approach_pose", "carried", "hand_keeps_clear",
+           "pick_contact"]
 
 MAX_WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above the
@@ -120,10 +121,17 @@ def _collision_depth(c: ContactCandidate, cloud: np.ndarray | None, cfg: MoveCon
 
 def _keeps_clear(c: ContactCandidate, neighbours: np.ndarray, cfg: MoveConfig, fragile: np.ndarray | None) -> bool:
     fragile = np.zeros(len(neighbours), bool) if fragile is None else np.asarray(fragile, bool)
-    for mask, margin in ((~fragile, cfg.neighbour_clearance_m),
-                         (fragile, max(cfg.neighbour_clearance_m, cfg.fragile_clearance_m))):
+    return hand_keeps_clear(c.qpos, neighbours, fragile, cfg.neighbour_clearance_m, cfg.fragile_clearance_m)
+
+
+def hand_keeps_clear(qpos: np.ndarray, points: np.ndarray, fragile: np.ndarray, margin_m: float,
+                     fragile_margin_m: float) -> bool:
+    """Whether the hand at ``qpos`` (23,) - wrist position, quaternion, A_hand - keeps ``margin_m`` from
+    ``points`` (M, 3) and ``max(margin_m, fragile_margin_m)`` from those flagged ``fragile`` (M,): links and
+    fingertips alike (m)."""
+    for mask, margin in ((~fragile, margin_m), (fragile, max(margin_m, fragile_margin_m))):
         if np.any(mask):
-            pen = hand_clearance().penetration(c.qpos, neighbours[mask], margin_m=margin)
+            pen = hand_clearance().penetration(qpos, points[mask], margin_m=margin)
             if pen.links_m > 0.0 or pen.tips_m > 0.0:
                 return False
     return True

@@ -23,7 +23,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from dexmove.hand_model import hand_clearance
 from hardware.control import CONTROL_PERIOD_S
 from hardware.geometry import Pose2D, Pose3D, mat_to_quat, rot6d_to_mat
 from hardware.rig import Rig
@@ -32,6 +31,7 @@ from ..base import SkillContext
 from ..move_goal import MoveGoal, Tolerance, tolerance
 from ..observation import History, Observation, Observer, PoseAverage
 from ..perception_source import neighbours
+from .candidates import hand_keeps_clear
 from .checks import CHECKS, check_slip
 from .config import MoveConfig
 from .hand_safety import HandSafety
@@ -66,10 +66,11 @@ class PushLoop:
             if outcome is not None:
                 return outcome
             self.plan(state, run)
-            outcome = self.guard(state)
+            cmd = self.next_command(state)
+            outcome = self.guard(state, cmd)
             if outcome is not None:
                 return outcome
-            self.command(rig, ctx, state, obs)
+            self.command(rig, ctx, state, obs, cmd)
         return "timeout"
 
     def start(self, rig: Rig, run: RunState) -> PushState:
@@ -143,24 +144,19 @@ class PushLoop:
         run.chunks += 1
         s.k = 0
 
-    def guard(self, s: PushState) -> PushOutcome | None:
-        """``near_neighbour`` when the next command's hand comes within ``push_neighbour_clearance_m`` of the
-        points of another object (``fragile_clearance_m`` of its fragile ones) that lie within
-        :data:`NEIGHBOUR_REACH_M` of its wrist."""
+    def guard(self, s: PushState, cmd: tuple[np.ndarray, Pose3D]) -> PushOutcome | None:
+        """``near_neighbour`` when the next command ``cmd`` (:meth:`next_command`) brings the hand within
+        ``push_neighbour_clearance_m`` of the points of another object (``fragile_clearance_m`` of its fragile
+        ones) that lie within :data:`NEIGHBOUR_REACH_M` of its wrist."""
         cfg = self.config
         if cfg.push_neighbour_clearance_m is None or s.neighbours is None or not len(s.neighbours.points):
             return None
-        a_hand, wrist = self.next_command(s)
+        a_hand, wrist = cmd
         pts, fragile = s.neighbours.points, s.neighbours.fragile
         near = np.linalg.norm(pts[:, :2] - wrist.position[:2], axis=1) < NEIGHBOUR_REACH_M
         qpos = np.concatenate([wrist.position, wrist.quat, a_hand])
-        for mask, margin in ((near & ~fragile, cfg.push_neighbour_clearance_m),
-                             (near & fragile, max(cfg.push_neighbour_clearance_m, cfg.fragile_clearance_m))):
-            if np.any(mask):
-                pen = hand_clearance().penetration(qpos, pts[mask], margin_m=margin)
-                if pen.links_m > 0.0 or pen.tips_m > 0.0:
-                    return "near_neighbour"
-        return None
+        clear = hand_keeps_clear(qpos, pts[near], fragile[near], cfg.push_neighbour_clearance_m, cfg.fragile_clearance_m)
+        return None if clear else "near_neighbour"
 
     def next_command(self, s: PushState) -> tuple[np.ndarray, Pose3D]:
         """The hand (16,) rad and wrist pose the next step commands: the chunk's, through the self-collision
@@ -170,9 +166,11 @@ class PushLoop:
         return (self.safety.filter(plan.a_hand[k] + s.abduction),
                 Pose3D(np.clip(plan.wrist_pos[k].astype(float), s.ws_lo, s.ws_hi), quat))
 
-    def command(self, rig: Rig, ctx: SkillContext, s: PushState, obs: Observation) -> None:
+    def command(self, rig: Rig, ctx: SkillContext, s: PushState, obs: Observation,
+                cmd: tuple[np.ndarray, Pose3D]) -> None:
+        """Send ``cmd`` (:meth:`next_command`), then advance the clock one period."""
         plan, k = s.plan, s.k
-        a_hand, wrist = self.next_command(s)
+        a_hand, wrist = cmd
         rig.hand.command_positions(a_hand)
         s.planned_cmd = np.asarray(plan.a_hand[k], np.float32)
         rig.arm.command_wrist_pose(wrist)

@@ -70,11 +70,12 @@ class StrokePlanner:
 
     def tips(self, pose: Pose2D, u: np.ndarray) -> bool:
         """Whether pushing the object at ``pose`` along ``u`` (2,), table frame, fails the tipping test."""
-        if self.tip is None:
-            return False
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-        local = np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]])
-        return self.tip.margin_m(local, self.config.tip_friction) < self.config.tip_margin_m
+        return self._tips_local(np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]]))
+
+    def _tips_local(self, u_local: np.ndarray) -> bool:
+        """:meth:`tips` for a push direction (2,) in the object frame (False without a tipping test)."""
+        return self.tip is not None and self.tip.margin_m(u_local, self.config.tip_friction) < self.config.tip_margin_m
 
     def yaw_error(self, pose: Pose2D) -> float:
         """The turn still wanted (rad): 0 when the goal's yaw is free."""
@@ -90,16 +91,16 @@ class StrokePlanner:
         pos_err, _ = pose_errors(pose, target)
         dyaw = self.yaw_error(pose)
         far = pos_err > cfg.translate_above_frac * tol_pos
+        here = self.translation(obj, pose, target, upright_only=True) if far else None
         if abs(dyaw) > cfg.rotate_above_frac * tol_yaw:
             at_goal_yaw = Pose2D(pose.x, pose.y, pose.yaw + dyaw)
-            if not far or self.translation(obj, at_goal_yaw, target, upright_only=True) is not None \
-                    or self.translation(obj, pose, target, upright_only=True) is None:
+            if not far or here is None or self.translation(obj, at_goal_yaw, target, upright_only=True) is not None:
                 stroke = self.rotation(obj, pose, target, dyaw)
                 if stroke is not None:
                     return stroke
         if not far:
             return None
-        return self.translation(obj, pose, target)
+        return here if here is not None else self.translation(obj, pose, target)
 
     def translation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, upright_only: bool = False) -> Stroke | None:
         """A translation stroke towards ``target``: on the face whose inward normal is nearest the way there,
@@ -156,7 +157,7 @@ class StrokePlanner:
         sign = math.copysign(1.0, dyaw)
         ok = sign * lever >= self.config.min_lever_m
         if self.tip is not None:  # contacts whose push would tip the object are not used
-            ok &= np.array([self.tip.margin_m(v, self.config.tip_friction) >= self.config.tip_margin_m for v in u])
+            ok &= np.array([not self._tips_local(v) for v in u])
         if not np.any(ok):
             return None
         # push direction in the table frame against the direction to the target

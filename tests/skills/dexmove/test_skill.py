@@ -423,13 +423,16 @@ def test_the_guard_ends_a_push_before_the_next_command_reaches_another_object():
         return SimpleNamespace(plan=plan, k=0, abduction=np.zeros(16), ws_lo=np.full(3, -1.0), ws_hi=np.full(3, 1.0),
                                neighbours=Neighbours(point[None].astype(np.float32), np.array([fragile])))
 
+    def _guard(push_loop, st):
+        return push_loop.guard(st, push_loop.next_command(st))
+
     r = 0.012  # about the fingertip's radius: the points lie beyond its surface by offset - r
-    assert loop.guard(state(r + 0.001, False)) == "near_neighbour"
-    assert loop.guard(state(r + 0.01, False)) is None
-    assert loop.guard(state(r + 0.01, True)) == "near_neighbour"  # a can's top: kept 2.5 cm away
-    assert loop.guard(state(r + 0.04, True)) is None
+    assert _guard(loop, state(r + 0.001, False)) == "near_neighbour"
+    assert _guard(loop, state(r + 0.01, False)) is None
+    assert _guard(loop, state(r + 0.01, True)) == "near_neighbour"  # a can's top: kept 2.5 cm away
+    assert _guard(loop, state(r + 0.04, True)) is None
     off = PushLoop(MoveConfig(push_neighbour_clearance_m=None), force=None, policy=None, safety=HandSafety(0.0, 0.0))
-    assert off.guard(state(r + 0.001, False)) is None
+    assert _guard(off, state(r + 0.001, False)) is None
 
 
 def test_a_push_that_carries_the_object_over_the_table_edge_ends():

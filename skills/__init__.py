@@ -8,6 +8,7 @@ it is first asked for. Installed packages add skills through the ``dexmove.skill
 """
 
 from .base import (
+    CROWDED_REASON,
     TOPPLED_REASON,
     Cancelled,
     CancelToken,
@@ -25,7 +26,7 @@ from .base import (
 from .move_goal import MoveGoal, check_move_goal, is_success, pose_errors, tolerance
 
 __all__ = [
-    "CancelToken", "Cancelled", "EventSink", "MoveGoal", "Skill", "SkillContext", "SkillEvent", "SkillGoal",
+    "CROWDED_REASON", "CancelToken", "Cancelled", "EventSink", "MoveGoal", "Skill", "SkillContext", "SkillEvent", "SkillGoal",
     "SkillResult", "TOPPLED_REASON", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
     "load_skill_plugins", "register_skill", "tolerance",
 ]

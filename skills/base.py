@@ -65,6 +65,7 @@ __all__ = [
     "SkillEventKind",
     "SkillStatus",
     "TOPPLED_REASON",
+    "CROWDED_REASON",
     "BUILTIN_SKILLS",
     "available_skills",
     "get_skill",
@@ -135,6 +136,10 @@ class CancelToken:
 TOPPLED_REASON = "toppled"
 """``SkillResult.metrics["reason"]`` of a run that ended because its object toppled (a move skill's contract:
 the task layer takes such an object out of the plan)."""
+CROWDED_REASON = "crowded"
+"""``SkillResult.metrics["reason"]`` of a run that ended before it touched its object, or as it came back to
+it, because its hand cannot work the object without coming close to a neighbour it could knock over (a
+move skill's contract: the task layer hands the move to a skill with a smaller footprint, when it has one)."""
 
 
 @dataclass

@@ -52,6 +52,28 @@ class Neighbours:
     fragile: np.ndarray
     """(M,) bool: the points high enough on their object that a push there could tip it over (above its
     :meth:`~skills.tipping.TipModel.tip_height_m`: the upper part of a can, say)."""
+    owner: np.ndarray | None = None
+    """(M,) int: which of :attr:`names` each point lies on (None: not known)."""
+    names: tuple[str, ...] = ()
+    """The objects the points lie on."""
+
+    def crowded_by(self, qpos: np.ndarray, margin_m: float) -> tuple[str, ...]:
+        """The objects whose :attr:`fragile` points the hand at ``qpos`` (23,) - wrist position, quaternion,
+        16 joint angles - comes within ``margin_m`` of (links or fingertips), where a touch could tip them over;
+        by name when the owners are known, else ``("a neighbour",)``; empty when it keeps clear of them all."""
+        from dexmove.hand_model import hand_clearance  # lazy: the hand's kinematic model, MuJoCo
+
+        def touches(mask: np.ndarray) -> bool:
+            if not np.any(mask):
+                return False
+            pen = hand_clearance().penetration(qpos, self.points[mask], margin_m=margin_m)
+            return pen.links_m > 0.0 or pen.tips_m > 0.0
+
+        if not touches(self.fragile):
+            return ()
+        if self.owner is None:
+            return ("a neighbour",)
+        return tuple(n for i, n in enumerate(self.names) if touches(self.fragile & (self.owner == i)))
 
 
 def neighbours(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> Neighbours:
@@ -62,16 +84,18 @@ def neighbours(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200)
         return Neighbours(np.zeros((0, 3), np.float32), np.zeros(0, bool))
     frame = rig.tracker.read()
     rng = np.random.default_rng([seed, 11])
-    points, fragile = [], []
+    points, fragile, owner, names = [], [], [], []
     for obj in rig.scene.objects:
         if obj.name == name or obj.name not in frame.objects:
             continue
         pts = _model_points(obj, frame.objects[obj.name].pose2d, rng, points_per_object)
         points.append(pts)
         fragile.append(pts[:, 2] > TipModel(obj, 0.0).tip_height_m())
+        owner.append(np.full(len(pts), len(names)))
+        names.append(obj.name)
     if not points:
         return Neighbours(np.zeros((0, 3), np.float32), np.zeros(0, bool))
-    return Neighbours(np.concatenate(points), np.concatenate(fragile))
+    return Neighbours(np.concatenate(points), np.concatenate(fragile), np.concatenate(owner), tuple(names))
 
 
 def neighbour_cloud(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> np.ndarray:

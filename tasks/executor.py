@@ -19,7 +19,9 @@ putting it back afterwards); a goal for an object already in the stage starts a 
    move has **toppled** - reported, taken out of the plan, never retried.
 
 A move is retried up to ``max_attempts`` times, and not again after ``max_no_progress`` attempts that
-brought the object no closer. A task succeeds only when every goal is verified and every parked or
+brought the object no closer; one the skill left alone for want of room for its hand beside a neighbour
+that could tip (``crowded``) goes to ``tall_skill``, uncounted. An object called toppled only because it
+was lost right after a move is back in the plan once the tracker sees it again upright. A task succeeds only when every goal is verified and every parked or
 disturbed object is back (:class:`~tasks.report.TaskReport`); a task for which no plan exists is
 ``refused`` before anything moves. :class:`TaskEvent`\\ s let a UI follow along; a
 :class:`~skills.CancelToken` stops the run at once (the skill stops the robot).
@@ -38,7 +40,16 @@ from hardware.control import CONTROL_PERIOD_S
 from hardware.errors import ConfigError
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
-from skills import TOPPLED_REASON, Cancelled, CancelToken, Skill, SkillContext, SkillEvent, SkillResult
+from skills import (
+    CROWDED_REASON,
+    TOPPLED_REASON,
+    Cancelled,
+    CancelToken,
+    Skill,
+    SkillContext,
+    SkillEvent,
+    SkillResult,
+)
 from skills.motion import UNCOVER_M, lift_wrist, step_aside
 from skills.move_goal import MoveGoal, SuccessRule, is_success, tolerance
 from skills.tipping import TipModel
@@ -94,6 +105,10 @@ class ExecutorConfig:
     """... first lifting the hand this far (m), clear of the objects."""
     look_wait_s: float = 0.5
     """How long the tracker gets to see such an object again once the hand is aside."""
+    hidden_look_s: float = 2.0
+    """Before a stage ends, objects still lost since a move are looked for once more this long (s), with the
+    hand aside: one seen again upright had only been hidden (a neighbour parked beside it can hide its
+    markers from the cameras the hand leaves free) and is planned again."""
     success_rule: SuccessRule = "paper"
     park_tolerance_m: float = 0.03
     """A park or via move only needs to end this close (m) to its spot."""
@@ -175,6 +190,14 @@ class _Watch:
     restores: set[str] = field(default_factory=set)
     """Objects without a goal that were parked or disturbed: they must be back where they started."""
     disturbed_by: dict[str, str] = field(default_factory=dict)
+    hidden: dict[str, tuple[Pose2D, str]] = field(default_factory=dict)
+    """Objects called toppled only because the tracker lost them right after a move: their pose before that
+    move and the move. One seen again upright had only been hidden (by the hand, a neighbour) and is back."""
+    looked_for: set[str] = field(default_factory=set)
+    """Hidden objects the executor has looked for once already (:meth:`TaskExecutor._look_for_hidden`)."""
+    crowded: set[str] = field(default_factory=set)
+    """Objects the task's skill left alone for want of room for its hand: ``tall_skill`` moves them from then
+    on."""
 
 
 class TaskExecutor:
@@ -212,9 +235,12 @@ class TaskExecutor:
         return self._skill
 
     def _skill_for(self, name: str) -> Skill:
-        """The skill that moves ``name``: ``config.tall_skill`` for an object :func:`pushed_low` when set, else
-        the task's."""
-        if self.config.skill or self.config.tall_skill is None or not pushed_low(self.scene.object(name)):
+        """The skill that moves ``name``: ``config.tall_skill`` when set for an object :func:`pushed_low` or one
+        the task's skill found no room for its hand beside (``crowded``), else the task's."""
+        if self.config.skill or self.config.tall_skill is None:
+            return self.skill
+        crowded = self._watch is not None and name in self._watch.crowded
+        if not crowded and not pushed_low(self.scene.object(name)):
             return self.skill
         if self._tall is None:
             self._tall = make_skill(self.config.tall_skill)
@@ -338,6 +364,7 @@ class TaskExecutor:
             if self._cancelled(report):
                 return False
             before = self.seen()
+            self._seen_again(step, before, stage, active, report)
             poses = {n: s.pose for n, s in before.items()}
             if self._note_drift(step, poses, expected, active, verified):
                 queue.clear()
@@ -350,6 +377,8 @@ class TaskExecutor:
                 self.emit("info", step, message=f"cannot continue: {exc}")
                 return True
             if move is None:
+                if self._look_for_hidden(step, stage, active, report):
+                    continue  # an object lost after a move is back, with a goal of this stage
                 return True
             name = move.object
             if move.home is not None and name not in active:  # a bystander parked out of the way
@@ -374,18 +403,42 @@ class TaskExecutor:
             if not result.success or len(report.incidents) > incidents:
                 queue.clear()  # the world is not as the plan predicted
             if not result.success:
-                failures[name] += 1
-                stuck[name] += self._no_progress(poses[name], after[name].pose, move.target)
-                if failures[name] >= self.config.max_attempts or stuck[name] >= self.config.max_no_progress:
-                    given_up.add(name)
-                    why = "no progress" if stuck[name] >= self.config.max_no_progress else "failed"
-                    self.emit("info", step, message=f"{name}: {why} in {failures[name]} attempt(s) (last: "
-                              f"{result.message}); giving up on it")
+                if not (result.crowded and self._hand_over(step, result)):  # not counted: another hand tries
+                    self._count_failure(step, result, poses[name], after[name].pose, failures, stuck, given_up)
             elif move.kind == "place":
                 verified[name] = after[name].pose
             expected = {n: s.pose for n, s in after.items()}
             self.last_object = name
         self.emit("info", message=f"stage stopped after {limit} steps")
+        return True
+
+    def _count_failure(self, step: int, result: StepResult, before: Pose2D, after: Pose2D, failures: dict[str, int],
+                       stuck: dict[str, int], given_up: set[str]) -> None:
+        """Count a failed attempt (and one that brought the object no closer); give up on the object after
+        ``max_attempts`` or ``max_no_progress`` of them."""
+        name = result.object
+        failures[name] += 1
+        stuck[name] += self._no_progress(before, after, result.target)
+        if failures[name] >= self.config.max_attempts or stuck[name] >= self.config.max_no_progress:
+            given_up.add(name)
+            why = "no progress" if stuck[name] >= self.config.max_no_progress else "failed"
+            self.emit("info", step, message=f"{name}: {why} in {failures[name]} attempt(s) (last: "
+                      f"{result.message}); giving up on it")
+
+    def _hand_over(self, step: int, result: StepResult) -> bool:
+        """After a ``crowded`` result: whether another skill (``tall_skill``) takes the object over from now on
+        (it was not already moving it)."""
+        w, name = self._watch, result.object
+        assert w is not None
+        if self.config.skill or self.config.tall_skill is None or name in w.crowded:
+            return False
+        before = self._skill_for(name)
+        w.crowded.add(name)
+        after = self._skill_for(name)
+        if after is before:
+            return False
+        self.emit("info", step, message=f"{before.name} has no room for its hand beside {name}'s neighbours: "
+                  f"{after.name} moves it instead")
         return True
 
     def _next_move(self, queue: list[Move], poses: dict[str, Pose2D], pending: dict[str, Pose2D],
@@ -429,6 +482,8 @@ class TaskExecutor:
                 inc = Incident(n, "toppled", result.label, a.pose.distance_to(b.pose), self._turn_deg(n, b.pose, a.pose),
                                a.tilt_deg)
                 w.toppled[n] = result.label
+                if a.lost and a.tilt_deg <= cfg.toppled_deg:
+                    w.hidden[n] = (b.pose, result.label)
                 active.pop(n, None)
             elif n != result.object and self._shifted(n, b.pose, a.pose, cfg.disturbed_m, cfg.disturbed_deg):
                 inc = Incident(n, "disturbed", result.label, a.pose.distance_to(b.pose),
@@ -442,6 +497,62 @@ class TaskExecutor:
             report.incidents.append(inc)
             logger.warning(inc.message)
             self.emit("info", step, message=inc.message)
+
+    def _look_for_hidden(self, step: int, stage: dict[str, MoveGoal], active: dict[str, Pose2D],
+                         report: TaskReport) -> bool:
+        """Before a stage ends with objects lost after a move (``_Watch.hidden``) not yet looked for: the hand
+        lifts and moves aside from them, the tracker gets ``hidden_look_s``; whether one came back upright
+        with a goal still to reach (:meth:`_seen_again`)."""
+        w = self._watch
+        assert w is not None
+        todo = [n for n in w.hidden if n not in w.looked_for]
+        if not todo or self.cancel.cancelled:
+            return False
+        w.looked_for.update(todo)
+        ctx = SkillContext("look", self.rig, None, self.cancel)
+        seen = self.seen()
+        try:
+            lift_wrist(self.rig, ctx, self.config.look_lift_m)
+            step_aside(self.rig, ctx, seen[todo[0]].pose.xy, self.config.look_aside_m)
+            t_end = self.rig.clock.now() + self.config.hidden_look_s
+            while any(seen[n].lost for n in todo) and self.rig.clock.now() < t_end:
+                self.rig.clock.sleep(CONTROL_PERIOD_S)
+                ctx.step()
+                seen = self.seen()
+        except Cancelled:
+            return False
+        pending = len(active)
+        self._seen_again(step, self.seen(), stage, active, report)
+        return len(active) > pending
+
+    def _seen_again(self, step: int | None, seen: dict[str, Seen], stage: dict[str, MoveGoal], active: dict[str, Pose2D],
+                    report: TaskReport) -> None:
+        """An object called toppled because it was lost right after a move (``_Watch.hidden``) that the tracker
+        sees again upright had only been hidden: its toppled incident is withdrawn, it is planned again (its
+        goal, when this stage has one), and it counts as disturbed when it is not where it was before."""
+        w = self._watch
+        assert w is not None
+        cfg = self.config
+        for n, (pose, label) in list(w.hidden.items()):
+            s = seen[n]
+            if s.lost or s.tilt_deg > cfg.toppled_deg:
+                continue
+            del w.hidden[n]
+            w.toppled.pop(n, None)
+            report.incidents[:] = [i for i in report.incidents if not (i.object == n and i.kind == "toppled")]
+            self.emit("info", step, message=f"{n} is seen again, upright (tilted {s.tilt_deg:.0f} deg): it had "
+                      f"been hidden after '{label}', not toppled")
+            if n in stage:
+                active[n] = stage[n].pose
+            if self._shifted(n, pose, s.pose, cfg.disturbed_m, cfg.disturbed_deg):
+                inc = Incident(n, "disturbed", label, s.pose.distance_to(pose), self._turn_deg(n, pose, s.pose),
+                               s.tilt_deg)
+                w.disturbed_by.setdefault(n, label)
+                if n not in active:
+                    active[n] = pose
+                    w.restores.add(n)
+                report.incidents.append(inc)
+                self.emit("info", step, message=inc.message)
 
     def _cancelled(self, report: TaskReport) -> bool:
         """Whether the task was cancelled (then ``report`` says so)."""
@@ -497,7 +608,8 @@ class TaskExecutor:
             back_m, back_deg = cfg.restore_fraction * cfg.disturbed_m, cfg.restore_fraction * cfg.disturbed_deg
             ok = not self._shifted(name, home, final, back_m, back_deg)
             msg = (f"back within {back_m * 100:.1f} cm / {back_deg:.0f} deg of where it was" if ok
-                   else f"{final.distance_to(home) * 100:.1f} cm from where it was")
+                   else f"{final.distance_to(home) * 100:.1f} cm / {self._turn_deg(name, home, final):.0f} deg from "
+                   f"where it was (back means within {back_m * 100:.1f} cm / {back_deg:.0f} deg)")
         else:
             ok = is_success(start, goal, final, bool(res.metrics.get("self_collision", False)), self.config.success_rule)
             tol = tolerance(start, target, self.config.success_rule)
@@ -509,7 +621,8 @@ class TaskExecutor:
         skill_time = res.metrics.get("time_s")  # a skill may report None (e.g. no contact was made)
         result = StepResult(name, move.kind, target, ok and status != "cancelled", pos_err, math.degrees(yaw_err),
                             float(skill_time) if skill_time is not None else res.duration_s, attempt, status, msg,
-                            skill.name, res.metrics.get("reason") == TOPPLED_REASON)
+                            skill.name, res.metrics.get("reason") == TOPPLED_REASON,
+                            res.metrics.get("reason") == CROWDED_REASON)
         self.emit("step_done", step, result=result.to_dict())
         return result, after
 
@@ -519,6 +632,7 @@ class TaskExecutor:
         w = self._watch
         assert w is not None
         now = self.seen()
+        self._seen_again(None, now, {}, {}, report)
         last = {g.object: g for g in report.goals}
         ok = report.status not in ("cancelled", "refused")
         for name in self.scene.object_names:

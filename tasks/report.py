@@ -53,6 +53,9 @@ class StepResult:
     """The registered name of the skill that ran the move."""
     object_toppled: bool = False
     """The skill saw its object topple (its result's ``reason`` is :data:`skills.base.TOPPLED_REASON`)."""
+    crowded: bool = False
+    """The skill left its object alone because its hand had no room beside a neighbour (its result's
+    ``reason`` is :data:`skills.base.CROWDED_REASON`)."""
 
     @property
     def label(self) -> str:

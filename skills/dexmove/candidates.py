@@ -19,11 +19,12 @@ from dexmove.hand_model import hand_clearance
 from hardware.geometry import Pose2D, Pose3D
 from hardware.rig import Rig
 
+from ..perception_source import Neighbours
 from .config import MoveConfig
 from .planners import ContactCandidate
 
-__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "approach_pose", "carried", "hand_keeps_clear",
-           "pick_contact"]
+__all__ = ["MAX_WRIST_TO_TIP_M", "TIP_HEIGHT_ALLOWANCE_M", "approach_pose", "carried", "crowding",
+           "guard_passes", "hand_keeps_clear", "pick_contact"]
 
 MAX_WRIST_TO_TIP_M = 0.24
 """Upper bound of the wrist-to-fingertip distance (m): a candidate whose wrist is lower than this above the
@@ -40,8 +41,10 @@ def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray
     collision free with the object ``cloud`` (N, 3), the one least deep in it (flat objects often leave no
     candidate clear of their top surface's noisy points); None when none is reachable. Given ``neighbours``
     (M, 3), the other objects' points, the candidates whose hand keeps ``neighbour_clearance_m`` from them
-    (``fragile_clearance_m`` from those flagged in ``fragile`` (M,)) come first; given ``carry`` (the object's pose now and at the push's end), those whose wrist the arm can
-    follow as it is carried along with the object come first."""
+    (``fragile_clearance_m`` from those flagged in ``fragile`` (M,)) come first, then those the push guard
+    lets start (:func:`guard_passes`), then those not :func:`crowding` a fragile part; given ``carry`` (the
+    object's pose now and at the push's end), those whose wrist the arm can follow as it is carried along
+    with the object come first."""
     feasible, colliding = [], []
     for row in np.asarray(cands, dtype=float):
         if not np.all(np.isfinite(row)):
@@ -58,9 +61,9 @@ def pick_contact(rig: Rig, cands: np.ndarray, cfg: MoveConfig, cloud: np.ndarray
         feasible = [min(colliding, key=lambda pc: pc[0])[1]]
     if not feasible:
         return None
-    if neighbours is not None and len(neighbours) and cfg.neighbour_clearance_m is not None:
-        feasible = [r for r in feasible if _keeps_clear(ContactCandidate.from_vector(r), neighbours, cfg, fragile)] \
-            or feasible
+    if neighbours is not None and len(neighbours):
+        feasible = _roomiest(feasible, neighbours, np.zeros(len(neighbours), bool) if fragile is None
+                             else np.asarray(fragile, bool), cfg)
     if len(feasible) > 1:
         feasible = [r for r in feasible if _arm_holds(rig, ContactCandidate.from_vector(r), cfg)] or feasible
     if carry is not None and len(feasible) > 1:
@@ -119,9 +122,43 @@ def _collision_depth(c: ContactCandidate, cloud: np.ndarray | None, cfg: MoveCon
     return None
 
 
-def _keeps_clear(c: ContactCandidate, neighbours: np.ndarray, cfg: MoveConfig, fragile: np.ndarray | None) -> bool:
-    fragile = np.zeros(len(neighbours), bool) if fragile is None else np.asarray(fragile, bool)
-    return hand_keeps_clear(c.qpos, neighbours, fragile, cfg.neighbour_clearance_m, cfg.fragile_clearance_m)
+def guard_passes(qpos: np.ndarray, points: np.ndarray, fragile: np.ndarray, cfg: MoveConfig) -> bool:
+    """Whether the push guard lets the hand at ``qpos`` (23,) go on beside the neighbours' ``points`` (M, 3):
+    it keeps ``push_neighbour_clearance_m`` from them and ``fragile_clearance_m`` from the ``fragile`` (M,)
+    ones (always, with the guard off)."""
+    if cfg.push_neighbour_clearance_m is None or not len(points):
+        return True
+    return hand_keeps_clear(qpos, points, fragile, cfg.push_neighbour_clearance_m, cfg.fragile_clearance_m)
+
+
+def _roomiest(rows: list[np.ndarray], points: np.ndarray, fragile: np.ndarray, cfg: MoveConfig) -> list[np.ndarray]:
+    """The candidate rows (25,) of the first non-empty class: those keeping ``neighbour_clearance_m`` (and
+    ``fragile_clearance_m``) from the neighbours' ``points``, those :func:`guard_passes` lets start, those
+    that do not come within ``push_neighbour_clearance_m`` of a fragile one (:func:`crowding`); all of them when none qualifies."""
+    unowned = Neighbours(points, fragile)
+    tests = [lambda q: guard_passes(q, points, fragile, cfg), lambda q: not _crowding(q, unowned, cfg)]
+    if cfg.neighbour_clearance_m is not None:
+        tests.insert(0, lambda q: hand_keeps_clear(q, points, fragile, cfg.neighbour_clearance_m,
+                                                   cfg.fragile_clearance_m))
+    for test in tests:
+        kept = [r for r in rows if test(ContactCandidate.from_vector(r).qpos)]
+        if kept:
+            return kept
+    return rows
+
+
+def crowding(c: ContactCandidate, around: Neighbours, cfg: MoveConfig) -> tuple[str, ...]:
+    """The neighbours the hand at contact ``c`` comes within ``push_neighbour_clearance_m`` of where a touch
+    could tip them over (:meth:`~skills.perception_source.Neighbours.crowded_by`); empty when there is none or
+    the guard is off (a flat neighbour never crowds the hand: a finger resting on a keyboard's edge tips
+    nothing over)."""
+    return _crowding(c.qpos, around, cfg)
+
+
+def _crowding(qpos: np.ndarray, around: Neighbours, cfg: MoveConfig) -> tuple[str, ...]:
+    if cfg.push_neighbour_clearance_m is None or not len(around.points):
+        return ()
+    return around.crowded_by(qpos, cfg.push_neighbour_clearance_m)
 
 
 def hand_keeps_clear(qpos: np.ndarray, points: np.ndarray, fragile: np.ndarray, margin_m: float,

@@ -48,6 +48,12 @@ class MoveConfig:
     commanded hand state - wrist pose and fingers - comes this close to another object (the rig's scene model
     at its tracked pose when the push began): the policy's hand sweeps wider than a planner's corridor
     allows for on a crowded desk. None: no guard."""
+    refuse_crowded: bool = True
+    """When even the contact candidate chosen brings the hand within ``push_neighbour_clearance_m`` of the part
+    of a neighbour where a touch could tip it over (:func:`~.candidates.crowding`), the run ends
+    :data:`~skills.base.CROWDED_REASON` before the hand comes down, and the task layer hands the move to a
+    skill with a smaller footprint. False: the hand comes down there anyway; on random desks the guard then
+    ended push after push at once and the loop knocked cans and stacks over."""
     fragile_clearance_m: float = 0.025
     """The clearance of the contact choice and the push guard from the part of another object where a touch
     could tip it over (the upper part of a can: :attr:`skills.perception_source.Neighbours.fragile`), when

@@ -3,7 +3,8 @@
 1. **perceive** - the object cloud D (:func:`skills.perception_source.object_cloud`) and the other objects'
    points (to keep the transit above them);
 2. **choose** - K candidates from the contact policy for the shown target, the feasible one
-   (:func:`~.candidates.pick_contact`), its posture through the self-collision filter;
+   (:func:`~.candidates.pick_contact`), its posture through the self-collision filter; when even that one
+   leaves the hand no room beside a neighbour (:func:`~.candidates.crowding`) the run ends ``crowded``;
 3. **transit** - up and across, above the objects near the path, to a waypoint above the contact pose;
 4. **descend** - onto the contact pose, stopping early when the object tips (the hand came down on it) or
    the fingers are pressed back (they are on it already);
@@ -23,12 +24,12 @@ from hardware.geometry import Pose3D, mat_to_rot6d
 from hardware.rig import Rig
 from hardware.scene.polygon import near_polyline
 
-from ..base import SkillContext
+from ..base import CROWDED_REASON, SkillContext
 from ..motion import move_wrist, step_aside
 from ..move_goal import tolerance
 from ..observation import Observation, Observer
 from ..perception_source import neighbours, object_cloud
-from .candidates import MAX_WRIST_TO_TIP_M, approach_pose, pick_contact
+from .candidates import MAX_WRIST_TO_TIP_M, approach_pose, crowding, pick_contact
 from .config import MoveConfig
 from .hand_safety import HandSafety
 from .planners import ContactPlanner
@@ -52,8 +53,9 @@ class ContactStep:
         self.config, self.planner, self.push, self.safety, self.recorder = config, planner, push, safety, recorder
 
     def run(self, rig: Rig, ctx: SkillContext, name: str, observer: Observer, run: RunState) -> ContactOutcome:
-        """"ok" (in contact, or as close as the guarded approach got), "none" (no feasible contact pose, or the
-        cameras see too little of the object even with the hand moved aside) or "tilting" (the descent tipped
+        """"ok" (in contact, or as close as the guarded approach got), "none" (no feasible contact pose, none
+        that leaves the hand room beside the neighbours, or the cameras see too little of the object even with
+        the hand moved aside) or "tilting" (the descent tipped
         the object past ``tilt_backoff_deg``)."""
         cfg = self.config
         ctx.phase("perceive")
@@ -77,6 +79,12 @@ class ContactStep:
                               fragile=around.fragile)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
+            return "none"
+        blocking = crowding(choice, around, cfg) if cfg.refuse_crowded else ()
+        if blocking:
+            run.reason = CROWDED_REASON
+            ctx.emit("warning", message=f"no contact the policy proposes leaves the hand room beside "
+                     f"{', '.join(blocking)}: the hand does not come down")
             return "none"
         a_hand, pose = self.safety.filter(choice.a_hand), choice.wrist_pose
         if self.recorder is not None:

@@ -85,6 +85,15 @@ class SingleContactPushConfig:
     stroke then ends and the hand lifts, which uncovers them."""
     max_tilt_rad: float = 0.5
     """Fail when the object tilts more than this (toppled)."""
+    neighbour_clearance_m: float | None = -0.005
+    """The run ends ``crowded`` (:data:`skills.base.CROWDED_REASON`), before the hand moves there, when a
+    commanded hand pose - the descent to a stroke's start, each step of a stroke - comes this close to the
+    part of another object where a touch could tip it over (:attr:`skills.perception_source.Neighbours.fragile`;
+    the objects where the tracker saw them when the run began). Negative: reaches that far into it, a graze
+    that moves it a few millimetres at most. The curled fingers' knuckles ride about 11 cm above the
+    fingertip, level with a tall can's upper half: on random desks they knocked cans over. At 0 the pusher
+    refused to put the small can beside the large one in the built-in sorting task (its index finger 2 mm
+    into the can's model at the end), which it does without tipping it. None: no guard."""
     success_rule: SuccessRule = "paper"
     """The success rule of the verification (:func:`skills.move_goal.tolerance`)."""
 

@@ -11,8 +11,10 @@ Each *stroke* starts from the tracked pose and the remaining error:
   shifting the contact sideways.
 
 Either way a push direction that would tip the object (:mod:`.tipping`: a stack of bricks met high up,
-its centre of mass near an edge) is avoided: a rotation uses another contact, a translation is turned to
-the nearest direction that keeps it upright (the closed loop brings it back towards the target later).
+its centre of mass near an edge), or one whose hand would come down on a neighbour it could knock over
+(the skill's ``room`` test), is avoided: a rotation uses another contact, a translation is turned to the
+nearest direction that keeps the object upright and the hand clear (the closed loop brings it back
+towards the target later).
 
 Geometry of footprints comes from :mod:`hardware.scene.polygon`.
 """
@@ -20,6 +22,7 @@ Geometry of footprints comes from :mod:`hardware.scene.polygon`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -40,9 +43,17 @@ from ..move_goal import MoveGoal, pose_errors
 from ..tipping import TipModel
 from .config import SingleContactPushConfig
 
-__all__ = ["Mode", "Stroke", "StrokePlanner", "angle", "heading_quat", "unit"]
+__all__ = ["Mode", "RoomTest", "Stroke", "StrokePlanner", "angle", "heading_quat", "unit"]
 
 Mode = Literal["translate", "rotate"]
+RoomTest = Callable[[np.ndarray, np.ndarray, float], bool]
+"""``room(contact, u, travel_m)``: whether the hand has room for a stroke that meets the object at
+``contact`` (2,) and pushes along ``u`` (2,) (table frame) for about ``travel_m`` (m)."""
+ROTATE_TRAVEL_M = 0.03
+"""Fingertip travel (m) a rotation stroke is checked for room over: it ends after a short turn."""
+ROUND_TURNS = 8
+"""Directions tried on each side of the wanted one, for a round outline's translation (up to
+``tip_max_turn_rad``)."""
 
 
 @dataclass
@@ -63,10 +74,16 @@ class Stroke:
 class StrokePlanner:
     """Plans the strokes that move an object to ``goal`` (yaw ignored when it is free)."""
 
-    def __init__(self, config: SingleContactPushConfig, goal: MoveGoal, obj: ObjectBase | None = None):
+    def __init__(self, config: SingleContactPushConfig, goal: MoveGoal, obj: ObjectBase | None = None,
+                 room: RoomTest | None = None):
         self.config, self.goal = config, goal
         self.tip = TipModel(obj, config.tip_height_m) if obj is not None else None
         """The tipping test of the pushed object (None: not tested)."""
+        self.room = room
+        """The hand's room test (None: not tested)."""
+
+    def _roomy(self, contact: np.ndarray, u: np.ndarray, travel_m: float) -> bool:
+        return self.room is None or self.room(contact, u, travel_m)
 
     def tips(self, pose: Pose2D, u: np.ndarray) -> bool:
         """Whether pushing the object at ``pose`` along ``u`` (2,), table frame, fails the tipping test."""
@@ -104,17 +121,20 @@ class StrokePlanner:
 
     def translation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, upright_only: bool = False) -> Stroke | None:
         """A translation stroke towards ``target``: on the face whose inward normal is nearest the way there,
-        or, when that push would tip the object, the nearest face and direction that would not (within
-        ``tip_max_turn_rad``; None with ``upright_only`` when there is none, else the first: a stack whose
-        centre of mass sits near an edge cannot be pushed across it without tipping, at any speed)."""
+        or, when that push would tip the object or leaves the hand no room, the nearest face and direction
+        that would not (within ``tip_max_turn_rad``; None with ``upright_only`` when there is none, else the
+        first: a stack whose centre of mass sits near an edge cannot be pushed across it without tipping,
+        at any speed)."""
         poly = obj.footprint(pose)
         centre = polygon_centroid(poly)
         u_des = unit(target.xy - centre)
+        travel = min(float(np.linalg.norm(target.xy - centre)), self.config.max_stroke_m)
         face = pick_face(poly, u_des, self.config.min_face_m)
         stroke = Stroke("translate", 0.0, sign=1.0 if self.can_rotate(obj) else 0.0, face=face)
-        _, u = self.translation_contact(poly, centre, u_des, stroke, 0.0)
-        if self.tips(pose, u):
-            found = self.upright_face(poly, pose, u_des) if face is not None else None
+        contact, u = self.translation_contact(poly, centre, u_des, stroke, 0.0)
+        if self.tips(pose, u) or not self._roomy(contact, u, travel):
+            found = self.upright_face(poly, pose, u_des, travel) if face is not None else \
+                self._round_direction(poly, pose, u_des, travel)
             if found is None and upright_only:
                 return None
             if found is not None:
@@ -122,13 +142,16 @@ class StrokePlanner:
         stroke.heading = angle(u)
         return stroke
 
-    def upright_face(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray) -> tuple[int, np.ndarray] | None:
+    def upright_face(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray,
+                     travel_m: float = 0.0) -> tuple[int, np.ndarray] | None:
         """The face and push direction (within ``push_cone_rad`` of its inward normal) nearest ``u_des``,
-        within ``tip_max_turn_rad`` of it, that keeps the object upright; None when there is none."""
+        within ``tip_max_turn_rad`` of it, that keeps the object upright and leaves the hand room for
+        ``travel_m``; None when there is none."""
         cfg = self.config
+        c = polygon_centroid(poly)
         edges = np.roll(poly, -1, axis=0) - poly
         lengths = np.linalg.norm(edges, axis=1)
-        best: tuple[float, int, np.ndarray] | None = None
+        options: list[tuple[float, int, np.ndarray]] = []
         for i in np.flatnonzero(lengths >= cfg.min_face_m):
             e = edges[i] / lengths[i]
             inward = np.array([-e[1], e[0]])
@@ -136,9 +159,32 @@ class StrokePlanner:
                 u = np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a),
                               inward[0] * math.sin(a) + inward[1] * math.cos(a)])
                 turn = math.acos(float(np.clip(u @ u_des, -1.0, 1.0)))
-                if turn <= cfg.tip_max_turn_rad and (best is None or turn < best[0]) and not self.tips(pose, u):
-                    best = (turn, int(i), u)
-        return None if best is None else (best[1], best[2])
+                if turn <= cfg.tip_max_turn_rad and not self.tips(pose, u):
+                    options.append((turn, int(i), u))
+        for _, i, u in sorted(options, key=lambda o: o[0]):  # the room test only for the nearest ones
+            contact, _ = self.translation_contact(poly, c, u, Stroke("translate", 0.0, face=i), 0.0)
+            if self._roomy(contact, u, travel_m):
+                return i, u
+        return None
+
+    def _round_direction(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray,
+                         travel_m: float) -> tuple[None, np.ndarray] | None:
+        """For a round outline: the push direction nearest ``u_des``, within ``tip_max_turn_rad`` of it, that
+        keeps the object upright and leaves the hand room; None when there is none."""
+        c = polygon_centroid(poly)
+        turns = np.linspace(0.0, self.config.tip_max_turn_rad, ROUND_TURNS + 1)[1:]
+        for a in [x for t in turns for x in (t, -t)]:
+            u = np.array([u_des[0] * math.cos(a) - u_des[1] * math.sin(a), u_des[0] * math.sin(a) + u_des[1] * math.cos(a)])
+            if not self.tips(pose, u) and self._roomy(self.steered_contact(poly, c, u, 0.0), u, travel_m):
+                return None, u
+        return None
+
+    def turn_blocked(self, obj: ObjectBase, pose: Pose2D, tol_yaw: float) -> bool:
+        """Whether the object at ``pose`` still needs turning but no rotation contact keeps it upright and
+        the hand clear (:meth:`rotation` finds none)."""
+        dyaw = self.yaw_error(pose)
+        return abs(dyaw) > self.config.rotate_above_frac * tol_yaw and \
+            self.rotation(obj, pose, self.goal.pose, dyaw) is None
 
     def can_rotate(self, obj: ObjectBase) -> bool:
         """Whether some contact on the footprint has a lever of at least ``min_lever_m`` (not a cylinder)."""
@@ -158,10 +204,13 @@ class StrokePlanner:
         ok = sign * lever >= self.config.min_lever_m
         if self.tip is not None:  # contacts whose push would tip the object are not used
             ok &= np.array([not self._tips_local(v) for v in u])
+        R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
+        if self.room is not None:  # nor those that leave the hand no room beside a neighbour
+            at = pose.transform_points(pts)
+            ok &= np.array([bool(k) and self._roomy(at[i], R @ u[i], ROTATE_TRAVEL_M) for i, k in enumerate(ok)])
         if not np.any(ok):
             return None
         # push direction in the table frame against the direction to the target
-        R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
         to_target = unit(target.xy - pose.transform_points(c)[0])
         align = (u @ R.T) @ to_target
         score = np.where(ok, sign * lever / max(1e-6, float(np.max(np.abs(lever)))) + 0.3 * align, -np.inf)

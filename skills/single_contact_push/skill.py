@@ -20,6 +20,7 @@ from ..base import Skill, SkillContext, SkillResult, register_skill
 from ..motion import UNCOVER_M, step_aside
 from ..move_goal import MoveGoal, Tolerance, check_move_goal, is_success, pose_errors, tolerance
 from ..observation import ObjectReading, Observer
+from ..perception_source import Neighbours, neighbours
 from .config import (
     FINGER,
     INDEX_TIP_IN_WRIST_M,
@@ -28,13 +29,14 @@ from .config import (
     STALL_TURN_RAD,
     SingleContactPushConfig,
 )
-from .planner import Stroke, StrokePlanner, angle, heading_quat, unit
+from .planner import RoomTest, Stroke, StrokePlanner, angle, heading_quat, unit
 
 __all__ = ["Outcome", "SingleContactPush"]
 
-Outcome = Literal["reached", "position_only", "gave_up", "timeout", "object_lost", "toppled"]
+Outcome = Literal["reached", "position_only", "gave_up", "timeout", "object_lost", "toppled", "crowded"]
 """How a run ended: the target verified, the position reached but a round object's yaw out of reach, the
-stroke budget spent, the time-out, the tracker lost the object, or it toppled."""
+stroke budget spent, the time-out, the tracker lost the object, it toppled, or the hand would have come down
+on a neighbour it could knock over (``crowded``, :data:`skills.base.CROWDED_REASON`)."""
 FAILED_WHATEVER_THE_POSE: tuple[Outcome, ...] = ("object_lost",)
 """Outcomes that fail even when the last known pose happens to satisfy the success rule."""
 BACK_OFF_M = 0.02
@@ -70,6 +72,8 @@ class _Run:
     approaches: int = 0
     last_pose: Pose2D | None = None
     """The last pose the tracker gave (the final pose when the tracker cannot be read at the end)."""
+    around: Neighbours | None = None
+    """The other objects where the tracker saw them when the run began (None: no neighbour guard)."""
 
 
 @register_skill("single_contact_push")
@@ -114,11 +118,15 @@ class SingleContactPush(Skill[MoveGoal]):
         tallest = max(float(o.local_bounds()[1][2] - o.local_bounds()[0][2]) for o in rig.scene.objects)
         z_push, z_safe = cfg.tip_height_m, tallest + cfg.clearance_m + allegro.FINGERTIP_RADIUS_M
         rig.hand.command_positions(POKE_POSTURE_RAD)
-        planner = StrokePlanner(cfg, goal, obj)
+        if cfg.neighbour_clearance_m is not None:
+            st.around = neighbours(rig, name)
+        planner = StrokePlanner(cfg, goal, obj, room=self._room_test(st, z_push))
         try:
             outcome, message = self._strokes(rig, ctx, observer, st, obj, planner, start, tol, z_safe, z_push)
         except _Stop as e:
             outcome, message = e.outcome, str(e)
+            if outcome == "crowded":
+                self._lift(rig, ctx, observer, st, z_safe)
         st.end_s = rig.clock.now()
         final = self._final_pose(rig, name, st.last_pose or start)
         ok = is_success(start, goal, final, st.self_collision, cfg.success_rule) and outcome not in FAILED_WHATEVER_THE_POSE
@@ -143,6 +151,10 @@ class SingleContactPush(Skill[MoveGoal]):
                 if stroke is None and pos_err <= tol.pos_m and not planner.can_rotate(obj):
                     return "position_only", (f"position reached, yaw off by {math.degrees(yaw_err):.0f} deg: one "
                                              f"contact cannot turn {obj.name!r} (no lever on its round footprint)")
+                if stroke is None and pos_err <= tol.pos_m and planner.turn_blocked(obj, pose, tol.yaw_rad):
+                    return "position_only", (f"position reached, yaw off by {math.degrees(yaw_err):.0f} deg: no "
+                                             f"contact turns {obj.name!r} without tipping it or leaving the hand "
+                                             "no room beside a neighbour")
                 if stroke is None:  # within the planner's band but not the success rule: tighten
                     stroke = Stroke("translate", angle(goal.pose.xy - pose.xy), sign=float(planner.can_rotate(obj)))
             if st.strokes >= cfg.max_strokes:
@@ -253,9 +265,40 @@ class SingleContactPush(Skill[MoveGoal]):
         return w.position + w.rotation @ INDEX_TIP_IN_WRIST_M
 
     def _command_tip(self, rig: Rig, tip: np.ndarray, heading: float) -> None:
-        q = heading_quat(heading)
-        wrist = np.asarray(tip, dtype=float) - Pose3D(np.zeros(3), q).rotation @ INDEX_TIP_IN_WRIST_M
-        rig.arm.command_wrist_pose(Pose3D(wrist, q))
+        rig.arm.command_wrist_pose(_wrist_for_tip(tip, heading))
+
+    def _crowding(self, st: _Run, tip: np.ndarray, heading: float) -> tuple[str, ...]:
+        """The neighbours whose fragile part the hand, fingertip at ``tip`` (3,) and turned to ``heading``,
+        comes within ``neighbour_clearance_m`` of (empty without the guard)."""
+        if st.around is None or self.config.neighbour_clearance_m is None:
+            return ()
+        wrist = _wrist_for_tip(tip, heading)
+        qpos = np.concatenate([wrist.position, wrist.quat, POKE_POSTURE_RAD])
+        return st.around.crowded_by(qpos, self.config.neighbour_clearance_m)
+
+    def _guard(self, st: _Run, tip: np.ndarray, heading: float) -> None:
+        """Stop the run (``crowded``) when the hand with its fingertip at ``tip`` (3,) would come within
+        ``neighbour_clearance_m`` of a neighbour's fragile part."""
+        near = self._crowding(st, tip, heading)
+        if near:
+            raise _Stop("crowded", f"no room for the hand: it would touch {', '.join(near)} where a touch could "
+                        "tip it over")
+
+    def _room_test(self, st: _Run, z_push: float) -> RoomTest | None:
+        """The stroke planner's room test: the hand clear of the neighbours' fragile parts at a stroke's start
+        (``standoff_m`` before the contact), half-way and at its end (None without the guard or anything
+        fragile around)."""
+        cfg = self.config
+        if st.around is None or cfg.neighbour_clearance_m is None or not np.any(st.around.fragile):
+            return None
+        behind = allegro.FINGERTIP_RADIUS_M + cfg.standoff_m
+
+        def room(contact: np.ndarray, u: np.ndarray, travel_m: float) -> bool:
+            start, heading = np.asarray(contact) - u * behind, angle(u)
+            return not any(self._crowding(st, np.array([*(start + u * d), z_push]), heading)
+                           for d in (0.0, 0.5 * travel_m, travel_m))
+
+        return room
 
     def _move_tip(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, goal: np.ndarray, heading: float,
                   speed: float, timeout_s: float = 6.0) -> None:
@@ -269,6 +312,17 @@ class SingleContactPush(Skill[MoveGoal]):
         t_end = rig.clock.now() + timeout_s
         while rig.arm.read_state().moving and rig.clock.now() < t_end:
             self._tick(rig, ctx, observer, st, mode="settle")
+
+    def _lift(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, z_safe: float) -> None:
+        """Straight up to ``z_safe`` (the way it came down: clear of the neighbours), heading kept."""
+        tip = self._tip(rig)
+        if tip[2] < z_safe - 0.01:
+            heading = angle(rig.arm.read_state().wrist_pose.rotation[:2, 0])
+            try:
+                self._move_tip(rig, ctx, observer, st, np.array([tip[0], tip[1], z_safe]), heading,
+                               self.config.move_speed_m_s, timeout_s=2.0)
+            except _Stop:  # the run has ended already; what the tracker says now is reported by the caller
+                pass
 
     def _back_off(self, rig: Rig, ctx: SkillContext, observer: Observer, st: _Run, z_safe: float) -> None:
         """Withdraw the fingertip against its heading, then lift; wait for the object to settle."""
@@ -291,6 +345,7 @@ class SingleContactPush(Skill[MoveGoal]):
         u = np.array([math.cos(stroke.heading), math.sin(stroke.heading)])
         contact = planner.contact_point(obj, pose, stroke, u)
         start_xy = contact - u * (allegro.FINGERTIP_RADIUS_M + cfg.standoff_m)
+        self._guard(st, np.array([*start_xy, z_push]), stroke.heading)
         if self._tip(rig)[2] < z_safe - 0.01:
             self._back_off(rig, ctx, observer, st, z_safe)
         self._move_tip(rig, ctx, observer, st, np.array([*start_xy, z_safe]), stroke.heading, cfg.move_speed_m_s)
@@ -333,6 +388,7 @@ class SingleContactPush(Skill[MoveGoal]):
                 delta *= vmax / n
             cmd = cmd + delta
             travelled += float(np.linalg.norm(delta))
+            self._guard(st, np.array([*cmd, z_push]), stroke.heading)
             self._command_tip(rig, np.array([*cmd, z_push]), stroke.heading)
             self._tick(rig, ctx, observer, st, mode=stroke.mode, pos_err_m=round(pos_err, 4), yaw_err_rad=round(abs(dyaw), 4))
             gap = outside_distance(poly, self._tip(rig)[:2]) - r
@@ -359,6 +415,12 @@ def _stroke_step(cfg: SingleContactPushConfig, planner: StrokePlanner, stroke: S
     contact = pose.transform_points(stroke.contact_local)[0]
     R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
     return contact, -(R @ stroke.normal_local), cfg.press_m
+
+
+def _wrist_for_tip(tip: np.ndarray, heading: float) -> Pose3D:
+    """The wrist pose that puts the index fingertip at ``tip`` (3,) with the hand turned to ``heading`` (rad)."""
+    q = heading_quat(heading)
+    return Pose3D(np.asarray(tip, dtype=float) - Pose3D(np.zeros(3), q).rotation @ INDEX_TIP_IN_WRIST_M, q)
 
 
 def _stalled(history: list[np.ndarray], steps: int) -> bool:

@@ -191,6 +191,33 @@ def test_an_object_already_toppled_fails_without_moving_or_raising():
     assert np.allclose(world.commanded_wrist_pose().position, before)
 
 
+def test_the_hand_does_not_come_down_on_a_neighbour_that_could_tip(monkeypatch):
+    """The fragile part of a (made-up) neighbour fills the air 6-16 cm above the table all around the book,
+    where the curled fingers' knuckles would go: no stroke has room, the run ends ``crowded`` before the hand
+    comes down and the book stays where it was. A flat neighbour's points there do not stop it."""
+    import skills.single_contact_push.skill as pusher
+    from skills import CROWDED_REASON
+    from skills.perception_source import Neighbours
+
+    world, rig = build_sim_rig(SimRigSettings(perception="model"))
+    book = world.object_pose("book").position
+    g = np.linspace(-0.25, 0.25, 26)
+    xx, yy, zz = np.meshgrid(g, g, np.linspace(0.06, 0.16, 6))
+    air = np.column_stack([xx.ravel() + book[0], yy.ravel() + book[1], zz.ravel()]).astype(np.float32)
+    far = np.linalg.norm(air[:, :2] - book[:2], axis=1) > 0.08  # not in the book's own space
+    for fragile, crowded in ((True, True), (False, False)):
+        around = Neighbours(air[far], np.full(int(far.sum()), fragile), np.zeros(int(far.sum()), int), ("vase",))
+        monkeypatch.setattr(pusher, "neighbours", lambda rig, name, seed=0, points_per_object=200, a=around: a)
+        with rig:
+            res = SingleContactPush(timeout_s=4.0).run(rig, MoveGoal(object="book", x=book[0] + 0.1, y=book[1]))
+            moved = np.linalg.norm(world.object_pose("book").position[:2] - book[:2])
+        assert (res.metrics["reason"] == CROWDED_REASON) is crowded, res.message
+        if crowded:
+            assert not res.success and "vase" in res.message and moved < 0.002
+        else:
+            assert moved > 0.01  # pushed
+
+
 def test_time_out_returns_a_failed_result():
     _, _, res, _ = _run(lambda f: MoveGoal(object="book", x=f["book"].pose2d.x + 0.3, y=f["book"].pose2d.y),
                         timeout_s=2.0)

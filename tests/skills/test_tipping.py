@@ -64,3 +64,41 @@ def test_the_pusher_turns_a_translation_that_would_tip_the_stack():
     # straight along -y: every face within reach tips it, so there is no upright stroke
     assert planner.translation(STACK, pose, Pose2D(0.0, -0.1, 0.0), upright_only=True) is None
     assert planner.translation(STACK, pose, Pose2D(0.0, -0.1, 0.0)) is not None  # best effort without the flag
+
+
+def test_the_pusher_turns_a_stroke_that_leaves_the_hand_no_room():
+    """The room test (the skill's: the hand clear of neighbours that could tip) rules strokes out like the
+    tipping test: a translation turns to the nearest direction with room, a rotation takes another contact;
+    with room nowhere there is no upright stroke and the best effort is the plain one."""
+    cfg = SingleContactPushConfig()
+    box = BoxObject(name="box", mass=0.3, size=(0.1, 0.06, 0.05), pose=(0, 0, 0))
+    pose, goal = Pose2D(0.0, 0.0, 0.0), MoveGoal(object="box", x=0.2, y=0.0, yaw=0.0)
+    asked: list[tuple[np.ndarray, float]] = []
+
+    def room(contact, u, travel_m):  # a can stands in the way of pushes within 30 deg of +x
+        asked.append((np.asarray(contact), travel_m))
+        return float(u @ _u(0.0)) < math.cos(math.radians(30.0))
+
+    planner = StrokePlanner(cfg, goal, box, room=room)
+    u = _u(math.degrees(planner.translation(box, pose, goal.pose).heading))
+    # the nearest with room: the +x face's cone reaches 20 deg, so the side face's edge of its cone (70 deg)
+    assert u @ _u(0.0) == pytest.approx(math.cos(math.pi / 2 - cfg.push_cone_rad), abs=1e-6)
+    assert asked[0][1] == pytest.approx(0.2)  # the room is asked for the whole way to the target
+    assert np.linalg.norm(asked[0][0] - [-0.05, 0.0]) < 1e-9  # at the pushed face, through the centre
+    nowhere = StrokePlanner(cfg, goal, box, room=lambda c, u, t: False)
+    assert nowhere.translation(box, pose, goal.pose, upright_only=True) is None
+    assert nowhere.translation(box, pose, goal.pose).heading == pytest.approx(0.0)  # best effort: straight
+    assert nowhere.rotation(box, pose, goal.pose, math.radians(40.0)) is None
+    turn = MoveGoal(object="box", x=0.0, y=0.0, yaw=math.radians(40.0))  # at its place, to be turned
+    assert StrokePlanner(cfg, turn, box, room=lambda c, u, t: False).turn_blocked(box, pose, math.radians(4.0))
+    assert not StrokePlanner(cfg, turn, box).turn_blocked(box, pose, math.radians(4.0))
+    assert not StrokePlanner(cfg, turn, box, room=lambda c, u, t: False).turn_blocked(box, pose, math.radians(80.0))
+    free = StrokePlanner(cfg, goal, box)
+    turn = free.rotation(box, pose, goal.pose, math.radians(40.0))
+    blocked_at = turn.heading
+    other = StrokePlanner(cfg, goal, box, room=lambda c, u, t: abs(math.atan2(u[1], u[0]) - blocked_at) > 0.1)
+    assert abs(other.rotation(box, pose, goal.pose, math.radians(40.0)).heading - blocked_at) > 0.1
+    can = CylinderObject(name="can", mass=0.2, size=(0.03, 0.12), pose=(0, 0, 0))
+    round_planner = StrokePlanner(cfg, MoveGoal(object="can", x=0.2, y=0.0, yaw=0.0), can, room=room)
+    u = _u(math.degrees(round_planner.translation(can, pose, Pose2D(0.2, 0.0, 0.0)).heading))
+    assert math.cos(math.radians(30.0)) > u @ _u(0.0) > math.cos(cfg.tip_max_turn_rad)  # a round outline turns too

@@ -17,7 +17,7 @@ from hardware.geometry import Pose3D
 from hardware.scene import load_scene_text
 from hardware.scene.schema import CompoundObject
 from hardware.sim import SimRigSettings, build_sim_rig
-from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from skills import CROWDED_REASON, MoveGoal, Skill, SkillResult, check_move_goal, get_skill, register_skill
 from skills.observation import SensorDataError
 from tasks import ExecutorConfig, PlanningError, TaskExecutor, run_command
 from tasks.planner import PlannerConfig
@@ -129,6 +129,44 @@ def test_a_toppled_neighbour_is_reported_taken_out_and_never_retried(desk):
     assert "tray" in report.summary()
 
 
+def test_an_object_lost_after_a_move_and_seen_again_upright_was_hidden_not_toppled(desk, monkeypatch):
+    """Lost right after a move counts as toppled - until the tracker sees the object again upright: then the
+    incident is withdrawn and its goal is planned again (a hand or a neighbour had hidden it)."""
+    from dataclasses import replace
+
+    world, rig = desk
+    hidden = {"reads": 0}
+    read = rig.tracker.read
+
+    def blind_for_a_while():
+        frame = read()
+        if hidden["reads"] <= 0:
+            return frame
+        hidden["reads"] -= 1
+        objects = dict(frame.objects)
+        objects["bottle"] = replace(objects["bottle"], lost=True)
+        return replace(frame, objects=objects)
+
+    monkeypatch.setattr(rig.tracker, "read", blind_for_a_while)
+    Teleport_execute = Teleport.execute
+
+    def hide_bottle(self, rig_, goal, ctx):
+        out = Teleport_execute(self, rig_, goal, ctx)
+        if goal.object == "mug":
+            hidden["reads"] = 30  # the look after the move and a few more readings
+        return out
+
+    monkeypatch.setattr(Teleport, "execute", hide_bottle)
+    goals = [MoveGoal(object="mug", x=-0.15, y=0.2), MoveGoal(object="bottle", x=0.3, y=0.0)]
+    events = []
+    report = TaskExecutor(rig, ExecutorConfig(skill="test_outcomes_teleport"), events=events.append).run(goals)
+    said = [e.data.get("message", "") for e in events if e.kind == "info"]
+    assert any("bottle toppled during 'place mug'" in m for m in said)  # while it was lost
+    assert any("bottle is seen again, upright" in m for m in said)
+    assert report.success, report.summary()
+    assert report.objects["bottle"].status == "placed" and not report.incidents
+
+
 def test_the_outcome_fails_when_a_parked_object_is_not_put_back(desk):
     world, rig = desk
     WORLD["refuse"] = ("bottle", 2)  # the park works, the way back does not
@@ -159,6 +197,33 @@ def test_tall_objects_go_to_the_tall_skill_unless_a_skill_is_named(desk):
     assert report.results[0].to_dict()["skill"] == "test_outcomes_teleport"
     named = _executor(rig, tall_skill="single_contact_push").run([MoveGoal(object="bottle", x=0.1, y=0.0)])
     assert {r.skill for r in named.results} == {"test_outcomes_teleport"}  # a named skill moves everything
+
+
+@register_skill("test_outcomes_cramped")
+class Cramped(Skill[MoveGoal]):
+    """A skill whose hand never has room: every move ends ``crowded`` without touching anything."""
+
+    goal_type = MoveGoal
+
+    def check_goal(self, rig, goal):
+        check_move_goal(rig, goal)
+
+    def execute(self, rig, goal, ctx):
+        return SkillResult(False, f"{goal.object}: no room for the hand", metrics={"reason": CROWDED_REASON})
+
+
+def test_a_move_the_skill_has_no_room_for_goes_to_the_smaller_hand_uncounted(desk):
+    world, rig = desk
+    report = TaskExecutor(rig, ExecutorConfig(tall_skill="test_outcomes_teleport", max_attempts=1),
+                          skill=get_skill("test_outcomes_cramped")).run([MoveGoal(object="mug", x=-0.15, y=0.2)])
+    assert [(r.skill, r.crowded, r.success) for r in report.results] == [
+        ("test_outcomes_cramped", True, False), ("test_outcomes_teleport", False, True)]
+    assert report.success  # the crowded attempt is not one of max_attempts=1
+    # without another skill the crowded attempts count, and the outcome says why
+    alone = TaskExecutor(rig, ExecutorConfig(tall_skill=None, max_attempts=2),
+                         skill=get_skill("test_outcomes_cramped")).run([MoveGoal(object="mug", x=-0.15, y=-0.2)])
+    assert not alone.success and [r.crowded for r in alone.results] == [True, True]
+    assert "no room for the hand" in alone.results[-1].message
 
 
 def test_an_object_hidden_under_the_hand_is_looked_for_not_called_toppled():

@@ -341,6 +341,42 @@ def test_with_a_neighbour_clearance_a_candidate_clear_of_the_neighbours_is_prefe
                                   [True, True, False, False])
 
 
+def test_a_candidate_the_push_guard_lets_start_comes_next_and_crowding_names_the_neighbour(sim):
+    """No candidate keeps the 1 cm neighbour clearance: the one the push guard (3 mm, 2.5 cm from the part of
+    a neighbour that could tip) lets start is chosen; ``crowding`` names the neighbours whose fragile part
+    the hand comes within 3 mm of."""
+    from skills.dexmove.candidates import crowding
+    from skills.perception_source import Neighbours
+
+    world, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    row = lambda x: np.concatenate([POSTURE, mat_to_rot6d(DOWN), [x, 0.0, 0.30]])  # noqa: E731
+    hc = HandClearance()
+    hc.hand.forward(_qpos(np.array([0.0, 0.0, 0.30])))
+    tip = hc.hand.tips()[1]
+    # beside the first candidate's fingertip, within 1 cm but beyond 3 mm; beside the second's, within 3 mm
+    roomy = tip + np.array([-0.02, 0.0, 0.0])
+    tight = tip + np.array([0.1 - 0.0135, 0.0, 0.0])
+    for pt, x, gap_lo, gap_hi in ((roomy, 0.0, 0.003, 0.01), (tight, 0.1, 0.0, 0.003)):
+        pen = hc.penetration(_qpos(np.array([x, 0.0, 0.30])), pt[None], margin_m=0.01)
+        assert 0.01 - gap_hi < pen.tips_m < 0.01 - gap_lo and pen.links_m == 0.0  # the gap to the fingertip
+    pts = np.stack([roomy, tight]).astype(np.float32)
+    flat = Neighbours(pts, np.zeros(2, bool), np.array([0, 1]), ("book", "mouse"))
+    c = pick_contact(rig, np.stack([row(0.1), row(0.0)]), sk.config, None, flat.points, fragile=flat.fragile)
+    assert abs(c.wrist_pos[0]) < 1e-9  # the guard lets it start: roomy's 3 mm is kept
+    other = pick_contact(rig, np.stack([row(0.1)]), sk.config, None, flat.points, fragile=flat.fragile)
+    assert crowding(c, flat, sk.config) == () and crowding(other, flat, sk.config) == ()  # nothing can tip
+    cans = Neighbours(pts, np.ones(2, bool), np.array([0, 1]), ("can", "bottle"))
+    c = pick_contact(rig, np.stack([row(0.1), row(0.0)]), sk.config, None, cans.points, fragile=cans.fragile)
+    assert abs(c.wrist_pos[0]) < 1e-9  # neither keeps 2.5 cm: the one not within 3 mm of a can's top
+    assert crowding(c, cans, sk.config) == ()
+    assert crowding(other, cans, sk.config) == ("bottle",)
+    assert crowding(other, Neighbours(pts, np.ones(2, bool)), sk.config) == ("a neighbour",)
+    off = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object(),
+                    push_neighbour_clearance_m=None)
+    assert crowding(other, cans, off.config) == ()  # no guard: never crowded
+
+
 def test_an_aborted_move_holds_the_wrist_where_it_is(sim):
     from hardware.geometry import Pose3D
     from skills.base import SkillContext

@@ -139,7 +139,8 @@ the task layer takes such an object out of the plan)."""
 CROWDED_REASON = "crowded"
 """``SkillResult.metrics["reason"]`` of a run that ended before it touched its object, or as it came back to
 it, because its hand cannot work the object without coming close to a neighbour it could knock over (a
-move skill's contract: the task layer hands the move to a skill with a smaller footprint, when it has one)."""
+move skill's contract: the task layer hands the move to a skill with a smaller footprint, when it has one,
+and plans the object's moves away from the neighbours named in ``metrics["crowded_by"]``)."""
 
 
 @dataclass

@@ -198,6 +198,9 @@ class _Watch:
     crowded: set[str] = field(default_factory=set)
     """Objects the task's skill left alone for want of room for its hand: ``tall_skill`` moves them from then
     on."""
+    apart: dict[str, set[str]] = field(default_factory=dict)
+    """Object -> the neighbours a skill found no room for its hand beside: the planner keeps the object's
+    moves ``PlannerConfig.apart_m`` from them (parking them, or going round)."""
 
 
 class TaskExecutor:
@@ -402,6 +405,8 @@ class TaskExecutor:
                 return False
             if not result.success or len(report.incidents) > incidents:
                 queue.clear()  # the world is not as the plan predicted
+            if result.crowded_by:
+                w.apart.setdefault(name, set()).update(result.crowded_by)
             if not result.success:
                 if not (result.crowded and self._hand_over(step, result)):  # not counted: another hand tries
                     self._count_failure(step, result, poses[name], after[name].pose, failures, stuck, given_up)
@@ -449,7 +454,8 @@ class TaskExecutor:
         if queue and queue[0].object in pending and queue[0].object not in fixed \
                 and move_is_clear(self.scene, poses, queue[0], self.config.planner):
             return queue.pop(0)
-        plan = plan_all(self.scene, poses, pending, self.config.planner, fixed=fixed) if pending else []
+        apart = self._watch.apart if self._watch is not None else {}
+        plan = plan_all(self.scene, poses, pending, self.config.planner, fixed=fixed, apart=apart) if pending else []
         queue[:] = plan[1:]
         return plan[0] if plan else None
 
@@ -622,7 +628,7 @@ class TaskExecutor:
         result = StepResult(name, move.kind, target, ok and status != "cancelled", pos_err, math.degrees(yaw_err),
                             float(skill_time) if skill_time is not None else res.duration_s, attempt, status, msg,
                             skill.name, res.metrics.get("reason") == TOPPLED_REASON,
-                            res.metrics.get("reason") == CROWDED_REASON)
+                            res.metrics.get("reason") == CROWDED_REASON, tuple(res.metrics.get("crowded_by") or ()))
         self.emit("step_done", step, result=result.to_dict())
         return result, after
 

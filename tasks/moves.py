@@ -107,6 +107,9 @@ class PlannerConfig:
     """Distances (m) from the start tried for the via point, longest first."""
     max_detour_legs: int = 6
     """A detour of more straight pushes than this is not taken (parking is shorter and safer then)."""
+    apart_m: float = 0.06
+    """A neighbour a skill found no room for its hand beside (``plan_all(apart=...)``) blocks the object's
+    moves whose corridor comes within this much (m) of it: about the hand's reach beyond the fingertips."""
     restore_slack_m: float = 0.015
     """An object going back where it was may end up to this far (m) from there when another object now stands
     too close to the exact spot (pushes land within a few centimetres)."""

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, replace
 
 from hardware.geometry import Pose2D, wrap_angle
 from hardware.scene import Scene
+from hardware.scene.polygon import polygon_distance
 
 from .moves import (
     HAND_DEPTH_M,
@@ -87,6 +88,8 @@ class _Search:
     cfg: PlannerConfig
     fixed: frozenset[str] = frozenset()
     """Objects that must not be moved (toppled, given up): obstacles, never parked."""
+    apart: Mapping[str, frozenset[str]] = field(default_factory=dict)
+    """Object -> neighbours its moves keep ``cfg.apart_m`` from (a skill found no room for its hand there)."""
     blocked: dict[str, list[str]] = field(default_factory=dict)
     no_spot: set[str] = field(default_factory=set)
     _corridors: dict[tuple, object] = field(default_factory=dict)
@@ -166,8 +169,11 @@ class _Search:
 
     def corridor_blockers(self, s: _State, name: str, a: Pose2D, b: Pose2D) -> list[str]:
         obj = self.scene.object(name)
-        return path_blockers(self.corridor(name, a, b), obj.footprint(a),
-                             outlines(self.scene, s.poses, name), self.cfg.clearance_m)
+        path = self.corridor(name, a, b)
+        others = outlines(self.scene, s.poses, name)
+        hit = path_blockers(path, obj.footprint(a), others, self.cfg.clearance_m)
+        return hit + [n for n in sorted(self.apart.get(name, ())) if n in others and n not in hit
+                      and polygon_distance(path, others[n]) < self.cfg.apart_m]
 
     def place(self, s: _State, name: str) -> Move:
         target = s.targets[name]
@@ -221,7 +227,8 @@ class _Search:
 
     def parking_spots(self, s: _State, name: str, pending: list[str]) -> list[Pose2D]:
         """Up to ``park_candidates`` free spots for ``name``: on the table, clear of the others, off every other
-        pending object's target and corridor, reachable by a clear corridor; those with a clear way on to
+        pending object's target and corridor (``apart_m`` from those of objects kept apart from it),
+        reachable by a clear corridor; those with a clear way on to
         where ``name`` goes afterwards (its target, or back home for a bystander) past where the others will
         be first, then nearest first (for a pending object, nearest to its way)."""
         cfg, obj = self.cfg, self.scene.object(name)
@@ -230,6 +237,8 @@ class _Search:
         targets = {target_key(k): self.scene.object(k).footprint(s.targets[k]) for k in s.targets if k != name}
         paths = {f"path of {k}": self.corridor(k, s.poses[k], s.targets[k])
                  for k in pending if k != name}
+        roomy = [self.corridor(k, s.poses[k], s.targets[k]) for k in pending
+                 if k != name and name in self.apart.get(k, ())]  # their hand needs room beside this one
         staying = {k: o for k, o in others.items() if k not in pending}
         later = {**staying, **targets}  # the table once the others are placed
         here = obj.footprint(start)
@@ -244,7 +253,8 @@ class _Search:
                 continue
             if blockers(outline, others, cfg.placement.gap_m / 2) or blockers(outline, targets, cfg.placement.gap_m / 2):
                 continue
-            if blockers(outline, paths, cfg.clearance_m):
+            if blockers(outline, paths, cfg.clearance_m) or any(polygon_distance(outline, r) < cfg.apart_m
+                                                                 for r in roomy):
                 continue
             if path_blockers(self.corridor(name, start, spot), here, others, cfg.clearance_m):
                 continue
@@ -268,26 +278,30 @@ class _Search:
 
 
 def plan_all(scene: Scene, poses: Mapping[str, Pose2D], targets: Mapping[str, Pose2D],
-             cfg: PlannerConfig | None = None, fixed: Iterable[str] = ()) -> list[Move]:
+             cfg: PlannerConfig | None = None, fixed: Iterable[str] = (),
+             apart: Mapping[str, Iterable[str]] | None = None) -> list[Move]:
     """The moves that bring every object of ``targets`` to its target from ``poses``, simulated assuming each
     lands exactly; PlanningError when none is found (nothing has moved). Objects in ``fixed`` (toppled, given
-    up) stay where they are: obstacles, never parked. When no plan leaves room for the whole hand, a second
+    up) stay where they are: obstacles, never parked. The moves of an object in ``apart`` keep
+    ``cfg.apart_m`` from the neighbours listed for it (a skill found no room for its hand beside them: they
+    are parked first, or the object goes round them). When no plan leaves room for the whole hand, a second
     search allows ``cfg.tight_hand`` (two fingertips) and a third the objects' outlines
     alone (``cfg.bare_fallback``) before refusing with the first search's reasons."""
     cfg = cfg or PlannerConfig()
     start = _State(dict(poses), dict(targets))
     fixed = frozenset(fixed)
+    keep = {n: frozenset(v) for n, v in (apart or {}).items()}
     fallbacks = []
     if cfg.hand and cfg.tight_hand is not None:
         fallbacks.append(("two fingertips", replace(cfg, hand_model=cfg.tight_hand)))
     if cfg.hand and cfg.bare_fallback:
         fallbacks.append(("the objects' outlines alone", replace(cfg, hand=False)))
     try:
-        return _Search(scene, cfg, fixed).run(start)
+        return _Search(scene, cfg, fixed, keep).run(start)
     except PlanningError as first:
         for what, looser in fallbacks:
             try:
-                plan = _Search(scene, looser, fixed).run(start)
+                plan = _Search(scene, looser, fixed, keep).run(start)
             except PlanningError:
                 continue
             logger.info("no plan leaves room for the whole hand; planned with %s", what)

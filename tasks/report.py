@@ -56,6 +56,8 @@ class StepResult:
     crowded: bool = False
     """The skill left its object alone because its hand had no room beside a neighbour (its result's
     ``reason`` is :data:`skills.base.CROWDED_REASON`)."""
+    crowded_by: tuple[str, ...] = ()
+    """Those neighbours (the result's ``metrics["crowded_by"]``)."""
 
     @property
     def label(self) -> str:

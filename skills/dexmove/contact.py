@@ -82,7 +82,7 @@ class ContactStep:
             return "none"
         blocking = crowding(choice, around, cfg) if cfg.refuse_crowded else ()
         if blocking:
-            run.reason = CROWDED_REASON
+            run.reason, run.crowded_by = CROWDED_REASON, blocking
             ctx.emit("warning", message=f"no contact the policy proposes leaves the hand room beside "
                      f"{', '.join(blocking)}: the hand does not come down")
             return "none"

@@ -251,6 +251,7 @@ class MoveObjectToPose(Skill[MoveGoal]):
             "self_collision": False, "final": [final.x, final.y, final.yaw],
             "start": [run.start.x, run.start.y, run.start.yaw], "target": [goal.x, goal.y, goal.yaw],
             "contact_fraction": (run.contact_frames / max(1, run.steps)).round(3).tolist(), "reason": reason,
+            "crowded_by": list(run.crowded_by),
         }
         msg = (f"{name}: {'reached' if ok else 'missed'} target, error {pos_err * 100:.1f} cm / "
                f"{math.degrees(yaw_err):.1f} deg" + ("" if ok else f" ({reason})"))

@@ -47,6 +47,8 @@ class RunState:
     steps: int = 0
     chunks: int = 0
     reason: str = ""
+    crowded_by: tuple[str, ...] = ()
+    """The neighbours that left the hand no room (a ``crowded`` run)."""
     contact_frames: np.ndarray = field(default_factory=lambda: np.zeros(4))
     """(4,) control steps each finger was in contact."""
     waypoint: Pose2D | None = None

@@ -74,6 +74,8 @@ class _Run:
     """The last pose the tracker gave (the final pose when the tracker cannot be read at the end)."""
     around: Neighbours | None = None
     """The other objects where the tracker saw them when the run began (None: no neighbour guard)."""
+    crowded_by: tuple[str, ...] = ()
+    """The neighbours that left the hand no room (a ``crowded`` run)."""
 
 
 @register_skill("single_contact_push")
@@ -254,6 +256,7 @@ class SingleContactPush(Skill[MoveGoal]):
             "yaw_err_deg": round(math.degrees(yaw_err), 3), "time_s": time_s,
             "contact_time_s": round(st.contact_time_s, 4), "self_collision": st.self_collision,
             "retries": max(0, st.approaches - 1), "strokes": st.strokes, "reason": outcome,
+            "crowded_by": list(st.crowded_by),
             "final_pose": [round(v, 5) for v in final.as_array().tolist()],
             **({"start_pose": [round(v, 5) for v in start.as_array().tolist()]} if start else {}),
         })
@@ -281,6 +284,7 @@ class SingleContactPush(Skill[MoveGoal]):
         ``neighbour_clearance_m`` of a neighbour's fragile part."""
         near = self._crowding(st, tip, heading)
         if near:
+            st.crowded_by = near
             raise _Stop("crowded", f"no room for the hand: it would touch {', '.join(near)} where a touch could "
                         "tip it over")
 

@@ -209,7 +209,8 @@ class Cramped(Skill[MoveGoal]):
         check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
-        return SkillResult(False, f"{goal.object}: no room for the hand", metrics={"reason": CROWDED_REASON})
+        return SkillResult(False, f"{goal.object}: no room for the hand", metrics={"reason": CROWDED_REASON,
+                                                                                    "crowded_by": ["bottle"]})
 
 
 def test_a_move_the_skill_has_no_room_for_goes_to_the_smaller_hand_uncounted(desk):
@@ -224,6 +225,24 @@ def test_a_move_the_skill_has_no_room_for_goes_to_the_smaller_hand_uncounted(des
                          skill=get_skill("test_outcomes_cramped")).run([MoveGoal(object="mug", x=-0.15, y=-0.2)])
     assert not alone.success and [r.crowded for r in alone.results] == [True, True]
     assert "no room for the hand" in alone.results[-1].message
+
+
+def test_the_neighbour_that_left_no_room_is_kept_apart_from_the_objects_next_moves(desk):
+    """The crowded result names the bottle: the mug's moves then keep ``apart_m`` (here 30 cm) from it, so the
+    bottle (no goal of its own) is parked first and put back afterwards."""
+    from tasks.planner import PlannerConfig as Planner
+
+    world, rig = desk
+    bottle0 = world.object_pose("bottle").to_pose2d()
+    cfg = ExecutorConfig(tall_skill="test_outcomes_teleport", planner=Planner(apart_m=0.3))
+    report = TaskExecutor(rig, cfg, skill=get_skill("test_outcomes_cramped")).run(
+        [MoveGoal(object="mug", x=-0.15, y=0.2)])
+    steps = [(r.object, r.kind, r.skill) for r in report.results]
+    assert steps[0] == ("mug", "place", "test_outcomes_cramped") and report.results[0].crowded_by == ("bottle",)
+    assert ("bottle", "park", "test_outcomes_teleport") in steps
+    assert steps.index(("bottle", "park", "test_outcomes_teleport")) < steps.index(("mug", "place", "test_outcomes_teleport"))
+    assert report.success and report.objects["bottle"].status == "restored"
+    assert world.object_pose("bottle").to_pose2d().distance_to(bottle0) < 0.01
 
 
 def test_an_object_hidden_under_the_hand_is_looked_for_not_called_toppled():

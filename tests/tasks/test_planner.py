@@ -146,3 +146,19 @@ def test_an_object_left_close_to_another_may_move_away_but_not_into_it(scene):
     # with the hand: pushing a away from b needs the fingers between them, where there is no room
     with_hand = corridor(scene, "a", poses["a"], away["a"], hand=True)
     assert path_blockers(with_hand, start, others, 0.01) == ["b"]
+
+
+def test_a_neighbour_a_skill_had_no_room_beside_is_kept_apart_from_the_objects_moves(scene):
+    """``apart``: b's way along y passes c by 12 cm - clear for the corridor, but a skill reported no room for
+    its hand beside c: with ``apart_m`` 15 cm c blocks b's move, so c is parked first or b goes round."""
+    poses = _poses(scene)
+    targets = {"b": Pose2D(0.05, 0.3, 0.0)}
+    plain = plan_all(scene, poses, targets)
+    assert [(m.object, m.kind) for m in plain] == [("b", "place")]
+    cfg = PlannerConfig(apart_m=0.15)
+    kept = plan_all(scene, poses, targets, cfg, apart={"b": {"c"}})
+    assert kept != plain and kept[-1].object in ("b", "c")
+    assert any(m.object == "c" for m in kept) or any(m.kind == "via" for m in kept)
+    assert plan_all(scene, poses, targets, cfg, apart={"a": {"c"}}) == plain  # only b's own moves
+    with pytest.raises(PlanningError):  # c may not move and no way round keeps 15 cm from it
+        plan_all(scene, poses, targets, PlannerConfig(apart_m=0.15, detours=False), fixed={"c"}, apart={"b": {"c"}})

@@ -104,4 +104,5 @@ def test_the_dexmove_skill_tidies_the_desk_without_disturbing_what_it_placed():
         report = tidy(rig, layout, ExecutorConfig(skill="move_object_to_pose"))
     assert report.success, json.dumps(report.to_dict(), indent=1)
     assert all(v["reached"] for v in report.final.values()) and len(report.final) == 6
-    assert sum(not r.success for r in report.results) <= 1  # at most one move needed a second try
+    # at most one move needed a second try; a 'crowded' attempt (no room for the hand) touched nothing
+    assert sum(not r.success and not r.crowded for r in report.results) <= 1

@@ -271,18 +271,25 @@ class TaskExecutor:
         lost = [n for n, s in seen.items() if s.lost and n not in toppled]
         if not lost or self.cancel.cancelled:
             return seen
+        self._look_aside(lost, seen, self.config.look_wait_s)
+        return self.seen()
+
+    def _look_aside(self, lost: list[str], seen: dict[str, Seen], wait_s: float) -> bool:
+        """Lift the hand (``look_lift_m``, clear of the objects before moving sideways), move it
+        ``look_aside_m`` aside from the first of ``lost`` and give the tracker up to ``wait_s`` to see them
+        all; False when the task was cancelled meanwhile."""
         ctx = SkillContext("look", self.rig, None, self.cancel)
         try:
-            lift_wrist(self.rig, ctx, self.config.look_lift_m)  # clear of the objects before moving sideways
+            lift_wrist(self.rig, ctx, self.config.look_lift_m)
             step_aside(self.rig, ctx, seen[lost[0]].pose.xy, self.config.look_aside_m)
-            t_end = self.rig.clock.now() + self.config.look_wait_s
+            t_end = self.rig.clock.now() + wait_s
             while any(seen[n].lost for n in lost) and self.rig.clock.now() < t_end:
                 self.rig.clock.sleep(CONTROL_PERIOD_S)
                 ctx.step()
                 seen = self.seen()
         except Cancelled:
-            pass
-        return self.seen()
+            return False
+        return True
 
     def poses(self) -> dict[str, Pose2D]:
         """Tracked planar poses of every scene object (m, rad)."""
@@ -515,17 +522,7 @@ class TaskExecutor:
         if not todo or self.cancel.cancelled:
             return False
         w.looked_for.update(todo)
-        ctx = SkillContext("look", self.rig, None, self.cancel)
-        seen = self.seen()
-        try:
-            lift_wrist(self.rig, ctx, self.config.look_lift_m)
-            step_aside(self.rig, ctx, seen[todo[0]].pose.xy, self.config.look_aside_m)
-            t_end = self.rig.clock.now() + self.config.hidden_look_s
-            while any(seen[n].lost for n in todo) and self.rig.clock.now() < t_end:
-                self.rig.clock.sleep(CONTROL_PERIOD_S)
-                ctx.step()
-                seen = self.seen()
-        except Cancelled:
+        if not self._look_aside(todo, self.seen(), self.config.hidden_look_s):
             return False
         pending = len(active)
         self._seen_again(step, self.seen(), stage, active, report)

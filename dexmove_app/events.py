@@ -43,6 +43,8 @@ def event_lines(e: TaskEvent) -> list[Line]:
         return []
     if e.kind == "step_done":
         r = d["result"]
+        if not r["success"] and "crowded_by" in r:  # the skill left it alone: nothing was touched
+            return [Line(f"  no room {r['object']}: {r['message']}", "yellow")]
         mark = "ok" if r["success"] else r["status"]
         return [Line(f"  {mark} {r['object']}: {r['pos_err_m'] * 100:.1f} cm, {r['yaw_err_deg']:.1f} deg, "
                      f"{r['time_s']:.1f} s - {r['message']}", "green" if r["success"] else "red")]

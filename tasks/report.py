@@ -68,7 +68,8 @@ class StepResult:
         return {"object": self.object, "kind": self.kind, "success": self.success,
                 "pos_err_m": round(self.pos_err_m, 4), "yaw_err_deg": round(self.yaw_err_deg, 2),
                 "time_s": round(self.time_s, 3), "attempt": self.attempt, "status": self.status,
-                "target": _xyd(self.target), "message": self.message, "skill": self.skill}
+                "target": _xyd(self.target), "message": self.message, "skill": self.skill,
+                **({"crowded_by": list(self.crowded_by)} if self.crowded else {})}
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from hardware.control import CONTROL_PERIOD_S
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
 
-from ..base import Skill, SkillContext, SkillResult, register_skill
+from ..base import CROWDED_REASON, Skill, SkillContext, SkillResult, register_skill
 from ..motion import lift_wrist, settle, step_aside
 from ..move_goal import MoveGoal, check_move_goal, is_success, tolerance
 from ..observation import Observation, Observer, PoseAverage
@@ -255,6 +255,9 @@ class MoveObjectToPose(Skill[MoveGoal]):
         }
         msg = (f"{name}: {'reached' if ok else 'missed'} target, error {pos_err * 100:.1f} cm / "
                f"{math.degrees(yaw_err):.1f} deg" + ("" if ok else f" ({reason})"))
+        if not ok and reason == CROWDED_REASON:
+            msg = (f"{name}: left where it is: no contact leaves the hand room beside "
+                   f"{', '.join(run.crowded_by)}, which it could tip over")
         if ok and not pushed_to_success:
             metrics["reason"] = "settled within tolerance after the push"
         return SkillResult(ok, msg, metrics=metrics)

@@ -57,6 +57,11 @@ class Teleport(Skill[MoveGoal]):
         refuse = WORLD.get("refuse")
         if refuse and refuse[0] == goal.object and counts[goal.object] >= refuse[1]:
             return SkillResult(False, "slipped", metrics={"time_s": 0.1})
+        crowd = WORLD.get("crowd")  # (object, neighbour): no room beside the neighbour while it stands at home
+        if crowd and crowd[0] == goal.object and \
+                world.object_pose(crowd[1]).to_pose2d().distance_to(world.scene.object(crowd[1]).pose2d) < 0.01:
+            return SkillResult(False, "no room for the hand", metrics={"reason": CROWDED_REASON,
+                                                                        "crowded_by": [crowd[1]]})
         if WORLD.get("blind") == goal.object:
             raise SensorDataError(f"the tracker cannot see {goal.object!r}, not even with the hand moved aside")
         ctx.phase("push")
@@ -228,19 +233,23 @@ def test_a_move_the_skill_has_no_room_for_goes_to_the_smaller_hand_uncounted(des
 
 
 def test_the_neighbour_that_left_no_room_is_kept_apart_from_the_objects_next_moves(desk):
-    """The crowded result names the bottle: the mug's moves then keep ``apart_m`` (here 30 cm) from it, so the
-    bottle (no goal of its own) is parked first and put back afterwards."""
+    """The task's skill has no room for the mug beside the bottle and hands it over (the smaller hand would
+    have none either while the bottle stands there). The result names the bottle, so the mug's moves keep
+    ``apart_m`` (here 30 cm) from it: the bottle (no goal of its own) is parked first and put back."""
     from tasks.planner import PlannerConfig as Planner
 
     world, rig = desk
     bottle0 = world.object_pose("bottle").to_pose2d()
+    WORLD["crowd"] = ("mug", "bottle")
     cfg = ExecutorConfig(tall_skill="test_outcomes_teleport", planner=Planner(apart_m=0.3))
     report = TaskExecutor(rig, cfg, skill=get_skill("test_outcomes_cramped")).run(
         [MoveGoal(object="mug", x=-0.15, y=0.2)])
-    steps = [(r.object, r.kind, r.skill) for r in report.results]
-    assert steps[0] == ("mug", "place", "test_outcomes_cramped") and report.results[0].crowded_by == ("bottle",)
-    assert ("bottle", "park", "test_outcomes_teleport") in steps
-    assert steps.index(("bottle", "park", "test_outcomes_teleport")) < steps.index(("mug", "place", "test_outcomes_teleport"))
+    steps = [(r.object, r.kind, r.skill, r.crowded) for r in report.results]
+    assert steps == [("mug", "place", "test_outcomes_cramped", True),
+                     ("bottle", "park", "test_outcomes_teleport", False),
+                     ("mug", "place", "test_outcomes_teleport", False),
+                     ("bottle", "place", "test_outcomes_teleport", False)]
+    assert report.results[0].crowded_by == ("bottle",)
     assert report.success and report.objects["bottle"].status == "restored"
     assert world.object_pose("bottle").to_pose2d().distance_to(bottle0) < 0.01
 

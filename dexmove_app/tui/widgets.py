@@ -165,7 +165,12 @@ class ExecutionPanel(Vertical):
         self.query_one("#results", DataTable).clear()
 
     def add_result(self, step: int, r: dict[str, Any]) -> None:
-        mark = Text("ok", "bold green") if r["success"] else Text(r["status"], "bold red")
+        if r["success"]:
+            mark = Text("ok", "bold green")
+        elif "crowded_by" in r:  # left alone for want of room for the hand: nothing was touched
+            mark = Text("no room", "bold yellow")
+        else:
+            mark = Text(r["status"], "bold red")
         self.query_one("#results", DataTable).add_row(
             str(step + 1), r["object"], r["kind"], mark, f"{r['pos_err_m'] * 100:.1f} cm",
             f"{r['yaw_err_deg']:.1f} deg", f"{r['time_s']:.1f} s")

@@ -53,9 +53,9 @@ class HandClearance:
         self.hand.forward(qpos)
         d = self.hand.data
         m = self.hand.model
-        pts = np.asarray(cloud_m, float)
+        pts = _near_hand(np.asarray(cloud_m, float), d.geom_xpos[self.geoms], m.geom_rbound[self.geoms], margin_m)
         depth = np.zeros(len(self.geoms))
-        for k, g in enumerate(self.geoms):
+        for k, g in enumerate(self.geoms if len(pts) else ()):
             local = (pts - d.geom_xpos[g]) @ d.geom_xmat[g].reshape(3, 3)
             sdf = _sdf(int(m.geom_type[g]), m.geom_size[g], local)
             depth[k] = max(0.0, margin_m - float(sdf.min()))
@@ -63,6 +63,16 @@ class HandClearance:
                   for g in self.geoms[~self.is_tip])
         return Penetration(float(depth[~self.is_tip].max(initial=0.0)), float(depth[self.is_tip].max(initial=0.0)),
                            max(0.0, table_margin_m - low))
+
+
+def _near_hand(pts: np.ndarray, centres: np.ndarray, rbound: np.ndarray, margin_m: float) -> np.ndarray:
+    """The points (N, 3) that can count as inside a geom grown by ``margin_m``: within ``margin_m`` of the
+    sphere around the geoms' bounding spheres (``centres`` (G, 3), radii ``rbound`` (G,)). A point farther
+    out is farther than ``margin_m`` from every geom (each lies inside its bounding sphere), so dropping it
+    changes no depth; most of a desk's neighbour points are (the hand spans about 30 cm)."""
+    c = centres.mean(axis=0)
+    reach = float(np.max(np.linalg.norm(centres - c, axis=1) + rbound)) + margin_m
+    return pts[np.einsum("ij,ij->i", pts - c, pts - c) < reach * reach] if reach > 0 else pts[:0]
 
 
 def _lowest_z(kind: int, size: np.ndarray, pos: np.ndarray, R: np.ndarray) -> float:

@@ -204,18 +204,18 @@ class StrokePlanner:
         ok = sign * lever >= self.config.min_lever_m
         if self.tip is not None:  # contacts whose push would tip the object are not used
             ok &= np.array([not self._tips_local(v) for v in u])
-        R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
-        if self.room is not None:  # nor those that leave the hand no room beside a neighbour
-            at = pose.transform_points(pts)
-            ok &= np.array([bool(k) and self._roomy(at[i], R @ u[i], ROTATE_TRAVEL_M) for i, k in enumerate(ok)])
         if not np.any(ok):
             return None
         # push direction in the table frame against the direction to the target
+        R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
         to_target = unit(target.xy - pose.transform_points(c)[0])
         align = (u @ R.T) @ to_target
-        score = np.where(ok, sign * lever / max(1e-6, float(np.max(np.abs(lever)))) + 0.3 * align, -np.inf)
-        i = int(np.argmax(score))
-        return Stroke("rotate", angle(R @ u[i]), pts[i].copy(), normals[i].copy(), sign)
+        score = sign * lever / max(1e-6, float(np.max(np.abs(lever)))) + 0.3 * align
+        at = pose.transform_points(pts)
+        for i in sorted(np.flatnonzero(ok), key=lambda k: -score[k]):  # best first; the room test only as needed
+            if self._roomy(at[i], R @ u[i], ROTATE_TRAVEL_M):  # not one that leaves the hand no room
+                return Stroke("rotate", angle(R @ u[i]), pts[i].copy(), normals[i].copy(), sign)
+        return None
 
     def contact_point(self, obj: ObjectBase, pose: Pose2D, stroke: Stroke, u: np.ndarray) -> np.ndarray:
         """Where the fingertip surface meets the object for this stroke (2,), table frame."""

@@ -12,6 +12,11 @@ high up, and the stack's centre of mass sits near the edge of the bottom brick.
 density assumed (the real centre of mass is hidden); the friction is an assumed upper bound, as the
 real one is unknown too. Non-compound shapes stand on their whole footprint and are met at the push
 height.
+
+A push whose line passes off the centre of mass turns the object as well as sliding it, and moves it
+with less force: ``F = mu m g / sqrt(1 + (l / rho)^2)`` for a lever ``l`` (the ellipsoidal approximation
+of the limit surface; ``rho`` the support area's mean distance from the centre of mass). A rotation
+push at a corner of the bottom brick tips a stack that a push through its centre would.
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ ASSUMED_FRICTION = 0.7
 TOUCH_BAND_M = 0.004
 """Parts whose outline reaches within this of the outermost one along the push meet the finger too (m): the
 index finger above the fingertip is bent a few degrees, so it leans a few millimetres towards the object."""
+PIVOT_GRID = 40
+"""Grid cells per side over the support polygon's bounding box for :attr:`TipModel.pivot_radius_m`."""
 GROUND_TOL_M = 1e-3
 """Parts whose bottom is within this of the object's lowest point stand on the table (m)."""
 
@@ -60,6 +67,7 @@ class TipModel:
             self.heights = np.array([self.push_height_m])
             self.support = convex_hull_2d(outline)
         self._normals, self._offsets = edge_lines(self.support)
+        self._pivot_radius_m: float | None = None
 
     def contact_height(self, u_local: np.ndarray) -> float:
         """Height (m) at which a finger pushing along ``u_local`` (2,) meets the object: the highest of the
@@ -67,12 +75,35 @@ class TipModel:
         reach = np.array([float(np.max(-(p - self.com) @ u_local)) for p in self.parts])
         return float(np.max(self.heights[reach >= reach.max() - TOUCH_BAND_M]))
 
-    def margin_m(self, u_local: np.ndarray, friction: float) -> float:
+    @property
+    def pivot_radius_m(self) -> float:
+        """Mean distance (m) of the support area from the centre of mass: the lever of the base friction when
+        the object turns about it (uniform pressure), computed once on a grid."""
+        if self._pivot_radius_m is None:
+            lo, hi = self.support.min(axis=0), self.support.max(axis=0)
+            cells = (np.arange(PIVOT_GRID) + 0.5) / PIVOT_GRID  # cell centres
+            g = np.stack(np.meshgrid(*(a + (b - a) * cells for a, b in zip(lo, hi, strict=True))), -1)
+            pts = g.reshape(-1, 2)
+            inside = pts[np.all(pts @ self._normals.T <= self._offsets + 1e-12, axis=1)]
+            self._pivot_radius_m = float(np.mean(np.linalg.norm(inside - self.com, axis=1))) if len(inside) else 0.0
+        return self._pivot_radius_m
+
+    def push_fraction(self, lever_m: float) -> float:
+        """The push force that moves the object, as a fraction of the force that slides it without turning
+        (``friction * m g``), for a push whose line passes ``lever_m`` (m) from the centre of mass: the
+        ellipsoidal approximation of the limit surface, ``1 / sqrt(1 + (lever / rho)^2)`` (rho:
+        :attr:`pivot_radius_m`). A push far off the centre turns the object with less force."""
+        rho = self.pivot_radius_m
+        return 1.0 if rho <= 0.0 else 1.0 / float(np.hypot(1.0, lever_m / rho))
+
+    def margin_m(self, u_local: np.ndarray, friction: float, lever_m: float = 0.0) -> float:
         """How far (m) a push along ``u_local`` (2,) is from tipping with object-table ``friction``: the
-        distance of ``P = c + friction * h * u`` inside the support polygon (negative outside: it tips)."""
+        distance of ``P = c + f * h * u`` inside the support polygon (negative outside: it tips), where ``f``
+        is ``friction`` times :meth:`push_fraction` of the push's ``lever_m`` (m; 0 for a push through the
+        centre)."""
         u = np.asarray(u_local, float)
         u = u / max(float(np.linalg.norm(u)), 1e-12)
-        p = self.com + friction * self.contact_height(u) * u
+        p = self.com + friction * self.push_fraction(lever_m) * self.contact_height(u) * u
         return float(np.min(self._offsets - self._normals @ p))
 
     def tip_height_m(self, friction: float = ASSUMED_FRICTION) -> float:

@@ -181,17 +181,32 @@ def polygon_centroid(poly: np.ndarray) -> np.ndarray:
     return np.array([((x + x1) * cross).sum(), ((y + y1) * cross).sum()]) / (6.0 * area)
 
 
-def footprint_contacts(poly: np.ndarray, spacing_m: float = 0.01, smooth_m: float = 0.015) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate contacts on a CCW convex outline (K, 2), object frame: points (M, 2) every ``spacing_m``
-    along the boundary (corners excluded by 1 cm) and their outward normals (M, 2), averaged over
-    ``smooth_m`` of boundary so that a finely tessellated curve (a mesh, a cylinder) gets smooth normals."""
+def footprint_contacts(poly: np.ndarray, spacing_m: float = 0.01, smooth_m: float = 0.015, face_m: float = 0.02,
+                       corner_m: float = 0.006) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate contacts on a CCW convex outline (K, 2), object frame: points (M, 2) and their outward
+    normals (M, 2).
+
+    On a *face* (an edge at least ``face_m`` long) the points run from ``corner_m`` after its first corner
+    to ``corner_m`` before its last, at most ``spacing_m`` apart, with the face's own normal: the points
+    near the corners are the ones with the longest lever for turning the object. Elsewhere (a finely
+    tessellated curve: a mesh, a cylinder) points every ``spacing_m`` along the boundary get normals
+    averaged over ``smooth_m`` of boundary, and those where that normal is more than 20 deg off their
+    edge's (a sharp corner, where it is ill defined) are dropped."""
     n, _ = edge_lines(poly)
     seg = np.roll(poly, -1, axis=0) - poly
     lengths = np.linalg.norm(seg, axis=1)
+    face = lengths >= max(face_m, 2.0 * corner_m)
+    face_pts, face_normals = [], []
+    for i in np.flatnonzero(face):
+        count = int(math.ceil((lengths[i] - 2.0 * corner_m) / spacing_m)) + 1
+        t = np.linspace(corner_m, lengths[i] - corner_m, count) / lengths[i]
+        face_pts.append(poly[i] + seg[i] * t[:, None])
+        face_normals.append(np.repeat(n[i][None, :], count, axis=0))
     cum = np.concatenate([[0.0], np.cumsum(lengths)])
     perimeter = cum[-1]
     s = np.arange(0.5 * spacing_m, perimeter, spacing_m)
     edge = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(poly) - 1)
+    s, edge = s[~face[edge]], edge[~face[edge]]
     pts = poly[edge] + seg[edge] * ((s - cum[edge]) / lengths[edge])[:, None]
     # smoothed normal: length-weighted average of the edge normals within +-smooth_m along the boundary
     mids = cum[:-1] + lengths / 2.0
@@ -199,10 +214,10 @@ def footprint_contacts(poly: np.ndarray, spacing_m: float = 0.01, smooth_m: floa
     d = np.minimum(d, perimeter - d)
     w = lengths[None, :] * (d <= smooth_m + lengths[None, :] / 2.0)
     normals = w @ n
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    # keep points away from sharp corners (where the normal is ill defined)
-    sharp = np.einsum("ij,ij->i", normals, n[edge]) < math.cos(math.radians(20))
-    return pts[~sharp], normals[~sharp]
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    keep = np.einsum("ij,ij->i", normals, n[edge]) >= math.cos(math.radians(20))
+    return (np.concatenate([*face_pts, pts[keep]]).reshape(-1, 2),
+            np.concatenate([*face_normals, normals[keep]]).reshape(-1, 2))
 
 
 def outside_distance(poly: np.ndarray, p: np.ndarray) -> float:

@@ -90,9 +90,17 @@ class StrokePlanner:
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         return self._tips_local(np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]]))
 
-    def _tips_local(self, u_local: np.ndarray) -> bool:
-        """:meth:`tips` for a push direction (2,) in the object frame (False without a tipping test)."""
-        return self.tip is not None and self.tip.margin_m(u_local, self.config.tip_friction) < self.config.tip_margin_m
+    def _tips_local(self, u_local: np.ndarray, at_local: np.ndarray | None = None) -> bool:
+        """:meth:`tips` for a push direction (2,) in the object frame (False without a tipping test); with the
+        contact ``at_local`` (2,), object frame, the push's lever about the centre of mass lowers the force
+        it takes (:meth:`skills.tipping.TipModel.push_fraction`)."""
+        if self.tip is None:
+            return False
+        lever = 0.0
+        if at_local is not None:
+            r = np.asarray(at_local, float) - self.tip.com
+            lever = abs(float(r[0] * u_local[1] - r[1] * u_local[0]))
+        return self.tip.margin_m(u_local, self.config.tip_friction, lever) < self.config.tip_margin_m
 
     def yaw_error(self, pose: Pose2D) -> float:
         """The turn still wanted (rad): 0 when the goal's yaw is free."""
@@ -203,7 +211,7 @@ class StrokePlanner:
         sign = math.copysign(1.0, dyaw)
         ok = sign * lever >= self.config.min_lever_m
         if self.tip is not None:  # contacts whose push would tip the object are not used
-            ok &= np.array([not self._tips_local(v) for v in u])
+            ok &= np.array([not self._tips_local(v, p) for v, p in zip(u, pts, strict=True)])
         if not np.any(ok):
             return None
         # push direction in the table frame against the direction to the target

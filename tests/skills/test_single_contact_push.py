@@ -55,6 +55,14 @@ def test_footprint_geometry_on_a_rectangle():
     assert np.all(on_x_face | on_y_face)
     assert np.allclose(normals[on_x_face], np.sign(pts[on_x_face, 0])[:, None] * [1.0, 0.0], atol=1e-6)
     assert np.allclose(normals[on_y_face], np.sign(pts[on_y_face, 1])[:, None] * [0.0, 1.0], atol=1e-6)
+    # the faces' contacts run to 6 mm from the corners (the longest levers) and are at most 1 cm apart
+    assert np.isclose(np.abs(pts[on_x_face, 1]).max(), 0.05 - 0.006)
+    assert np.isclose(np.abs(pts[on_y_face, 0]).max(), 0.1 - 0.006)
+    top = np.sort(pts[on_y_face & (pts[:, 1] > 0), 0])
+    assert np.all(np.diff(top) <= 0.01 + 1e-9) and len(top) == 20
+    can = np.array([[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 64, endpoint=False)]) * 0.05
+    pts, normals = footprint_contacts(can)  # a curve: every 1 cm, the smoothed normals point outwards
+    assert len(pts) == int(2 * math.pi * 0.05 / 0.01) and np.all(np.einsum("ij,ij->i", normals, pts / 0.05) > 0.99)
 
 
 def test_translation_faces_and_push_cone():

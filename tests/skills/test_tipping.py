@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hardware.geometry import Pose2D
+from hardware.scene.polygon import polygon_centroid
 from hardware.scene.schema import BoxObject, CompoundObject, CylinderObject
 from skills import MoveGoal
 from skills.single_contact_push import SingleContactPushConfig
@@ -102,3 +103,47 @@ def test_the_pusher_turns_a_stroke_that_leaves_the_hand_no_room():
     round_planner = StrokePlanner(cfg, MoveGoal(object="can", x=0.2, y=0.0, yaw=0.0), can, room=room)
     u = _u(math.degrees(round_planner.translation(can, pose, Pose2D(0.2, 0.0, 0.0)).heading))
     assert math.cos(math.radians(30.0)) > u @ _u(0.0) > math.cos(cfg.tip_max_turn_rad)  # a round outline turns too
+
+
+def test_a_push_off_the_centre_takes_less_force_and_tips_less():
+    """The limit surface's ellipsoid: a push with lever l moves the object with 1 / sqrt(1 + (l / rho)^2) of
+    the sliding force, rho the support area's mean distance from the centre of mass (a square's: 0.383 x its
+    side); the tipping margin of a turning push is wider than that of a push through the centre."""
+    square = TipModel(BoxObject(name="sq", mass=0.1, size=(0.04, 0.04, 0.03), pose=(0, 0, 0)), 0.015)
+    assert square.pivot_radius_m == pytest.approx(0.3826 * 0.04, rel=0.02)
+    assert square.push_fraction(0.0) == 1.0
+    rho = square.pivot_radius_m
+    assert square.push_fraction(rho) == pytest.approx(1 / math.sqrt(2))
+    fractions = [square.push_fraction(lever) for lever in (0.0, 0.005, 0.01, 0.02, 0.04)]
+    assert all(a > b for a, b in zip(fractions, fractions[1:], strict=False))
+    tip = TipModel(STACK, 0.015)
+    margins = [tip.margin_m(_u(0.0), 0.7, lever_m=lever) for lever in (0.0, 0.01, 0.02, 0.04)]
+    assert all(a < b < tip.margin_m(_u(0.0), 0.0) for a, b in zip(margins, margins[1:], strict=False))
+    assert margins[0] < 0.0 < margins[-1]  # towards the near edge: tips when slid, not when turned far off it
+
+
+# bricks crossed at 90 deg: a 2 x 4 brick along y, a 2 x 2 on it, a 2 x 4 along x on top (random desk 100006)
+CROSS = CompoundObject(name="cross", mass=0.05, pose=(0.0, 0.0, 0.0), parts=[
+    {"size": (0.064, 0.032, 0.0192), "pos": (0.0, 0.0, -0.0192), "yaw": 90.0},
+    {"size": (0.032, 0.032, 0.0192), "pos": (0.0, 0.016, 0.0), "yaw": 90.0},
+    {"size": (0.064, 0.032, 0.0192), "pos": (0.0, 0.0, 0.0192), "yaw": 0.0},
+])
+
+
+def test_the_pusher_turns_crossed_bricks_at_a_corner_of_their_outline():
+    """The contacts on a face run to 6 mm from its corners, where the lever is longest: the crossed stack's
+    near-round outline (its faces 3.2 cm) has a lever of 1 cm there and is turned, both ways, by pushes that
+    keep it upright; with only the mid-face contacts it had none."""
+    cfg = SingleContactPushConfig()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    for turn_deg in (60.0, -60.0):
+        goal = MoveGoal(object="cross", x=0.0, y=0.0, yaw=math.radians(turn_deg))
+        planner = StrokePlanner(cfg, goal, CROSS)
+        assert planner.can_rotate(CROSS)
+        stroke = planner.rotation(CROSS, pose, goal.pose, math.radians(turn_deg))
+        assert stroke is not None and stroke.sign == math.copysign(1.0, turn_deg)
+        c = polygon_centroid(CROSS.local_footprint())
+        u = -stroke.normal_local
+        lever = (stroke.contact_local[0] - c[0]) * u[1] - (stroke.contact_local[1] - c[1]) * u[0]
+        assert stroke.sign * lever >= cfg.min_lever_m
+        assert not planner._tips_local(u, stroke.contact_local)

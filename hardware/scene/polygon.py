@@ -158,16 +158,19 @@ def clamp_to_face(poly: np.ndarray, origin: np.ndarray, u: np.ndarray, max_off_r
     return np.array([inward[0] * math.cos(a) - inward[1] * math.sin(a), inward[0] * math.sin(a) + inward[1] * math.cos(a)])
 
 
-def pick_face(poly: np.ndarray, u: np.ndarray, min_face_m: float) -> int | None:
+def pick_face(poly: np.ndarray, u: np.ndarray, min_face_m: float, max_turn_rad: float = math.pi / 4) -> int | None:
     """The edge of a CCW convex polygon (K, 2) at least ``min_face_m`` long whose inward normal is closest to
-    the push direction ``u`` (2,): index ``i`` for the edge ``poly[i] -> poly[i + 1]``; None when no edge is
-    that long (round outlines)."""
+    the push direction ``u`` (2,), unit: index ``i`` for the edge ``poly[i] -> poly[i + 1]``; None when no
+    edge is that long (round outlines) or when the closest one's inward normal is more than ``max_turn_rad``
+    from ``u`` (an outline with one long face and a curve elsewhere, pushed from the curve's side; a box
+    always has a face within 45 deg)."""
     n, _ = edge_lines(poly)
     lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
     ok = np.flatnonzero(lengths >= min_face_m)
     if len(ok) == 0:
         return None
-    return int(ok[int(np.argmax(-n[ok] @ u))])
+    best = int(ok[int(np.argmax(-n[ok] @ u))])
+    return best if float(-n[best] @ u) >= math.cos(max_turn_rad) - 1e-9 else None
 
 
 def polygon_centroid(poly: np.ndarray) -> np.ndarray:

@@ -60,7 +60,13 @@ class SingleContactPushConfig:
     push_cone_rad: float = 0.35
     """Translation pushes stay within this angle of the pushed face's inward normal (see clamp_to_face)."""
     yaw_steer_m_per_rad: float = 0.15
-    """Translation pushes shift the contact sideways by this much per radian of yaw error (steering the yaw)."""
+    """Translation pushes shift the contact sideways by this much per radian of yaw error (steering the yaw), at
+    most; for objects whose base turns more easily, less (``yaw_steer_radii_per_rad``)."""
+    yaw_steer_radii_per_rad: float = 1.3
+    """... and at most this many of the object's pivot radii (:attr:`skills.tipping.TipModel.pivot_radius_m`,
+    the base's mean distance from its centre of mass) per radian: the same offset turns a small base far
+    more. The 0.15 m/rad suits a keyboard (pivot radius 11.9 cm); on a 3.2 x 4.8 cm LEGO stack (1.7 cm) it
+    shifted the push 1.5 cm for a 7 deg error, and each translation stroke turned the stack 35-40 deg."""
     yaw_steer_max_frac: float = 0.5
     """... by at most this fraction of the object's half-width."""
     tip_friction: float = ASSUMED_FRICTION

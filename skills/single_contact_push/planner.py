@@ -6,9 +6,11 @@ Each *stroke* starts from the tracked pose and the remaining error:
   footprint with the inward push direction ``u = -n`` (n: the smoothed outward normal there) whose
   lever ``(p - c) x u`` turns the object the right way; among those, the one with the longest lever
   that also pushes towards the target;
-* *translate*: push through the centre of friction (the footprint's centroid) along the direction from
-  the object to the target, on the face whose inward normal is closest to it, steering the yaw by
-  shifting the contact sideways.
+* *translate*: push through the centre of friction (:meth:`StrokePlanner.centre_local`: the centre of
+  mass seen from above, which the base's pressure centres on; a LEGO stack's sits over its bottom brick,
+  off its outline's centroid) along the direction from where it is to where it is wanted, on the face
+  whose inward normal is closest to it (within 45 deg; else the outline counts as round there), steering
+  the yaw by shifting the contact sideways (:meth:`StrokePlanner.steer_m_per_rad`: less on a small base).
 
 Either way a push direction that would tip the object (:mod:`.tipping`: a stack of bricks met high up,
 its centre of mass near an edge), or one whose hand would come down on a neighbour it could knock over
@@ -81,6 +83,28 @@ class StrokePlanner:
         """The tipping test of the pushed object (None: not tested)."""
         self.room = room
         """The hand's room test (None: not tested)."""
+        self._centre: np.ndarray | None = None
+
+    def centre_local(self, obj: ObjectBase) -> np.ndarray:
+        """The centre of friction (2,), object frame, m: the tipping model's centre of mass (uniform density
+        assumed) or, without one, the outline's centroid. A push through it slides the object without
+        turning it; the centroid of a LEGO stack's outline lies off it when upper bricks overhang."""
+        if self._centre is None:
+            self._centre = self.tip.com.copy() if self.tip is not None else polygon_centroid(obj.local_footprint())
+        return self._centre
+
+    def steer_m_per_rad(self) -> float:
+        """Sideways shift (m) of a translation's contact per radian of yaw error: ``yaw_steer_m_per_rad``, or
+        ``yaw_steer_radii_per_rad`` pivot radii when that is less."""
+        cfg = self.config
+        if self.tip is None:
+            return cfg.yaw_steer_m_per_rad
+        return min(cfg.yaw_steer_m_per_rad, cfg.yaw_steer_radii_per_rad * self.tip.pivot_radius_m)
+
+    def centres(self, obj: ObjectBase, pose: Pose2D) -> tuple[np.ndarray, np.ndarray]:
+        """The centre of friction (2,), table frame, with the object at ``pose`` and at the goal's pose."""
+        c = self.centre_local(obj)
+        return pose.transform_points(c)[0], self.goal.pose.transform_points(c)[0]
 
     def _roomy(self, contact: np.ndarray, u: np.ndarray, travel_m: float) -> bool:
         return self.room is None or self.room(contact, u, travel_m)
@@ -134,15 +158,16 @@ class StrokePlanner:
         first: a stack whose centre of mass sits near an edge cannot be pushed across it without tipping,
         at any speed)."""
         poly = obj.footprint(pose)
-        centre = polygon_centroid(poly)
-        u_des = unit(target.xy - centre)
-        travel = min(float(np.linalg.norm(target.xy - centre)), self.config.max_stroke_m)
+        centre = pose.transform_points(self.centre_local(obj))[0]
+        aim = target.transform_points(self.centre_local(obj))[0]
+        u_des = unit(aim - centre)
+        travel = min(float(np.linalg.norm(aim - centre)), self.config.max_stroke_m)
         face = pick_face(poly, u_des, self.config.min_face_m)
         stroke = Stroke("translate", 0.0, sign=1.0 if self.can_rotate(obj) else 0.0, face=face)
         contact, u = self.translation_contact(poly, centre, u_des, stroke, 0.0)
         if self.tips(pose, u) or not self._roomy(contact, u, travel):
-            found = self.upright_face(poly, pose, u_des, travel) if face is not None else \
-                self._round_direction(poly, pose, u_des, travel)
+            found = self.upright_face(poly, pose, u_des, travel, centre) if face is not None else \
+                self._round_direction(poly, pose, u_des, travel, centre)
             if found is None and upright_only:
                 return None
             if found is not None:
@@ -150,13 +175,14 @@ class StrokePlanner:
         stroke.heading = angle(u)
         return stroke
 
-    def upright_face(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray,
-                     travel_m: float = 0.0) -> tuple[int, np.ndarray] | None:
+    def upright_face(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray, travel_m: float = 0.0,
+                     centre: np.ndarray | None = None) -> tuple[int, np.ndarray] | None:
         """The face and push direction (within ``push_cone_rad`` of its inward normal) nearest ``u_des``,
         within ``tip_max_turn_rad`` of it, that keeps the object upright and leaves the hand room for
-        ``travel_m``; None when there is none."""
+        ``travel_m``; None when there is none. ``centre`` (2,): the centre of friction, table frame (default:
+        the outline's centroid)."""
         cfg = self.config
-        c = polygon_centroid(poly)
+        c = polygon_centroid(poly) if centre is None else centre
         edges = np.roll(poly, -1, axis=0) - poly
         lengths = np.linalg.norm(edges, axis=1)
         options: list[tuple[float, int, np.ndarray]] = []
@@ -175,11 +201,11 @@ class StrokePlanner:
                 return i, u
         return None
 
-    def _round_direction(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray,
-                         travel_m: float) -> tuple[None, np.ndarray] | None:
+    def _round_direction(self, poly: np.ndarray, pose: Pose2D, u_des: np.ndarray, travel_m: float,
+                         c: np.ndarray) -> tuple[None, np.ndarray] | None:
         """For a round outline: the push direction nearest ``u_des``, within ``tip_max_turn_rad`` of it, that
-        keeps the object upright and leaves the hand room; None when there is none."""
-        c = polygon_centroid(poly)
+        keeps the object upright and leaves the hand room; None when there is none. ``c`` (2,): the centre of
+        friction, table frame."""
         turns = np.linspace(0.0, self.config.tip_max_turn_rad, ROUND_TURNS + 1)[1:]
         for a in [x for t in turns for x in (t, -t)]:
             u = np.array([u_des[0] * math.cos(a) - u_des[1] * math.sin(a), u_des[0] * math.sin(a) + u_des[1] * math.cos(a)])
@@ -196,16 +222,14 @@ class StrokePlanner:
 
     def can_rotate(self, obj: ObjectBase) -> bool:
         """Whether some contact on the footprint has a lever of at least ``min_lever_m`` (not a cylinder)."""
-        poly = obj.local_footprint()
-        pts, normals = footprint_contacts(poly)
-        c = polygon_centroid(poly)
+        pts, normals = footprint_contacts(obj.local_footprint())
+        c = self.centre_local(obj)
         lever = (pts[:, 0] - c[0]) * -normals[:, 1] + (pts[:, 1] - c[1]) * normals[:, 0]
         return bool(np.max(np.abs(lever)) >= self.config.min_lever_m)
 
     def rotation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, dyaw: float) -> Stroke | None:
-        poly = obj.local_footprint()
-        pts, normals = footprint_contacts(poly)
-        c = polygon_centroid(poly)
+        pts, normals = footprint_contacts(obj.local_footprint())
+        c = self.centre_local(obj)
         u = -normals
         lever = (pts[:, 0] - c[0]) * u[:, 1] - (pts[:, 1] - c[1]) * u[:, 0]
         sign = math.copysign(1.0, dyaw)
@@ -216,7 +240,7 @@ class StrokePlanner:
             return None
         # push direction in the table frame against the direction to the target
         R = np.array([[math.cos(pose.yaw), -math.sin(pose.yaw)], [math.sin(pose.yaw), math.cos(pose.yaw)]])
-        to_target = unit(target.xy - pose.transform_points(c)[0])
+        to_target = unit(target.transform_points(c)[0] - pose.transform_points(c)[0])
         align = (u @ R.T) @ to_target
         score = sign * lever / max(1e-6, float(np.max(np.abs(lever)))) + 0.3 * align
         at = pose.transform_points(pts)
@@ -230,7 +254,7 @@ class StrokePlanner:
         if stroke.mode == "rotate":
             return pose.transform_points(stroke.contact_local)[0]
         poly = obj.footprint(pose)
-        c = polygon_centroid(poly)
+        c = pose.transform_points(self.centre_local(obj))[0]
         contact, _ = self.translation_contact(poly, c, u, stroke, self.yaw_error(pose))
         return contact
 
@@ -239,9 +263,9 @@ class StrokePlanner:
         """Contact (2,) and push direction (2,), table frame, for a translation towards ``u_des``.
 
         With a face: the direction is kept within ``push_cone_rad`` of the face's inward normal and the
-        contact is where the line of pushing through the centroid ``c`` crosses the face, shifted along it
-        by ``-yaw_steer_m_per_rad * dyaw`` (a push right of the centre turns the object CCW) and kept 1.5 cm
-        from its corners. Round outlines: the centroid ray (see :meth:`steered_contact`)."""
+        contact is where the line of pushing through the centre of friction ``c`` (2,) crosses the face, shifted along it
+        by ``-steer_m_per_rad() * dyaw`` (a push right of the centre turns the object CCW) and kept 1.5 cm
+        from its corners. Round outlines: the ray through ``c`` (see :meth:`steered_contact`)."""
         cfg = self.config
         if stroke.face is None:
             u = clamp_to_face(poly, c, u_des, cfg.push_cone_rad)
@@ -258,17 +282,17 @@ class StrokePlanner:
         s_along, _ = np.linalg.solve(A, c - p0)
         if stroke.sign:
             left = np.array([-u[1], u[0]])
-            s_along += -cfg.yaw_steer_m_per_rad * dyaw * math.copysign(1.0, float(left @ e))
+            s_along += -self.steer_m_per_rad() * dyaw * math.copysign(1.0, float(left @ e))
         margin = min(0.015, length / 4)
         s_along = float(np.clip(s_along, margin, length - margin))
         return p0 + s_along * e, u
 
     def steered_contact(self, poly: np.ndarray, c: np.ndarray, u: np.ndarray, dyaw: float) -> np.ndarray:
-        """Translation contact (2,), table frame: on the line through the centroid ``c`` along ``u``, shifted
-        sideways by ``-yaw_steer_m_per_rad * dyaw`` (at most ``yaw_steer_max_frac`` of the half-width) so
+        """Translation contact (2,), table frame: on the line through the centre of friction ``c`` along ``u``, shifted
+        sideways by ``-steer_m_per_rad() * dyaw`` (at most ``yaw_steer_max_frac`` of the half-width) so
         the push also turns the object by ``dyaw`` (rad; a push right of the centre turns it CCW)."""
         left = np.array([-u[1], u[0]])
-        shift = -self.config.yaw_steer_m_per_rad * dyaw
+        shift = -self.steer_m_per_rad() * dyaw
         frac = self.config.yaw_steer_max_frac
         shift = float(np.clip(shift, -frac * ray_exit_distance(poly, c, -left), frac * ray_exit_distance(poly, c, left)))
         origin = c + shift * left

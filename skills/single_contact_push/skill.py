@@ -13,7 +13,7 @@ from hardware.control import CONTROL_HZ, CONTROL_PERIOD_S
 from hardware.errors import ConfigError, DexMoveError
 from hardware.geometry import Pose2D, Pose3D, wrap_angle
 from hardware.rig import Rig
-from hardware.scene.polygon import outside_distance, polygon_centroid
+from hardware.scene.polygon import outside_distance
 from hardware.scene.schema import ObjectBase
 
 from ..base import Skill, SkillContext, SkillResult, register_skill
@@ -375,10 +375,10 @@ class SingleContactPush(Skill[MoveGoal]):
             if _stalled(history, cfg.stall_steps):
                 return  # the object is stuck (or the stroke cannot progress): plan again
             poly = obj.footprint(pose)
-            c = polygon_centroid(poly)
+            c, aim = planner.centres(obj, pose)
             pos_err, _ = pose_errors(pose, target)
             dyaw = planner.yaw_error(pose)
-            step = _stroke_step(cfg, planner, stroke, pose, poly, c, u, target, pos_err, dyaw, tol_pos, tol_yaw)
+            step = _stroke_step(cfg, planner, stroke, pose, poly, c, u, aim, pos_err, dyaw, tol_pos, tol_yaw)
             if step is None:
                 return
             contact, u, depth = step
@@ -401,11 +401,12 @@ class SingleContactPush(Skill[MoveGoal]):
 
 
 def _stroke_step(cfg: SingleContactPushConfig, planner: StrokePlanner, stroke: Stroke, pose: Pose2D, poly: np.ndarray,
-                 c: np.ndarray, u: np.ndarray, target: Pose2D, pos_err: float, dyaw: float, tol_pos: float,
+                 c: np.ndarray, u: np.ndarray, aim: np.ndarray, pos_err: float, dyaw: float, tol_pos: float,
                  tol_yaw: float) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """This step's contact (2,), push direction (2,) and press depth (m); None when the stroke is done."""
+    """This step's contact (2,), push direction (2,) and press depth (m); None when the stroke is done. ``c`` and
+    ``aim`` (2,): the centre of friction where the object is and where the goal wants it, table frame."""
     if stroke.mode == "translate":
-        to_target = target.xy - c
+        to_target = aim - c
         u_des = unit(0.7 * u + 0.3 * unit(to_target)) if np.linalg.norm(to_target) > 0.03 else u
         if planner.tips(pose, u_des):  # steering towards the target would tip it: hold the direction
             u_des = u

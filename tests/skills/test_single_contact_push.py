@@ -76,6 +76,14 @@ def test_translation_faces_and_push_cone():
     assert math.degrees(math.acos(float(u @ np.array([0.0, -1.0])))) == pytest.approx(20.05, abs=0.1)
     assert pick_face(np.array([[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 64, endpoint=False)])
                      * 0.05, along, 0.03) is None  # a can has no face
+    # a small rock (random desk 8) whose only 3 cm edge faces +y: pushed towards -y that face would be
+    # 140 deg off the way (the pusher pushed it 45 s without moving it); its outline counts as round there
+    rock = np.array([[-0.02316, 0.003375], [-0.019831, -0.012887], [-0.014511, -0.016027], [0.005536, -0.020409],
+                     [0.021951, -0.00576], [0.022606, 0.00003], [0.02316, 0.020409], [-0.010222, 0.018131]])
+    assert pick_face(rock, np.array([0.0, -1.0]), 0.03) == 6  # inward normal -y: pushed from +y, flat on
+    towards = np.array([math.cos(math.radians(40)), math.sin(math.radians(40))])
+    assert pick_face(rock, towards, 0.03) is None
+    assert pick_face(box, towards, 0.03) is not None  # a box always has a face within 45 deg
 
 
 def _run(goal_fn, **options):

@@ -147,3 +147,26 @@ def test_the_pusher_turns_crossed_bricks_at_a_corner_of_their_outline():
         lever = (stroke.contact_local[0] - c[0]) * u[1] - (stroke.contact_local[1] - c[1]) * u[0]
         assert stroke.sign * lever >= cfg.min_lever_m
         assert not planner._tips_local(u, stroke.contact_local)
+
+
+def test_the_pusher_pushes_a_stack_through_its_centre_of_mass_with_a_gentle_steer():
+    """A translation's push line passes the centre of friction - the stack's centre of mass, over its bottom
+    brick - not its outline's centroid; the goal is met when that centre reaches where the goal puts it; the
+    yaw steering shifts the contact by at most 1.3 pivot radii per radian (a keyboard keeps 0.15 m/rad)."""
+    cfg = SingleContactPushConfig()
+    pose = Pose2D(0.1, -0.05, math.radians(30.0))
+    goal = MoveGoal(object="stack", x=0.1, y=0.15, yaw=math.radians(30.0))
+    planner = StrokePlanner(cfg, goal, STACK)
+    tip = TipModel(STACK, cfg.tip_height_m)
+    assert np.allclose(planner.centre_local(STACK), tip.com)
+    assert np.linalg.norm(tip.com - polygon_centroid(STACK.local_footprint())) > 0.005  # they differ here
+    c, aim = planner.centres(STACK, pose)
+    assert np.allclose(aim - c, [0.0, 0.2])  # same yaw: the centre travels as the pose does
+    stroke = planner.translation(STACK, pose, goal.pose)
+    u = _u(math.degrees(stroke.heading))
+    contact = planner.contact_point(STACK, pose, stroke, u)
+    assert abs((contact - c)[0] * u[1] - (contact - c)[1] * u[0]) < 1e-9  # on the line through the centre
+    assert planner.steer_m_per_rad() == pytest.approx(1.3 * tip.pivot_radius_m) and planner.steer_m_per_rad() < 0.03
+    keyboard = BoxObject(name="kb", mass=0.6, size=(0.44, 0.135, 0.03), pose=(0, 0, 0))
+    assert StrokePlanner(cfg, goal, keyboard).steer_m_per_rad() == cfg.yaw_steer_m_per_rad
+    assert StrokePlanner(cfg, goal).steer_m_per_rad() == cfg.yaw_steer_m_per_rad  # no shape: the plain gain

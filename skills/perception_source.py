@@ -43,6 +43,11 @@ def _model_points(obj, pose: Pose2D, rng: np.random.Generator, n: int) -> np.nda
     return np.column_stack([xy, local[:, 2] + obj.rest_height()]).astype(np.float32)
 
 
+SWEEP_STEP_M = 0.01
+"""Spacing (m) of the copies :meth:`Neighbours.swept_down` makes of a fragile point: under the margins the
+hand keeps (3 mm) plus its links' radii (about 1 cm), no pose between two copies goes unseen."""
+
+
 @dataclass(frozen=True)
 class Neighbours:
     """The other objects around the one being moved, as points (table frame, m)."""
@@ -74,6 +79,24 @@ class Neighbours:
         if self.owner is None:
             return ("a neighbour",)
         return tuple(n for i, n in enumerate(self.names) if touches(self.fragile & (self.owner == i)))
+
+    def swept_down(self, step_m: float = SWEEP_STEP_M) -> Neighbours:
+        """These neighbours with every :attr:`fragile` point repeated every ``step_m`` (m) straight down to the
+        table: a hand that comes down vertically onto a pose touches those copies at that pose exactly when
+        it passes the point on its way. A finger that ends beside a can's lower half (harmless) went past its
+        upper half coming down (traced: random desk 11, a 12 cm can tipped 20 deg by the index fingertip on the
+        way down to a contact that touched only its lower half)."""
+        z = self.points[self.fragile, 2].astype(float)
+        steps = np.floor(np.maximum(z, 0.0) / step_m).astype(int)
+        if not len(z) or not steps.any():
+            return self
+        src = np.repeat(np.flatnonzero(self.fragile), steps)
+        k = np.concatenate([np.arange(1, n + 1) for n in steps if n])
+        copies = self.points[src].copy()
+        copies[:, 2] -= (k * step_m).astype(copies.dtype)
+        owner = None if self.owner is None else np.concatenate([self.owner, self.owner[src]])
+        return Neighbours(np.concatenate([self.points, copies]), np.concatenate([self.fragile, np.ones(len(src), bool)]),
+                          owner, self.names)
 
 
 def neighbours(rig: Rig, name: str, seed: int = 0, points_per_object: int = 200) -> Neighbours:

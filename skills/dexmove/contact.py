@@ -75,12 +75,13 @@ class ContactStep:
         if bind is not None:  # planners that use the object's shape (replan) get the cloud
             bind(cloud, obs.obj_pose.astype(np.float32))
         around = neighbours(rig, name, seed=cfg.seed + run.recoveries)
-        choice = pick_contact(rig, cands, cfg, cloud, around.points, carry=(obs.obj_pose2d, towards),
-                              fragile=around.fragile)
+        swept = around.swept_down()  # the hand comes down vertically onto the contact pose
+        choice = pick_contact(rig, cands, cfg, cloud, swept.points, carry=(obs.obj_pose2d, towards),
+                              fragile=swept.fragile)
         if choice is None:
             run.reason = "no feasible contact pose among the contact policy's candidates"
             return "none"
-        blocking = crowding(choice, around, cfg) if cfg.refuse_crowded else ()
+        blocking = crowding(choice, swept, cfg) if cfg.refuse_crowded else ()
         if blocking:
             run.reason, run.crowded_by = CROWDED_REASON, blocking
             ctx.emit("warning", message=f"no contact the policy proposes leaves the hand room beside "

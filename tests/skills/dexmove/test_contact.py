@@ -377,6 +377,34 @@ def test_a_candidate_the_push_guard_lets_start_comes_next_and_crowding_names_the
     assert crowding(other, cans, off.config) == ()  # no guard: never crowded
 
 
+def test_the_descent_past_a_cans_top_crowds_the_hand(sim):
+    """The hand comes down vertically onto its contact pose: a fingertip that ends 4 cm under a can's fragile
+    top point and 1.4 cm beside it (2 mm from its surface: pressing on the harmless lower half) passed that
+    point on the way. ``swept_down`` repeats each fragile point every 1 cm down to the table, so the contact is
+    ``crowded``; the plain points are not (the finger above the tip keeps clear of the point)."""
+    from skills.dexmove.candidates import crowding
+    from skills.perception_source import Neighbours
+
+    _, rig = sim
+    sk = get_skill("move_object_to_pose", contact=object(), force=object(), policy=object())
+    row = np.concatenate([POSTURE, mat_to_rot6d(DOWN), [0.0, 0.0, 0.30]])
+    hc = HandClearance()
+    hc.hand.forward(_qpos(np.array([0.0, 0.0, 0.30])))
+    top = hc.hand.tips()[1] + np.array([0.014, 0.0, 0.04])
+    pts = np.stack([top, top - [0.0, 0.0, 0.04]]).astype(np.float32)  # a fragile top point, a low one
+    can = Neighbours(pts, np.array([True, False]), np.array([0, 0]), ("can",))
+    swept = can.swept_down()
+    n = int(np.floor(top[2] / 0.01))
+    assert len(swept.points) == 2 + n and swept.fragile[2:].all() and (swept.owner == 0).all()
+    np.testing.assert_allclose(swept.points[2:, 2], top[2] - 0.01 * np.arange(1, n + 1), atol=1e-6)
+    np.testing.assert_allclose(swept.points[2:, :2], np.repeat(top[None, :2], n, axis=0), atol=1e-6)
+    c = pick_contact(rig, row[None], sk.config, None, swept.points, fragile=swept.fragile)
+    assert crowding(c, can, sk.config) == ()  # at the contact pose the top point is 4 cm above the tip
+    assert crowding(c, swept, sk.config) == ("can",)  # ... but the tip came down through it
+    low = Neighbours(pts, np.zeros(2, bool), np.array([0, 0]), ("can",))
+    assert low.swept_down() is low  # nothing fragile: nothing to sweep
+
+
 def test_an_aborted_move_holds_the_wrist_where_it_is(sim):
     from hardware.geometry import Pose3D
     from skills.base import SkillContext

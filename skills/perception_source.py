@@ -43,6 +43,15 @@ def _model_points(obj, pose: Pose2D, rng: np.random.Generator, n: int) -> np.nda
     return np.column_stack([xy, local[:, 2] + obj.rest_height()]).astype(np.float32)
 
 
+def hand_touches(qpos: np.ndarray, points: np.ndarray, margin_m: float) -> bool:
+    """Whether the hand at ``qpos`` (23,) - wrist position, quaternion, 16 joint angles - comes within
+    ``margin_m`` (m) of any of ``points`` (M, 3), with a link or a fingertip."""
+    from dexmove.hand_model import hand_clearance  # lazy: the hand's kinematic model, MuJoCo
+
+    pen = hand_clearance().penetration(qpos, points, margin_m=margin_m)
+    return pen.links_m > 0.0 or pen.tips_m > 0.0
+
+
 SWEEP_STEP_M = 0.01
 """Spacing (m) of the copies :meth:`Neighbours.swept_down` makes of a fragile point: under the margins the
 hand keeps (3 mm) plus its links' radii (about 1 cm), no pose between two copies goes unseen."""
@@ -66,13 +75,8 @@ class Neighbours:
         """The objects whose :attr:`fragile` points the hand at ``qpos`` (23,) - wrist position, quaternion,
         16 joint angles - comes within ``margin_m`` of (links or fingertips), where a touch could tip them over;
         by name when the owners are known, else ``("a neighbour",)``; empty when it keeps clear of them all."""
-        from dexmove.hand_model import hand_clearance  # lazy: the hand's kinematic model, MuJoCo
-
         def touches(mask: np.ndarray) -> bool:
-            if not np.any(mask):
-                return False
-            pen = hand_clearance().penetration(qpos, self.points[mask], margin_m=margin_m)
-            return pen.links_m > 0.0 or pen.tips_m > 0.0
+            return bool(np.any(mask)) and hand_touches(qpos, self.points[mask], margin_m)
 
         if not touches(self.fragile):
             return ()

@@ -499,17 +499,24 @@ class TaskExecutor:
                     w.hidden[n] = (b.pose, result.label)
                 active.pop(n, None)
             elif n != result.object and self._shifted(n, b.pose, a.pose, cfg.disturbed_m, cfg.disturbed_deg):
-                inc = Incident(n, "disturbed", result.label, a.pose.distance_to(b.pose),
-                               self._turn_deg(n, b.pose, a.pose), a.tilt_deg)
-                w.disturbed_by.setdefault(n, result.label)
-                if n not in active:  # no target of its own: back to where it was before this move
-                    active[n] = b.pose
-                    w.restores.add(n)
+                inc = self._disturbed(n, result.label, b.pose, a, active)
             else:
                 continue
             report.incidents.append(inc)
             logger.warning(inc.message)
             self.emit("info", step, message=inc.message)
+
+    def _disturbed(self, name: str, label: str, before: Pose2D, now: Seen, active: dict[str, Pose2D]) -> Incident:
+        """The incident of ``name`` moved from ``before`` to where it is ``now`` during the move ``label``; with
+        no target of its own it goes back to ``before`` (into ``active``, and must be back at the end)."""
+        w = self._watch
+        assert w is not None
+        w.disturbed_by.setdefault(name, label)
+        if name not in active:
+            active[name] = before
+            w.restores.add(name)
+        return Incident(name, "disturbed", label, now.pose.distance_to(before), self._turn_deg(name, before, now.pose),
+                        now.tilt_deg)
 
     def _look_for_hidden(self, step: int, stage: dict[str, MoveGoal], active: dict[str, Pose2D],
                          report: TaskReport) -> bool:
@@ -548,12 +555,7 @@ class TaskExecutor:
             if n in stage:
                 active[n] = stage[n].pose
             if self._shifted(n, pose, s.pose, cfg.disturbed_m, cfg.disturbed_deg):
-                inc = Incident(n, "disturbed", label, s.pose.distance_to(pose), self._turn_deg(n, pose, s.pose),
-                               s.tilt_deg)
-                w.disturbed_by.setdefault(n, label)
-                if n not in active:
-                    active[n] = pose
-                    w.restores.add(n)
+                inc = self._disturbed(n, label, pose, s, active)
                 report.incidents.append(inc)
                 self.emit("info", step, message=inc.message)
 

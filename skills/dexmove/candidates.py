@@ -19,7 +19,7 @@ from dexmove.hand_model import hand_clearance
 from hardware.geometry import Pose2D, Pose3D
 from hardware.rig import Rig
 
-from ..perception_source import Neighbours
+from ..perception_source import Neighbours, hand_touches
 from .config import MoveConfig
 from .planners import ContactCandidate
 
@@ -167,8 +167,6 @@ def hand_keeps_clear(qpos: np.ndarray, points: np.ndarray, fragile: np.ndarray, 
     ``points`` (M, 3) and ``max(margin_m, fragile_margin_m)`` from those flagged ``fragile`` (M,): links and
     fingertips alike (m)."""
     for mask, margin in ((~fragile, margin_m), (fragile, max(margin_m, fragile_margin_m))):
-        if np.any(mask):
-            pen = hand_clearance().penetration(qpos, points[mask], margin_m=margin)
-            if pen.links_m > 0.0 or pen.tips_m > 0.0:
-                return False
+        if np.any(mask) and hand_touches(qpos, points[mask], margin):
+            return False
     return True

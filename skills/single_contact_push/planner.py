@@ -84,6 +84,7 @@ class StrokePlanner:
         self.room = room
         """The hand's room test (None: not tested)."""
         self._centre: np.ndarray | None = None
+        self._contacts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def centre_local(self, obj: ObjectBase) -> np.ndarray:
         """The centre of friction (2,), object frame, m: the tipping model's centre of mass (uniform density
@@ -92,6 +93,17 @@ class StrokePlanner:
         if self._centre is None:
             self._centre = self.tip.com.copy() if self.tip is not None else polygon_centroid(obj.local_footprint())
         return self._centre
+
+    def rotation_contacts(self, obj: ObjectBase) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The footprint's contacts (:func:`~hardware.scene.polygon.footprint_contacts`), object frame: points
+        (M, 2), outward normals (M, 2) and the signed lever (M,) of a push along ``-normal`` about the centre
+        of friction (m, positive: it turns the object CCW); computed once."""
+        if self._contacts is None:
+            pts, normals = footprint_contacts(obj.local_footprint())
+            c = self.centre_local(obj)
+            lever = (pts[:, 0] - c[0]) * -normals[:, 1] + (pts[:, 1] - c[1]) * normals[:, 0]
+            self._contacts = pts, normals, lever
+        return self._contacts
 
     def steer_m_per_rad(self) -> float:
         """Sideways shift (m) of a translation's contact per radian of yaw error: ``yaw_steer_m_per_rad``, or
@@ -114,17 +126,12 @@ class StrokePlanner:
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         return self._tips_local(np.array([c * u[0] + s * u[1], -s * u[0] + c * u[1]]))
 
-    def _tips_local(self, u_local: np.ndarray, at_local: np.ndarray | None = None) -> bool:
-        """:meth:`tips` for a push direction (2,) in the object frame (False without a tipping test); with the
-        contact ``at_local`` (2,), object frame, the push's lever about the centre of mass lowers the force
-        it takes (:meth:`skills.tipping.TipModel.push_fraction`)."""
-        if self.tip is None:
-            return False
-        lever = 0.0
-        if at_local is not None:
-            r = np.asarray(at_local, float) - self.tip.com
-            lever = abs(float(r[0] * u_local[1] - r[1] * u_local[0]))
-        return self.tip.margin_m(u_local, self.config.tip_friction, lever) < self.config.tip_margin_m
+    def _tips_local(self, u_local: np.ndarray, lever_m: float = 0.0) -> bool:
+        """:meth:`tips` for a push direction (2,) in the object frame (False without a tipping test); a push
+        whose line passes ``lever_m`` (m) from the centre of mass takes less force
+        (:meth:`skills.tipping.TipModel.push_fraction`)."""
+        return self.tip is not None and \
+            self.tip.margin_m(u_local, self.config.tip_friction, lever_m) < self.config.tip_margin_m
 
     def yaw_error(self, pose: Pose2D) -> float:
         """The turn still wanted (rad): 0 when the goal's yaw is free."""
@@ -222,20 +229,17 @@ class StrokePlanner:
 
     def can_rotate(self, obj: ObjectBase) -> bool:
         """Whether some contact on the footprint has a lever of at least ``min_lever_m`` (not a cylinder)."""
-        pts, normals = footprint_contacts(obj.local_footprint())
-        c = self.centre_local(obj)
-        lever = (pts[:, 0] - c[0]) * -normals[:, 1] + (pts[:, 1] - c[1]) * normals[:, 0]
+        _, _, lever = self.rotation_contacts(obj)
         return bool(np.max(np.abs(lever)) >= self.config.min_lever_m)
 
     def rotation(self, obj: ObjectBase, pose: Pose2D, target: Pose2D, dyaw: float) -> Stroke | None:
-        pts, normals = footprint_contacts(obj.local_footprint())
+        pts, normals, lever = self.rotation_contacts(obj)
         c = self.centre_local(obj)
         u = -normals
-        lever = (pts[:, 0] - c[0]) * u[:, 1] - (pts[:, 1] - c[1]) * u[:, 0]
         sign = math.copysign(1.0, dyaw)
         ok = sign * lever >= self.config.min_lever_m
         if self.tip is not None:  # contacts whose push would tip the object are not used
-            ok &= np.array([not self._tips_local(v, p) for v, p in zip(u, pts, strict=True)])
+            ok &= np.array([not self._tips_local(v, abs(float(m))) for v, m in zip(u, lever, strict=True)])
         if not np.any(ok):
             return None
         # push direction in the table frame against the direction to the target

@@ -142,11 +142,11 @@ def test_the_pusher_turns_crossed_bricks_at_a_corner_of_their_outline():
         assert planner.can_rotate(CROSS)
         stroke = planner.rotation(CROSS, pose, goal.pose, math.radians(turn_deg))
         assert stroke is not None and stroke.sign == math.copysign(1.0, turn_deg)
-        c = polygon_centroid(CROSS.local_footprint())
+        c = planner.centre_local(CROSS)
         u = -stroke.normal_local
         lever = (stroke.contact_local[0] - c[0]) * u[1] - (stroke.contact_local[1] - c[1]) * u[0]
         assert stroke.sign * lever >= cfg.min_lever_m
-        assert not planner._tips_local(u, stroke.contact_local)
+        assert not planner._tips_local(u, abs(lever))
 
 
 def test_the_pusher_pushes_a_stack_through_its_centre_of_mass_with_a_gentle_steer():

@@ -23,10 +23,10 @@ from .base import (
     load_skill_plugins,
     register_skill,
 )
-from .move_goal import MoveGoal, check_move_goal, is_success, pose_errors, tolerance
+from .move_goal import MoveGoal, MoveSkill, check_move_goal, is_success, pose_errors, tolerance
 
 __all__ = [
-    "CROWDED_REASON", "CancelToken", "Cancelled", "EventSink", "MoveGoal", "Skill", "SkillContext", "SkillEvent", "SkillGoal",
-    "SkillResult", "TOPPLED_REASON", "available_skills", "check_move_goal", "get_skill", "is_success", "pose_errors",
-    "load_skill_plugins", "register_skill", "tolerance",
+    "CROWDED_REASON", "CancelToken", "Cancelled", "EventSink", "MoveGoal", "MoveSkill", "Skill", "SkillContext",
+    "SkillEvent", "SkillGoal", "SkillResult", "TOPPLED_REASON", "available_skills", "check_move_goal", "get_skill",
+    "is_success", "pose_errors", "load_skill_plugins", "register_skill", "tolerance",
 ]

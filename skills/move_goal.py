@@ -26,10 +26,10 @@ from hardware.errors import ConfigError
 from hardware.geometry import Pose2D, wrap_angle
 from hardware.rig import Rig
 
-from .base import SkillGoal
+from .base import Skill, SkillGoal
 
-__all__ = ["MoveGoal", "SuccessRule", "Tolerance", "check_move_goal", "is_success", "pose_errors", "resolve_object",
-           "tolerance"]
+__all__ = ["MoveGoal", "MoveSkill", "SuccessRule", "Tolerance", "check_move_goal", "is_success", "pose_errors",
+           "resolve_object", "tolerance"]
 
 SuccessRule = Literal["paper", "corn"]
 SUCCESS_RULES: tuple[str, ...] = get_args(SuccessRule)
@@ -114,6 +114,18 @@ def check_move_goal(rig: Rig, goal: MoveGoal, table_margin_m: float = 0.0) -> st
         raise ConfigError(f"target ({goal.x:.3f}, {goal.y:.3f}) m for {name!r} is outside the arm's workspace "
                           f"x in [{lo[0]:.2f}, {hi[0]:.2f}], y in [{lo[1]:.2f}, {hi[1]:.2f}] m")
     return name
+
+
+class MoveSkill(Skill[MoveGoal]):
+    r"""Base of a skill that moves one object to a pose (what the task layer sends every skill): its goals are
+    :class:`MoveGoal`\ s, and :meth:`check_goal` rejects an unknown object or a target off the table or out of
+    the arm's workspace (:func:`check_move_goal`) before anything moves. Subclasses implement ``execute``;
+    one that rejects more extends ``check_goal``."""
+
+    goal_type = MoveGoal
+
+    def check_goal(self, rig: Rig, goal: MoveGoal) -> None:
+        check_move_goal(rig, goal)
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,9 @@ from hardware.control import CONTROL_PERIOD_S
 from hardware.geometry import Pose2D
 from hardware.rig import Rig
 
-from ..base import CROWDED_REASON, Skill, SkillContext, SkillResult, register_skill
+from ..base import CROWDED_REASON, SkillContext, SkillResult, register_skill
 from ..motion import lift_wrist, settle, step_aside
-from ..move_goal import MoveGoal, check_move_goal, is_success, tolerance
+from ..move_goal import MoveGoal, MoveSkill, check_move_goal, is_success, tolerance
 from ..observation import Observation, Observer, PoseAverage
 from .config import MoveConfig
 from .contact import ContactStep
@@ -47,10 +47,8 @@ Verdict = Literal["reached", "correct", "missed"]
 
 
 @register_skill("move_object_to_pose")
-class MoveObjectToPose(Skill[MoveGoal]):
+class MoveObjectToPose(MoveSkill):
     """Move a named object to ``(x, y, yaw)`` with the DexMove policies (or the given planners)."""
-
-    goal_type = MoveGoal
 
     def __init__(self, method: str = "dexmove", config: MoveConfig | None = None,
                  contact: ContactPlanner | None = None, force: ForcePlanner | None = None,
@@ -83,9 +81,6 @@ class MoveObjectToPose(Skill[MoveGoal]):
     @recorder.setter
     def recorder(self, recorder: PushRecorder | None) -> None:
         self.push.recorder = self.contact_step.recorder = recorder
-
-    def check_goal(self, rig: Rig, goal: MoveGoal) -> None:
-        check_move_goal(rig, goal)
 
     def execute(self, rig: Rig, goal: MoveGoal, ctx: SkillContext) -> SkillResult:
         name = check_move_goal(rig, goal)

@@ -16,9 +16,9 @@ from hardware.rig import Rig
 from hardware.scene.polygon import outside_distance
 from hardware.scene.schema import ObjectBase
 
-from ..base import Skill, SkillContext, SkillResult, register_skill
+from ..base import SkillContext, SkillResult, register_skill
 from ..motion import UNCOVER_M, step_aside
-from ..move_goal import MoveGoal, Tolerance, check_move_goal, is_success, pose_errors, tolerance
+from ..move_goal import MoveGoal, MoveSkill, Tolerance, check_move_goal, is_success, pose_errors, tolerance
 from ..observation import ObjectReading, Observer
 from ..perception_source import Neighbours, neighbours
 from .config import (
@@ -79,10 +79,8 @@ class _Run:
 
 
 @register_skill("single_contact_push")
-class SingleContactPush(Skill[MoveGoal]):
+class SingleContactPush(MoveSkill):
     """Push an object to ``(x, y, yaw)`` with the index fingertip alone (see :mod:`skills.single_contact_push`)."""
-
-    goal_type = MoveGoal
 
     def __init__(self, config: SingleContactPushConfig | None = None, **overrides: Any):
         known = {f.name for f in fields(SingleContactPushConfig)}

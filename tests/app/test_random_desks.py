@@ -15,7 +15,7 @@ from hardware.geometry import Pose2D
 from hardware.scene import load_scene, load_scene_text
 from hardware.scene.desks import CATEGORIES, HOME_KEEP_OUT, TALL_OR_FLAT, random_desk, write_scene
 from hardware.scene.polygon import circle_polygon, polygon_distance
-from skills import MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from skills import MoveGoal, MoveSkill, SkillResult, register_skill
 from tasks import SceneState, parse_command
 from tasks.layout import load_layout
 from tasks.placement import PlacementConfig
@@ -25,13 +25,8 @@ CALLS: list[str] = []
 
 
 @register_skill("test_random_desks_idle")
-class Idle(Skill[MoveGoal]):
+class Idle(MoveSkill):
     """Claims nothing and moves nothing: every goal stays unreached."""
-
-    goal_type = MoveGoal
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         CALLS.append(goal.object)

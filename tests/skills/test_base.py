@@ -14,10 +14,10 @@ from hardware.sim import SimRigSettings, build_sim_rig
 from skills import (
     CancelToken,
     MoveGoal,
+    MoveSkill,
     Skill,
     SkillResult,
     available_skills,
-    check_move_goal,
     get_skill,
     is_success,
     register_skill,
@@ -26,17 +26,12 @@ from skills import (
 
 
 @register_skill("test_lift_wrist")
-class LiftWrist(Skill[MoveGoal]):
+class LiftWrist(MoveSkill):
     """Raise the wrist by 1 cm per step for ``steps`` steps (uses the goal's object only for the check)."""
-
-    goal_type = MoveGoal
 
     def __init__(self, steps: int = 5, bad_at: int | None = None):
         self.steps = steps
         self.bad_at = bad_at
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         ctx.phase("push")

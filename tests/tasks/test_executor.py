@@ -8,18 +8,20 @@ import pytest
 from hardware.errors import ConfigError, RegistryError
 from hardware.geometry import Pose3D
 from hardware.sim import SimRigSettings, build_sim_rig
-from skills import TOPPLED_REASON, CancelToken, MoveGoal, Skill, SkillResult, check_move_goal, register_skill
+from skills import (
+    TOPPLED_REASON,
+    CancelToken,
+    MoveGoal,
+    MoveSkill,
+    SkillResult,
+    register_skill,
+)
 from tasks import DEFAULT_SKILL, SKILL_PREFERENCE, ExecutorConfig, TaskExecutor, make_skill
 
 
 @register_skill("test_tasks_wiggle")
-class Wiggle(Skill[MoveGoal]):
+class Wiggle(MoveSkill):
     """Moves the wrist up and down through the arm interface and claims success without touching the object."""
-
-    goal_type = MoveGoal
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         ctx.phase("push")
@@ -96,13 +98,8 @@ GOALS_SEEN: list[MoveGoal] = []
 
 
 @register_skill("test_tasks_record_goal")
-class RecordGoal(Skill[MoveGoal]):
+class RecordGoal(MoveSkill):
     """Records the goal it is given and moves nothing."""
-
-    goal_type = MoveGoal
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         GOALS_SEEN.append(goal)
@@ -168,13 +165,8 @@ def test_an_object_the_tracker_has_never_seen_stands_where_the_scene_file_puts_i
 
 
 @register_skill("test_tasks_says_toppled")
-class SaysToppled(Skill[MoveGoal]):
+class SaysToppled(MoveSkill):
     """Touches nothing and reports that its object toppled (the skills' ``reason`` contract)."""
-
-    goal_type = MoveGoal
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         rig.clock.sleep(1 / 30)

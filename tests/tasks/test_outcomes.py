@@ -17,7 +17,14 @@ from hardware.geometry import Pose3D
 from hardware.scene import load_scene_text
 from hardware.scene.schema import CompoundObject
 from hardware.sim import SimRigSettings, build_sim_rig
-from skills import CROWDED_REASON, MoveGoal, Skill, SkillResult, check_move_goal, get_skill, register_skill
+from skills import (
+    CROWDED_REASON,
+    MoveGoal,
+    MoveSkill,
+    SkillResult,
+    get_skill,
+    register_skill,
+)
 from skills.observation import SensorDataError
 from tasks import ExecutorConfig, PlanningError, TaskExecutor, run_command
 from tasks.planner import PlannerConfig
@@ -40,15 +47,10 @@ WORLD: dict = {}
 
 
 @register_skill("test_outcomes_teleport")
-class Teleport(Skill[MoveGoal]):
+class Teleport(MoveSkill):
     """Puts the object at its goal. ``WORLD['topple']`` = (mover, victim): moving ``mover`` tips ``victim`` over;
     ``WORLD['refuse']`` = (object, n): the object's n-th move and later ones fail without moving it;
     ``WORLD['blind']`` = object: moving it ends in a sensor failure (the skill base then stops the robot)."""
-
-    goal_type = MoveGoal
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         world = WORLD["world"]
@@ -205,13 +207,8 @@ def test_tall_objects_go_to_the_tall_skill_unless_a_skill_is_named(desk):
 
 
 @register_skill("test_outcomes_cramped")
-class Cramped(Skill[MoveGoal]):
+class Cramped(MoveSkill):
     """A skill whose hand never has room: every move ends ``crowded`` without touching anything."""
-
-    goal_type = MoveGoal
-
-    def check_goal(self, rig, goal):
-        check_move_goal(rig, goal)
 
     def execute(self, rig, goal, ctx):
         return SkillResult(False, f"{goal.object}: no room for the hand", metrics={"reason": CROWDED_REASON,
